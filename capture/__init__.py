@@ -1,0 +1,1 @@
+"""Frame sources, pose estimation, synchronisation and crash-safe recording."""

@@ -1,0 +1,78 @@
+"""The ``iaso`` command: one parser, subcommands registered by each package's ``cli`` module.
+
+Every ``<package>/cli.py`` exposes ``register(subparsers)``, adding its subcommands with
+``set_defaults(func=handler)``; a handler takes the parsed namespace and returns an exit
+code. Modules import their heavy dependencies (MediaPipe, Tk) inside the handlers so that
+``iaso --help`` stays instant. Errors derived from `IasoError` become one line on stderr and
+their exit code; nothing else is caught here.
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib
+import logging
+import sys
+from collections.abc import Sequence
+
+from iaso import __version__
+from iaso.errors import IasoError
+
+COMMAND_MODULES = (
+    "capture.cli",
+    "calibration.cli",
+    "classifier.cli",
+    "analysis.cli",
+    "replay.cli",
+    "app.cli",
+    "robot.cli",
+)
+
+
+class Parser(argparse.ArgumentParser):
+    """argparse with a one-line error (exit 2) instead of the usage dump."""
+
+    def error(self, message: str) -> None:  # type: ignore[override]
+        sys.stderr.write(f"{self.prog}: error: {message} (see '{self.prog} --help')\n")
+        raise SystemExit(2)
+
+
+def build_parser() -> Parser:
+    parser = Parser(prog="iaso", description="Markerless motion capture for the Iaso robot.")
+    parser.add_argument("--version", action="version", version=f"iaso-mocap {__version__}")
+    parser.add_argument("-v", "--verbose", action="count", default=0, help="more log output")
+    parser.add_argument("-q", "--quiet", action="store_true", help="warnings and errors only")
+    sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=Parser)
+    sub.required = True
+    for name in COMMAND_MODULES:
+        try:
+            module = importlib.import_module(name)
+        except ModuleNotFoundError as err:
+            if err.name in (name, name.split(".")[0]):  # package not in this build
+                continue
+            raise
+        module.register(sub)
+    return parser
+
+
+def configure_logging(verbose: int, quiet: bool) -> None:
+    level = logging.WARNING if quiet else (logging.DEBUG if verbose else logging.INFO)
+    logging.basicConfig(level=level, format="iaso: %(message)s", stream=sys.stderr, force=True)
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    configure_logging(args.verbose, args.quiet)
+    try:
+        return int(args.func(args) or 0)
+    except IasoError as err:
+        sys.stderr.write(f"iaso: error: {err}\n")
+        return err.exit_code
+    except KeyboardInterrupt:
+        sys.stderr.write("iaso: interrupted\n")
+        return 130
+
+
+if __name__ == "__main__":  # pragma: no cover
+    raise SystemExit(main())

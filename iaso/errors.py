@@ -1,0 +1,38 @@
+"""One exception root for the project; each area has its subclass.
+
+Messages name the file and field and say what was expected, e.g.
+``calibration_data/rig.toml: [cam_1].matrix must be 3x3, got 3x4``. The CLI prints
+``iaso: error: <message>`` and exits with :attr:`IasoError.exit_code`.
+"""
+
+from __future__ import annotations
+
+
+class IasoError(Exception):
+    """Root of every error this project raises on purpose."""
+
+    exit_code: int = 2
+
+
+class UsageError(IasoError):
+    """A command-line flag or argument is wrong."""
+
+
+class InputFileError(IasoError):
+    """An input file (CSV, session folder, model, video) is missing, corrupt or malformed."""
+
+
+class CalibrationError(InputFileError):
+    """A calibration file is missing a field, has a malformed one, or does not fit the rig."""
+
+
+class CameraError(IasoError):
+    """A camera cannot be opened, is busy, or stopped delivering frames."""
+
+
+class RecordingError(IasoError):
+    """A session cannot be written (unwritable folder, disk full)."""
+
+
+class BoardNotFoundError(CalibrationError):
+    """No calibration board was detected where one was needed."""

@@ -1,0 +1,136 @@
+"""The session folder: ``session.json`` plus per-camera video and CSV files.
+
+Layout (N = 0, 1, ... in the order of the ``--source`` flags)::
+
+    session.json        metadata (see `SessionInfo`)
+    camN.mp4            raw frames, H.264 in fragmented MP4 (playable after a crash)
+    pose2d_camN.csv     2D landmarks per frame of camN.mp4
+    pose3d.csv          3D landmarks per synchronised frame
+"""
+
+from __future__ import annotations
+
+import json
+import os
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+from typing import Any
+
+from iaso import __version__
+from iaso.errors import InputFileError, RecordingError
+
+SESSION_FILE = "session.json"
+POSE3D_FILE = "pose3d.csv"
+UP_AXES = ("+x", "-x", "+y", "-y", "+z", "-z")
+
+
+def video_name(cam: int) -> str:
+    return f"cam{cam}.mp4"
+
+
+def pose2d_name(cam: int) -> str:
+    return f"pose2d_cam{cam}.csv"
+
+
+@dataclass
+class SourceInfo:
+    """One camera of a session, in ``--source`` order."""
+
+    index: int
+    name: str
+    kind: str  # "device" | "video" | "images"
+    spec: str
+    fps: float
+    width: int
+    height: int
+    frames: int = 0
+    drops: int = 0
+    unpaired: int = 0
+
+
+@dataclass
+class SessionInfo:
+    """Contents of ``session.json``.
+
+    ``world_frame`` says what the 3D coordinates are relative to; ``up_axis`` is one of
+    `UP_AXES` (``"+z"`` wherever a calibration defines the floor).
+    """
+
+    sources: list[SourceInfo]
+    mode: str  # "multi" (calibrated triangulation) | "single" (MediaPipe world landmarks)
+    world_frame: str
+    up_axis: str
+    start_unix: float
+    start_iso: str
+    software: dict[str, str] = field(
+        default_factory=lambda: {"name": "iaso-mocap", "version": __version__}
+    )
+    calibration: dict[str, Any] | None = None
+    calibration_file: str | None = None
+    status: str = "recording"  # "recording" | "complete" | "interrupted"
+    frames_3d: int = 0
+    duration_s: float = 0.0
+    settings: dict[str, Any] = field(default_factory=dict)
+    quality: dict[str, Any] = field(default_factory=dict)
+    extra: dict[str, Any] = field(default_factory=dict)
+
+    def to_dict(self) -> dict[str, Any]:
+        return asdict(self)
+
+    @classmethod
+    def from_dict(cls, data: dict[str, Any], *, where: str = SESSION_FILE) -> SessionInfo:
+        try:
+            sources = [SourceInfo(**s) for s in data["sources"]]
+            known = {f for f in cls.__dataclass_fields__ if f != "sources"}
+            kwargs = {k: v for k, v in data.items() if k in known}
+            info = cls(sources=sources, **kwargs)
+        except (KeyError, TypeError) as err:
+            raise InputFileError(f"{where}: not a session description ({err})") from err
+        if info.up_axis not in UP_AXES:
+            raise InputFileError(
+                f"{where}: up_axis must be one of {', '.join(UP_AXES)}, got {info.up_axis!r}"
+            )
+        return info
+
+
+def write_session_info(folder: Path, info: SessionInfo) -> None:
+    """Write ``session.json`` atomically (temporary file + rename), so a crash never leaves
+    a half-written description."""
+    folder = Path(folder)
+    tmp = folder / (SESSION_FILE + ".tmp")
+    try:
+        tmp.write_text(json.dumps(info.to_dict(), indent=2, allow_nan=False) + "\n")
+        os.replace(tmp, folder / SESSION_FILE)
+    except OSError as err:
+        raise RecordingError(f"{folder / SESSION_FILE}: cannot write ({err.strerror})") from err
+
+
+def read_session_info(folder: str | os.PathLike[str]) -> SessionInfo:
+    """Read ``session.json`` of a session folder; `InputFileError` if it is not a session."""
+    folder = Path(folder)
+    path = folder / SESSION_FILE
+    if not folder.is_dir():
+        raise InputFileError(f"{folder}: not a folder")
+    if not path.is_file():
+        raise InputFileError(f"{folder}: not a session folder (no {SESSION_FILE})")
+    try:
+        data = json.loads(path.read_text(encoding="utf-8"))
+    except (OSError, ValueError) as err:
+        raise InputFileError(f"{path}: not valid JSON ({err})") from err
+    return SessionInfo.from_dict(data, where=str(path))
+
+
+def resolve_pose3d(path: str | os.PathLike[str]) -> tuple[Path, SessionInfo | None]:
+    """Accept a session folder or a ``pose3d.csv``; return the CSV path and the session info
+    when there is one (a bare CSV of another system has none)."""
+    p = Path(path)
+    if p.is_dir():
+        info = read_session_info(p)
+        csv_path = p / POSE3D_FILE
+        if not csv_path.is_file():
+            raise InputFileError(f"{p}: session has no {POSE3D_FILE}")
+        return csv_path, info
+    if not p.is_file():
+        raise InputFileError(f"{p}: no such file or session folder")
+    sib = p.parent / SESSION_FILE
+    return p, (read_session_info(p.parent) if sib.is_file() else None)
