@@ -1,0 +1,150 @@
+"""MediaPipe Pose, one instance per camera, turned into numpy arrays at once.
+
+The pinned wheels (mediapipe>=0.10.14,<0.10.22) carry the BlazePose detector and the *full*
+landmark model, so ``model_complexity=1`` runs offline; complexities 0 and 2 would download
+their models and are refused. A user-supplied ``.task`` file (e.g. the heavy model) runs
+through the Tasks API instead.
+"""
+
+from __future__ import annotations
+
+import logging
+from dataclasses import dataclass
+from pathlib import Path
+
+import cv2
+import numpy as np
+import numpy.typing as npt
+
+from iaso.errors import InputFileError, UsageError
+from iaso.skeleton import N_LANDMARKS
+
+log = logging.getLogger(__name__)
+FloatArray = npt.NDArray[np.float64]
+
+
+@dataclass(frozen=True)
+class PoseSettings:
+    """Typed settings of the pose estimator."""
+
+    min_detection_confidence: float = 0.5
+    min_tracking_confidence: float = 0.5
+    task_model: Path | None = None  # a MediaPipe Tasks ``.task`` file (e.g. heavy model)
+
+    def __post_init__(self) -> None:
+        for name in ("min_detection_confidence", "min_tracking_confidence"):
+            v = getattr(self, name)
+            if not 0.0 <= v <= 1.0:
+                raise UsageError(f"{name} must be between 0 and 1, got {v}")
+        if self.task_model is not None and not Path(self.task_model).is_file():
+            raise InputFileError(f"{self.task_model}: pose model file not found")
+
+
+@dataclass(frozen=True)
+class PoseResult:
+    """Landmarks of one frame.
+
+    keypoints : ndarray of shape (33, 3)
+        Pixel x, pixel y, visibility (floats, never rounded); NaN when no person.
+    world : ndarray of shape (33, 3)
+        MediaPipe world landmarks in metres (origin between the hips, y down); NaN when no
+        person.
+    """
+
+    keypoints: FloatArray
+    world: FloatArray
+
+    @property
+    def found(self) -> bool:
+        return bool(np.isfinite(self.keypoints[:, 0]).any())
+
+
+def empty_result() -> PoseResult:
+    nan = np.full((N_LANDMARKS, 3), np.nan)
+    return PoseResult(nan, nan.copy())
+
+
+class PoseEstimator:
+    """One MediaPipe pose tracker for one camera (use as a context manager).
+
+    ``estimate(image_bgr, time_s)`` returns a `PoseResult`. Instances are not shared
+    between threads; MediaPipe releases the GIL, so one per camera runs in parallel.
+    """
+
+    def __init__(self, settings: PoseSettings | None = None) -> None:
+        self.settings = settings or PoseSettings()
+        self._solution = None
+        self._landmarker = None
+        self._last_ms = -1
+
+    def __enter__(self) -> PoseEstimator:
+        self.open()
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()
+
+    def open(self) -> None:
+        s = self.settings
+        if s.task_model is not None:
+            from mediapipe.tasks.python import BaseOptions
+            from mediapipe.tasks.python.vision import (
+                PoseLandmarker,
+                PoseLandmarkerOptions,
+                RunningMode,
+            )
+
+            opts = PoseLandmarkerOptions(
+                base_options=BaseOptions(model_asset_path=str(s.task_model)),
+                running_mode=RunningMode.VIDEO, num_poses=1,
+                min_pose_detection_confidence=s.min_detection_confidence,
+                min_tracking_confidence=s.min_tracking_confidence,
+            )
+            try:
+                self._landmarker = PoseLandmarker.create_from_options(opts)
+            except (RuntimeError, ValueError) as err:
+                raise InputFileError(
+                    f"{s.task_model}: not a MediaPipe pose .task model ({err})"
+                ) from err
+            return
+        from mediapipe.python.solutions import pose as mp_pose
+
+        self._solution = mp_pose.Pose(
+            static_image_mode=False, model_complexity=1, smooth_landmarks=True,
+            min_detection_confidence=s.min_detection_confidence,
+            min_tracking_confidence=s.min_tracking_confidence,
+        )
+
+    def close(self) -> None:
+        for res in (self._solution, self._landmarker):
+            if res is not None:
+                res.close()
+        self._solution = self._landmarker = None
+
+    def estimate(self, image_bgr: npt.NDArray[np.uint8], time_s: float = 0.0) -> PoseResult:
+        """Landmarks of one BGR frame of shape (H, W, 3)."""
+        if self._solution is None and self._landmarker is None:
+            self.open()
+        h, w = image_bgr.shape[:2]
+        rgb = cv2.cvtColor(image_bgr, cv2.COLOR_BGR2RGB)
+        if self._landmarker is not None:
+            return self._estimate_task(rgb, time_s, w, h)
+        out = self._solution.process(rgb)
+        if out.pose_landmarks is None:
+            return empty_result()
+        kp = np.array([(lm.x * w, lm.y * h, lm.visibility) for lm in out.pose_landmarks.landmark])
+        world = np.array([(lm.x, lm.y, lm.z) for lm in out.pose_world_landmarks.landmark])
+        return PoseResult(kp, world)
+
+    def _estimate_task(self, rgb, time_s: float, w: int, h: int) -> PoseResult:
+        import mediapipe as mp
+
+        ms = max(round(time_s * 1000), self._last_ms + 1)  # Tasks need increasing stamps
+        self._last_ms = ms
+        out = self._landmarker.detect_for_video(mp.Image(image_format=mp.ImageFormat.SRGB,
+                                                         data=np.ascontiguousarray(rgb)), ms)
+        if not out.pose_landmarks:
+            return empty_result()
+        kp = np.array([(lm.x * w, lm.y * h, lm.visibility) for lm in out.pose_landmarks[0]])
+        world = np.array([(lm.x, lm.y, lm.z) for lm in out.pose_world_landmarks[0]])
+        return PoseResult(kp, world)
