@@ -1,0 +1,45 @@
+"""Posture labels for a whole recording, live (causal) or offline."""
+
+from __future__ import annotations
+
+import numpy as np
+import numpy.typing as npt
+
+from classifier.features import posture_features
+from classifier.knn import PostureKNN
+from classifier.temporal import CausalStabilizer, StabilityParams, stabilize_offline
+
+
+def label_recording(
+    points: npt.ArrayLike, t_s: npt.ArrayLike, up_axis: str, model: PostureKNN, *,
+    offline: bool = True, params: StabilityParams | None = None,
+) -> tuple[npt.NDArray[np.str_], npt.NDArray[np.float64]]:
+    """Sitting/standing/unknown label and confidence for every frame.
+
+    Parameters
+    ----------
+    points : array of shape (N, 33, 3)
+        3D poses (any metric frame), NaN where missing.
+    t_s : array of shape (N,)
+        Increasing frame times in seconds.
+    up_axis : str
+        Up axis of ``points`` (``+z``, ``-y``, ...).
+    model : PostureKNN
+        Fitted classifier.
+    offline : bool, default True
+        Non-causal smoothing with switches placed without lag; False reproduces the live
+        labels `classifier.live.LivePostureClassifier` gives.
+
+    Returns
+    -------
+    labels : ndarray of shape (N,), str
+    confidence : ndarray of shape (N,)
+    """
+    t = np.asarray(t_s, dtype=np.float64)
+    p = model.standing_probability(posture_features(points, up_axis))
+    if offline:
+        return stabilize_offline(p, t, params)
+    machine = CausalStabilizer(params)
+    out = [machine.update(float(p[i]), float(t[i])) for i in range(len(p))]
+    labels = np.array([lab for lab, _ in out], dtype="<U8")
+    return labels, np.array([c for _, c in out], dtype=np.float64)
