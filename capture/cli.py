@@ -1,0 +1,157 @@
+"""``iaso record``, ``iaso process`` and ``iaso samples``."""
+
+from __future__ import annotations
+
+import argparse
+import logging
+import signal
+from pathlib import Path
+
+from iaso.errors import UsageError
+
+log = logging.getLogger(__name__)
+
+
+def _positive_int(text: str) -> int:
+    try:
+        v = int(text)
+    except ValueError as err:
+        raise argparse.ArgumentTypeError(f"expected a whole number, got {text!r}") from err
+    if v <= 0:
+        raise argparse.ArgumentTypeError(f"must be > 0, got {v}")
+    return v
+
+
+def _positive_float(text: str) -> float:
+    try:
+        v = float(text)
+    except ValueError as err:
+        raise argparse.ArgumentTypeError(f"expected a number, got {text!r}") from err
+    if not v > 0:
+        raise argparse.ArgumentTypeError(f"must be > 0, got {v}")
+    return v
+
+
+def _unit_float(text: str) -> float:
+    v = _positive_float(text) if text not in ("0", "0.0") else 0.0
+    if v > 1:
+        raise argparse.ArgumentTypeError(f"must be between 0 and 1, got {v}")
+    return v
+
+
+def register(sub: argparse._SubParsersAction) -> None:
+    rec = sub.add_parser("record", help="capture, estimate pose, triangulate and record a take",
+                         description="Record from 1..N sources (device index, video file, "
+                         "image folder or quoted glob). Ctrl-C stops cleanly.")
+    rec.add_argument("--source", action="append", required=True, metavar="SRC",
+                     help="camera device index, video file, image folder or glob (repeat)")
+    rec.add_argument("--calibration", type=Path, metavar="FILE",
+                     help="rig TOML; without it 3D comes from MediaPipe world landmarks")
+    rec.add_argument("--calibration-cameras", metavar="NAMES",
+                     help="comma-separated calibration camera names, in --source order")
+    rec.add_argument("--out", type=Path, required=True, metavar="DIR", help="session folder")
+    rec.add_argument("--overwrite", action="store_true", help="replace a session in DIR")
+    rec.add_argument("--max-frames", type=_positive_int, metavar="N",
+                     help="stop after N synchronised frames")
+    rec.add_argument("--duration", type=_positive_float, metavar="S", help="stop after S seconds")
+    rec.add_argument("--realtime", action="store_true",
+                     help="pace files at their frame rate and drop frames like a live camera")
+    rec.add_argument("--fps", type=_positive_float, help="frame rate of image-folder sources")
+    rec.add_argument("--min-detection-confidence", type=_unit_float, default=0.5)
+    rec.add_argument("--min-tracking-confidence", type=_unit_float, default=0.5)
+    rec.add_argument("--min-visibility", type=_unit_float, default=0.5,
+                     help="views of a landmark below this visibility are not triangulated")
+    rec.add_argument("--sync-tolerance-ms", type=_positive_float,
+                     help="pairing tolerance (default half a frame period)")
+    rec.add_argument("--task-model", type=Path, metavar="FILE",
+                     help="MediaPipe Tasks .task pose model (e.g. heavy) instead of the full one")
+    rec.add_argument("--no-video", action="store_true", help="do not write camN.mp4")
+    rec.add_argument("--no-smooth", action="store_true", help="no live One-Euro filter")
+    rec.add_argument("--no-classify", action="store_true", help="no live posture column")
+    rec.add_argument("--publish", action="store_true",
+                     help="publish posture, position and skeleton as ROS 2 topics over DDS")
+    rec.set_defaults(func=run_record)
+
+    proc = sub.add_parser("process", help="re-run pose and 3D offline from a session's videos")
+    proc.add_argument("session", type=Path, help="session folder")
+    proc.add_argument("--cutoff-hz", type=_positive_float, default=6.0,
+                      help="zero-phase low-pass cut-off (default 6 Hz)")
+    proc.add_argument("--max-gap-s", type=float, default=0.2,
+                      help="interpolate gaps up to this long (default 0.2 s)")
+    proc.add_argument("--no-smooth", action="store_true", help="keep the raw triangulation")
+    proc.set_defaults(func=run_process)
+
+    smp = sub.add_parser("samples", help="fetch the demo recording (pose2sim wheel) with pip")
+    smp.add_argument("--cache-dir", type=Path, help="default ~/.cache/iaso-mocap")
+    smp.set_defaults(func=run_samples)
+
+
+def settings_from_args(args: argparse.Namespace):
+    from capture.pipeline import PipelineSettings
+    from capture.pose import PoseSettings
+
+    names = None
+    if args.calibration_cameras:
+        names = tuple(n.strip() for n in args.calibration_cameras.split(",") if n.strip())
+        if args.calibration is None:
+            raise UsageError("--calibration-cameras needs --calibration")
+    return PipelineSettings(
+        realtime=args.realtime, max_frames=args.max_frames, duration_s=args.duration,
+        sync_tolerance_s=args.sync_tolerance_ms / 1000 if args.sync_tolerance_ms else None,
+        min_visibility=args.min_visibility, smooth=not args.no_smooth,
+        classify=not args.no_classify, write_video=not args.no_video,
+        pose=PoseSettings(min_detection_confidence=args.min_detection_confidence,
+                          min_tracking_confidence=args.min_tracking_confidence,
+                          task_model=args.task_model),
+        calibration_cameras=names, image_fps=args.fps, overwrite=args.overwrite,
+    )
+
+
+def run_record(args: argparse.Namespace) -> int:
+    from calibration.toml_io import load_rig
+    from capture.pipeline import Pipeline
+    from capture.status import StatusLine
+    from capture.summary import print_summary
+
+    settings = settings_from_args(args)
+    rig = load_rig(args.calibration) if args.calibration else None
+    listeners = []
+    publisher = None
+    if args.publish:
+        from robot.publisher import open_publisher
+
+        publisher = open_publisher(rig)
+        listeners.append(publisher.on_instant)
+    pipe = Pipeline(args.source, rig=rig, settings=settings, folder=args.out,
+                    listeners=listeners)
+    previous = {s: signal.signal(s, lambda *_: pipe.stop()) for s in (signal.SIGINT,
+                                                                      signal.SIGTERM)}
+    status = StatusLine(pipe)
+    status.start()
+    try:
+        summary = pipe.run()
+    finally:
+        status.finish()
+        for s, h in previous.items():
+            signal.signal(s, h)
+        if publisher is not None:
+            publisher.close()
+    print_summary(summary)
+    return 0
+
+
+def run_process(args: argparse.Namespace) -> int:
+    from capture.process import process_session
+
+    result = process_session(args.session, cutoff_hz=None if args.no_smooth else args.cutoff_hz,
+                             max_gap_s=args.max_gap_s)
+    print(result)
+    return 0
+
+
+def run_samples(args: argparse.Namespace) -> int:
+    from capture.samples import fetch_demo
+
+    path = fetch_demo(args.cache_dir)
+    print(path)
+    return 0

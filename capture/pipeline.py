@@ -1,0 +1,325 @@
+"""The capture pipeline: sources -> pose (one thread per camera) -> sync -> 3D -> recording.
+
+Threads live only here and in `capture.workers`: one reader and one pose worker per camera,
+joined by bounded queues and one stop event; pairing, triangulation, classification and
+writing run on the thread that calls `Pipeline.run`. Listeners (status line, GUI preview,
+robot link) are called with each `Instant` and must return quickly.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import logging
+import queue
+import threading
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from datetime import datetime, timezone
+from pathlib import Path
+
+import numpy as np
+
+from calibration.rig import Rig
+from calibration.toml_io import rig_to_dict
+from capture.fusion import (
+    SINGLE_UP_AXIS,
+    SINGLE_WORLD_FRAME,
+    Fused,
+    Fuser,
+    check_frame_size,
+    match_rig,
+)
+from capture.pose import PoseSettings
+from capture.recorder import RecorderOptions, SessionRecorder, prepare_folder
+from capture.sources import FrameSource, open_source
+from capture.sync import Synchronizer
+from capture.workers import EndOfStream, PoseWorker, Sample, SourceReader
+from iaso.errors import IasoError
+from iaso.session import SessionInfo, SourceInfo
+
+log = logging.getLogger(__name__)
+POSTURE_COLUMNS = ("posture", "posture_confidence")
+
+
+@dataclass(frozen=True)
+class PipelineSettings:
+    """Typed settings of one take (built once from the CLI or the app)."""
+
+    realtime: bool = False
+    max_frames: int | None = None
+    duration_s: float | None = None
+    sync_tolerance_s: float | None = None  # default: half the shortest frame period
+    min_visibility: float = 0.5
+    smooth: bool = True
+    classify: bool = True
+    write_video: bool = True
+    live_queue_size: int = 2
+    pose: PoseSettings = field(default_factory=PoseSettings)
+    calibration_cameras: tuple[str, ...] | None = None
+    image_fps: float | None = None
+    overwrite: bool = False
+
+
+@dataclass(frozen=True)
+class Instant:
+    """One synchronised instant as listeners see it."""
+
+    frame: int
+    time_s: float
+    unix_time_s: float
+    samples: dict[int, Sample]
+    pose3d: Fused
+    posture: str
+    posture_confidence: float
+
+
+@dataclass
+class CameraStatus:
+    name: str
+    processed: int
+    fps: float
+    drops: int
+    unpaired: int
+
+
+@dataclass
+class RunSummary:
+    folder: Path | None
+    frames_3d: int
+    wall_s: float
+    status: str
+    cameras: list[CameraStatus]
+    info: SessionInfo
+
+
+class Pipeline:
+    """One take from ``specs`` (``--source`` values), optionally recorded into ``folder``."""
+
+    def __init__(self, specs: list[str], *, rig: Rig | None = None,
+                 settings: PipelineSettings | None = None, folder: Path | None = None,
+                 listeners: list[Callable[[Instant], None]] | None = None,
+                 clock: Callable[[], float] = time.monotonic):
+        if not specs:
+            raise ValueError("at least one source is required")
+        self.specs = list(specs)
+        self.rig = rig
+        self.settings = settings or PipelineSettings()
+        self.folder = Path(folder) if folder is not None else None
+        self.listeners = list(listeners or [])
+        self.clock = clock
+        self.stop_event = threading.Event()
+        self._readers: list[SourceReader] = []
+        self._workers: list[PoseWorker] = []
+        self._sync: Synchronizer | None = None
+        self._fps_window: list[list[float]] = []
+        self.sources: list[FrameSource] = []
+
+    def stop(self) -> None:
+        """Ask the take to end (from any thread); `run` then closes every file."""
+        self.stop_event.set()
+
+    def status(self) -> list[CameraStatus]:
+        """Per-camera processed frames, recent fps, drops and unpaired frames."""
+        out = []
+        for cam, src in enumerate(self.sources):
+            w = self._workers[cam] if cam < len(self._workers) else None
+            r = self._readers[cam] if cam < len(self._readers) else None
+            stamps = self._fps_window[cam] if cam < len(self._fps_window) else []
+            fps = (len(stamps) - 1) / (stamps[-1] - stamps[0]) if len(stamps) > 1 and \
+                stamps[-1] > stamps[0] else 0.0
+            unpaired = self._sync.stats.unpaired[cam] if self._sync else 0
+            out.append(CameraStatus(src.name, w.processed if w else 0, fps,
+                                    r.drops if r else 0, unpaired))
+        return out
+
+    def run(self) -> RunSummary:
+        with contextlib.ExitStack() as stack:
+            t0 = self.clock()
+            for cam, spec in enumerate(self.specs):
+                src = open_source(spec, cam, clock=self.clock, fps=self.settings.image_fps)
+                stack.enter_context(src)
+                src.set_clock_origin(t0)
+                self.sources.append(src)
+            rig = self._prepare_rig()
+            return self._run_opened(rig)
+
+    def _prepare_rig(self) -> Rig | None:
+        if self.rig is None:
+            if len(self.sources) > 1:
+                log.warning("%d sources but no calibration: 3D comes from camera 0's MediaPipe "
+                            "world landmarks only", len(self.sources))
+            return None
+        cams = list(self.settings.calibration_cameras or []) or None
+        rig = match_rig(self.rig, [s.name for s in self.sources], self.specs, cams)
+        for cam, src in enumerate(self.sources):
+            check_frame_size(src.spec, src.size, rig, cam)
+        return rig
+
+    def _session_info(self, rig: Rig | None) -> SessionInfo:
+        now = time.time()
+        sources = [SourceInfo(i, s.name, s.kind, s.spec, float(s.fps), s.size[0], s.size[1])
+                   for i, s in enumerate(self.sources)]
+        st = self.settings
+        return SessionInfo(
+            sources=sources, mode="multi" if rig else "single",
+            world_frame=rig.world_frame if rig else SINGLE_WORLD_FRAME,
+            up_axis=rig.up_axis if rig else SINGLE_UP_AXIS, start_unix=now,
+            start_iso=datetime.fromtimestamp(now, timezone.utc).isoformat(timespec="seconds"),
+            calibration=rig_to_dict(rig) if rig else None,
+            settings={"realtime": st.realtime, "min_visibility": st.min_visibility,
+                      "sync_tolerance_s": self._tolerance(), "smooth": st.smooth,
+                      "min_detection_confidence": st.pose.min_detection_confidence,
+                      "min_tracking_confidence": st.pose.min_tracking_confidence},
+        )
+
+    def _tolerance(self) -> float:
+        if self.settings.sync_tolerance_s is not None:
+            return self.settings.sync_tolerance_s
+        return 0.5 / max(s.fps for s in self.sources)
+
+    def _posture(self, up_axis: str):
+        if not self.settings.classify:
+            return None
+        from classifier.live import LivePostureClassifier
+
+        return LivePostureClassifier(up_axis=up_axis)
+
+    def _run_opened(self, rig: Rig | None) -> RunSummary:
+        st = self.settings
+        n = len(self.sources)
+        info = self._session_info(rig)
+        classifier = self._posture(info.up_axis)
+        recorder = None
+        if self.folder is not None:
+            prepare_folder(self.folder, overwrite=st.overwrite)
+            extra = (*POSTURE_COLUMNS,) if classifier else ()
+            recorder = SessionRecorder(
+                self.folder, info, [s.size for s in self.sources], [s.fps for s in self.sources],
+                RecorderOptions(write_video=st.write_video, extra_columns=extra))
+        live = any(s.live for s in self.sources) or st.realtime
+        self._sync = Synchronizer(n, self._tolerance(), max_lag_s=1.0 if live else None)
+        self._fps_window = [[] for _ in range(n)]
+        fuser = Fuser(rig, n, min_visibility=st.min_visibility, smooth=st.smooth)
+        results: queue.Queue = queue.Queue(maxsize=8 * n)
+        for src in self.sources:
+            frames: queue.Queue = queue.Queue(maxsize=st.live_queue_size if live else 8)
+            limit = st.max_frames if not live else None
+            self._readers.append(SourceReader(src, frames, self.stop_event, drop_oldest=live,
+                                              realtime=st.realtime, max_frames=limit))
+            self._workers.append(PoseWorker(src.camera, frames, results, self.stop_event,
+                                            st.pose))
+        for t in (*self._readers, *self._workers):
+            t.start()
+        loop = _Loop(self, fuser, classifier, recorder, results)
+        wall0 = time.monotonic()
+        status = "complete"
+        try:
+            loop.run()
+            status = loop.end_status
+        except KeyboardInterrupt:
+            status = "complete (stopped by user)"
+        except IasoError:
+            status = "failed"
+            raise
+        finally:
+            self.stop_event.set()
+            for t in (*self._readers, *self._workers):
+                t.join(timeout=10)
+            info.frames_3d = loop.frames
+            info.duration_s = loop.last_time - loop.first_time if loop.frames else 0.0
+            for cam, s in enumerate(info.sources):
+                s.drops = self._readers[cam].drops
+                s.unpaired = self._sync.stats.unpaired[cam]
+                s.frames = self._workers[cam].processed
+            info.quality = loop.quality(fuser)
+            if recorder is not None:
+                recorder.close(status)
+        return RunSummary(self.folder, loop.frames, time.monotonic() - wall0, status,
+                          self.status(), info)
+
+
+class _Loop:
+    """The consuming side of `Pipeline.run`: pairing, 3D, posture, writing, listeners."""
+
+    def __init__(self, pipe: Pipeline, fuser: Fuser, classifier, recorder, results):
+        self.pipe, self.fuser, self.classifier, self.recorder = pipe, fuser, classifier, recorder
+        self.results = results
+        self.frames = 0
+        self.first_time = 0.0
+        self.last_time = 0.0
+        self.end_status = "complete"
+        self._err: list[np.ndarray] = []
+        self._ncams: list[np.ndarray] = []
+        self._points: list[np.ndarray] = []
+
+    def run(self) -> None:
+        pipe, sync = self.pipe, self.pipe._sync
+        while not sync.finished:
+            if pipe.stop_event.is_set():
+                self.end_status = "complete (stopped)"
+                return
+            try:
+                item = self.results.get(timeout=0.1)
+            except queue.Empty:
+                continue
+            if isinstance(item, EndOfStream):
+                sync.end(item.camera)
+                if item.error is not None:
+                    raise item.error
+                continue
+            self._take_sample(item)
+            for group in sync.pop_ready():
+                self._instant(group)
+                if self._limit_reached():
+                    self.end_status = "complete"
+                    return
+
+    def _take_sample(self, sample: Sample) -> None:
+        cam = sample.frame.camera
+        window = self.pipe._fps_window[cam]
+        window.append(time.monotonic())
+        if len(window) > 30:
+            del window[0]
+        if self.recorder is not None:
+            self.recorder.add_frame(cam, sample.frame.image, sample.frame.time_s,
+                                    sample.pose.keypoints, self.pipe.stop_event)
+        self.pipe._sync.push(cam, sample.frame.time_s, sample)
+
+    def _instant(self, group) -> None:
+        samples: dict[int, Sample] = group.members
+        poses = {c: s.pose for c, s in samples.items()}
+        fused, raw = self.fuser.fuse(group.time_s, poses)
+        first = samples[min(samples)]
+        label, conf = "unknown", float("nan")
+        if self.classifier is not None:
+            label, conf = self.classifier.update(fused.points, group.time_s)
+        if self.frames == 0:
+            self.first_time = group.time_s
+        self.last_time = group.time_s
+        extra = (label, "" if conf != conf else f"{conf:.3f}") if self.classifier else ()
+        if self.recorder is not None:
+            self.recorder.add_pose3d(self.frames, group.time_s, first.frame.unix_time_s,
+                                     fused.points, fused.err_px, fused.ncams, extra)
+        self._err.append(raw.err_px)
+        self._ncams.append(raw.ncams)
+        self._points.append(raw.points)
+        inst = Instant(self.frames, group.time_s, first.frame.unix_time_s, samples, fused,
+                       label, conf)
+        self.frames += 1
+        for listener in self.pipe.listeners:
+            listener(inst)
+
+    def _limit_reached(self) -> bool:
+        st = self.pipe.settings
+        if st.max_frames is not None and self.frames >= st.max_frames:
+            return True
+        return st.duration_s is not None and self.last_time - self.first_time >= st.duration_s
+
+    def quality(self, fuser: Fuser) -> dict:
+        from capture.quality import take_quality
+
+        if not self._points:
+            return {}
+        return take_quality(np.stack(self._points), np.stack(self._err), np.stack(self._ncams),
+                            fuser.swaps, fuser.mode)

@@ -1,0 +1,149 @@
+"""``iaso process``: re-run pose and triangulation offline from a session's raw videos.
+
+Every frame of ``camN.mp4`` goes through MediaPipe again (nothing is dropped offline); the
+whole take is then triangulated in one batch with outlier views rejected and left/right swaps
+corrected, short gaps are interpolated and a zero-phase low-pass is applied. ``pose3d.csv``
+gets the processed values, ``pose3d_raw.csv`` the raw triangulation, and ``session.json`` the
+new quality figures. The old files are replaced only once the new ones are complete.
+"""
+
+from __future__ import annotations
+
+import logging
+import os
+import shutil
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from calibration.toml_io import rig_from_dict
+from capture.pipeline import Instant, Pipeline, PipelineSettings
+from capture.quality import take_quality
+from iaso import csvio
+from iaso.errors import InputFileError
+from iaso.session import (
+    POSE3D_FILE,
+    pose2d_name,
+    read_session_info,
+    video_name,
+    write_session_info,
+)
+from iaso.skeleton import N_LANDMARKS
+
+log = logging.getLogger(__name__)
+RAW_FILE = "pose3d_raw.csv"
+
+
+class _Collector:
+    """Gathers every instant's 2D and world landmarks for the batch step."""
+
+    def __init__(self, n: int):
+        self.n = n
+        self.time_s: list[float] = []
+        self.unix: list[float] = []
+        self.kp: list[np.ndarray] = []
+        self.world: list[np.ndarray] = []
+
+    def __call__(self, inst: Instant) -> None:
+        kp = np.full((self.n, N_LANDMARKS, 3), np.nan)
+        world = np.full((self.n, N_LANDMARKS, 3), np.nan)
+        for cam, s in inst.samples.items():
+            kp[cam], world[cam] = s.pose.keypoints, s.pose.world
+        self.time_s.append(inst.time_s)
+        self.unix.append(inst.unix_time_s)
+        self.kp.append(kp)
+        self.world.append(world)
+
+
+@dataclass
+class ProcessResult:
+    folder: Path
+    frames: int
+    quality: dict
+
+    def __str__(self) -> str:
+        q = self.quality
+        rep = q.get("reprojection_limb_joints_px") or {}
+        parts = [f"processed {self.folder}: {self.frames} frames"]
+        if rep.get("median") is not None:
+            parts.append(f"reprojection median {rep['median']:.1f} px, p90 {rep['p90']:.1f} px")
+        if q.get("thigh_length_cv") is not None:
+            parts.append(f"thigh CV {100 * q['thigh_length_cv']:.1f} %, "
+                         f"shank CV {100 * q['shank_length_cv']:.1f} %")
+        return "; ".join(parts)
+
+
+def _offline_3d(rig, kp: np.ndarray, world: np.ndarray, fps: float, cutoff_hz: float | None,
+                max_gap_s: float):
+    """Batch 3D of a take: (raw table fields, final points, swaps per camera)."""
+    from triangulation.filters import butterworth_zero_phase
+    from triangulation.gaps import fill_gaps
+
+    if rig is None:
+        raw = world[0]
+        err = np.full(raw.shape[:2], np.nan)
+        ncams = np.isfinite(raw).all(axis=-1).astype(np.int64)
+        swaps = np.zeros(kp.shape[0], dtype=np.int64)
+    else:
+        from triangulation.robust import triangulate_robust
+
+        res = triangulate_robust(rig, kp, world)
+        raw, err, ncams = res.points, res.err_px, res.ncams
+        swaps = res.swapped.sum(axis=1).astype(np.int64)
+    final = fill_gaps(raw, fps, max_gap_s)
+    if cutoff_hz is not None:
+        final = butterworth_zero_phase(final, fps, cutoff_hz)
+    return raw, err, ncams, final, swaps
+
+
+def process_session(folder: str | os.PathLike[str], *, cutoff_hz: float | None = 6.0,
+                    max_gap_s: float = 0.2) -> ProcessResult:
+    """Re-process a session folder in place; see the module docstring."""
+    folder = Path(folder)
+    info = read_session_info(folder)
+    specs = [folder / video_name(s.index) for s in info.sources]
+    for p in specs:
+        if not p.is_file():
+            raise InputFileError(f"{p}: raw video missing; cannot re-process this session")
+    rig = rig_from_dict(info.calibration, f"{folder}/session.json calibration") \
+        if info.mode == "multi" and info.calibration else None
+    work = folder / ".process"
+    shutil.rmtree(work, ignore_errors=True)
+    collector = _Collector(len(specs))
+    settings = PipelineSettings(smooth=False, classify=False, write_video=False, overwrite=True,
+                                min_visibility=info.settings.get("min_visibility", 0.5))
+    Pipeline([str(p) for p in specs], rig=rig, settings=settings, folder=work,
+             listeners=[collector]).run()
+    if not collector.time_s:
+        raise InputFileError(f"{folder}: videos hold no frames")
+    t = np.array(collector.time_s)
+    fps = 1.0 / float(np.median(np.diff(t))) if t.size > 1 else info.sources[0].fps
+    kp = np.stack(collector.kp, axis=1)
+    world = np.stack(collector.world, axis=1)
+    raw, err, ncams, final, swaps = _offline_3d(rig, kp, world, fps, cutoff_hz, max_gap_s)
+    table = csvio.Pose3DTable(np.arange(t.size), t, np.array(collector.unix), raw, err, ncams)
+    csvio.write_pose3d(work / RAW_FILE, table)
+    table.points = final
+    table.extra = _posture_columns(final, t, info.up_axis)
+    csvio.write_pose3d(work / POSE3D_FILE, table)
+    for name in [RAW_FILE, POSE3D_FILE, *(pose2d_name(s.index) for s in info.sources)]:
+        os.replace(work / name, folder / name)
+    shutil.rmtree(work, ignore_errors=True)
+    info.quality = take_quality(raw, err, ncams, swaps, info.mode)
+    info.quality["processed"] = {
+        "cutoff_hz": cutoff_hz, "max_gap_s": max_gap_s,
+        "thigh_length_cv": take_quality(final, err, ncams, swaps, info.mode)["thigh_length_cv"],
+        "shank_length_cv": take_quality(final, err, ncams, swaps, info.mode)["shank_length_cv"],
+    }
+    info.frames_3d = int(t.size)
+    write_session_info(folder, info)
+    return ProcessResult(folder, int(t.size), info.quality)
+
+
+def _posture_columns(points: np.ndarray, time_s: np.ndarray, up_axis: str) -> dict[str, list[str]]:
+    from classifier.api import classify_points
+
+    labels, conf = classify_points(points, time_s, up_axis=up_axis, offline=True)
+    return {"posture": list(labels),
+            "posture_confidence": ["" if c != c else f"{c:.3f}" for c in conf]}

@@ -1,0 +1,240 @@
+"""Frame sources: a camera device, a video file or an image folder/glob, behind one interface.
+
+``open_source(spec)`` picks the kind: an integer is a device index, an existing folder or a
+pattern with ``*`` is a set of images, anything else is a video file. Sources are context
+managers; ``read()`` returns the next `Frame` or None at the end.
+"""
+
+from __future__ import annotations
+
+import glob
+import logging
+import os
+import time
+from abc import ABC, abstractmethod
+from collections.abc import Callable
+from pathlib import Path
+
+import cv2
+import numpy as np
+
+from capture.frames import Frame
+from iaso.errors import CameraError, InputFileError
+
+log = logging.getLogger(__name__)
+IMAGE_SUFFIXES = (".png", ".jpg", ".jpeg", ".bmp", ".tif", ".tiff")
+
+
+class FrameSource(ABC):
+    """Base of all sources. ``kind`` is "device", "video" or "images"; ``live`` is True for
+    devices (frames may be dropped, the clock is the capture clock)."""
+
+    kind: str = ""
+    live: bool = False
+
+    def __init__(self, spec: str, camera: int, clock: Callable[[], float] = time.monotonic):
+        self.spec = spec
+        self.camera = camera
+        self.clock = clock
+        self.fps: float = 30.0
+        self.size: tuple[int, int] = (0, 0)
+        self.frame_count: int | None = None
+        self._index = 0
+        self._t0 = clock()
+
+    @property
+    def name(self) -> str:
+        return Path(self.spec).stem if self.kind != "device" else f"device{self.spec}"
+
+    def __enter__(self) -> FrameSource:
+        self.open()
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()
+
+    @abstractmethod
+    def open(self) -> None: ...
+
+    @abstractmethod
+    def close(self) -> None: ...
+
+    @abstractmethod
+    def _grab(self) -> tuple[np.ndarray, float | None] | None:
+        """Next image and its media time (None: use index / fps); None at the end."""
+
+    def read(self) -> Frame | None:
+        got = self._grab()
+        if got is None:
+            return None
+        image, media_t = got
+        t_cap = self.clock()
+        if self.live:
+            time_s = t_cap - self._t0
+        else:
+            time_s = media_t if media_t is not None else self._index / self.fps
+        image = np.ascontiguousarray(image)
+        image.flags.writeable = False
+        frame = Frame(self.camera, self._index, float(time_s), t_cap, time.time(), image)
+        self._index += 1
+        return frame
+
+    def set_clock_origin(self, t0: float) -> None:
+        """Share one session clock across live sources so their times are comparable."""
+        self._t0 = t0
+
+
+class DeviceSource(FrameSource):
+    """A camera device (``/dev/videoN`` on Linux), read with OpenCV."""
+
+    kind = "device"
+    live = True
+
+    def __init__(self, spec: str, camera: int, clock=time.monotonic,
+                 size: tuple[int, int] | None = None, fps: float | None = None):
+        super().__init__(spec, camera, clock)
+        self._want_size, self._want_fps = size, fps
+        self._cap: cv2.VideoCapture | None = None
+
+    def open(self) -> None:
+        cap = cv2.VideoCapture(int(self.spec))
+        if not cap.isOpened():
+            raise CameraError(f"camera {self.spec}: cannot open (no such device, or busy)")
+        if self._want_size:
+            cap.set(cv2.CAP_PROP_FRAME_WIDTH, self._want_size[0])
+            cap.set(cv2.CAP_PROP_FRAME_HEIGHT, self._want_size[1])
+        if self._want_fps:
+            cap.set(cv2.CAP_PROP_FPS, self._want_fps)
+        ok, img = cap.read()
+        if not ok or img is None:
+            cap.release()
+            raise CameraError(f"camera {self.spec}: opened but delivers no frames (busy?)")
+        self._first = img
+        self.size = (img.shape[1], img.shape[0])
+        self.fps = cap.get(cv2.CAP_PROP_FPS) or 30.0
+        self._cap = cap
+
+    def close(self) -> None:
+        if self._cap is not None:
+            self._cap.release()
+            self._cap = None
+
+    def _grab(self):
+        if self._first is not None:
+            img, self._first = self._first, None
+            return img, None
+        ok, img = self._cap.read()
+        if not ok or img is None:
+            raise CameraError(f"camera {self.spec}: stopped delivering frames")
+        return img, None
+
+
+class VideoFileSource(FrameSource):
+    """A video file; frames carry their media time (presentation timestamp)."""
+
+    kind = "video"
+
+    def __init__(self, spec: str, camera: int, clock=time.monotonic):
+        super().__init__(spec, camera, clock)
+        self._cap: cv2.VideoCapture | None = None
+
+    def open(self) -> None:
+        path = Path(self.spec)
+        if not path.is_file():
+            raise InputFileError(f"{path}: video file not found")
+        cap = cv2.VideoCapture(str(path))
+        if not cap.isOpened():
+            raise InputFileError(f"{path}: cannot be decoded as video")
+        w, h = int(cap.get(cv2.CAP_PROP_FRAME_WIDTH)), int(cap.get(cv2.CAP_PROP_FRAME_HEIGHT))
+        if w <= 0 or h <= 0:
+            cap.release()
+            raise InputFileError(f"{path}: no video stream")
+        self.size = (w, h)
+        fps = cap.get(cv2.CAP_PROP_FPS)
+        self.fps = fps if fps and 0 < fps < 1000 else 30.0
+        n = int(cap.get(cv2.CAP_PROP_FRAME_COUNT))
+        self.frame_count = n if n > 0 else None
+        self._cap = cap
+
+    def close(self) -> None:
+        if self._cap is not None:
+            self._cap.release()
+            self._cap = None
+
+    def _grab(self):
+        ok, img = self._cap.read()
+        if not ok or img is None:
+            return None
+        if img.shape[1] != self.size[0] or img.shape[0] != self.size[1]:
+            raise InputFileError(
+                f"{self.spec}: frame {self._index} is {img.shape[1]}x{img.shape[0]}, "
+                f"expected {self.size[0]}x{self.size[1]} like the first frames"
+            )
+        msec = self._cap.get(cv2.CAP_PROP_POS_MSEC)
+        # OpenCV reports the time of the frame just decoded; 0 for frame > 0 means unknown.
+        return img, (msec / 1000.0 if msec > 0 or self._index == 0 else None)
+
+
+class ImageFolderSource(FrameSource):
+    """Images from a folder (sorted by name) or a glob pattern, at ``fps`` (default 30)."""
+
+    kind = "images"
+
+    def __init__(self, spec: str, camera: int, clock=time.monotonic, fps: float = 30.0):
+        super().__init__(spec, camera, clock)
+        self.fps = fps
+        self._files: list[Path] = []
+
+    def open(self) -> None:
+        p = Path(self.spec)
+        if p.is_dir():
+            files = sorted(f for f in p.iterdir() if f.suffix.lower() in IMAGE_SUFFIXES)
+        else:
+            files = sorted(Path(f) for f in glob.glob(self.spec)
+                           if Path(f).suffix.lower() in IMAGE_SUFFIXES)
+        if not files:
+            raise InputFileError(f"{self.spec}: no images ({', '.join(IMAGE_SUFFIXES)}) found")
+        first = cv2.imread(str(files[0]))
+        if first is None:
+            raise InputFileError(f"{files[0]}: cannot be read as an image")
+        self.size = (first.shape[1], first.shape[0])
+        self.frame_count = len(files)
+        self._files = files
+
+    def close(self) -> None:
+        self._files = []
+
+    def _grab(self):
+        if self._index >= len(self._files):
+            return None
+        f = self._files[self._index]
+        img = cv2.imread(str(f))
+        if img is None:
+            raise InputFileError(f"{f}: cannot be read as an image")
+        if (img.shape[1], img.shape[0]) != self.size:
+            raise InputFileError(
+                f"{f}: image is {img.shape[1]}x{img.shape[0]}, expected "
+                f"{self.size[0]}x{self.size[1]} like {self._files[0].name}"
+            )
+        return img, None
+
+
+def source_kind(spec: str) -> str:
+    """"device", "images" or "video" for a ``--source`` value."""
+    if spec.isdigit():
+        return "device"
+    if os.path.isdir(spec) or any(c in spec for c in "*?["):
+        return "images"
+    return "video"
+
+
+def open_source(
+    spec: str, camera: int, *, clock=time.monotonic, fps: float | None = None,
+) -> FrameSource:
+    """Create (not yet opened) the source for a ``--source`` value."""
+    kind = source_kind(spec)
+    if kind == "device":
+        return DeviceSource(spec, camera, clock, fps=fps)
+    if kind == "images":
+        return ImageFolderSource(spec, camera, clock, fps=fps or 30.0)
+    return VideoFileSource(spec, camera, clock)

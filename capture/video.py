@@ -1,0 +1,94 @@
+"""Crash-safe H.264 video: PyAV (bundled FFmpeg + x264) writing fragmented MP4.
+
+``frag_keyframe+empty_moov`` puts the index in each fragment instead of at the end, and a
+keyframe every second closes a fragment each second, so a file whose writer was killed
+(``kill -9``) still plays up to its last second. OpenCV's own mp4v writer leaves a file with no
+index (unreadable) in that case. Presentation times are the frames' session times (ms).
+"""
+
+from __future__ import annotations
+
+import logging
+from fractions import Fraction
+from pathlib import Path
+
+import numpy as np
+import numpy.typing as npt
+
+from iaso.errors import RecordingError
+
+log = logging.getLogger(__name__)
+CONTAINER_OPTIONS = {"movflags": "frag_keyframe+empty_moov+default_base_moof", "flush_packets": "1"}
+TIME_BASE = Fraction(1, 1000)
+
+
+class VideoWriter:
+    """Write BGR frames of one size to ``path`` (use as a context manager).
+
+    fps is the nominal rate (sets the keyframe interval); each frame's own time stamp, in
+    seconds, becomes its presentation time, so dropped frames leave real gaps.
+    """
+
+    def __init__(self, path: Path, size: tuple[int, int], fps: float, *, crf: int = 23,
+                 preset: str = "veryfast", threads: int = 1):
+        import av
+
+        self.path = Path(path)
+        w, h = size
+        # yuv420p needs even sizes; an odd last row/column is cropped (and said once).
+        self._crop = (w - w % 2, h - h % 2)
+        if self._crop != (w, h):
+            log.warning("%s: %dx%d is odd-sized, writing %dx%d", self.path, w, h, *self._crop)
+        try:
+            self._container = av.open(str(self.path), mode="w", format="mp4",
+                                      options=CONTAINER_OPTIONS)
+        except (OSError, av.FFmpegError) as err:
+            raise RecordingError(f"{self.path}: cannot create video ({err})") from err
+        gop = max(1, round(fps))
+        stream = self._container.add_stream("libx264", rate=max(1, round(fps)))
+        stream.width, stream.height = self._crop
+        stream.pix_fmt = "yuv420p"
+        stream.time_base = TIME_BASE
+        stream.codec_context.time_base = TIME_BASE
+        stream.options = {"crf": str(crf), "preset": preset, "g": str(gop),
+                          "keyint_min": str(gop), "sc_threshold": "0", "threads": str(threads)}
+        self._stream = stream
+        self._last_pts = -1
+        self.frames = 0
+
+    def write(self, image_bgr: npt.NDArray[np.uint8], time_s: float) -> None:
+        import av
+
+        w, h = self._crop
+        frame = av.VideoFrame.from_ndarray(np.ascontiguousarray(image_bgr[:h, :w]),
+                                           format="bgr24")
+        pts = max(round(time_s * 1000), self._last_pts + 1)
+        frame.pts = pts
+        frame.time_base = TIME_BASE
+        self._last_pts = pts
+        try:
+            for packet in self._stream.encode(frame):
+                self._container.mux(packet)
+        except (OSError, av.FFmpegError) as err:
+            raise RecordingError(f"{self.path}: video write failed ({err})") from err
+        self.frames += 1
+
+    def close(self) -> None:
+        import av
+
+        if self._container is None:
+            return
+        try:
+            for packet in self._stream.encode(None):
+                self._container.mux(packet)
+        except (OSError, av.FFmpegError) as err:
+            raise RecordingError(f"{self.path}: video write failed ({err})") from err
+        finally:
+            self._container.close()
+            self._container = None
+
+    def __enter__(self) -> VideoWriter:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()

@@ -1,0 +1,125 @@
+"""The threads at the edge of the pipeline: one reader and one pose worker per camera.
+
+Reader: source -> bounded queue. Live sources (and files read ``realtime``) drop the oldest
+queued frame when the queue is full, so latency stays bounded; the drops are counted. Files
+read offline block instead and never drop. Pose worker: queue -> MediaPipe -> results queue.
+Both stop on one shared stop event; the end of a stream (or its error) travels as a marker.
+"""
+
+from __future__ import annotations
+
+import logging
+import queue
+import threading
+import time
+from dataclasses import dataclass
+
+from capture.frames import Frame
+from capture.pose import PoseEstimator, PoseResult, PoseSettings
+from capture.sources import FrameSource
+from iaso.errors import IasoError
+
+log = logging.getLogger(__name__)
+
+
+@dataclass(frozen=True)
+class EndOfStream:
+    """Marker: camera ``camera`` ended; ``error`` is set when it ended by failing."""
+
+    camera: int
+    error: IasoError | None = None
+
+
+@dataclass(frozen=True)
+class Sample:
+    """A frame with its landmarks, as it leaves the pose worker."""
+
+    frame: Frame
+    pose: PoseResult
+
+
+def _put(q: queue.Queue, item, stop: threading.Event) -> bool:
+    while not stop.is_set():
+        try:
+            q.put(item, timeout=0.1)
+            return True
+        except queue.Full:
+            continue
+    return False
+
+
+class SourceReader(threading.Thread):
+    """Reads frames from an opened source into ``frames`` until the end or ``stop``."""
+
+    def __init__(self, source: FrameSource, frames: queue.Queue, stop: threading.Event, *,
+                 drop_oldest: bool, realtime: bool = False, max_frames: int | None = None):
+        super().__init__(name=f"reader-{source.camera}", daemon=True)
+        self.source, self.frames, self.stop = source, frames, stop
+        self.drop_oldest, self.realtime, self.max_frames = drop_oldest, realtime, max_frames
+        self.read_count = 0
+        self.drops = 0
+
+    def run(self) -> None:
+        error = None
+        t_start = time.monotonic()
+        try:
+            while not self.stop.is_set():
+                if self.max_frames is not None and self.read_count >= self.max_frames:
+                    break
+                frame = self.source.read()
+                if frame is None:
+                    break
+                self.read_count += 1
+                if self.realtime and not self.source.live:
+                    delay = t_start + frame.time_s - time.monotonic()
+                    if delay > 0:
+                        time.sleep(delay)
+                self._deliver(frame)
+        except IasoError as err:
+            error = err
+            log.error("%s", err)
+        _put(self.frames, EndOfStream(self.source.camera, error), self.stop)
+
+    def _deliver(self, frame: Frame) -> None:
+        if not self.drop_oldest:
+            _put(self.frames, frame, self.stop)
+            return
+        while True:
+            try:
+                self.frames.put_nowait(frame)
+                return
+            except queue.Full:
+                try:
+                    self.frames.get_nowait()
+                    self.drops += 1
+                except queue.Empty:
+                    pass
+
+
+class PoseWorker(threading.Thread):
+    """Runs one `PoseEstimator` over a camera's frames."""
+
+    def __init__(self, camera: int, frames: queue.Queue, results: queue.Queue,
+                 stop: threading.Event, settings: PoseSettings):
+        super().__init__(name=f"pose-{camera}", daemon=True)
+        self.camera, self.frames, self.results, self.stop = camera, frames, results, stop
+        self.settings = settings
+        self.processed = 0
+        self.busy_s = 0.0
+
+    def run(self) -> None:
+        with PoseEstimator(self.settings) as estimator:
+            while not self.stop.is_set():
+                try:
+                    item = self.frames.get(timeout=0.1)
+                except queue.Empty:
+                    continue
+                if isinstance(item, EndOfStream):
+                    _put(self.results, item, self.stop)
+                    return
+                t = time.perf_counter()
+                pose = estimator.estimate(item.image, item.time_s)
+                self.busy_s += time.perf_counter() - t
+                self.processed += 1
+                if not _put(self.results, Sample(item, pose), self.stop):
+                    return
