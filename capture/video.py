@@ -30,7 +30,7 @@ class VideoWriter:
     """
 
     def __init__(self, path: Path, size: tuple[int, int], fps: float, *, crf: int = 23,
-                 preset: str = "veryfast", threads: int = 1):
+                 preset: str = "ultrafast", threads: int = 1):
         import av
 
         self.path = Path(path)
@@ -44,16 +44,20 @@ class VideoWriter:
                                       options=CONTAINER_OPTIONS)
         except (OSError, av.FFmpegError) as err:
             raise RecordingError(f"{self.path}: cannot create video ({err})") from err
-        gop = max(1, round(fps))
+        # Keyframes are forced each second of *time* (frames may arrive slower than fps);
+        # the encoder's own interval is only a backstop.
+        gop = max(1, 10 * round(fps))
         stream = self._container.add_stream("libx264", rate=max(1, round(fps)))
         stream.width, stream.height = self._crop
         stream.pix_fmt = "yuv420p"
         stream.time_base = TIME_BASE
         stream.codec_context.time_base = TIME_BASE
         stream.options = {"crf": str(crf), "preset": preset, "g": str(gop),
-                          "keyint_min": str(gop), "sc_threshold": "0", "threads": str(threads)}
+                          "sc_threshold": "0", "threads": str(threads)}
         self._stream = stream
         self._last_pts = -1
+        self._last_key_ms: int | None = None
+        self.keyframe_interval_ms = 1000
         self.frames = 0
 
     def write(self, image_bgr: npt.NDArray[np.uint8], time_s: float) -> None:
@@ -65,6 +69,9 @@ class VideoWriter:
         pts = max(round(time_s * 1000), self._last_pts + 1)
         frame.pts = pts
         frame.time_base = TIME_BASE
+        if self._last_key_ms is None or pts - self._last_key_ms >= self.keyframe_interval_ms:
+            frame.pict_type = av.video.frame.PictureType.I
+            self._last_key_ms = pts
         self._last_pts = pts
         try:
             for packet in self._stream.encode(frame):
