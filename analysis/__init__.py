@@ -1,0 +1,1 @@
+"""Timed Up and Go analysis: body signals, phase segmentation, clinical metrics, report."""

@@ -1,0 +1,29 @@
+"""Errors of the TUG analysis: unusable recordings (all exit 2 through the CLI)."""
+
+from __future__ import annotations
+
+from iaso.errors import InputFileError
+
+
+class TugInputError(InputFileError):
+    """A recording that cannot be analysed as a Timed Up and Go."""
+
+
+class LandmarkError(TugInputError):
+    """The landmarks the analysis needs (hips, knees, ankles, shoulders) are missing."""
+
+
+class NoPersonError(TugInputError):
+    """No frame of the recording holds a person."""
+
+
+class UpsideDownError(TugInputError):
+    """The head is below the feet with the given up axis."""
+
+
+class TooShortError(TugInputError):
+    """The recording is too short to hold a sit-to-stand."""
+
+
+class NoTrialError(TugInputError):
+    """No trial (sitting, then standing up) was found."""

@@ -1,0 +1,144 @@
+"""Scoring predicted TUG phases against labelled trials, and tuning the detector offsets.
+
+Labels use the codes of `analysis.segmentation.PHASES` 0-5 (those of the Kinect TST-TUG
+data: 0 sitting, 1 sit-to-stand, 2 walk out, 3 turn, 4 walk back, 5 turn and sit down).
+A predicted ``pause`` is scored as the walk it interrupts: the walk before it when there
+is one, else the phase after it (a pause between standing up and walking counts as walk
+out). ``unlabelled`` frames always count as wrong. Pure numpy.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import numpy as np
+import numpy.typing as npt
+
+from analysis.events import BOUNDARIES
+from analysis.segmentation import PHASE_CODE, PHASES
+
+IntArray = npt.NDArray[np.int64]
+WALKS = (PHASE_CODE["walk_out"], PHASE_CODE["walk_back"])
+
+
+def map_for_scoring(codes: npt.ArrayLike) -> IntArray:
+    """Phase codes with ``pause`` replaced by the walk it interrupts, ``unlabelled`` -1."""
+    c = np.asarray(codes, dtype=np.int64).copy()
+    pause, unl = PHASE_CODE["pause"], PHASE_CODE["unlabelled"]
+    i = 0
+    while i < len(c):
+        if c[i] != pause:
+            i += 1
+            continue
+        j = i
+        while j < len(c) and c[j] == pause:
+            j += 1
+        before = c[i - 1] if i > 0 else -1
+        after = c[j] if j < len(c) else -1
+        c[i:j] = before if before in WALKS else (after if after in WALKS else before)
+        i = j
+    c[c == unl] = -1
+    return c
+
+
+def transitions(codes: IntArray) -> list[tuple[int, int, int]]:
+    """(frame, phase before, phase after) of every change of code."""
+    idx = np.flatnonzero(np.diff(codes)) + 1
+    return [(int(f), int(codes[f - 1]), int(codes[f])) for f in idx]
+
+
+@dataclass
+class Score:
+    """Pooled scores over trials.
+
+    ``frame_accuracy`` over all frames; ``phase_accuracy`` per true phase name (fraction
+    of its frames predicted right); ``transition_errors_s`` per boundary name, signed
+    errors (prediction minus label) of the transitions found; ``missed`` counts labelled
+    transitions with no predicted counterpart.
+    """
+
+    frames: int
+    correct: int
+    phase_frames: dict[str, int]
+    phase_correct: dict[str, int]
+    transition_errors_s: dict[str, list[float]]
+    missed: int
+
+    @property
+    def frame_accuracy(self) -> float:
+        return self.correct / self.frames if self.frames else float("nan")
+
+    @property
+    def phase_accuracy(self) -> dict[str, float]:
+        return {k: self.phase_correct[k] / v for k, v in self.phase_frames.items() if v}
+
+    def abs_errors(self) -> npt.NDArray[np.float64]:
+        return np.abs(np.concatenate([np.asarray(v, float) for v in
+                                      self.transition_errors_s.values()] + [np.zeros(0)]))
+
+
+def _boundary_name(before: int, after: int) -> str | None:
+    pairs = {(0, 1): 0, (1, 2): 1, (2, 3): 2, (3, 4): 3, (4, 5): 4, (5, 0): 5}
+    k = pairs.get((before, after))
+    return None if k is None else BOUNDARIES[k]
+
+
+def score(predicted: Sequence[npt.ArrayLike], labels: Sequence[npt.ArrayLike],
+          fps: float) -> Score:
+    """Score predicted code sequences against labelled ones (same lengths, per trial).
+
+    Parameters
+    ----------
+    predicted, labels : sequences of arrays of shape (N_i,)
+        Phase codes per frame, one array per trial.
+    fps : float
+    """
+    if len(predicted) != len(labels):
+        raise ValueError(f"{len(predicted)} predictions for {len(labels)} labelled trials")
+    s = Score(0, 0, {p: 0 for p in PHASES[:6]}, {p: 0 for p in PHASES[:6]},
+              {b: [] for b in BOUNDARIES}, 0)
+    for pred, lab in zip(predicted, labels, strict=True):
+        p, t = map_for_scoring(pred), np.asarray(lab, dtype=np.int64)
+        if p.shape != t.shape:
+            raise ValueError(f"prediction of {len(p)} frames for a trial of {len(t)}")
+        s.frames += len(t)
+        s.correct += int((p == t).sum())
+        for code in range(6):
+            sel = t == code
+            s.phase_frames[PHASES[code]] += int(sel.sum())
+            s.phase_correct[PHASES[code]] += int((p[sel] == code).sum())
+        pred_tr = transitions(p)
+        for f, a, b in transitions(t):
+            name = _boundary_name(a, b)
+            cands = [pf for pf, pa, pb in pred_tr if (pa, pb) == (a, b)]
+            if name is None:
+                continue
+            if not cands:
+                s.missed += 1
+                continue
+            s.transition_errors_s[name].append((min(cands, key=lambda x: abs(x - f)) - f) / fps)
+    return s
+
+
+def tune_offsets(events: Sequence[dict[str, float]], labels: Sequence[npt.ArrayLike],
+                 detectors: dict[str, tuple[str, ...]], fps: float) -> dict[str, float]:
+    """Offset (seconds) of each detector: the median of (labelled boundary - event).
+
+    Parameters
+    ----------
+    events : per trial, detector name to event frame (see `analysis.events.detect_events`).
+    labels : per trial, label codes of shape (N_i,), one complete trial each.
+    detectors : boundary name to its detector names.
+    """
+    diffs: dict[str, list[float]] = {d: [] for names in detectors.values() for d in names}
+    for ev, lab in zip(events, labels, strict=True):
+        t = np.asarray(lab, dtype=np.int64)
+        truth = {_boundary_name(a, b): f for f, a, b in transitions(t)}
+        for boundary, names in detectors.items():
+            if boundary not in truth:
+                continue
+            for d in names:
+                if d in ev and np.isfinite(ev[d]):
+                    diffs[d].append(truth[boundary] - ev[d])
+    return {d: round(float(np.median(v)) / fps, 3) if v else 0.0 for d, v in diffs.items()}

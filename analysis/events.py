@@ -1,0 +1,205 @@
+"""Physical events that bound the TUG phases, found inside one standing bout.
+
+Each phase boundary has two or three independent *detectors*: a threshold crossing on one
+signal (pelvis height, distance from the chair, speed along the walkway, head motion,
+trunk pitch, the orientation of the shoulder line). A detector returns the frame (float)
+of its event, NaN when it does not fire. `analysis.segmentation` adds to each a fixed
+offset (the labelling convention: clinicians start "sit-to-stand" at the first lean, a
+few frames before the head has moved 2 cm) and takes the median, so one detector fooled
+by a tracking glitch does not move the boundary. Pure numpy.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import numpy.typing as npt
+
+from analysis.features import TugSignals
+from analysis.signals import derivative
+
+FloatArray = npt.NDArray[np.float64]
+BoolArray = npt.NDArray[np.bool_]
+
+#: Phase boundaries in trial order.
+BOUNDARIES = ("start", "standing", "turn_start", "turn_end", "approach", "seated")
+
+#: Detector names per boundary (see `detect_events`).
+DETECTORS: dict[str, tuple[str, ...]] = {
+    "start": ("head_moves", "trunk_speeds_up", "head_speeds_up"),
+    "standing": ("path_leaves_chair", "height_reaches_standing"),
+    "turn_start": ("shoulders_rotate", "near_turn_point"),
+    "turn_end": ("turn_point", "leaves_turn_point", "heads_back", "hips_square"),
+    "approach": ("near_chair", "hips_rotate"),
+    "seated": ("height_settles", "head_settles", "trunk_settles"),
+}
+
+
+@dataclass(frozen=True)
+class Bout:
+    """One standing bout and its surroundings, frame indices into the recording.
+
+    ``rise``/``sit`` are the first/last upright frames; ``rest_before``/``rest_after`` are
+    the sitting frames used as the seated baseline (empty slices when not sitting);
+    ``turn`` is the frame farthest from the chair (or -1 when the person did not walk);
+    ``chair_m`` is the chair position along the walking axis.
+    """
+
+    rise: int
+    sit: int
+    rest_before: slice
+    rest_after: slice
+    turn: int
+    chair_m: float
+
+
+def first_true(cond: BoolArray, start: int, step: int = 1, stop: int | None = None) -> float:
+    """First index from ``start`` (walking by ``step``) where ``cond`` holds; NaN if none
+    before ``stop`` (exclusive; default: the end of the array in that direction)."""
+    n = len(cond)
+    if stop is None:
+        stop = n if step > 0 else -1
+    i = start
+    while (i < stop if step > 0 else i > stop) and 0 <= i < n:
+        if cond[i]:
+            return float(i)
+        i += step
+    return float("nan")
+
+
+@dataclass(frozen=True)
+class Thresholds:
+    """Thresholds of the detectors (physical units, see `detect_events`)."""
+
+    head_move_m: float = 0.02
+    pitch_rate_quiet: float = 10.0
+    pitch_rate_moving: float = 30.0
+    head_speed_quiet: float = 0.1
+    head_speed_moving: float = 0.3
+    leave_chair_legs: float = 0.55
+    standing_margin_rel: float = 0.03
+    shoulder_turn_deg: float = 10.0
+    turn_point_before_m: float = 0.3
+    turn_point_after_m: float = 0.2
+    heading_back_deg: float = 30.0
+    heading_back_speed: float = 0.3
+    hip_square_deg: float = 15.0
+    near_chair_m: float = 1.0
+    approach_from_m: float = 1.6
+    hip_turn_deg: float = 15.0
+    settle_height_rate: float = 0.05
+    settle_head_speed: float = 0.1
+    settle_pitch_rate: float = 20.0
+    settle_pitch_drop_deg: float = 15.0
+
+
+def detect_events(sig: TugSignals, bout: Bout, th: Thresholds | None = None) -> dict[str, float]:
+    """Frames of every detector's event in one bout (NaN where it does not fire).
+
+    Parameters
+    ----------
+    sig : TugSignals
+    bout : Bout
+    th : Thresholds, optional
+
+    Returns
+    -------
+    dict of str to float
+        Detector name (see `DETECTORS`) to frame index.
+    """
+    th = th or Thresholds()
+    ev: dict[str, float] = {}
+    if bout.rest_before.stop is not None and bout.rest_before.stop > bout.rest_before.start:
+        ev.update(_start_events(sig, bout, th))
+    ev.update(_standing_events(sig, bout, th))
+    if bout.turn >= 0:
+        ev.update(_turn_events(sig, bout, th))
+        ev.update(_approach_events(sig, bout, th))
+    if bout.rest_after.stop is not None and bout.rest_after.stop > bout.rest_after.start:
+        ev.update(_seated_events(sig, bout, th))
+    return ev
+
+
+def _start_events(sig: TugSignals, b: Bout, th: Thresholds) -> dict[str, float]:
+    """The last quiet frame before the head (or the trunk) starts the sit-to-stand."""
+    rest = b.rest_before
+    lo = rest.start
+    head0 = np.median(sig.head_path_m[rest])
+    pitch_rate = derivative(sig.trunk_pitch_deg, sig.fps)
+    window = max(lo, b.rise - int(2 * sig.fps))
+
+    def quiet_before(moving: BoolArray, quiet: BoolArray) -> float:
+        m = first_true(moving, window, 1, b.rise)
+        return first_true(quiet, b.rise if np.isnan(m) else int(m), -1, lo - 1)
+
+    return {
+        "head_moves": first_true(np.abs(sig.head_path_m - head0) < th.head_move_m,
+                                 b.rise, -1, lo - 1),
+        "trunk_speeds_up": quiet_before(pitch_rate > th.pitch_rate_moving,
+                                        pitch_rate < th.pitch_rate_quiet),
+        "head_speeds_up": quiet_before(sig.head_speed > th.head_speed_moving,
+                                       sig.head_speed < th.head_speed_quiet),
+    }
+
+
+def _standing_events(sig: TugSignals, b: Bout, th: Thresholds) -> dict[str, float]:
+    s0 = sig.path_m - b.chair_m
+    upright = sig.height_rel[b.rise:b.sit + 1]
+    stand = float(np.percentile(upright, 75)) if len(upright) else 1.0
+    return {
+        "path_leaves_chair": first_true(s0 > th.leave_chair_legs * sig.leg_length_m, b.rise,
+                                        1, b.sit),
+        "height_reaches_standing": first_true(
+            sig.height_rel > stand - th.standing_margin_rel, b.rise, 1, b.sit),
+    }
+
+
+def _turn_events(sig: TugSignals, b: Bout, th: Thresholds) -> dict[str, float]:
+    s0 = sig.path_m - b.chair_m
+    r = b.turn
+    dev = sig.line_dev_deg
+    v = sig.forward_velocity
+    lateral = sig.velocity_xy @ np.array([-sig.axis_xy[1], sig.axis_xy[0]])
+    # direction of travel within heading_back_deg of "back to the chair"
+    back = (np.degrees(np.arctan2(np.abs(lateral), np.maximum(-v, 1e-3))) < th.heading_back_deg)
+    back &= -v > th.heading_back_speed
+    lo = max(b.rise, r - int(sig.fps / 2))
+    hip_peak = lo + int(np.argmax(sig.hip_line_dev_deg[lo:min(b.sit, r + int(sig.fps)) + 1]))
+    return {
+        "shoulders_rotate": first_true(dev < th.shoulder_turn_deg, r, -1, b.rise),
+        "near_turn_point": first_true(s0 < s0[r] - th.turn_point_before_m, r, -1, b.rise),
+        "turn_point": float(r),
+        "leaves_turn_point": first_true(s0 < s0[r] - th.turn_point_after_m, r, 1, b.sit),
+        "heads_back": first_true(back, r, 1, b.sit),
+        "hips_square": first_true(sig.hip_line_dev_deg < th.hip_square_deg, hip_peak, 1, b.sit),
+    }
+
+
+def _approach_events(sig: TugSignals, b: Bout, th: Thresholds) -> dict[str, float]:
+    s0 = sig.path_m - b.chair_m
+    start = first_true(s0 < th.approach_from_m, b.turn, 1, b.sit)
+    if np.isnan(start):
+        return {}
+    near = first_true(s0 < th.near_chair_m, b.turn, 1, b.sit + 1)
+    hips = first_true(sig.hip_line_dev_deg > th.hip_turn_deg, int(start), 1, b.sit + 1)
+    return {"near_chair": near, "hips_rotate": hips}
+
+
+def _seated_events(sig: TugSignals, b: Bout, th: Thresholds) -> dict[str, float]:
+    rest = b.rest_after
+    low = sig.height_rel < float(np.median(sig.height_rel[rest])) + 0.1
+    dh = np.abs(derivative(sig.height_m, sig.fps))
+    dhead = derivative(sig.head_height_m, sig.fps)
+    pitch = sig.trunk_pitch_deg
+    lo = max(b.rise, b.sit - int(sig.fps))
+    peak = lo + int(np.argmax(pitch[lo:min(rest.stop, b.sit + int(sig.fps))]))
+    still = np.abs(derivative(pitch, sig.fps)) < th.settle_pitch_rate
+    stop = rest.stop
+    return {
+        "height_settles": first_true(low & (dh < th.settle_height_rate), b.sit, 1, stop),
+        "head_settles": first_true(low & (sig.head_speed < th.settle_head_speed) &
+                                   (dhead > -th.settle_head_speed), b.sit, 1, stop),
+        "trunk_settles": first_true(
+            still & (pitch < pitch[peak] - th.settle_pitch_drop_deg), peak, 1, stop),
+    }

@@ -1,0 +1,184 @@
+"""Per-frame TUG signals of one recording (`TugSignals`), built from `analysis.signals`.
+
+Pure numpy. The walkway frame is levelled (see `level_frame`); the main walking axis is
+found from the pelvis path and points away from where the person first sits.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import numpy.typing as npt
+
+from analysis.signals import (
+    ANKLES,
+    HIPS,
+    SHOULDERS,
+    GaitFrame,
+    check_landmarks,
+    check_upright,
+    derivative,
+    despike,
+    fill_gaps,
+    floor_height,
+    frame_from_up,
+    leg_length,
+    level_frame,
+    midpoint,
+    smooth,
+    trunk_flexion_deg,
+    up_vector,
+)
+from iaso.skeleton import Landmark
+
+FloatArray = npt.NDArray[np.float64]
+
+#: Relative pelvis height above which a person counts as upright when levelling the floor.
+UPRIGHT_REL = 0.85
+#: The ankle joint centre sits about this far above the floor.
+ANKLE_HEIGHT_M = 0.07
+
+
+@dataclass
+class TugSignals:
+    """Per-frame signals of one recording; arrays of shape (N,) unless noted.
+
+    Attributes
+    ----------
+    time_s : seconds from the first frame.
+    fps : frames per second.
+    frame : the levelled walkway frame.
+    leg_length_m : hip-knee-ankle length.
+    height_m : pelvis height above the floor.
+    height_rel : ``height_m`` over the standing pelvis height (leg + ankle height);
+        about 1 standing, 0.5-0.75 sitting.
+    pelvis_xy : ndarray of shape (N, 2), horizontal pelvis position.
+    axis_xy : ndarray of shape (2,), unit vector of the main walking axis.
+    path_m : pelvis position along ``axis_xy`` (grows away from the first seat).
+    velocity_xy : ndarray of shape (N, 2), horizontal pelvis velocity, m/s.
+    speed : horizontal pelvis speed, m/s.
+    trunk_deg : trunk (pelvis to shoulder centre) angle from the vertical, degrees.
+    trunk_pitch_deg : the same, signed, in the vertical plane of the walking axis
+        (positive leaning towards +axis, i.e. forward for someone seated on the chair).
+    head_path_m : head (nose, else shoulder centre) position along the walking axis.
+    head_speed : 3D head speed, m/s.
+    head_height_m : head height above the floor.
+    line_dev_deg : angle, 0-90, between the shoulder line and the horizontal
+        perpendicular to the walking axis: 0 facing along the walkway (either way), 90
+        side-on. Invariant to left/right swaps of the skeleton.
+    hip_line_dev_deg : the same for the hip line.
+    body_heading_deg : unwrapped heading of the body's forward normal (hips and shoulders).
+    feet_xy : ndarray of shape (N, 2, 2), horizontal ankle positions (left, right).
+    """
+
+    time_s: FloatArray
+    fps: float
+    frame: GaitFrame
+    leg_length_m: float
+    height_m: FloatArray
+    height_rel: FloatArray
+    pelvis_xy: FloatArray
+    axis_xy: FloatArray
+    path_m: FloatArray
+    velocity_xy: FloatArray
+    speed: FloatArray
+    trunk_deg: FloatArray
+    trunk_pitch_deg: FloatArray
+    head_path_m: FloatArray
+    head_speed: FloatArray
+    head_height_m: FloatArray
+    line_dev_deg: FloatArray
+    hip_line_dev_deg: FloatArray
+    body_heading_deg: FloatArray
+    feet_xy: FloatArray
+
+    def __len__(self) -> int:
+        return len(self.time_s)
+
+    @property
+    def forward_velocity(self) -> FloatArray:
+        """Pelvis velocity along the walking axis, m/s; (N,)."""
+        return self.velocity_xy @ self.axis_xy
+
+
+def compute_signals(points: FloatArray, up_axis: str, fps: float,
+                    where: str = "input") -> TugSignals:
+    """All TUG signals of a recording.
+
+    Parameters
+    ----------
+    points : ndarray of shape (N, 33, 3)
+        Metres, NaN where missing.
+    up_axis : str
+        One of ``+x, -x, +y, -y, +z, -z``.
+    fps : float
+        Frame rate.
+    where : str
+        Name of the input, for error messages.
+    """
+    points = np.asarray(points, dtype=float)
+    check_landmarks(points, where)
+    up0 = up_vector(up_axis)
+    check_upright(points, up0, where)
+    pts = fill_gaps(despike(points, fps))
+    pelvis, neck = midpoint(pts, HIPS), midpoint(pts, SHOULDERS)
+    head = midpoint(pts, (Landmark.NOSE,))
+    head = np.where(np.isfinite(head), head, neck)
+    legs = leg_length(pts)
+    stand_h = legs + ANKLE_HEIGHT_M
+    frame = frame_from_up(up0)
+    rel0 = (frame.height(pelvis) - floor_height(pts, frame)) / stand_h
+    frame = level_frame(pelvis, rel0 > UPRIGHT_REL, up0)
+    floor = floor_height(pts, frame)
+    height = smooth(frame.height(pelvis) - floor, fps)
+    xy = smooth(frame.horizontal(pelvis), fps)
+    axis = _walk_axis(xy, height / stand_h > UPRIGHT_REL)
+    axis3 = axis[0] * frame.h1 + axis[1] * frame.h2
+    vel = derivative(frame.horizontal(pelvis), fps, 0.35)
+    trunk = neck - pelvis
+    return TugSignals(
+        time_s=np.arange(len(points)) / fps, fps=fps, frame=frame, leg_length_m=legs,
+        height_m=height, height_rel=height / stand_h, pelvis_xy=xy, axis_xy=axis,
+        path_m=xy @ axis, velocity_xy=vel, speed=np.linalg.norm(vel, axis=1),
+        trunk_deg=smooth(trunk_flexion_deg(pelvis, neck, frame.up), fps),
+        trunk_pitch_deg=smooth(np.degrees(np.arctan2(trunk @ axis3, trunk @ frame.up)), fps),
+        head_path_m=smooth(head @ axis3, fps),
+        head_speed=np.linalg.norm(derivative(head, fps), axis=1),
+        head_height_m=smooth(frame.height(head) - floor, fps),
+        line_dev_deg=smooth(_line_dev(pts, SHOULDERS, frame, axis), fps),
+        hip_line_dev_deg=smooth(_line_dev(pts, HIPS, frame, axis), fps),
+        body_heading_deg=_body_heading(pts, frame, fps),
+        feet_xy=frame.horizontal(pts[:, list(ANKLES)]),
+    )
+
+
+def _walk_axis(xy: FloatArray, upright: npt.NDArray[np.bool_]) -> FloatArray:
+    """Main horizontal axis of travel, pointing away from the first sitting position."""
+    p = xy[upright] if upright.sum() >= 10 else xy
+    centred = p - p.mean(axis=0)
+    _, _, vt = np.linalg.svd(centred, full_matrices=False)
+    axis = vt[0]
+    first_up = int(np.argmax(upright)) if upright.any() else 1
+    start = xy[: max(1, first_up)].mean(axis=0)
+    if (p.mean(axis=0) - start) @ axis < 0:
+        axis = -axis
+    return axis
+
+
+def _line_dev(pts: FloatArray, pair: tuple[Landmark, Landmark], frame: GaitFrame,
+              axis: FloatArray) -> FloatArray:
+    v = frame.horizontal(pts[:, pair[0]] - pts[:, pair[1]])
+    lateral = np.array([-axis[1], axis[0]])
+    with np.errstate(invalid="ignore", divide="ignore"):
+        c = np.abs(v @ lateral) / np.linalg.norm(v, axis=1)
+    return np.degrees(np.arccos(np.clip(c, 0.0, 1.0)))
+
+
+def _body_heading(pts: FloatArray, frame: GaitFrame, fps: float) -> FloatArray:
+    """Unwrapped heading (degrees) of the body's forward normal in the horizontal plane."""
+    lr = (midpoint(pts, (Landmark.LEFT_HIP, Landmark.LEFT_SHOULDER))
+          - midpoint(pts, (Landmark.RIGHT_HIP, Landmark.RIGHT_SHOULDER)))
+    f2 = frame.horizontal(np.cross(lr, frame.up))
+    ang = np.unwrap(np.arctan2(f2[:, 1], f2[:, 0]))
+    return np.degrees(smooth(ang, fps))

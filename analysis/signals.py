@@ -1,0 +1,237 @@
+"""Body signals for the Timed Up and Go, computed from 3D poses and an up axis.
+
+Everything here is pure numpy/scipy. Inputs are ``points`` of shape (N, 33, 3) in metres
+(NaN where missing) and the up axis as a string of `iaso.session.UP_AXES`. The signals are
+expressed in a *gait frame*: ``up`` (refined so that the walking path is level, which
+removes the tilt of a camera looking down at the walkway), and the horizontal plane, in
+which the walking direction is found from the data.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import numpy.typing as npt
+from scipy.ndimage import median_filter
+from scipy.signal import savgol_filter
+
+from analysis.errors import LandmarkError, UpsideDownError
+from iaso.skeleton import Landmark
+
+FloatArray = npt.NDArray[np.float64]
+
+HIPS = (Landmark.LEFT_HIP, Landmark.RIGHT_HIP)
+KNEES = (Landmark.LEFT_KNEE, Landmark.RIGHT_KNEE)
+ANKLES = (Landmark.LEFT_ANKLE, Landmark.RIGHT_ANKLE)
+SHOULDERS = (Landmark.LEFT_SHOULDER, Landmark.RIGHT_SHOULDER)
+FEET = (Landmark.LEFT_FOOT_INDEX, Landmark.RIGHT_FOOT_INDEX, Landmark.LEFT_HEEL,
+        Landmark.RIGHT_HEEL)
+HEAD = (Landmark.NOSE, Landmark.LEFT_EAR, Landmark.RIGHT_EAR)
+#: Landmarks without which no TUG analysis is possible.
+REQUIRED = (*HIPS, *KNEES, *ANKLES, *SHOULDERS)
+
+
+def up_vector(up_axis: str) -> FloatArray:
+    """Unit vector of an up axis such as ``"+z"`` or ``"-y"``; shape (3,)."""
+    if len(up_axis) != 2 or up_axis[0] not in "+-" or up_axis[1] not in "xyz":
+        raise ValueError(f"up axis must be one of +x,-x,+y,-y,+z,-z, got {up_axis!r}")
+    v = np.zeros(3)
+    v["xyz".index(up_axis[1])] = 1.0 if up_axis[0] == "+" else -1.0
+    return v
+
+
+def midpoint(points: FloatArray, landmarks: tuple[Landmark, ...]) -> FloatArray:
+    """Mean of the available ``landmarks`` per frame; (N, 33, 3) -> (N, 3), NaN if none."""
+    sel = points[:, list(landmarks)]
+    ok = np.isfinite(sel).all(axis=-1)
+    n = ok.sum(axis=1)
+    total = np.where(ok[..., None], sel, 0.0).sum(axis=1)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        out = total / n[:, None]
+    out[n == 0] = np.nan
+    return out
+
+
+def fill_gaps(x: FloatArray, max_gap: int | None = None) -> FloatArray:
+    """Linear interpolation over NaN runs of a (N,) or (N, D) signal (edges held)."""
+    x = np.array(x, dtype=float)
+    flat = x.reshape(len(x), -1)
+    t = np.arange(len(x))
+    for j in range(flat.shape[1]):
+        ok = np.isfinite(flat[:, j])
+        if ok.sum() == 0:
+            continue
+        filled = np.interp(t, t[ok], flat[ok, j])
+        if max_gap is not None:
+            run = _nan_run_length(~ok)
+            filled[run > max_gap] = np.nan
+        flat[:, j] = filled
+    return flat.reshape(x.shape)
+
+
+def _nan_run_length(missing: npt.NDArray[np.bool_]) -> npt.NDArray[np.int64]:
+    """Length of the run of True each element belongs to (0 where False)."""
+    out = np.zeros(len(missing), dtype=np.int64)
+    i = 0
+    while i < len(missing):
+        if missing[i]:
+            j = i
+            while j < len(missing) and missing[j]:
+                j += 1
+            out[i:j] = j - i
+            i = j
+        else:
+            i += 1
+    return out
+
+
+def smooth(x: FloatArray, fps: float, window_s: float = 0.25) -> FloatArray:
+    """Savitzky-Golay smoothing (order 2) along axis 0 with a window of ``window_s``."""
+    win = max(5, round(window_s * fps) | 1)
+    if len(x) < win:
+        return np.array(x, dtype=float)
+    return savgol_filter(x, win, 2, axis=0, mode="interp")
+
+
+def derivative(x: FloatArray, fps: float, window_s: float = 0.25) -> FloatArray:
+    """Smoothed time derivative (units per second) along axis 0."""
+    win = max(5, round(window_s * fps) | 1)
+    if len(x) < win:
+        return np.gradient(x, axis=0) * fps
+    return savgol_filter(x, win, 2, deriv=1, delta=1.0 / fps, axis=0, mode="interp")
+
+
+def check_landmarks(points: FloatArray, where: str = "input") -> None:
+    """Raise `LandmarkError` naming the landmarks that are missing in most frames."""
+    if points.ndim != 3 or points.shape[1:] != (len(Landmark), 3):
+        raise ValueError(f"points must have shape (N, 33, 3), got {points.shape}")
+    present = np.isfinite(points).all(axis=-1).mean(axis=0)
+    missing = [lm.column for lm in REQUIRED if present[lm] < 0.5]
+    if missing:
+        raise LandmarkError(
+            f"{where}: landmark(s) {', '.join(missing)} missing in more than half of the "
+            f"{len(points)} frames; TUG analysis needs hips, knees, ankles and shoulders"
+        )
+    if not np.isfinite(points[:, list(HEAD)]).all(axis=-1).any():
+        pass  # the head only refines trunk flexion; the shoulders stand in for it
+
+
+@dataclass
+class GaitFrame:
+    """Orthonormal frame of the walkway: ``up`` and two horizontal axes, all shape (3,)."""
+
+    up: FloatArray
+    h1: FloatArray
+    h2: FloatArray
+
+    def height(self, p: FloatArray) -> FloatArray:
+        """Height along ``up`` of points (..., 3) -> (...)."""
+        return p @ self.up
+
+    def horizontal(self, p: FloatArray) -> FloatArray:
+        """Horizontal coordinates of points (..., 3) -> (..., 2)."""
+        return np.stack([p @ self.h1, p @ self.h2], axis=-1)
+
+
+def frame_from_up(up: FloatArray) -> GaitFrame:
+    """Any orthonormal frame whose third axis is ``up`` (3,)."""
+    up = up / np.linalg.norm(up)
+    seed = np.eye(3)[int(np.argmin(np.abs(up)))]
+    h1 = np.cross(up, seed)
+    h1 /= np.linalg.norm(h1)
+    return GaitFrame(up, h1, np.cross(up, h1))
+
+
+def check_upright(points: FloatArray, up: FloatArray, where: str = "input") -> None:
+    """Raise `UpsideDownError` when the head is below the feet in most frames."""
+    head = midpoint(points, (*HEAD, *SHOULDERS))
+    feet = midpoint(points, (*ANKLES, *FEET))
+    dh = (head - feet) @ up
+    dh = dh[np.isfinite(dh)]
+    if len(dh) and np.median(dh) < 0:
+        raise UpsideDownError(
+            f"{where}: with up axis {_axis_name(up)} the head is {-np.median(dh):.2f} m below "
+            f"the feet (median over {len(dh)} frames); the up axis is wrong, pass --up"
+        )
+
+
+def _axis_name(up: FloatArray) -> str:
+    i = int(np.argmax(np.abs(up)))
+    return ("+" if up[i] > 0 else "-") + "xyz"[i]
+
+
+def leg_length(points: FloatArray) -> float:
+    """Median hip-knee-ankle length over both legs and all frames, metres."""
+    lengths = []
+    for hip, knee, ankle in zip(HIPS, KNEES, ANKLES, strict=True):
+        thigh = np.linalg.norm(points[:, hip] - points[:, knee], axis=-1)
+        shank = np.linalg.norm(points[:, knee] - points[:, ankle], axis=-1)
+        lengths.append(thigh + shank)
+    all_len = np.concatenate(lengths)
+    all_len = all_len[np.isfinite(all_len)]
+    if len(all_len) == 0:
+        raise LandmarkError("no frame with hip, knee and ankle of the same leg")
+    return float(np.median(all_len))
+
+
+def level_frame(pelvis: FloatArray, upright: npt.NDArray[np.bool_], up: FloatArray) -> GaitFrame:
+    """Tilt ``up`` so that the pelvis path while upright is level.
+
+    A camera looking down a walkway (a Kinect, a robot) has its "up" axis a few degrees off
+    the vertical; the pelvis, which stays at the same height while walking, then appears to
+    climb along the path. The slope of height against the main horizontal direction of
+    travel is fitted and removed. Paths shorter than 1 m are left alone.
+
+    Parameters
+    ----------
+    pelvis : ndarray of shape (N, 3)
+    upright : ndarray of shape (N,), bool
+        Frames in which the person stands or walks.
+    up : ndarray of shape (3,)
+        Nominal up vector.
+    """
+    frame = frame_from_up(up)
+    p = pelvis[upright & np.isfinite(pelvis).all(axis=1)]
+    if len(p) < 10:
+        return frame
+    hz = frame.horizontal(p)
+    centred = hz - hz.mean(axis=0)
+    _, _, vt = np.linalg.svd(centred, full_matrices=False)
+    d2 = vt[0]
+    s = centred @ d2
+    if np.ptp(s) < 1.0:
+        return frame
+    h = frame.height(p)
+    slope = np.polyfit(s, h, 1)[0]
+    d3 = d2[0] * frame.h1 + d2[1] * frame.h2
+    new_up = up - slope * d3
+    return frame_from_up(new_up / np.linalg.norm(new_up))
+
+
+def trunk_flexion_deg(pelvis: FloatArray, neck: FloatArray, up: FloatArray) -> FloatArray:
+    """Angle between the pelvis->shoulder-centre line and the vertical, degrees; (N,)."""
+    v = neck - pelvis
+    n = np.linalg.norm(v, axis=-1)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        c = np.clip((v @ up) / n, -1.0, 1.0)
+    return np.degrees(np.arccos(c))
+
+
+def floor_height(points: FloatArray, frame: GaitFrame) -> float:
+    """Height of the floor: median over frames of the lowest foot/ankle landmark."""
+    low = frame.height(points[:, list((*ANKLES, *FEET))])
+    low = np.nanmin(np.where(np.isfinite(low), low, np.inf), axis=1)
+    low = low[np.isfinite(low)]
+    if len(low) == 0:
+        raise LandmarkError("no frame with an ankle or a foot landmark")
+    return float(np.median(low))
+
+
+def despike(x: FloatArray, fps: float, window_s: float = 0.2) -> FloatArray:
+    """Running median along axis 0 (removes single-frame tracking glitches)."""
+    size = max(3, round(window_s * fps) | 1)
+    if x.ndim == 1:
+        return median_filter(x, size=size, mode="nearest")
+    return median_filter(x, size=(size,) + (1,) * (x.ndim - 1), mode="nearest")
+
