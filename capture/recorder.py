@@ -100,7 +100,7 @@ class SessionRecorder:
                                                     csvio.pose2d_columns()))
                 if self.options.write_video:
                     vt = _VideoThread(VideoWriter(self.folder / video_name(cam), size, rate),
-                                      maxsize=max(4, int(rate)))
+                                      maxsize=max(4, int(rate // 2)))
                     vt.start()
                     self._video.append(vt)
             self._pose3d = csvio.CsvWriter(self.folder / POSE3D_FILE,

@@ -1,9 +1,10 @@
 """Crash-safe H.264 video: PyAV (bundled FFmpeg + x264) writing fragmented MP4.
 
-``frag_keyframe+empty_moov`` puts the index in each fragment instead of at the end, and a
-keyframe every second closes a fragment each second, so a file whose writer was killed
-(``kill -9``) still plays up to its last second. OpenCV's own mp4v writer leaves a file with no
-index (unreadable) in that case. Presentation times are the frames' session times (ms).
+``frag_keyframe+empty_moov`` puts the index in each fragment instead of at the end; a
+keyframe every second and ``frag_duration`` close a fragment at least every half second, so a
+file whose writer was killed (``kill -9``) still plays up to its last second. OpenCV's own
+mp4v writer leaves a file with no index (unreadable) in that case. Presentation times are
+the frames' session times (ms).
 """
 
 from __future__ import annotations
@@ -18,7 +19,11 @@ import numpy.typing as npt
 from iaso.errors import RecordingError
 
 log = logging.getLogger(__name__)
-CONTAINER_OPTIONS = {"movflags": "frag_keyframe+empty_moov+default_base_moof", "flush_packets": "1"}
+CONTAINER_OPTIONS = {
+    "movflags": "frag_keyframe+empty_moov+default_base_moof",
+    "frag_duration": "500000",  # also close a fragment every 0.5 s between keyframes
+    "flush_packets": "1",
+}
 TIME_BASE = Fraction(1, 1000)
 
 

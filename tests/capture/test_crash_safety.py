@@ -1,0 +1,79 @@
+"""``kill -9`` in the middle of a take leaves files that parse and play up to the last second."""
+
+from __future__ import annotations
+
+import os
+import signal
+import subprocess
+import sys
+import time
+
+import cv2
+import pytest
+
+from capture.video import VideoWriter
+from iaso import csvio
+from iaso.session import read_session_info
+
+pytestmark = pytest.mark.slow
+
+
+def _rows(path):
+    try:
+        return max(0, len(path.read_text().splitlines()) - 1)
+    except FileNotFoundError:
+        return 0
+
+
+def _long_video(src, dst, seconds=8.0):
+    """The 1.7 s demo clip played back and forth, half size, so a take lasts long enough."""
+    cap = cv2.VideoCapture(str(src))
+    frames = []
+    while True:
+        ok, img = cap.read()
+        if not ok:
+            break
+        frames.append(cv2.resize(img, (540, 960)))
+    loop = frames + frames[::-1]
+    with VideoWriter(dst, (540, 960), 60) as w:
+        for k in range(int(seconds * 60)):
+            w.write(loop[k % len(loop)], k / 60)
+    return dst
+
+
+def test_kill_9_mid_take(demo, tmp_path):
+    out = tmp_path / "take"
+    videos = [_long_video(demo / "videos" / f"cam0{i}.mp4", tmp_path / f"cam0{i}.mp4")
+              for i in (1, 2)]
+    env = dict(os.environ, GLOG_minloglevel="2")
+    cmd = [sys.executable, "-m", "iaso.cli", "record", "--realtime",
+           "--source", str(videos[0]), "--source", str(videos[1]), "--out", str(out)]
+    proc = subprocess.Popen(cmd, env=env, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    try:
+        deadline = time.monotonic() + 120
+        while _rows(out / "pose3d.csv") < 15 and time.monotonic() < deadline:
+            assert proc.poll() is None, "recording ended before it could be killed"
+            time.sleep(0.05)
+        time.sleep(1.2)  # let at least one one-second video fragment close
+        os.kill(proc.pid, signal.SIGKILL)
+    finally:
+        proc.wait(timeout=30)
+    assert proc.returncode == -signal.SIGKILL
+
+    info = read_session_info(out)
+    assert info.status == "recording"  # the take never closed, and says so
+    t3 = csvio.read_pose3d(out / "pose3d.csv")
+    assert len(t3) >= 15
+    for cam in (0, 1):
+        t2 = csvio.read_pose2d(out / f"pose2d_cam{cam}.csv")
+        cap = cv2.VideoCapture(str(out / f"cam{cam}.mp4"))
+        assert cap.isOpened()
+        times = []
+        while True:
+            ok, _ = cap.read()
+            if not ok:
+                break
+            times.append(cap.get(cv2.CAP_PROP_POS_MSEC) / 1000)
+        assert times, f"cam{cam}.mp4 does not play after kill -9"
+        # Video plays up to within about a second of the last CSV row.
+        assert t2.time_s[-1] - times[-1] < 1.1
