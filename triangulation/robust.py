@@ -1,0 +1,231 @@
+"""Robust triangulation of MediaPipe landmarks: swaps fixed, outlier views dropped, joints
+seen by one camera filled.
+
+Per synchronised frame (live, F = 1) or whole recording (offline), batched over frames and
+landmarks; the only Python loops run over the few camera subsets and swap patterns.
+
+1. Views below ``min_visibility`` are not used (as `triangulation.landmarks`).
+2. Left/right swaps (`triangulation.swaps`): cameras whose left and right landmarks are
+   exchanged in a frame are detected and mirrored back before anything else.
+3. Outlier views: for every landmark all subsets of >= 2 usable views are triangulated
+   (visibility-weighted DLT); the largest subset whose largest reprojection error is at most
+   ``max_reprojection_px`` is kept, ties broken by the lower mean error. This is the
+   consensus idea of Pose2Sim's view dropping and FreeMoCap's subset rejection, exhaustive
+   because C <= 4 gives at most 11 subsets. Landmarks without such a subset are missing.
+4. Single view (`triangulation.single_view`): a missing landmark that one camera still sees
+   is placed from that camera's MediaPipe world landmarks, fitted to the frame's
+   triangulated joints; it gets ``ncams = 1`` and ``err_px = NaN`` (one view measures no
+   reprojection error) and ``single_view = True``.
+
+``err_px``, ``ncams``, ``view_err_px`` and ``used`` are computed by
+`triangulation.landmarks.summarise` from the final points and the views actually used,
+through the full camera model (with distortion), against the swap-corrected keypoints.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, fields
+from itertools import combinations
+
+import numpy as np
+import numpy.typing as npt
+
+from calibration.rig import Rig
+from iaso.errors import UsageError
+from iaso.skeleton import N_LANDMARKS
+from triangulation.dlt import triangulate
+from triangulation.landmarks import Triangulated, summarise, usable_views
+from triangulation.single_view import fill_from_world
+from triangulation.swaps import SWAP_GROUPS, apply_swaps, detect_swaps, pinhole_errors
+
+FloatArray = npt.NDArray[np.float64]
+BoolArray = npt.NDArray[np.bool_]
+
+
+@dataclass(frozen=True)
+class RobustSettings:
+    """Typed settings of `triangulate_robust`.
+
+    min_visibility : views below this MediaPipe visibility are not used.
+    max_reprojection_px : largest reprojection error (pixels) a kept view may have.
+    weighted : weight each view's DLT rows by its visibility.
+    fix_swaps : detect and correct left/right swapped cameras.
+    swap_truncate_px : cap on one view's error in the swap cost (pixels).
+    swap_margin : relative cost reduction a swap must bring to be applied.
+    fill_single_view : fill landmarks seen by one camera from its world landmarks.
+    single_view_min_common : fewest triangulated joints to fit the world landmarks to.
+    single_view_max_rms_m : largest residual (metres) of that fit for it to be used.
+    """
+
+    min_visibility: float = 0.5
+    max_reprojection_px: float = 15.0
+    weighted: bool = True
+    fix_swaps: bool = True
+    swap_truncate_px: float = 30.0
+    swap_margin: float = 0.25
+    fill_single_view: bool = True
+    single_view_min_common: int = 6
+    single_view_max_rms_m: float = 0.05
+
+    def __post_init__(self) -> None:
+        if not 0.0 <= self.min_visibility <= 1.0:
+            raise UsageError(f"min_visibility must be between 0 and 1, got {self.min_visibility}")
+        for name in ("max_reprojection_px", "swap_truncate_px", "single_view_max_rms_m"):
+            if not getattr(self, name) > 0:
+                raise UsageError(f"{name} must be positive, got {getattr(self, name)}")
+        if not 0.0 <= self.swap_margin < 1.0:
+            raise UsageError(f"swap_margin must be in [0, 1), got {self.swap_margin}")
+        if self.single_view_min_common < 3:
+            raise UsageError(
+                f"single_view_min_common must be at least 3, got {self.single_view_min_common}")
+
+
+@dataclass(frozen=True)
+class RobustResult(Triangulated):
+    """`Triangulated` plus what the robust steps did.
+
+    swapped : ndarray of shape (C, F), bool
+        Cameras whose left/right landmarks (of any body part) were exchanged back.
+    single_view : ndarray of shape (F, L), bool
+        Landmarks filled from one camera's world landmarks (``ncams == 1`` there).
+    camera_names : tuple of str, length C
+    swapped_parts : ndarray of shape (G, C, F), bool
+        The same per `triangulation.swaps.SWAP_GROUPS` body part (torso, arms, legs).
+    """
+
+    swapped: BoolArray
+    single_view: BoolArray
+    camera_names: tuple[str, ...] = ()
+    swapped_parts: BoolArray | None = None
+
+    @property
+    def swaps_per_camera(self) -> dict[str, int]:
+        """Number of frames corrected, per camera name."""
+        return {n: int(s) for n, s in zip(self.camera_names, self.swapped.sum(axis=1),
+                                          strict=True)}
+
+
+def _check_inputs(rig: Rig, keypoints: FloatArray, world: FloatArray | None):
+    kp = np.asarray(keypoints, dtype=np.float64)
+    if kp.ndim != 4 or kp.shape[0] != len(rig) or kp.shape[2:] != (N_LANDMARKS, 3):
+        raise ValueError(f"keypoints must have shape (C={len(rig)}, F, {N_LANDMARKS}, 3) "
+                         f"[x px, y px, visibility], got {kp.shape}")
+    if len(rig) < 2:
+        raise ValueError(f"robust triangulation needs at least 2 cameras, the rig has {len(rig)}")
+    if world is None:
+        return kp, None
+    wl = np.asarray(world, dtype=np.float64)
+    if wl.shape != kp.shape:
+        raise ValueError(f"world must have the shape of keypoints {kp.shape}, got {wl.shape}")
+    return kp, wl
+
+
+def consensus_subsets(projections: FloatArray, points_2d: FloatArray, weights: FloatArray,
+                      max_reprojection_px: float) -> tuple[FloatArray, BoolArray]:
+    """Triangulate every point from its largest consistent subset of views.
+
+    Parameters
+    ----------
+    projections : ndarray of shape (C, 3, 4)
+    points_2d : ndarray of shape (C, N, 2), undistorted pixels
+    weights : ndarray of shape (C, N); 0 for views not to use
+    max_reprojection_px : float
+        Every view of a kept subset reprojects within this many pixels.
+
+    Returns
+    -------
+    points : ndarray of shape (N, 3); NaN where no subset of >= 2 views qualifies
+    used : ndarray of shape (C, N), bool
+    """
+    P = np.asarray(projections, dtype=np.float64)
+    x = np.asarray(points_2d, dtype=np.float64)
+    w = np.asarray(weights, dtype=np.float64)
+    C, N = w.shape
+    usable = (w > 0) & np.isfinite(x).all(-1)
+    points = np.full((N, 3), np.nan)
+    used = np.zeros((C, N), dtype=bool)
+    best_err = np.full(N, np.inf)
+    for size in range(C, 1, -1):
+        done = np.isfinite(points).all(-1)
+        for subset in combinations(range(C), size):
+            sel = np.zeros(C, dtype=bool)
+            sel[list(subset)] = True
+            idx = np.flatnonzero(usable[sel].all(axis=0) & ~done)
+            if idx.size == 0:
+                continue
+            X = triangulate(P, x[:, idx], np.where(sel[:, None], w[:, idx], 0.0))
+            err = pinhole_errors(P[sel], X, x[sel][:, idx])
+            mean = err.mean(axis=0)
+            better = (err.max(axis=0) <= max_reprojection_px) & (mean < best_err[idx])
+            take = idx[better]
+            points[take] = X[better]
+            best_err[take] = mean[better]
+            used[:, take] = sel[:, None]
+    return points, used
+
+
+def triangulate_robust(rig: Rig, keypoints: FloatArray, world: FloatArray | None = None,
+                       settings: RobustSettings | None = None, *,
+                       previous: FloatArray | None = None) -> RobustResult:
+    """Triangulate MediaPipe landmarks robustly (see the module docstring).
+
+    Parameters
+    ----------
+    rig : Rig with C >= 2 cameras.
+    keypoints : ndarray of shape (C, F, 33, 3)
+        Pixel x, pixel y, visibility per camera; NaN where a camera saw no person.
+    world : ndarray of shape (C, F, 33, 3), optional
+        MediaPipe world landmarks per camera; needed to fill joints seen by one camera.
+    settings : RobustSettings, optional
+    previous : ndarray of shape (33, 3), optional
+        Points of the frame before the first one (live use): lets continuity decide which of
+        two cameras is swapped when only two disagree.
+
+    Returns
+    -------
+    RobustResult
+        points (F, 33, 3) metres, err_px (F, 33), ncams (F, 33), view_err_px (C, F, 33),
+        used (C, F, 33), swapped (C, F), single_view (F, 33), camera_names.
+    """
+    s = settings or RobustSettings()
+    kp, wl = _check_inputs(rig, keypoints, world)
+    C, F, L = kp.shape[:3]
+    P = rig.projections()
+    und = rig.undistort(kp[..., :2])
+    use = usable_views(kp, s.min_visibility)
+    weights = np.where(use, kp[..., 2] if s.weighted else 1.0, 0.0)
+    swapped = np.zeros((len(SWAP_GROUPS), C, F), dtype=bool)
+    if s.fix_swaps:
+        swapped = detect_swaps(P, und, weights, truncate_px=s.swap_truncate_px,
+                               margin=s.swap_margin, previous=previous)
+        if swapped.any():
+            kp, und = apply_swaps(kp, swapped), apply_swaps(und, swapped)
+            use, weights = apply_swaps(use, swapped), apply_swaps(weights, swapped)
+            wl = None if wl is None else apply_swaps(wl, swapped)
+    pts, used = consensus_subsets(P, und.reshape(C, F * L, 2), weights.reshape(C, F * L),
+                                  s.max_reprojection_px)
+    pts, used = pts.reshape(F, L, 3), used.reshape(C, F, L)
+    single = np.zeros((F, L), dtype=bool)
+    if s.fill_single_view and wl is not None:
+        pts, single, source = _fill_single(rig, pts, used, wl, und, use, kp[..., 2], s)
+        used = used | (source[None] == np.arange(C)[:, None, None])
+    tri = summarise(rig, kp, pts, used)
+    err = np.where(single, np.nan, tri.err_px)
+    base = {f.name: getattr(tri, f.name) for f in fields(Triangulated)}
+    base["err_px"] = err
+    return RobustResult(**base, swapped=swapped.any(axis=0), swapped_parts=swapped,
+                        single_view=single,
+                        camera_names=tuple(rig.names))
+
+
+def _fill_single(rig, pts, used, wl, und, use, visibility, s: RobustSettings):
+    """The most visible usable view of each missing landmark fills it."""
+    C = len(rig)
+    missing = ~np.isfinite(pts).all(-1)
+    vis = np.where(use, np.nan_to_num(visibility), -1.0)
+    best = np.argmax(vis, axis=0)
+    candidates = (np.arange(C)[:, None, None] == best[None]) & use & missing[None]
+    anchors = used.sum(axis=0) >= 2
+    return fill_from_world(rig, pts, anchors, wl, und, candidates,
+                           min_common=s.single_view_min_common,
+                           max_rms_m=s.single_view_max_rms_m)
