@@ -1,0 +1,184 @@
+"""Clinical TUG metrics of a segmented trial (pure numpy/scipy).
+
+Steps are the alternating extremes of the ankle separation along the walking direction
+(each foot passing in front of the other once per step). The turn angle is the body
+heading (normal of the hip and shoulder lines) when the skeleton is tracked front and
+back; a sensor that only tracks people facing it (a Kinect mirrors a person walking away)
+fails that check, and the heading of the pelvis path is used instead.
+"""
+
+from __future__ import annotations
+
+from collections import Counter
+from dataclasses import dataclass
+
+import numpy as np
+import numpy.typing as npt
+from scipy.signal import find_peaks
+
+from analysis.features import TugSignals
+from analysis.segmentation import Trial
+from analysis.signals import derivative, smooth
+
+FloatArray = npt.NDArray[np.float64]
+
+#: Minimum prominence (m) of an ankle-separation extreme to count as a step.
+STEP_PROMINENCE_M = 0.08
+#: Minimum time between two steps.
+MIN_STEP_INTERVAL_S = 0.25
+#: Pelvis speed above which the direction of travel is meaningful.
+MOVING_SPEED = 0.25
+
+
+def step_frames(sig: TugSignals, lo: int = 0, hi: int | None = None) -> npt.NDArray[np.int64]:
+    """Frames of steps (extremes of the ankle separation) in ``[lo, hi)``.
+
+    The separation is ``(left ankle - right ankle)`` projected on the direction of travel
+    (the walking axis); a step ends when the swinging foot is farthest in front.
+    """
+    sep = smooth((sig.feet_xy[:, 0] - sig.feet_xy[:, 1]) @ sig.axis_xy, sig.fps, 0.15)
+    sep = np.nan_to_num(sep)
+    dist = max(1, round(MIN_STEP_INTERVAL_S * sig.fps))
+    peaks = np.concatenate([find_peaks(sep, prominence=STEP_PROMINENCE_M, distance=dist)[0],
+                            find_peaks(-sep, prominence=STEP_PROMINENCE_M, distance=dist)[0]])
+    hi = len(sep) if hi is None else hi
+    return np.sort(peaks[(peaks >= lo) & (peaks < hi)])
+
+
+def heading_is_tracked(sig: TugSignals, trial: Trial) -> bool:
+    """True when the body faces its direction of travel in both walks (front and back
+    of the person tracked), so the body heading can measure the turn."""
+    fwd = np.radians(sig.body_heading_deg)
+    facing = np.stack([np.cos(fwd), np.sin(fwd)], axis=1)
+    ok = []
+    for name in ("walk_out", "walk_back"):
+        sel = _phase_mask(trial, name, len(sig)) & (sig.speed > MOVING_SPEED)
+        if sel.sum() < 5:
+            return False
+        vdir = sig.velocity_xy[sel] / sig.speed[sel, None]
+        ok.append(float(np.mean(np.sum(vdir * facing[sel], axis=1) > 0.5)) > 0.7)
+    return all(ok)
+
+
+def path_heading_deg(sig: TugSignals) -> FloatArray:
+    """Unwrapped direction of travel (degrees), interpolated where the pelvis is still."""
+    moving = sig.speed > MOVING_SPEED
+    t = np.arange(len(sig))
+    if moving.sum() < 2:
+        return np.zeros(len(sig))
+    vel = smooth(sig.velocity_xy, sig.fps, 0.5)
+    ang = np.unwrap(np.arctan2(vel[moving, 1], vel[moving, 0]))
+    return np.degrees(np.interp(t, t[moving], ang))
+
+
+def turn_angle_deg(sig: TugSignals, trial: Trial) -> tuple[FloatArray, str]:
+    """Turn angle signal (N,) in degrees, 0 at the start of the trial's turn (positive
+    = counter-clockwise seen from above = to the left), and its source."""
+    if heading_is_tracked(sig, trial):
+        ang, source = sig.body_heading_deg, "body heading"
+    else:
+        ang, source = path_heading_deg(sig), "walking direction"
+    start = trial.boundaries.get("turn_start")
+    return ang - ang[start if start is not None else 0], source
+
+
+def _phase_mask(trial: Trial, name: str, n: int) -> npt.NDArray[np.bool_]:
+    m = np.zeros(n, dtype=bool)
+    for p, a, b in trial.phases:
+        if p == name:
+            m[a:b] = True
+    return m
+
+
+@dataclass
+class TrialMetrics:
+    """Metrics of one trial; None where the phase it needs was not found."""
+
+    total_time_s: float | None
+    phase_durations_s: dict[str, float]
+    steps: dict[str, int]
+    cadence_steps_per_min: float | None
+    gait_speed_m_s: dict[str, float]
+    turn_duration_s: float | None
+    turn_angle_deg: float | None
+    turn_side: str | None
+    turn_peak_velocity_deg_s: float | None
+    turn_angle_source: str | None
+    trunk_flexion_peak_deg: dict[str, float]
+    walk_distance_m: float | None
+    posture: dict[str, dict[str, float]] | None
+
+    def to_dict(self) -> dict[str, object]:
+        return dict(self.__dict__)
+
+
+def trial_metrics(sig: TugSignals, trial: Trial,
+                  posture: list[str] | None = None) -> TrialMetrics:
+    """All metrics of one trial.
+
+    Parameters
+    ----------
+    sig : TugSignals
+    trial : Trial
+    posture : list of str of length N, optional
+        Per-frame posture labels from the posture classifier (``posture`` column).
+    """
+    n, fps = len(sig), sig.fps
+    durations: dict[str, float] = {}
+    for name, a, b in trial.phases:
+        durations[name] = round(durations.get(name, 0.0) + (b - a) / fps, 3)
+    bounds = trial.boundaries
+    total = None
+    if trial.complete and bounds["start"] is not None and bounds["seated"] is not None:
+        total = round((bounds["seated"] - bounds["start"]) / fps, 3)
+    steps, speeds, walk_frames = {}, {}, 0
+    for name in ("walk_out", "walk_back"):
+        mask = _phase_mask(trial, name, n)
+        if not mask.any():
+            continue
+        idx = np.flatnonzero(mask)
+        steps[name] = int(np.isin(step_frames(sig), idx).sum())
+        walk_frames += len(idx)
+        dist = abs(float(sig.path_m[idx[-1]] - sig.path_m[idx[0]]))
+        speeds[name] = round(dist / (len(idx) / fps), 3)
+    cadence = (round(60.0 * sum(steps.values()) / (walk_frames / fps), 1)
+               if walk_frames else None)
+    turn = _turn_metrics(sig, trial)
+    flex = {}
+    for name in ("sit_to_stand", "turn_to_sit"):
+        mask = _phase_mask(trial, name, n)
+        if mask.any():
+            flex[name] = round(float(np.nanmax(sig.trunk_deg[mask])), 1)
+    walk = None
+    if trial.bout.turn >= 0:
+        walk = round(float(sig.path_m[trial.bout.turn] - trial.bout.chair_m), 3)
+    return TrialMetrics(
+        total_time_s=total, phase_durations_s=durations, steps=steps,
+        cadence_steps_per_min=cadence, gait_speed_m_s=speeds, **turn,
+        trunk_flexion_peak_deg=flex, walk_distance_m=walk,
+        posture=_posture_summary(trial, posture) if posture is not None else None,
+    )
+
+
+def _turn_metrics(sig: TugSignals, trial: Trial) -> dict[str, object]:
+    mask = _phase_mask(trial, "turn", len(sig))
+    keys = ("turn_duration_s", "turn_angle_deg", "turn_side", "turn_peak_velocity_deg_s",
+            "turn_angle_source")
+    if not mask.any():
+        return dict.fromkeys(keys)
+    ang, source = turn_angle_deg(sig, trial)
+    idx = np.flatnonzero(mask)
+    rate = derivative(ang, sig.fps, 0.3)
+    total = float(ang[idx[-1]] - ang[idx[0]])
+    return dict(zip(keys, (
+        round(len(idx) / sig.fps, 3), round(abs(total), 1), "left" if total > 0 else "right",
+        round(float(np.max(np.abs(rate[idx]))), 1), source), strict=True))
+
+
+def _posture_summary(trial: Trial, posture: list[str]) -> dict[str, dict[str, float]]:
+    """Per phase, the fraction of frames with each posture label."""
+    out: dict[str, Counter[str]] = {}
+    for name, a, b in trial.phases:
+        out.setdefault(name, Counter()).update(p for p in posture[a:b] if p)
+    return {name: {k: round(v / sum(c.values()), 3) for k, v in c.most_common()}
+            for name, c in out.items() if c}

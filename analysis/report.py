@@ -1,0 +1,180 @@
+"""The TUG report: plots (matplotlib, Agg canvas, no display needed), ``report.html`` with
+the plots embedded as base64 PNG (readable offline), and an optional PDF."""
+
+from __future__ import annotations
+
+import base64
+import html
+import io
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import numpy.typing as npt
+from matplotlib.backends.backend_agg import FigureCanvasAgg
+from matplotlib.figure import Figure
+
+from analysis.metrics import step_frames, turn_angle_deg
+from analysis.segmentation import PHASE_CODE, PHASES
+from analysis.tug import TugResult
+from iaso.errors import RecordingError
+
+REPORT_FILE = "report.html"
+PDF_FILE = "report.pdf"
+PHASE_COLOURS = {
+    "sitting": "#d9d9d9", "sit_to_stand": "#fdb462", "walk_out": "#80b1d3", "turn": "#fb8072",
+    "walk_back": "#b3de69", "turn_to_sit": "#bc80bd", "pause": "#ffed6f",
+    "unlabelled": "#ffffff",
+}
+
+
+def _shade(ax: Any, result: TugResult, times: npt.NDArray[np.float64]) -> None:
+    """Shade every run of one phase; one legend entry per phase name."""
+    seen: set[str] = set()
+    codes = result.segmentation.codes
+    dt = 1.0 / result.signals.fps
+    edges = np.flatnonzero(np.diff(codes)) + 1
+    for a, b in zip(np.r_[0, edges], np.r_[edges, len(codes)], strict=True):
+        name = PHASES[codes[a]]
+        t1 = times[b] if b < len(times) else times[-1] + dt
+        ax.axvspan(times[a], t1, color=PHASE_COLOURS[name], alpha=0.6, lw=0,
+                   label=None if name in seen else name.replace("_", " "))
+        seen.add(name)
+
+
+def _new_figure(rows: int) -> tuple[Figure, list[Any]]:
+    fig = Figure(figsize=(10, 2.6 * rows), dpi=100, layout="constrained")
+    FigureCanvasAgg(fig)
+    axes = [fig.add_subplot(rows, 1, i + 1) for i in range(rows)]
+    for ax in axes[1:]:
+        ax.sharex(axes[0])
+    return fig, axes
+
+
+def figures(result: TugResult, times: npt.NDArray[np.float64]) -> list[tuple[str, Figure]]:
+    """The report's figures as (title, Figure)."""
+    sig = result.signals
+    trials = result.segmentation.trials
+    chair = trials[0].bout.chair_m if trials else float(sig.path_m[0])
+    fig1, (ax1, ax2) = _new_figure(2)
+    _shade(ax1, result, times)
+    ax1.plot(times, sig.height_m, "k", lw=1.2)
+    ax1.set_ylabel("pelvis height (m)")
+    ax1.legend(loc="upper left", bbox_to_anchor=(1.0, 1.0), fontsize=8, frameon=False)
+    _shade(ax2, result, times)
+    ax2.plot(times, sig.path_m - chair, "k", lw=1.2)
+    ax2.set_ylabel("distance from chair (m)")
+    ax2.set_xlabel("time (s)")
+    fig2, (ax3, ax4) = _new_figure(2)
+    _shade(ax3, result, times)
+    _shade(ax4, result, times)
+    for trial in trials:
+        ang, source = turn_angle_deg(sig, trial)
+        lo, hi = trial.first_frame, min(trial.end_frame, len(sig))
+        ax3.plot(times[lo:hi], ang[lo:hi], "k", lw=1.2)
+        rate = np.gradient(ang, 1.0 / sig.fps)
+        ax4.plot(times[lo:hi], np.abs(rate[lo:hi]), "k", lw=1.0)
+        ax3.set_title(f"turn angle from the {source}", fontsize=9)
+    ax3.set_ylabel("turn angle (deg)")
+    ax4.set_ylabel("|angular velocity| (deg/s)")
+    ax4.set_xlabel("time (s)")
+    fig3, (ax5,) = _new_figure(1)
+    _shade(ax5, result, times)
+    sep = (sig.feet_xy[:, 0] - sig.feet_xy[:, 1]) @ sig.axis_xy
+    ax5.plot(times, sep, "k", lw=1.0)
+    steps = step_frames(sig)
+    walking = np.isin(result.segmentation.codes[steps],
+                      (PHASE_CODE["walk_out"], PHASE_CODE["walk_back"]))
+    ax5.plot(times[steps[walking]], sep[steps[walking]], "o", color="#e41a1c", ms=5,
+             label="step")
+    ax5.set_ylabel("left - right ankle (m)")
+    ax5.set_xlabel("time (s)")
+    ax5.legend(loc="upper left", bbox_to_anchor=(1.0, 1.0), fontsize=8, frameon=False)
+    return [("Pelvis height and distance from the chair", fig1),
+            ("Turn angle and angular velocity", fig2),
+            ("Steps (ankle separation along the walkway)", fig3)]
+
+
+def png_bytes(fig: Figure) -> bytes:
+    buf = io.BytesIO()
+    fig.savefig(buf, format="png")
+    return buf.getvalue()
+
+
+def _fmt(v: Any) -> str:
+    if v is None:
+        return "&ndash;"
+    if isinstance(v, dict):
+        return ", ".join(f"{html.escape(str(k))}: {_fmt(x)}" for k, x in v.items()) or "&ndash;"
+    if isinstance(v, float):
+        return f"{v:g}"
+    return html.escape(str(v))
+
+
+def _trial_html(t: dict[str, Any]) -> str:
+    state = "complete" if t["complete"] else "INCOMPLETE: " + "; ".join(t["problems"])
+    rows = "".join(
+        f"<tr><td>{p['phase'].replace('_', ' ')}</td><td>{p['start_s']:.2f}</td>"
+        f"<td>{p['end_s']:.2f}</td><td>{p['duration_s']:.2f}</td></tr>" for p in t["phases"])
+    metrics = "".join(f"<tr><td>{html.escape(k.replace('_', ' '))}</td><td>{_fmt(v)}</td></tr>"
+                      for k, v in t["metrics"].items())
+    return (f"<h2>Trial {t['index'] + 1} ({html.escape(state)})</h2>"
+            "<table><tr><th>phase</th><th>start (s)</th><th>end (s)</th><th>duration (s)</th>"
+            f"</tr>{rows}</table><h3>Metrics</h3><table>{metrics}</table>")
+
+
+def render_html(data: dict[str, Any], figs: list[tuple[str, Figure]]) -> str:
+    """The whole report as one self-contained HTML page."""
+    imgs = "".join(
+        f"<h3>{html.escape(title)}</h3><img alt='{html.escape(title)}' "
+        f"src='data:image/png;base64,{base64.b64encode(png_bytes(fig)).decode()}'>"
+        for title, fig in figs)
+    trials = "".join(_trial_html(t) for t in data["trials"])
+    return (
+        "<!DOCTYPE html><html><head><meta charset='utf-8'><title>Timed Up and Go report</title>"
+        "<style>body{font-family:sans-serif;max-width:1050px;margin:2em auto;color:#222}"
+        "table{border-collapse:collapse;margin:0.5em 0}td,th{border:1px solid #bbb;"
+        "padding:3px 8px;text-align:left}img{max-width:100%}</style></head><body>"
+        "<h1>Timed Up and Go</h1>"
+        f"<p>Input: <code>{html.escape(data['input'])}</code><br>"
+        f"{data['frames']} frames, {data['duration_s']:.1f} s at {data['fps']:g} fps, "
+        f"up axis {html.escape(data['up_axis'])}, leg length {data['leg_length_m']:.2f} m<br>"
+        f"Software: iaso-mocap {html.escape(data['software']['version'])}<br>"
+        f"<small>{html.escape(data['phases_note'])}</small></p>"
+        f"{trials}<h2>Plots</h2>{imgs}</body></html>\n")
+
+
+def write_report(out_dir: Path, data: dict[str, Any], result: TugResult,
+                 times: npt.NDArray[np.float64], pdf: bool = False) -> list[Path]:
+    """Write ``report.html`` (and ``report.pdf``); returns the paths written."""
+    figs = figures(result, times)
+    paths = [Path(out_dir) / REPORT_FILE]
+    try:
+        paths[0].write_text(render_html(data, figs), encoding="utf-8")
+        if pdf:
+            from matplotlib.backends.backend_pdf import PdfPages
+
+            paths.append(Path(out_dir) / PDF_FILE)
+            with PdfPages(paths[1]) as doc:
+                doc.savefig(_summary_figure(data))
+                for _, fig in figs:
+                    doc.savefig(fig)
+    except OSError as err:
+        raise RecordingError(f"{out_dir}: cannot write the report ({err.strerror})") from err
+    return paths
+
+
+def _summary_figure(data: dict[str, Any]) -> Figure:
+    fig = Figure(figsize=(8.27, 11.69))
+    FigureCanvasAgg(fig)
+    lines = ["Timed Up and Go", f"input: {data['input']}",
+             f"iaso-mocap {data['software']['version']}", ""]
+    for t in data["trials"]:
+        lines.append(f"Trial {t['index'] + 1}: " + ("complete" if t["complete"] else
+                                                     "incomplete: " + "; ".join(t["problems"])))
+        lines += [f"  {p['phase']:<13} {p['start_s']:7.2f} - {p['end_s']:7.2f} s"
+                  for p in t["phases"]]
+        lines += [f"  {k}: {v}" for k, v in t["metrics"].items()]
+        lines.append("")
+    fig.text(0.05, 0.97, "\n".join(lines), va="top", family="monospace", fontsize=7)
+    return fig
