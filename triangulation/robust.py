@@ -65,7 +65,7 @@ class RobustSettings:
     swap_margin: float = 0.25
     fill_single_view: bool = True
     single_view_min_common: int = 6
-    single_view_max_rms_m: float = 0.05
+    single_view_max_rms_m: float = 0.12
 
     def __post_init__(self) -> None:
         if not 0.0 <= self.min_visibility <= 1.0:

@@ -182,12 +182,13 @@ def detect_swaps(projections: FloatArray, points_2d: FloatArray, weights: FloatA
     if C < 2 or F == 0:
         return out
     for g, (name, group) in enumerate(SWAP_GROUPS.items()):
+        torso = name == "torso"
         out[g] = _detect_group(P, x, w, group, truncate_px, margin, previous,
-                               use_chirality=name == "torso")
+                               use_chirality=torso, hint=None if torso else out[0])
     return out
 
 
-def _detect_group(P, x, w, group, truncate_px, margin, previous, use_chirality):
+def _detect_group(P, x, w, group, truncate_px, margin, previous, use_chirality, hint):
     """`detect_swaps` for one group of landmarks; returns (C, F) bool."""
     C, F = x.shape[:2]
     gperm = np.searchsorted(group, _PERM[group])  # mirroring inside the group's columns
@@ -222,7 +223,12 @@ def _detect_group(P, x, w, group, truncate_px, margin, previous, use_chirality):
         full[:, group] = labelled
         chir = chirality(full)
     ref = None if previous is None else np.asarray(previous, dtype=np.float64)[group]
-    flip, decided = _break_ties(labelled, final, gperm, np.flatnonzero(tie), chir, ref)
+    # a limb tie follows the torso when the torso was swapped in one of the two ways
+    follow = np.zeros(F)
+    if hint is not None:
+        follow = (np.where((chosen == hint.T).all(axis=1), -1.0, 0.0)
+                  + np.where((~chosen == hint.T).all(axis=1), 1.0, 0.0))
+    flip, decided = _break_ties(labelled, final, gperm, np.flatnonzero(tie), chir, follow, ref)
     complement[tie] = flip
     accept[np.flatnonzero(tie)[~decided]] = False
     chosen = np.where(complement[:, None], ~chosen, chosen)
@@ -232,11 +238,13 @@ def _detect_group(P, x, w, group, truncate_px, margin, previous, use_chirality):
 
 
 def _break_ties(labelled: FloatArray, final: FloatArray, gperm, ties: npt.NDArray[np.int64],
-                chir: FloatArray, previous: FloatArray | None) -> tuple[BoolArray, BoolArray]:
+                chir: FloatArray, follow: FloatArray, previous: FloatArray | None,
+                ) -> tuple[BoolArray, BoolArray]:
     """Resolve frames whose pattern and complement mirror equally many cameras.
 
-    A confident chirality decides, else continuity (the labelling closer to the previous
-    frame's points), else any chirality. ``labelled`` (F, G, 3) holds each frame's points
+    A confident chirality decides (torso), else the torso's decision (limbs: ``follow`` +1
+    take the complement, -1 keep, 0 no hint), else continuity (the labelling closer to the
+    previous frame's points), else any chirality. ``labelled`` (F, G, 3) holds each frame's points
     under its chosen pattern, ``final`` (F, G, 3) the labels frames end with (updated in
     place). Returns (flip, decided), both of shape (len(ties),): flip = take the complement.
     """
@@ -245,6 +253,8 @@ def _break_ties(labelled: FloatArray, final: FloatArray, gperm, ties: npt.NDArra
     for k, f in enumerate(ties):
         if abs(chir[f]) >= CONFIDENT_CHIRALITY_M:
             flip[k], decided[k] = chir[f] < 0, True
+        elif follow[f] != 0:
+            flip[k], decided[k] = follow[f] > 0, True
         ref = previous if f == 0 else final[f - 1]
         if not decided[k] and ref is not None:
             d_same = np.linalg.norm(labelled[f] - ref, axis=-1)
