@@ -23,12 +23,12 @@ from pathlib import Path
 os.environ.setdefault("GLOG_minloglevel", "2")
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-import cv2  # noqa: E402
+import cv2
 
-from calibration.importers import import_qualisys  # noqa: E402
-from capture.pipeline import Pipeline, PipelineSettings  # noqa: E402
-from capture.pose import PoseEstimator  # noqa: E402
-from capture.samples import fetch_demo  # noqa: E402
+from calibration.importers import import_qualisys
+from capture.pipeline import Pipeline, PipelineSettings
+from capture.pose import PoseEstimator
+from capture.samples import fetch_demo
 
 
 def decode(path: Path) -> list:
