@@ -34,9 +34,11 @@ def step_frames(sig: TugSignals, lo: int = 0, hi: int | None = None) -> npt.NDAr
     """Frames of steps (extremes of the ankle separation) in ``[lo, hi)``.
 
     The separation is ``(left ankle - right ankle)`` projected on the direction of travel
-    (the walking axis); a step ends when the swinging foot is farthest in front.
+    (the smoothed pelvis velocity; the walking axis where the pelvis is still), so that the
+    hip width does not leak into it while the person turns. A step ends when the swinging
+    foot is farthest in front.
     """
-    sep = smooth((sig.feet_xy[:, 0] - sig.feet_xy[:, 1]) @ sig.axis_xy, sig.fps, 0.15)
+    sep = smooth(ankle_separation(sig), sig.fps, 0.15)
     sep = np.nan_to_num(sep)
     dist = max(1, round(MIN_STEP_INTERVAL_S * sig.fps))
     peaks = np.concatenate([find_peaks(sep, prominence=STEP_PROMINENCE_M, distance=dist)[0],
@@ -45,14 +47,31 @@ def step_frames(sig: TugSignals, lo: int = 0, hi: int | None = None) -> npt.NDAr
     return np.sort(peaks[(peaks >= lo) & (peaks < hi)])
 
 
-def heading_is_tracked(sig: TugSignals, trial: Trial) -> bool:
-    """True when the body faces its direction of travel in both walks (front and back
-    of the person tracked), so the body heading can measure the turn."""
-    fwd = np.radians(sig.body_heading_deg)
-    facing = np.stack([np.cos(fwd), np.sin(fwd)], axis=1)
+def ankle_separation(sig: TugSignals) -> FloatArray:
+    """Left minus right ankle along the direction the body faces (the body heading when
+    it is tracked front and back, else the smoothed direction of travel), metres; (N,)."""
+    if body_faces_travel(sig):
+        ang = np.radians(sig.body_heading_deg)
+        direction = np.stack([np.cos(ang), np.sin(ang)], axis=1)
+    else:
+        vel = smooth(sig.velocity_xy, sig.fps, 0.5)
+        speed = np.linalg.norm(vel, axis=1)
+        with np.errstate(invalid="ignore", divide="ignore"):
+            direction = np.where((speed > MOVING_SPEED)[:, None], vel / speed[:, None],
+                                 sig.axis_xy[None, :])
+    return np.sum((sig.feet_xy[:, 0] - sig.feet_xy[:, 1]) * direction, axis=1)
+
+
+def body_faces_travel(sig: TugSignals, mask: npt.NDArray[np.bool_] | None = None) -> bool:
+    """True when, walking both ways along the walkway, the body faces its direction of
+    travel (front and back of the person tracked): then the body heading measures turns.
+    ``mask`` (N,) restricts the frames considered."""
+    ang = np.radians(sig.body_heading_deg)
+    facing = np.stack([np.cos(ang), np.sin(ang)], axis=1)
+    fast = sig.speed > MOVING_SPEED if mask is None else mask & (sig.speed > MOVING_SPEED)
+    v_axis = sig.forward_velocity
     ok = []
-    for name in ("walk_out", "walk_back"):
-        sel = _phase_mask(trial, name, len(sig)) & (sig.speed > MOVING_SPEED)
+    for sel in (fast & (v_axis > 0), fast & (v_axis < 0)):
         if sel.sum() < 5:
             return False
         vdir = sig.velocity_xy[sel] / sig.speed[sel, None]
@@ -74,7 +93,9 @@ def path_heading_deg(sig: TugSignals) -> FloatArray:
 def turn_angle_deg(sig: TugSignals, trial: Trial) -> tuple[FloatArray, str]:
     """Turn angle signal (N,) in degrees, 0 at the start of the trial's turn (positive
     = counter-clockwise seen from above = to the left), and its source."""
-    if heading_is_tracked(sig, trial):
+    in_trial = np.zeros(len(sig), dtype=bool)
+    in_trial[trial.first_frame:trial.end_frame] = True
+    if body_faces_travel(sig, in_trial):
         ang, source = sig.body_heading_deg, "body heading"
     else:
         ang, source = path_heading_deg(sig), "walking direction"

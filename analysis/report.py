@@ -14,7 +14,7 @@ import numpy.typing as npt
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 
-from analysis.metrics import step_frames, turn_angle_deg
+from analysis.metrics import ankle_separation, step_frames, turn_angle_deg
 from analysis.segmentation import PHASE_CODE, PHASES
 from analysis.tug import TugResult
 from iaso.errors import RecordingError
@@ -80,14 +80,14 @@ def figures(result: TugResult, times: npt.NDArray[np.float64]) -> list[tuple[str
     ax4.set_xlabel("time (s)")
     fig3, (ax5,) = _new_figure(1)
     _shade(ax5, result, times)
-    sep = (sig.feet_xy[:, 0] - sig.feet_xy[:, 1]) @ sig.axis_xy
+    sep = ankle_separation(sig)
     ax5.plot(times, sep, "k", lw=1.0)
     steps = step_frames(sig)
     walking = np.isin(result.segmentation.codes[steps],
                       (PHASE_CODE["walk_out"], PHASE_CODE["walk_back"]))
     ax5.plot(times[steps[walking]], sep[steps[walking]], "o", color="#e41a1c", ms=5,
              label="step")
-    ax5.set_ylabel("left - right ankle (m)")
+    ax5.set_ylabel("left - right ankle\nalong travel (m)")
     ax5.set_xlabel("time (s)")
     ax5.legend(loc="upper left", bbox_to_anchor=(1.0, 1.0), fontsize=8, frameon=False)
     return [("Pelvis height and distance from the chair", fig1),

@@ -80,14 +80,8 @@ class Trial:
     phases: list[tuple[str, int, int]]  # (name, first frame, end frame exclusive)
     complete: bool
     problems: list[str]
-
-    @property
-    def first_frame(self) -> int:
-        return min(p[1] for p in self.phases) if self.phases else self.bout.rise
-
-    @property
-    def end_frame(self) -> int:
-        return max(p[2] for p in self.phases) if self.phases else self.bout.sit + 1
+    first_frame: int
+    end_frame: int  # exclusive
 
 
 @dataclass
@@ -239,12 +233,13 @@ def segment(sig: TugSignals, params: Params | None = None) -> Segmentation:
         phases = _trial_phases(bounds, bout, n)
         problems = _problems(bounds, bout, n)
         lo = bounds["start"] if bounds["start"] is not None else bout.rise
-        hi = bounds["seated"] if bounds["seated"] is not None else bout.sit + 1
+        hi = bounds["seated"] if bounds["seated"] is not None else (
+            n if bout.sit >= n - 1 else bout.sit + 1)
         if problems:
             codes[lo:hi] = PHASE_CODE["unlabelled"]
         for name, a, b in phases:
             codes[a:b] = PHASE_CODE[name]
-        trials.append(Trial(len(trials), bout, bounds, phases, not problems, problems))
+        trials.append(Trial(len(trials), bout, bounds, phases, not problems, problems, lo, hi))
     _mark_pauses(codes, sig, params)
     for t in trials:
         t.phases = _phases_from_codes(codes, t.first_frame, t.end_frame)

@@ -1,0 +1,54 @@
+"""Scoring against labels: pause mapping, frame accuracy, transition errors, offset tuning."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from analysis.evaluation import map_for_scoring, score, tune_offsets
+from analysis.segmentation import PHASE_CODE
+
+P, U = PHASE_CODE["pause"], PHASE_CODE["unlabelled"]
+
+
+def test_pause_is_scored_as_the_walk_it_interrupts():
+    codes = [0, 1, 2, P, P, 2, 3, 4, P, 5, 0]
+    assert map_for_scoring(codes).tolist() == [0, 1, 2, 2, 2, 2, 3, 4, 4, 5, 0]
+    # between standing up and walking: the walk that follows
+    assert map_for_scoring([1, P, 2]).tolist() == [1, 2, 2]
+    assert map_for_scoring([3, P, 4]).tolist() == [3, 4, 4]
+    assert map_for_scoring([1, U, 2]).tolist() == [1, -1, 2]
+
+
+def test_score_counts_frames_and_timing_errors():
+    truth = np.repeat([0, 1, 2, 3, 4, 5, 0], 10)
+    pred = truth.copy()
+    pred[10:12] = 0  # sit-to-stand starts 2 frames late
+    pred[40:43] = 3  # walk back starts 3 frames late
+    s = score([pred], [truth], fps=10.0)
+    assert s.frames == 70 and s.correct == 65
+    assert s.frame_accuracy == pytest.approx(65 / 70)
+    assert s.phase_accuracy["sit_to_stand"] == pytest.approx(0.8)
+    assert s.transition_errors_s["start"] == [pytest.approx(0.2)]
+    assert s.transition_errors_s["turn_end"] == [pytest.approx(0.3)]
+    assert s.transition_errors_s["seated"] == [0.0]
+    assert s.missed == 0
+    assert s.abs_errors().mean() == pytest.approx(0.5 / 6)
+
+
+def test_score_reports_missed_transitions_and_rejects_mismatches():
+    truth = np.repeat([0, 1, 2, 3, 4, 5, 0], 5)
+    pred = np.where(truth == 3, 2, truth)  # no turn predicted
+    s = score([pred], [truth], 30.0)
+    assert s.missed == 2
+    with pytest.raises(ValueError, match="prediction of 3 frames for a trial of 35"):
+        score([pred[:3]], [truth], 30.0)
+    with pytest.raises(ValueError, match="2 predictions for 1 labelled trials"):
+        score([pred, pred], [truth], 30.0)
+
+
+def test_tune_offsets_is_the_median_lag():
+    truth = np.repeat([0, 1, 2, 3, 4, 5, 0], 10)  # start at frame 10
+    events = [{"a": 8.0}, {"a": 7.0}, {"a": 12.0}]
+    offsets = tune_offsets(events, [truth] * 3, {"start": ("a",), "seated": ("b",)}, fps=10.0)
+    assert offsets == {"a": pytest.approx(0.2), "b": 0.0}

@@ -1,0 +1,83 @@
+"""TUG metrics on synthetic gaits with known steps, speeds, turns and trunk lean."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from analysis.features import compute_signals
+from analysis.metrics import step_frames, trial_metrics
+from analysis.segmentation import segment
+from tests.analysis import synthetic as syn
+
+FPS = 30.0
+
+
+def _metrics(side: int = 1, posture: list[str] | None = None):
+    pts, track = syn.recording((side,))
+    sig = compute_signals(pts, "+z", FPS)
+    seg = segment(sig)
+    return trial_metrics(sig, seg.trials[0], posture), track, sig
+
+
+def test_step_count_on_a_gait_with_known_steps():
+    # 8 steps of 0.5 m at 1.2 m/s: one ankle-separation extreme per step
+    track = syn.Track()
+    syn.sit(track, 0.5)
+    track.h[-1] = syn.STAND_H
+    syn.walk(track, 4.0, 1.2, "walk_out", step_m=0.5)
+    sig = compute_signals(syn.render(track), "+z", FPS)
+    frames = step_frames(sig)
+    assert len(frames) == 8
+    # steps every 0.5 m / 1.2 m/s
+    assert np.diff(frames / FPS) == pytest.approx(np.full(7, 0.5 / 1.2), abs=0.05)
+
+
+def test_walk_metrics():
+    m, _track, _ = _metrics()
+    assert m.steps == {"walk_out": 4, "walk_back": 3}  # 2.4 m and 1.8 m at 0.6 m per step
+    walk_s = m.phase_durations_s["walk_out"] + m.phase_durations_s["walk_back"]
+    assert m.cadence_steps_per_min == pytest.approx(60 * 7 / walk_s, abs=0.1)
+    assert m.cadence_steps_per_min == pytest.approx(100.0, abs=10.0)  # 1 m/s, 0.6 m steps
+    assert m.gait_speed_m_s["walk_out"] == pytest.approx(1.0, abs=0.05)
+    assert m.gait_speed_m_s["walk_back"] == pytest.approx(1.0, abs=0.07)
+    assert m.walk_distance_m == pytest.approx(2.8 + 0.2, abs=0.05)  # to the far side of the arc
+
+
+def test_total_time_and_phase_durations():
+    m, track, _ = _metrics()
+    b = track.boundaries[0]
+    assert m.total_time_s == pytest.approx(b["seated"] - b["start"], abs=0.3)
+    assert sum(m.phase_durations_s.values()) == pytest.approx(m.total_time_s, abs=1e-6)
+    assert m.phase_durations_s["turn"] == pytest.approx(1.6, abs=0.25)
+
+
+@pytest.mark.parametrize(("side", "name"), [(1, "left"), (-1, "right")])
+def test_turn_side_angle_and_peak_velocity(side, name):
+    m, _, _ = _metrics(side)
+    assert m.turn_side == name
+    assert m.turn_angle_source == "body heading"
+    assert m.turn_angle_deg == pytest.approx(180.0, abs=10.0)
+    # heading = 180 deg * (1 - cos(pi t / T)) / 2 over T = 1.6 s: peak 180 * pi / (2 T)
+    assert m.turn_peak_velocity_deg_s == pytest.approx(180 * np.pi / (2 * 1.6), rel=0.08)
+    assert m.turn_duration_s == pytest.approx(1.6, abs=0.25)
+
+
+def test_trunk_flexion_peak_in_the_transitions():
+    m, _, _ = _metrics()
+    # the synthetic trunk goes from -5 to +35 degrees in both transitions
+    assert m.trunk_flexion_peak_deg["sit_to_stand"] == pytest.approx(35.0, abs=2.0)
+    assert m.trunk_flexion_peak_deg["turn_to_sit"] == pytest.approx(35.0, abs=2.0)
+
+
+def test_posture_column_summarised_per_phase():
+    pts, track = syn.recording((1,))
+    labels = np.asarray(track.labels)
+    posture = ["sit" if c in (0, 1) and i < 100 else "stand" for i, c in enumerate(labels)]
+    sig = compute_signals(pts, "+z", FPS)
+    seg = segment(sig)
+    m = trial_metrics(sig, seg.trials[0], posture)
+    assert m.posture is not None
+    assert m.posture["walk_out"] == {"stand": 1.0}
+    assert set(m.posture["sit_to_stand"]) == {"sit", "stand"}
+    assert trial_metrics(sig, seg.trials[0]).posture is None
