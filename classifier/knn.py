@@ -90,6 +90,10 @@ class PostureKNN(ClassifierMixin, BaseEstimator):
         self.scale_ = np.where(scale > 0, scale, 1.0)
         self.samples_ = (X - self.mean_) / self.scale_
         self.labels_ = (y == STANDING).astype(np.int64)
+        present = ~np.isnan(self.samples_)
+        self.filled_ = np.nan_to_num(self.samples_)
+        self.present_ = present.astype(np.float64)
+        self.filled_sq_ = self.filled_**2
         return self
 
     def _usable(self, X: FloatArray) -> npt.NDArray[np.bool_]:
@@ -99,8 +103,8 @@ class PostureKNN(ClassifierMixin, BaseEstimator):
             ok &= present[:, self.required_feature]
         return ok
 
-    def standing_probability(self, X: npt.ArrayLike) -> FloatArray:
-        """Weighted share of standing neighbours.
+    def assess(self, X: npt.ArrayLike) -> tuple[FloatArray, FloatArray]:
+        """Standing probability and per-class typicality distances.
 
         Parameters
         ----------
@@ -108,38 +112,53 @@ class PostureKNN(ClassifierMixin, BaseEstimator):
 
         Returns
         -------
-        p : ndarray of shape (n_queries,)
-            In [0, 1]; NaN where the query has too few features.
+        p_standing : ndarray of shape (n_queries,)
+            Weighted share of standing among the ``n_neighbors`` nearest samples, in [0, 1];
+            NaN where the query has too few features.
+        class_distance : ndarray of shape (n_queries, 2)
+            Mean standardized distance to the ``n_neighbors`` nearest sitting (column 0) and
+            standing (column 1) samples; NaN where the query has too few features.
         """
         X = np.atleast_2d(np.asarray(X, dtype=np.float64))
         if X.shape[1] != self.n_features_in_:
             raise ValueError(f"X must have {self.n_features_in_} features, got {X.shape[1]}")
-        out = np.full(X.shape[0], np.nan)
+        p = np.full(X.shape[0], np.nan)
+        dist = np.full((X.shape[0], 2), np.nan)
         ok = self._usable(X)
-        if not ok.any():
-            return out
-        Z = (X[ok] - self.mean_) / self.scale_
-        out[ok] = self._vote(Z)
-        return out
+        if ok.any():
+            d2 = self._squared_distances((X[ok] - self.mean_) / self.scale_)
+            p[ok] = self._vote(d2)
+            dist[ok] = np.stack([self._class_distance(d2[:, self.labels_ == c])
+                                 for c in (0, 1)], axis=1)
+        return p, dist
 
-    def _vote(self, Z: FloatArray) -> FloatArray:
-        S = self.samples_
-        zq, zs = np.nan_to_num(Z), np.nan_to_num(S)
-        mq, ms = (~np.isnan(Z)).astype(float), (~np.isnan(S)).astype(float)
-        # Squared differences summed over the features both sides have.
-        sq = (zq**2) @ ms.T + mq @ (zs**2).T - 2.0 * zq @ zs.T
-        both = mq @ ms.T
+    def standing_probability(self, X: npt.ArrayLike) -> FloatArray:
+        """Weighted share of standing neighbours, shape (n_queries,); see `assess`."""
+        return self.assess(X)[0]
+
+    def _squared_distances(self, Z: FloatArray) -> FloatArray:
+        """Squared distances (n_queries, n_samples) over the features both sides have,
+        scaled to the full feature count (as scikit-learn's ``nan_euclidean``)."""
+        zq = np.nan_to_num(Z)
+        mq = (~np.isnan(Z)).astype(np.float64)
+        sq = (zq**2) @ self.present_.T + mq @ self.filled_sq_.T - 2.0 * zq @ self.filled_.T
+        both = mq @ self.present_.T
         with np.errstate(invalid="ignore", divide="ignore"):
-            d2 = np.where(both > 0, np.maximum(sq, 0.0) * (S.shape[1] / both), np.inf)
-        k = min(self.n_neighbors, S.shape[0])
+            return np.where(both > 0, np.maximum(sq, 0.0) * (Z.shape[1] / both), np.inf)
+
+    def _class_distance(self, d2: FloatArray) -> FloatArray:
+        k = min(self.n_neighbors, d2.shape[1])
+        return np.sqrt(np.partition(d2, k - 1, axis=1)[:, :k]).mean(axis=1)
+
+    def _vote(self, d2: FloatArray) -> FloatArray:
+        k = min(self.n_neighbors, d2.shape[1])
         idx = np.argpartition(d2, k - 1, axis=1)[:, :k]
         d = np.sqrt(np.take_along_axis(d2, idx, axis=1))
         w = 1.0 / (d + 1e-6) if self.weights == "distance" else np.ones_like(d)
         w = np.where(np.isfinite(d), w, 0.0)
-        votes = self.labels_[idx]
         total = w.sum(axis=1)
         with np.errstate(invalid="ignore", divide="ignore"):
-            return np.where(total > 0, (w * votes).sum(axis=1) / total, np.nan)
+            return np.where(total > 0, (w * self.labels_[idx]).sum(axis=1) / total, np.nan)
 
     def predict_proba(self, X: npt.ArrayLike) -> FloatArray:
         """Probabilities of shape (n_queries, 2), columns as `classes_` (NaN rows: unknown)."""

@@ -66,9 +66,10 @@ def read_reference_labels(path: str | os.PathLike[str]) -> dict[int, str]:
     return out
 
 
-def read_predictions(path: str | os.PathLike[str]) -> tuple[npt.NDArray[np.int64],
-                                                            npt.NDArray[np.str_]]:
-    """``frame`` and ``posture`` columns of a predictions CSV (a labelled ``pose3d.csv``)."""
+def read_predictions(path: str | os.PathLike[str]) -> tuple[
+        npt.NDArray[np.int64], npt.NDArray[np.str_], npt.NDArray[np.float64]]:
+    """``frame``, ``posture`` and (if present, else NaN) ``time_s`` columns of a labelled
+    ``pose3d.csv`` or any CSV with those columns."""
     path = Path(path)
     header, body = _rows(path)
     for col in ("frame", "posture"):
@@ -76,12 +77,49 @@ def read_predictions(path: str | os.PathLike[str]) -> tuple[npt.NDArray[np.int64
             raise InputFileError(f"{path}: missing column {col} (label it first with "
                                  "'iaso classify')")
     fi, pi = header.index("frame"), header.index("posture")
+    ti = header.index("time_s") if "time_s" in header else None
     frames = np.array([_int(r[fi], path, n, "frame") for n, r in enumerate(body, start=2)],
                       dtype=np.int64)
     labels = np.array([r[pi].strip() if pi < len(r) else "" for r in body], dtype="<U8")
-    return frames, labels
+    bad = sorted(set(labels) - {"sitting", "standing", "unknown"})
+    if bad:
+        raise InputFileError(f"{path}: column posture must be sitting|standing|unknown, got "
+                             f"{', '.join(bad)}")
+    t = np.full(len(body), np.nan)
+    if ti is not None:
+        for i, r in enumerate(body):
+            try:
+                t[i] = float(r[ti])
+            except (ValueError, IndexError):
+                t[i] = np.nan
+    return frames, labels, t
 
 
-def align(frames: npt.NDArray[np.int64], reference: dict[int, str]) -> npt.NDArray[np.str_]:
-    """Reference label for each predicted frame (``""`` where the frame is not labelled)."""
-    return np.array([reference.get(int(f), "") for f in frames], dtype="<U10")
+def predictions_on_grid(
+    frames: npt.NDArray[np.int64], labels: npt.NDArray[np.str_], t_s: npt.NDArray[np.float64],
+    fps: float | None, where: str | os.PathLike[str],
+) -> tuple[npt.NDArray[np.int64], npt.NDArray[np.str_], float]:
+    """Predictions on every frame from the first to the last (``unknown`` where a frame is
+    absent), and the frame rate: ``fps`` if given, else from the median ``time_s`` step.
+
+    Raises
+    ------
+    InputFileError
+        No rows, frames not increasing, or no frame rate to be had.
+    """
+    if frames.size == 0:
+        raise InputFileError(f"{where}: no predictions")
+    if (np.diff(frames) <= 0).any():
+        raise InputFileError(f"{where}: column frame must be increasing")
+    if fps is None:
+        ok = ~np.isnan(t_s)
+        steps = np.diff(t_s[ok]) / np.diff(frames[ok]) if ok.sum() > 1 else np.array([])
+        if steps.size == 0 or not np.median(steps) > 0:
+            raise InputFileError(f"{where}: cannot tell the frame rate from time_s; give --fps")
+        fps = float(1.0 / np.median(steps))
+    if not fps > 0:
+        raise InputFileError(f"{where}: frame rate must be positive, got {fps}")
+    grid = np.arange(frames[0], frames[-1] + 1)
+    out = np.full(grid.size, "unknown", dtype="<U8")
+    out[frames - frames[0]] = labels
+    return grid, out, float(fps)

@@ -36,10 +36,11 @@ def label_recording(
     confidence : ndarray of shape (N,)
     """
     t = np.asarray(t_s, dtype=np.float64)
-    p = model.standing_probability(posture_features(points, up_axis))
+    p, dist = model.assess(posture_features(points, up_axis))
     if offline:
-        return stabilize_offline(p, t, params)
+        return stabilize_offline(p, t, dist, params)
     machine = CausalStabilizer(params)
-    out = [machine.update(float(p[i]), float(t[i])) for i in range(len(p))]
+    out = [machine.update(float(p[i]), float(t[i]), (float(dist[i, 0]), float(dist[i, 1])))
+           for i in range(len(p))]
     labels = np.array([lab for lab, _ in out], dtype="<U8")
     return labels, np.array([c for _, c in out], dtype=np.float64)

@@ -67,5 +67,6 @@ class LivePostureClassifier:
         if pts.shape != (33, 3):
             raise ValueError(f"points_3d must have shape (33, 3), got {pts.shape}")
         features = posture_features(pts, self.up_axis)
-        p = float(self.model.standing_probability(features[None])[0])
-        return self._stabilizer.update(p, float(t_s))
+        p, dist = self.model.assess(features[None])
+        return self._stabilizer.update(float(p[0]), float(t_s),
+                                       (float(dist[0, 0]), float(dist[0, 1])))

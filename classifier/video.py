@@ -1,7 +1,7 @@
-"""MediaPipe world landmarks of a video file, as the single-camera pipeline records them.
+"""MediaPipe world landmarks of a video file, as single-camera ``iaso record`` stores them.
 
-Used by the scripts that build and evaluate the shipped model until ``capture`` offers the
-same through its pose module.
+Uses the capture pipeline's `capture.pose.PoseEstimator` (MediaPipe Pose, model_complexity=1,
+video mode) frame by frame, for the scripts that build and evaluate the shipped model.
 """
 
 from __future__ import annotations
@@ -21,7 +21,7 @@ WORLD_UP_AXIS = "-y"
 
 def world_landmarks(path: str | os.PathLike[str]) -> tuple[npt.NDArray[np.float64],
                                                            npt.NDArray[np.float64]]:
-    """Run MediaPipe Pose (model_complexity=1, video mode) on every frame of a video.
+    """Run the pipeline's MediaPipe Pose on every frame of a video.
 
     Returns
     -------
@@ -32,22 +32,19 @@ def world_landmarks(path: str | os.PathLike[str]) -> tuple[npt.NDArray[np.float6
         Frame times from the video's time stamps, starting at 0.
     """
     import av
-    import mediapipe as mp
+
+    from capture.pose import PoseEstimator
 
     path = Path(path)
     if not path.is_file():
         raise InputFileError(f"{path}: no such video")
     points, times = [], []
     try:
-        with mp.solutions.pose.Pose(model_complexity=1) as pose, av.open(str(path)) as box:
+        with PoseEstimator() as pose, av.open(str(path)) as box:
             for frame in box.decode(video=0):
-                result = pose.process(frame.to_ndarray(format="rgb24"))
-                times.append(float(frame.time))
-                if result.pose_world_landmarks is None:
-                    points.append(np.full((N_LANDMARKS, 3), np.nan))
-                    continue
-                points.append(np.array([[m.x, m.y, m.z]
-                                        for m in result.pose_world_landmarks.landmark]))
+                t = float(frame.time)
+                points.append(pose.estimate(frame.to_ndarray(format="bgr24"), t).world)
+                times.append(t)
     except av.error.FFmpegError as err:
         raise InputFileError(f"{path}: cannot decode video ({err})") from err
     t = np.asarray(times)

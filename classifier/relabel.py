@@ -1,0 +1,86 @@
+"""Rewrite the posture columns of a ``pose3d.csv`` (any origin), leaving every other cell as
+it was."""
+
+from __future__ import annotations
+
+import csv
+import io
+import os
+from pathlib import Path
+
+import numpy as np
+import numpy.typing as npt
+
+from classifier.features import FEATURE_NAMES, posture_features
+from classifier.knn import PostureKNN
+from classifier.labelling import label_recording
+from iaso.csvio import read_pose3d
+from iaso.errors import InputFileError, RecordingError
+
+POSTURE_COLUMNS = ("posture", "posture_confidence")
+#: Features without which no frame can be classified (see `PostureKNN.required_feature`).
+_NEEDED = "left or right hip and knee (and preferably ankle and shoulder)"
+
+
+def classify_csv(
+    csv_path: str | os.PathLike[str], up_axis: str, model: PostureKNN, *, offline: bool,
+    out: str | os.PathLike[str] | None = None,
+) -> tuple[npt.NDArray[np.str_], npt.NDArray[np.float64]]:
+    """Label every frame of a ``pose3d.csv`` and write ``posture``/``posture_confidence``.
+
+    Parameters
+    ----------
+    csv_path : path
+        The ``pose3d.csv`` to label (any landmark subset).
+    up_axis : str
+        Up axis of its coordinates.
+    model : PostureKNN
+    offline : bool
+        Offline (non-causal) or live (causal) labelling.
+    out : path or None
+        Where to write; None rewrites ``csv_path`` in place (atomically).
+
+    Returns
+    -------
+    labels : ndarray of shape (N,), str
+    confidence : ndarray of shape (N,)
+    """
+    path = Path(csv_path)
+    table = read_pose3d(path)
+    feats = posture_features(table.points, up_axis)
+    required = model.required_feature
+    if len(table) and (required is not None and np.isnan(feats[:, required]).all()):
+        raise InputFileError(f"{path}: no frame has the landmarks posture needs ({_NEEDED})")
+    if len(table) and np.isnan(feats).all():
+        raise InputFileError(f"{path}: no frame has any of the features "
+                             f"{', '.join(FEATURE_NAMES)}")
+    t = table.time_s
+    if np.isnan(t).any() or (np.diff(t) < 0).any():
+        raise InputFileError(f"{path}: column time_s must be filled and non-decreasing")
+    labels, conf = label_recording(table.points, t, up_axis, model, offline=offline)
+    _write_columns(path, Path(out) if out is not None else path, labels, conf)
+    return labels, conf
+
+
+def _write_columns(src: Path, dst: Path, labels: npt.NDArray[np.str_],
+                   conf: npt.NDArray[np.float64]) -> None:
+    rows = list(csv.reader(io.StringIO(src.read_text(encoding="utf-8"))))
+    header = rows[0]
+    cols = []
+    for name in POSTURE_COLUMNS:
+        if name not in header:
+            header.append(name)
+        cols.append(header.index(name))
+    body = [r for r in rows[1:] if r]
+    for i, row in enumerate(body):
+        row.extend([""] * (len(header) - len(row)))
+        if i < len(labels):  # a final row cut short by a crash is not in the table
+            row[cols[0]] = str(labels[i])
+            row[cols[1]] = f"{conf[i]:.3f}"
+    tmp = dst.with_name(dst.name + ".tmp")
+    try:
+        with open(tmp, "w", newline="", encoding="utf-8") as fh:
+            csv.writer(fh, lineterminator="\n").writerows([header, *body])
+        os.replace(tmp, dst)
+    except OSError as err:
+        raise RecordingError(f"{dst}: cannot write ({err.strerror})") from err
