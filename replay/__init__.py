@@ -1,0 +1,1 @@
+"""Replay of a recorded session: 3D stickman, camera videos with 2D skeletons, TUG phases."""

@@ -1,0 +1,57 @@
+"""``iaso replay SESSION``: the replay window, or ``--export`` to a video file headless."""
+
+from __future__ import annotations
+
+import argparse
+import logging
+from pathlib import Path
+
+from iaso.errors import UsageError
+
+log = logging.getLogger(__name__)
+
+
+def register(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser("replay", help="watch a session: 3D stickman, videos, TUG phases",
+                       description="Replay a session folder (or a pose3d.csv) in a window, "
+                       "or render it to an .mp4/.gif with --export.")
+    p.add_argument("session", type=Path, help="session folder or pose3d.csv")
+    p.add_argument("--export", type=Path, metavar="FILE", help="write out.mp4 or out.gif")
+    p.add_argument("--start", type=float, metavar="S", help="first second to export")
+    p.add_argument("--end", type=float, metavar="S", help="last second to export")
+    p.add_argument("--height", type=int, default=480, help="export height in pixels")
+    p.add_argument("--phases", type=Path, metavar="CSV",
+                   help="tug_phases.csv (default: the one in the session folder)")
+    p.set_defaults(func=run_replay)
+
+
+def run_replay(args: argparse.Namespace) -> int:
+    from replay.session_data import load_session
+
+    if (args.start is not None or args.end is not None) and args.export is None:
+        raise UsageError("--start/--end go with --export")
+    if args.height < 64:
+        raise UsageError(f"--height must be at least 64 pixels, got {args.height}")
+    data = load_session(args.session, phases=args.phases)
+    if args.export is not None:
+        from replay.export import export
+
+        n = export(data, args.export, start_s=args.start, end_s=args.end, height=args.height)
+        log.info("wrote %s (%d frames)", args.export, n)
+        return 0
+    return open_window(data)
+
+
+def open_window(data) -> int:
+    import tkinter as tk
+
+    from replay.window import ReplayWindow
+
+    try:
+        root = tk.Tk()
+    except tk.TclError as err:
+        raise UsageError(f"cannot open a window ({err}); use --export for headless output") \
+            from err
+    ReplayWindow(root, data)
+    root.mainloop()
+    return 0

@@ -1,0 +1,128 @@
+"""``iaso replay SESSION --export out.mp4|out.gif``: the replay view rendered headless."""
+
+from __future__ import annotations
+
+import logging
+from contextlib import ExitStack
+from pathlib import Path
+
+import numpy as np
+from PIL import Image, ImageDraw
+
+from iaso.errors import RecordingError, UsageError
+from replay.render_pil import camera_panel, phase_strip, render_3d
+from replay.scene import floor_grid
+from replay.session_data import ReplayData
+from replay.videos import VideoFrames
+from replay.view3d import Bounds, OrbitView
+
+log = logging.getLogger(__name__)
+GIF_MAX_FPS = 15.0
+BAR_H = 40
+
+
+class FrameComposer:
+    """Draws replay frame ``index`` of ``data``: 3D view left, cameras right, bar below."""
+
+    def __init__(self, data: ReplayData, videos: list[VideoFrames | None], *,
+                 height: int = 480, view: OrbitView | None = None):
+        self.data, self.videos = data, videos
+        bounds = Bounds.of(data.points)
+        self.view = view or OrbitView.framing(bounds, height, height)
+        self.grid = floor_grid(bounds)
+        self.height = height
+        self.panel_sizes = []
+        for cam in data.cameras:
+            w, h = cam.size
+            self.panel_sizes.append((max(2, round(height * w / max(1, h))), height))
+        self.width = self.view.width + sum(w for w, _ in self.panel_sizes)
+        self.width += self.width % 2  # H.264 wants even sizes
+        self.size = (self.width, height + BAR_H)
+
+    def compose(self, index: int) -> Image.Image:
+        d = self.data
+        img = Image.new("RGB", self.size, "#ffffff")
+        img.paste(render_3d(self.view, d.points[index], self.grid), (0, 0))
+        x = self.view.width
+        for cam, video, size in zip(d.cameras, self.videos, self.panel_sizes, strict=True):
+            row = int(cam.frame_map[index])
+            frame = video.get(row) if video is not None and row >= 0 else None
+            kp = cam.keypoints[row] if cam.keypoints is not None and 0 <= row < len(
+                cam.keypoints) else None
+            scale = video.scale if video is not None else 1.0
+            img.paste(camera_panel(frame, size, kp, scale, cam.problem or "no frame"), (x, 0))
+            x += size[0]
+        draw = ImageDraw.Draw(img)
+        label = f"frame {int(d.frame[index])}   t = {d.time_s[index]:.2f} s"
+        if d.posture:
+            label += f"   posture: {d.posture[index] or 'unknown'}"
+        draw.text((8, self.height + 4), label, fill="#000000")
+        img.paste(phase_strip(d.phases, d.time_s, index, (self.width - 16, 14)),
+                  (8, self.height + BAR_H - 18))
+        return img
+
+
+def frame_range(data: ReplayData, start_s: float | None, end_s: float | None) -> range:
+    """3D frames whose time lies in [start_s, end_s] (session seconds); `UsageError` if none."""
+    t = data.time_s
+    lo = 0 if start_s is None else int(np.searchsorted(t, start_s, side="left"))
+    hi = len(t) if end_s is None else int(np.searchsorted(t, end_s, side="right"))
+    if hi <= lo:
+        raise UsageError(f"--start/--end select no frames; the session spans "
+                         f"{t[0]:.2f} .. {t[-1]:.2f} s")
+    return range(lo, hi)
+
+
+def _fps(data: ReplayData) -> float:
+    dt = np.diff(data.time_s)
+    dt = dt[dt > 0]
+    return float(1.0 / np.median(dt)) if dt.size else 30.0
+
+
+def export(data: ReplayData, out: Path, *, start_s: float | None = None,
+           end_s: float | None = None, height: int = 480) -> int:
+    """Render frames to ``out`` (``.mp4`` with H.264, or ``.gif``); returns frames written."""
+    out = Path(out)
+    suffix = out.suffix.lower()
+    if suffix not in (".mp4", ".gif"):
+        raise UsageError(f"--export {out}: the file must end in .mp4 or .gif")
+    frames = frame_range(data, start_s, end_s)
+    with ExitStack() as stack:
+        videos: list[VideoFrames | None] = []
+        for cam in data.cameras:
+            if cam.video_path is None:
+                videos.append(None)
+                continue
+            box = (round(height * cam.size[0] / max(1, cam.size[1])), height)
+            videos.append(stack.enter_context(VideoFrames(cam.video_path, box)))
+        comp = FrameComposer(data, videos, height=height)
+        if suffix == ".mp4":
+            return _write_mp4(comp, frames, out, _fps(data))
+        return _write_gif(comp, frames, out, _fps(data))
+
+
+def _write_mp4(comp: FrameComposer, frames: range, out: Path, fps: float) -> int:
+    from capture.video import VideoWriter
+
+    t0 = comp.data.time_s[frames[0]]
+    with VideoWriter(out, comp.size, fps) as writer:
+        for i in frames:
+            rgb = np.asarray(comp.compose(i))
+            writer.write(rgb[..., ::-1], float(comp.data.time_s[i] - t0))
+    return len(frames)
+
+
+def _write_gif(comp: FrameComposer, frames: range, out: Path, fps: float) -> int:
+    step = max(1, round(fps / GIF_MAX_FPS))
+    chosen = list(frames)[::step]
+    images = [comp.compose(i) for i in chosen]
+    durations = [max(20, round(1000 * (comp.data.time_s[b] - comp.data.time_s[a])))
+                 for a, b in zip(chosen, [*chosen[1:], chosen[-1] + step], strict=True)
+                 if b < len(comp.data.time_s)]
+    durations += [round(1000 * step / fps)] * (len(images) - len(durations))
+    try:
+        images[0].save(out, save_all=True, append_images=images[1:], duration=durations,
+                       loop=0, optimize=False)
+    except OSError as err:
+        raise RecordingError(f"{out}: cannot write GIF ({err})") from err
+    return len(images)
