@@ -1,0 +1,183 @@
+"""Publishing a take's posture, position and skeleton (and TUG phases) as ROS 2 topics.
+
+``iaso record --publish`` adds `Publisher.on_instant` as a pipeline listener. The listener
+runs on the pipeline thread, so it only hands the instant to a bounded queue; a publisher
+thread builds the messages and writes them. When the queue is full the instant is dropped
+and counted: publishing never blocks or slows capture.
+
+Topics (``<prefix>`` defaults to ``/iaso``):
+
+==========================  ===================================  ========================
+``<prefix>/posture``        ``std_msgs/msg/String``               every instant
+``<prefix>/posture_change`` ``std_msgs/msg/String``               on change, latched
+``<prefix>/position``       ``geometry_msgs/msg/PointStamped``    pelvis (mid-hip)
+``<prefix>/skeleton``       ``visualization_msgs/msg/MarkerArray`` landmarks + bones
+``<prefix>/tug_phase``      ``std_msgs/msg/String``               on each phase, latched
+==========================  ===================================  ========================
+"""
+
+from __future__ import annotations
+
+import logging
+import queue
+import re
+import threading
+from collections.abc import Callable
+from dataclasses import dataclass
+from functools import partial
+
+import numpy as np
+
+from robot.dds import DEFAULT_TOPIC_PREFIX, DdsLink
+
+log = logging.getLogger(__name__)
+DEFAULT_QUEUE_SIZE = 32
+SINGLE_FRAME_ID = "mediapipe_world"
+TOPICS = ("posture", "posture_change", "position", "skeleton", "tug_phase")
+
+
+def frame_id_for(world_frame: str | None) -> str:
+    """A tf-style frame id from a calibration's world frame (``"qualisys lab"`` ->
+    ``qualisys_lab``); ``mediapipe_world`` for uncalibrated takes."""
+    if not world_frame:
+        return SINGLE_FRAME_ID
+    slug = re.sub(r"[^A-Za-z0-9_]+", "_", world_frame.strip()).strip("_").lower()
+    if not slug or slug[0].isdigit():
+        slug = f"frame_{slug}"
+    return slug
+
+
+@dataclass
+class SendStats:
+    submitted: int = 0
+    sent: int = 0
+    dropped: int = 0  # the queue was full: the caller was never made to wait
+    failed: int = 0
+
+
+class SendThread(threading.Thread):
+    """Runs queued jobs off the caller's thread; a full queue drops the job and counts it."""
+
+    def __init__(self, name: str, maxsize: int = DEFAULT_QUEUE_SIZE):
+        super().__init__(name=name, daemon=True)
+        self._q: queue.Queue = queue.Queue(maxsize=maxsize)
+        self.stats = SendStats()
+        self._failures_logged: set[str] = set()
+
+    def submit(self, job: Callable[[], None]) -> bool:
+        """Queue ``job`` without waiting; False (and counted) when the queue is full."""
+        self.stats.submitted += 1
+        try:
+            self._q.put_nowait(job)
+            return True
+        except queue.Full:
+            self.stats.dropped += 1
+            return False
+
+    def run(self) -> None:
+        from cyclonedds.core import DDSException
+
+        while True:
+            job = self._q.get()
+            if job is None:
+                return
+            try:
+                job()
+                self.stats.sent += 1
+            except (DDSException, ValueError) as err:
+                self.stats.failed += 1
+                kind = type(err).__name__
+                if kind not in self._failures_logged:
+                    self._failures_logged.add(kind)
+                    log.warning("%s: could not publish (%s); later failures are counted only",
+                                self.name, err)
+
+    def close(self, timeout_s: float = 5.0) -> None:
+        """Send what is queued, then stop the thread."""
+        if not self.is_alive():
+            return
+        self._q.put(None)
+        self.join(timeout=timeout_s)
+
+
+class Publisher:
+    """The take's ROS 2 topics on one `DdsLink` (see the module notes)."""
+
+    def __init__(self, link: DdsLink, frame_id: str, *, queue_size: int = DEFAULT_QUEUE_SIZE):
+        from robot import msgs
+
+        self.link = link
+        self.frame_id = frame_id
+        self._w = {
+            "posture": link.writer("posture", msgs.String),
+            "posture_change": link.writer("posture_change", msgs.String, depth=1, latched=True),
+            "position": link.writer("position", msgs.PointStamped),
+            "skeleton": link.writer("skeleton", msgs.MarkerArray),
+            "tug_phase": link.writer("tug_phase", msgs.String, depth=1, latched=True),
+        }
+        self._last_posture: str | None = None
+        self._thread = SendThread("publisher", queue_size)
+        self._thread.start()
+
+    @property
+    def stats(self) -> SendStats:
+        return self._thread.stats
+
+    def on_instant(self, instant) -> None:
+        """Pipeline listener: queue the instant (a `capture.pipeline.Instant`); never waits."""
+        self._thread.submit(partial(self._send_instant, instant.unix_time_s,
+                                    np.array(instant.pose3d.points, dtype=np.float64),
+                                    instant.posture))
+
+    def publish_tug_phase(self, phase: str) -> None:
+        """Announce a Timed Up and Go phase (``"sit_to_stand"``, ``"walk_out"``, ...)."""
+        from robot import msgs
+
+        self._thread.submit(partial(self._w["tug_phase"].write, msgs.String(data=phase)))
+
+    def _send_instant(self, unix_time_s: float, points: np.ndarray, posture: str) -> None:
+        from robot import convert
+
+        self._w["posture"].write(convert.posture_message(posture))
+        if posture != self._last_posture:
+            self._last_posture = posture
+            self._w["posture_change"].write(convert.posture_message(posture))
+        position = convert.position_message(points, unix_time_s, self.frame_id)
+        if position is not None:
+            self._w["position"].write(position)
+        self._w["skeleton"].write(convert.skeleton_message(points, unix_time_s, self.frame_id))
+
+    def close(self) -> None:
+        """Flush the queue, then leave the DDS domain; logs the drop count if any."""
+        self._thread.close()
+        s = self.stats
+        if s.dropped or s.failed:
+            log.warning("publisher: %d of %d instants dropped (queue full), %d failed",
+                        s.dropped, s.submitted, s.failed)
+        self.link.close()
+
+
+def open_publisher(rig=None, *, domain_id: int | None = None,
+                   topic_prefix: str = DEFAULT_TOPIC_PREFIX,
+                   queue_size: int = DEFAULT_QUEUE_SIZE) -> Publisher:
+    """A `Publisher` for a take with calibration ``rig`` (None: uncalibrated take).
+
+    Raises `iaso.errors.UsageError` for a bad domain id or prefix, and when the
+    ``cyclonedds`` package (``pip install 'iaso-mocap[ros]'``) is missing.
+    """
+    link = open_link(domain_id=domain_id, topic_prefix=topic_prefix)
+    return Publisher(link, frame_id_for(rig.world_frame if rig is not None else None),
+                     queue_size=queue_size)
+
+
+def open_link(*, domain_id: int | None = None,
+              topic_prefix: str = DEFAULT_TOPIC_PREFIX) -> DdsLink:
+    """A `DdsLink`, with a clear error when Cyclone DDS is not installed."""
+    from iaso.errors import UsageError
+
+    try:
+        import cyclonedds.domain  # noqa: F401
+    except ImportError as err:
+        raise UsageError("publishing needs Cyclone DDS: pip install 'iaso-mocap[ros]' (on a "
+                         "Jetson see docs/robot.md)") from err
+    return DdsLink(domain_id=domain_id, topic_prefix=topic_prefix)
