@@ -12,7 +12,10 @@ from iaso.errors import UsageError
 log = logging.getLogger(__name__)
 DEFAULT_DIR = Path("calibration_data")
 #: Keys of `calibration.importers.IMPORTERS` (listed here so ``--help`` needs no OpenCV).
-IMPORT_FORMATS = ("qualisys", "bodypose3d")
+IMPORT_FORMATS = ("qualisys", "bodypose3d", "caliscope", "temugeb", "opencv-yaml")
+#: Formats whose files do not record their length unit (``--unit-m`` required).
+UNITLESS_FORMATS = ("bodypose3d", "temugeb")
+EXPORT_FORMATS = ("toml", "opencv-yaml")
 
 
 def parse_size(text: str) -> tuple[int, int]:
@@ -34,7 +37,10 @@ def register(sub: argparse._SubParsersAction) -> None:
     imp = csub.add_parser(
         "import", help="convert another tool's calibration to the canonical TOML",
         description="Formats: qualisys (.qca.txt), bodypose3d (folder of cN.dat + "
-        "rot_trans_cN.dat; needs --unit-m). Output: aniposelib TOML.",
+        "rot_trans_cN.dat; needs --unit-m), caliscope (camera_array.toml), temugeb (folder "
+        "of cameraN_intrinsics.dat + cameraN_rot_trans.dat; needs --unit-m, 0.01 for cm), "
+        "opencv-yaml (cv::FileStorage .yml/.xml). Output: aniposelib TOML, or OpenCV YAML "
+        "with --to opencv-yaml.",
     )
     imp.add_argument("--from", dest="fmt", required=True, choices=IMPORT_FORMATS,
                      help="source format")
@@ -42,7 +48,10 @@ def register(sub: argparse._SubParsersAction) -> None:
     imp.add_argument("--out", type=Path, help="output TOML (default calibration_data/<name>.toml)")
     imp.add_argument("--unit-m", type=float, help="metres per unit of the file's translations "
                      "(bodypose3d: 0.01 when the board was measured in cm)")
-    imp.add_argument("--size", type=parse_size, help="image size WxH (bodypose3d; default 720x720)")
+    imp.add_argument("--size", type=parse_size, help="image size WxH (bodypose3d; default "
+                     "720x720; temugeb when no calibration_settings.yaml; opencv stereo_calib)")
+    imp.add_argument("--to", dest="to", choices=EXPORT_FORMATS, default="toml",
+                     help="output format (default toml)")
     imp.set_defaults(func=run_import)
     try:
         calibrate_cli = importlib.import_module("calibration.calibrate_cli")
@@ -58,18 +67,26 @@ def run_import(args: argparse.Namespace) -> int:
     from calibration.toml_io import save_rig
 
     kwargs = {}
-    if args.fmt == "bodypose3d":
+    if args.fmt in UNITLESS_FORMATS:
         if args.unit_m is None:
-            raise UsageError("--unit-m is required for bodypose3d: its files do not record "
+            raise UsageError(f"--unit-m is required for {args.fmt}: its files do not record "
                              "their length unit (0.01 if the board was measured in cm)")
         kwargs["unit_m"] = args.unit_m
         if args.size:
             kwargs["size"] = args.size
+    elif args.fmt == "opencv-yaml":
+        kwargs = {k: v for k, v in (("unit_m", args.unit_m), ("size", args.size)) if v}
     elif args.unit_m is not None or args.size is not None:
-        raise UsageError(f"--unit-m and --size apply to bodypose3d only, not {args.fmt}")
+        raise UsageError(f"--unit-m and --size do not apply to {args.fmt}")
     rig = IMPORTERS[args.fmt](args.file, **kwargs)
-    out = args.out or DEFAULT_DIR / f"{Path(args.file).name.split('.')[0]}.toml"
-    save_rig(rig, out)
+    suffix = ".yml" if args.to == "opencv-yaml" else ".toml"
+    out = args.out or DEFAULT_DIR / f"{Path(args.file).name.split('.')[0]}{suffix}"
+    if args.to == "opencv-yaml":
+        from calibration.formats import save_opencv_yaml
+
+        save_opencv_yaml(rig, out)
+    else:
+        save_rig(rig, out)
     for cam in rig.cameras:
         log.info("  %s: %dx%d px, f=%.1f px, position %s m", cam.name, *cam.size,
                  cam.matrix[0, 0], ", ".join(f"{v:.3f}" for v in cam.position))

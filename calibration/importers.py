@@ -181,3 +181,23 @@ def import_bodypose3d(
 
 
 IMPORTERS = {"qualisys": import_qualisys, "bodypose3d": import_bodypose3d}
+
+
+def _from_formats(name: str):
+    """An importer defined in `calibration.formats` (imported on use: it imports this module)."""
+
+    def load(*args, **kwargs) -> Rig:
+        from calibration import formats
+
+        return getattr(formats, name)(*args, **kwargs)
+
+    load.__name__ = name
+    load.__doc__ = f"See `calibration.formats.{name}`."
+    return load
+
+
+IMPORTERS.update({
+    "caliscope": _from_formats("import_caliscope"),
+    "temugeb": _from_formats("import_temugeb"),
+    "opencv-yaml": _from_formats("load_opencv_yaml"),
+})
