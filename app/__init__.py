@@ -1,0 +1,1 @@
+"""The iaso desktop app: choose sources, record with a live preview, list, replay, analyse."""

@@ -1,0 +1,139 @@
+"""Choosing what to record: cameras that open, video files, and the calibration."""
+
+from __future__ import annotations
+
+import glob
+import logging
+import re
+import threading
+import tkinter as tk
+from pathlib import Path
+from tkinter import filedialog, ttk
+
+log = logging.getLogger(__name__)
+VIDEO_TYPES = [("Videos", "*.mp4 *.avi *.mov *.mkv *.webm"), ("All files", "*")]
+
+
+def device_indices() -> list[int]:
+    """Indices N of the ``/dev/videoN`` nodes present, sorted."""
+    found = []
+    for path in glob.glob("/dev/video*"):
+        m = re.fullmatch(r"/dev/video(\d+)", path)
+        if m:
+            found.append(int(m.group(1)))
+    return sorted(found)
+
+
+def probe_cameras(indices: list[int] | None = None) -> list[int]:
+    """The device indices that open with OpenCV and deliver a frame (slow: run off Tk)."""
+    import cv2
+
+    ok = []
+    for i in device_indices() if indices is None else indices:
+        cap = cv2.VideoCapture(i)
+        try:
+            if cap.isOpened() and cap.read()[0]:
+                ok.append(i)
+        finally:
+            cap.release()
+    return ok
+
+
+class SourcesPanel(ttk.LabelFrame):
+    """The list of ``--source`` values plus the calibration file (or single-camera mode)."""
+
+    def __init__(self, master: tk.Misc, *, on_status=None):
+        super().__init__(master, text="Sources", padding=6)
+        self.on_status = on_status or (lambda _t: None)
+        self.listbox = tk.Listbox(self, height=5, width=46, exportselection=False)
+        self.listbox.grid(row=0, column=0, columnspan=4, sticky="nsew")
+        self.scan_button = ttk.Button(self, text="Scan cameras", command=self.scan)
+        self.scan_button.grid(row=1, column=0, sticky="ew", pady=2)
+        ttk.Button(self, text="Add video…", command=self._add_video_dialog).grid(
+            row=1, column=1, sticky="ew", pady=2)
+        ttk.Button(self, text="Remove", command=self.remove_selected).grid(
+            row=1, column=2, sticky="ew", pady=2)
+        self.single_var = tk.BooleanVar(self, value=True)
+        ttk.Checkbutton(self, text="single camera (no calibration)", variable=self.single_var,
+                        command=self._single_changed).grid(row=2, column=0, columnspan=4,
+                                                           sticky="w", pady=(6, 0))
+        self.calibration_var = tk.StringVar(self, value="")
+        self.calibration_entry = ttk.Entry(self, textvariable=self.calibration_var, width=36,
+                                           state=tk.DISABLED)
+        self.calibration_entry.grid(row=3, column=0, columnspan=3, sticky="ew")
+        self.calibration_button = ttk.Button(self, text="Calibration…", state=tk.DISABLED,
+                                             command=self._calibration_dialog)
+        self.calibration_button.grid(row=3, column=3, sticky="ew")
+        self.columnconfigure(0, weight=1)
+        self._scan_result: list[int] | None = None
+
+    # -- sources --------------------------------------------------------------------------
+    def specs(self) -> list[str]:
+        """The sources in order, as ``--source`` values (device index or file path)."""
+        return [self._spec_of(t) for t in self.listbox.get(0, tk.END)]
+
+    @staticmethod
+    def _spec_of(text: str) -> str:
+        return text.split(" ", 2)[1] if text.startswith("camera ") else text
+
+    def add_spec(self, spec: str) -> None:
+        """Add a device index or a video path (skipped when already listed)."""
+        text = f"camera {spec}" if spec.isdigit() else str(spec)
+        if text not in self.listbox.get(0, tk.END):
+            self.listbox.insert(tk.END, text)
+
+    def remove_selected(self) -> None:
+        for i in reversed(self.listbox.curselection()):
+            self.listbox.delete(i)
+
+    def clear(self) -> None:
+        self.listbox.delete(0, tk.END)
+
+    def _add_video_dialog(self) -> None:
+        for path in filedialog.askopenfilenames(parent=self, title="Add video files",
+                                                filetypes=VIDEO_TYPES):
+            self.add_spec(path)
+
+    def scan(self) -> None:
+        """Probe the cameras on a thread; the ones that open are added when it returns."""
+        self.scan_button.configure(state=tk.DISABLED)
+        self.on_status("scanning /dev/video* …")
+        self._scan_result = None
+
+        def work() -> None:
+            self._scan_result = probe_cameras()
+
+        threading.Thread(target=work, name="camera-scan", daemon=True).start()
+        self.after(100, self._scan_poll)
+
+    def _scan_poll(self) -> None:
+        if self._scan_result is None:
+            self.after(100, self._scan_poll)
+            return
+        for i in self._scan_result:
+            self.add_spec(str(i))
+        found = ", ".join(map(str, self._scan_result)) or "none"
+        self.on_status(f"cameras that open: {found} (of {len(device_indices())} device nodes)")
+        self.scan_button.configure(state=tk.NORMAL)
+
+    # -- calibration ----------------------------------------------------------------------
+    def set_calibration(self, path: Path | None) -> None:
+        """Use ``path`` (multi-camera mode) or None (single-camera mode)."""
+        self.single_var.set(path is None)
+        self.calibration_var.set("" if path is None else str(path))
+        self._single_changed()
+
+    def calibration(self) -> Path | None:
+        text = self.calibration_var.get().strip()
+        return None if self.single_var.get() or not text else Path(text)
+
+    def _single_changed(self) -> None:
+        state = tk.DISABLED if self.single_var.get() else tk.NORMAL
+        self.calibration_entry.configure(state=state)
+        self.calibration_button.configure(state=state)
+
+    def _calibration_dialog(self) -> None:
+        path = filedialog.askopenfilename(parent=self, title="Calibration (TOML)",
+                                          filetypes=[("Calibration", "*.toml"), ("All", "*")])
+        if path:
+            self.set_calibration(Path(path))
