@@ -5,7 +5,7 @@ BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 export GLOG_minloglevel := 2
 
-.PHONY: venv demo test lint bench samples desktop clean
+.PHONY: venv demo test lint bench samples desktop clean sysdeps
 
 venv: $(STAMP)
 
@@ -24,7 +24,18 @@ demo: samples
 lint: venv
 	$(BIN)/ruff check .
 
-test: lint samples
+# The GUI tests need an X server (Xvfb) and xdotool; install them when missing and we are
+# root. Failure is tolerated: the GUI tests then skip and say why.
+sysdeps:
+	@if ! command -v Xvfb >/dev/null 2>&1 || ! command -v xdotool >/dev/null 2>&1; then \
+	  if [ "$$(id -u)" = "0" ] && command -v apt-get >/dev/null 2>&1; then \
+	    apt-get install -y xvfb xdotool >/dev/null 2>&1 || \
+	    (apt-get update >/dev/null 2>&1 && apt-get install -y xvfb xdotool >/dev/null 2>&1) || \
+	    echo "sysdeps: could not install xvfb/xdotool; GUI tests will be skipped"; \
+	  else echo "sysdeps: Xvfb missing and not root; GUI tests will be skipped"; fi; \
+	fi
+
+test: lint samples sysdeps
 	$(BIN)/python -m pytest
 
 bench: samples
