@@ -33,7 +33,7 @@ import numpy.typing as npt
 from calibration.rig import Rig
 from iaso.errors import UsageError
 from iaso.skeleton import N_LANDMARKS
-from triangulation.dlt import triangulate
+from triangulation.fast_dlt import triangulate_fast as triangulate
 from triangulation.landmarks import Triangulated, summarise, usable_views
 from triangulation.single_view import fill_from_world
 from triangulation.swaps import SWAP_GROUPS, apply_swaps, detect_swaps, pinhole_errors

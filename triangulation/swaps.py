@@ -25,7 +25,7 @@ import numpy as np
 import numpy.typing as npt
 
 from iaso.skeleton import MIRROR_PERMUTATION, Landmark
-from triangulation.dlt import triangulate
+from triangulation.fast_dlt import triangulate_fast as triangulate
 
 FloatArray = npt.NDArray[np.float64]
 BoolArray = npt.NDArray[np.bool_]
