@@ -5,9 +5,11 @@ labelled); predictions are ``sitting``, ``standing`` or ``unknown``.
 
 * precision, recall, F1 with standing as positive, over frames labelled sitting or standing
   (an ``unknown`` prediction counts as not standing);
-* per change direction (sit->stand, stand->sit) the delay of the predicted switch: the first
-  frame predicted with the new label, minus the middle of the labelled transition, searched
-  between the neighbouring transitions; a transition with no such frame is "missed";
+* per change direction (sit->stand, stand->sit) the delay of the predicted switch: the frame
+  from which the new label is predicted (of its entries between the neighbouring labelled
+  transitions, the one nearest the transition, so that flicker elsewhere is not taken for
+  the switch), minus the middle of the labelled transition; a transition with no such
+  frame is "missed";
 * spurious changes: predicted label changes (to or from ``unknown`` too) that are neither a
   matched switch nor inside a labelled transition (its first frame to one past its last).
 """
@@ -106,12 +108,14 @@ def frame_scores(truth: StrArray, pred: StrArray) -> Scores:
     )
 
 
-def _switch_frame(pred: StrArray, target: str, lo: int, hi: int) -> int | None:
-    """First frame in [lo, hi] where ``pred`` becomes ``target``."""
-    for f in range(max(lo, 1), hi + 1):
-        if pred[f] == target and pred[f - 1] != target:
-            return f
-    return None
+def _switch_frame(pred: StrArray, target: str, lo: int, hi: int, middle: float) -> int | None:
+    """The frame in [lo, hi] where ``pred`` becomes ``target`` nearest to ``middle`` (other
+    entries are flicker and count as spurious)."""
+    f = np.arange(max(lo, 1), hi + 1)
+    entries = f[(pred[f] == target) & (pred[f - 1] != target)]
+    if entries.size == 0:
+        return None
+    return int(entries[np.argmin(np.abs(entries - middle))])
 
 
 def evaluate(truth: npt.ArrayLike, pred: npt.ArrayLike, fps: float) -> Evaluation:
@@ -142,7 +146,7 @@ def evaluate(truth: npt.ArrayLike, pred: npt.ArrayLike, fps: float) -> Evaluatio
         lo = trans[k - 1].last + 1 if k > 0 else 0
         hi = trans[k + 1].first - 1 if k + 1 < len(trans) else len(p) - 1
         target = "standing" if tr.direction == SIT_TO_STAND else "sitting"
-        f = _switch_frame(p, target, lo, hi)
+        f = _switch_frame(p, target, lo, hi, tr.middle)
         if f is None:
             missed[tr.direction] += 1
         else:

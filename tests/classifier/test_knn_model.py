@@ -1,0 +1,167 @@
+"""The k-NN estimator, model files and sample tables."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+from sklearn.base import clone
+
+from classifier.features import FEATURE_NAMES, posture_features
+from classifier.knn import PostureKNN
+from classifier.model import (
+    MODEL_VERSION,
+    SampleTable,
+    default_model,
+    default_samples,
+    edit_samples,
+    load_model,
+    parse_samples,
+    read_samples,
+    save_model,
+    train,
+    write_samples,
+)
+from iaso.errors import InputFileError
+from tests.classifier import skeletons as sk
+
+
+def _clusters(n=40, seed=0):
+    rng = np.random.default_rng(seed)
+    sit = rng.normal([90, 90, 85, 10, 10, 0.5], [5, 5, 5, 3, 3, 0.03], (n, 6))
+    stand = rng.normal([10, 10, 8, 8, 8, 0.95], [5, 5, 5, 3, 3, 0.03], (n, 6))
+    return np.vstack([sit, stand]), np.array(["sitting"] * n + ["standing"] * n)
+
+
+def test_estimator_conventions():
+    X, y = _clusters()
+    est = PostureKNN(n_neighbors=5)
+    assert est.get_params() == {"n_neighbors": 5, "weights": "distance", "min_features": 3,
+                                "required_feature": 2}
+    assert est.fit(X, y) is est
+    assert list(est.classes_) == ["sitting", "standing"]
+    assert est.n_features_in_ == 6
+    assert not hasattr(clone(est), "samples_")
+    with pytest.raises(TypeError):
+        PostureKNN(5)  # keyword-only
+
+
+def test_predictions_probabilities_and_nan_features():
+    X, y = _clusters()
+    est = PostureKNN().fit(X, y)
+    q = np.array([[88, 92, 80, 12, 9, 0.52], [12, 8, 5, 9, 7, 0.94]])
+    assert list(est.predict(q)) == ["sitting", "standing"]
+    np.testing.assert_allclose(est.predict_proba(q).sum(axis=1), 1.0)
+    assert est.score(X, y) == 1.0
+    partial = q.copy()
+    partial[:, [0, 3, 5]] = np.nan  # no ankle: knee, shank, pelvis height unknown
+    assert list(est.predict(partial)) == ["sitting", "standing"]
+    too_little = np.full((1, 6), np.nan)
+    too_little[0, 2] = 80
+    assert list(est.predict(too_little)) == ["unknown"]
+    no_thigh = q[:1].copy()
+    no_thigh[0, 2] = np.nan
+    assert list(est.predict(no_thigh)) == ["unknown"]
+    _p, dist = est.assess(q)
+    assert dist[0, 0] < dist[0, 1] and dist[1, 1] < dist[1, 0]
+
+
+def test_fit_errors():
+    X, y = _clusters()
+    with pytest.raises(ValueError, match="sitting or standing"):
+        PostureKNN().fit(X, np.where(y == "sitting", "lying", y))
+    with pytest.raises(ValueError, match="both"):
+        PostureKNN().fit(X[:10], y[:10])
+    with pytest.raises(ValueError, match="weights"):
+        PostureKNN(weights="gaussian").fit(X, y)
+    with pytest.raises(ValueError, match="6 features"):
+        PostureKNN().fit(X, y).predict(X[:, :4])
+
+
+def test_default_model_on_synthetic_skeletons():
+    model = default_model()
+    poses = np.stack([sk.standing(), sk.sitting(), sk.pose(5, 0, 10), sk.pose(95, 0, 0)])
+    assert list(model.predict(posture_features(poses, "+z"))) == [
+        "standing", "sitting", "standing", "sitting"]
+
+
+def test_default_samples_come_from_real_recordings():
+    s = default_samples()
+    recs = set(s.recording)
+    assert "office" in recs and sum(r.startswith("kinect_") for r in recs) == 35
+    assert set(s.labels) == {"sitting", "standing"}
+    assert s.features.shape == (len(s), len(FEATURE_NAMES))
+
+
+def test_editing_drops_rows_other_recordings_contradict():
+    X, y = _clusters()
+    rec = np.array(["a", "b"] * (len(y) // 2))
+    glitch = np.array([[90, 90, 85, 10, 10, 0.5]])  # a sitting pose labelled standing
+    table = SampleTable(np.append(rec, "c"), np.arange(len(y) + 1),
+                        np.append(y, "standing"), np.vstack([X, glitch]))
+    edited = edit_samples(table)
+    assert len(edited) == len(y) and "c" not in set(edited.recording)
+
+
+def test_model_roundtrip(tmp_path):
+    X, y = _clusters()
+    X[3, 1] = np.nan
+    model = PostureKNN(n_neighbors=7).fit(X, y)
+    path = tmp_path / "m.json"
+    save_model(path, model)
+    again = load_model(path)
+    assert again.get_params() == model.get_params()
+    q = _clusters(seed=5)[0]
+    np.testing.assert_allclose(again.standing_probability(q), model.standing_probability(q))
+
+
+def test_model_file_errors(tmp_path):
+    X, y = _clusters()
+    path = tmp_path / "m.json"
+    save_model(path, PostureKNN().fit(X, y))
+    doc = json.loads(path.read_text())
+    doc["version"] = MODEL_VERSION + 1
+    other = tmp_path / "other.json"
+    other.write_text(json.dumps(doc))
+    with pytest.raises(InputFileError, match=r"other.json: posture model version 2, this iaso "
+                                             r"reads version 1"):
+        load_model(other)
+    bad = tmp_path / "bad.json"
+    bad.write_text('{"format": "iaso-posture-mo')
+    with pytest.raises(InputFileError, match=r"bad.json: not a posture model"):
+        load_model(bad)
+    bad.write_bytes(b"\x80\x04\x95 pickle")
+    with pytest.raises(InputFileError, match="not a posture model"):
+        load_model(bad)
+    doc["version"] = MODEL_VERSION
+    doc["samples"] = doc["samples"][:-3]
+    bad.write_text(json.dumps(doc))
+    with pytest.raises(InputFileError, match="malformed posture model"):
+        load_model(bad)
+    with pytest.raises(InputFileError, match=r"nope.json"):
+        load_model(tmp_path / "nope.json")
+
+
+def test_sample_table_io(tmp_path):
+    X, y = _clusters(5)
+    X[0, 0] = np.nan
+    t = SampleTable(np.array(["r"] * len(y)), np.arange(len(y)), y, X)
+    path = tmp_path / "s.csv"
+    write_samples(path, t)
+    back = read_samples(path)
+    np.testing.assert_allclose(back.features, X, rtol=1e-3)
+    assert list(back.labels) == list(y)
+    assert len(train(back).labels_) == len(y)
+
+
+def test_sample_table_errors():
+    with pytest.raises(InputFileError, match=r"x.csv: missing column"):
+        parse_samples("label,knee_flexion_deg\nsitting,3\n", "x.csv")
+    head = "label," + ",".join(FEATURE_NAMES) + "\n"
+    with pytest.raises(InputFileError, match=r"x.csv: column label must be sitting or standing"):
+        parse_samples(head + "lying,1,2,3,4,5,6\n", "x.csv")
+    with pytest.raises(InputFileError, match="row 2, column hip_flexion_deg: expected a number"):
+        parse_samples(head + "sitting,1,x,3,4,5,6\n", "x.csv")
+    with pytest.raises(InputFileError, match="both sitting and standing"):
+        train(parse_samples(head + "sitting,1,2,3,4,5,6\n", "x.csv"))
