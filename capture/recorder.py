@@ -50,7 +50,10 @@ def prepare_folder(folder: Path, *, overwrite: bool = False) -> Path:
 
 
 class _VideoThread(threading.Thread):
-    """Encodes one camera's frames off the pipeline's threads; keeps the first error."""
+    """Encodes one camera's frames off the pipeline's threads; keeps the first error.
+
+    Its queue is short on purpose: a slow encoder then slows the take (a live camera drops
+    frames upstream) instead of piling up frames that a crash would lose."""
 
     def __init__(self, writer: VideoWriter, maxsize: int):
         super().__init__(name=f"video-{writer.path.stem}", daemon=True)
@@ -100,7 +103,7 @@ class SessionRecorder:
                                                     csvio.pose2d_columns()))
                 if self.options.write_video:
                     vt = _VideoThread(VideoWriter(self.folder / video_name(cam), size, rate),
-                                      maxsize=max(4, int(rate // 2)))
+                                      maxsize=3)
                     vt.start()
                     self._video.append(vt)
             self._pose3d = csvio.CsvWriter(self.folder / POSE3D_FILE,

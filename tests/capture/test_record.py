@@ -60,7 +60,8 @@ def test_pose3d_matches_the_format_and_is_plausible(two_cam_session):
     assert np.isfinite(hips).all()
     # A standing adult in a Z-up lab frame: hips about 0.8-1.1 m above the floor.
     assert 0.7 < np.median(hips[..., 2]) < 1.2
-    assert ((t.ncams == 0) | (t.ncams == 2)).all()
+    assert np.isin(t.ncams, [0, 1, 2]).all()  # 1: filled from one camera's world landmarks
+    assert (t.ncams[:, 23:29] == 2).mean() > 0.9
 
 
 def test_pose2d_and_video_rows_agree(two_cam_session):
