@@ -113,13 +113,12 @@ def _write_mp4(comp: FrameComposer, frames: range, out: Path, fps: float) -> int
 
 
 def _write_gif(comp: FrameComposer, frames: range, out: Path, fps: float) -> int:
-    step = max(1, round(fps / GIF_MAX_FPS))
+    step = max(1, int(np.ceil(fps / GIF_MAX_FPS - 1e-6)))
     chosen = list(frames)[::step]
     images = [comp.compose(i) for i in chosen]
-    durations = [max(20, round(1000 * (comp.data.time_s[b] - comp.data.time_s[a])))
-                 for a, b in zip(chosen, [*chosen[1:], chosen[-1] + step], strict=True)
-                 if b < len(comp.data.time_s)]
-    durations += [round(1000 * step / fps)] * (len(images) - len(durations))
+    t = comp.data.time_s
+    durations = [max(20, round(1000 * dt)) for dt in np.diff(t[chosen])]
+    durations.append(max(20, round(1000 * step / fps)))
     try:
         images[0].save(out, save_all=True, append_images=images[1:], duration=durations,
                        loop=0, optimize=False)

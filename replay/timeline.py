@@ -21,8 +21,8 @@ MIN_SPEED, MAX_SPEED = SPEEDS[0], SPEEDS[-1]
 def nearest_index(times_s: FloatArray, t: float, tolerance_s: float | None = None) -> int:
     """Index of the element of sorted ``times_s`` (shape (M,)) closest to ``t``.
 
-    Returns -1 when ``times_s`` is empty or the closest one is further than ``tolerance_s``.
-    NaN times are never chosen.
+    ``times_s`` must be sorted and finite (see `clean_times`). Returns -1 when it is empty,
+    ``t`` is not finite, or the closest time is further than ``tolerance_s``.
     """
     times = np.asarray(times_s, dtype=float)
     if times.size == 0 or not np.isfinite(t):
@@ -30,7 +30,7 @@ def nearest_index(times_s: FloatArray, t: float, tolerance_s: float | None = Non
     j = int(np.searchsorted(times, t))
     best, best_d = -1, np.inf
     for k in (j - 1, j):
-        if 0 <= k < times.size and np.isfinite(times[k]) and abs(times[k] - t) < best_d:
+        if 0 <= k < times.size and abs(times[k] - t) < best_d:
             best, best_d = k, abs(times[k] - t)
     if best >= 0 and tolerance_s is not None and best_d > tolerance_s:
         return -1
