@@ -39,10 +39,15 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.set_defaults(func=run)
 
 
-def _parser(prog: str, description: str) -> argparse.ArgumentParser:
-    from iaso.cli import Parser
+class _Parser(argparse.ArgumentParser):
+    """Inner parser: a bad flag is a `UsageError` (one line, exit 2 through ``iaso``)."""
 
-    return Parser(prog=prog, description=description)
+    def error(self, message: str) -> None:  # type: ignore[override]
+        raise UsageError(f"{self.prog}: {message} (see '{self.prog} --help')")
+
+
+def _parser(prog: str, description: str) -> argparse.ArgumentParser:
+    return _Parser(prog=prog, description=description)
 
 
 def _attach_values(argv: Sequence[str], flags: Sequence[str]) -> list[str]:
@@ -125,5 +130,5 @@ def _evaluate(argv: Sequence[str]) -> int:
 
     ref = np.array([truth.get(int(f), "") for f in frames], dtype="<U10")
     sys.stdout.write(format_report(evaluate(ref, pred, fps), f"{a.predictions} vs {a.labels} "
-                                   f"({fps:g} fps)") + "\n")
+                                   f"({fps:.4g} fps)") + "\n")
     return 0
