@@ -70,6 +70,10 @@ def register(sub: argparse._SubParsersAction) -> None:
     rec.add_argument("--no-classify", action="store_true", help="no live posture column")
     rec.add_argument("--publish", action="store_true",
                      help="publish posture, position and skeleton as ROS 2 topics over DDS")
+    rec.add_argument("--domain-id", type=int, metavar="N",
+                     help="DDS domain for --publish (default: $ROS_DOMAIN_ID, else 0)")
+    rec.add_argument("--topic-prefix", default="/iaso", metavar="PREFIX",
+                     help="ROS 2 namespace of the --publish topics (default /iaso)")
     rec.set_defaults(func=run_record)
 
     proc = sub.add_parser("process", help="re-run pose and 3D offline from a session's videos")
@@ -120,7 +124,8 @@ def run_record(args: argparse.Namespace) -> int:
     if args.publish:
         from robot.publisher import open_publisher
 
-        publisher = open_publisher(rig)
+        publisher = open_publisher(rig, domain_id=args.domain_id,
+                                   topic_prefix=args.topic_prefix)
         listeners.append(publisher.on_instant)
     pipe = Pipeline(args.source, rig=rig, settings=settings, folder=args.out,
                     listeners=listeners)

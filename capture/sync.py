@@ -56,6 +56,10 @@ class Synchronizer(Generic[T]):
         """Camera ``camera`` will deliver nothing more."""
         self._ended[camera] = True
 
+    def resume(self, camera: int) -> None:
+        """Camera ``camera`` delivers again after `end` (a remote camera that came back)."""
+        self._ended[camera] = False
+
     @property
     def finished(self) -> bool:
         return all(self._ended) and not any(self._queues)
