@@ -10,13 +10,14 @@ out). ``unlabelled`` frames always count as wrong. Pure numpy.
 from __future__ import annotations
 
 from collections.abc import Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 import numpy.typing as npt
 
-from analysis.events import BOUNDARIES
-from analysis.segmentation import PHASE_CODE, PHASES
+from analysis.events import BOUNDARIES, DETECTORS, detect_events
+from analysis.features import TugSignals
+from analysis.segmentation import PHASE_CODE, PHASES, Params, find_bouts
 
 IntArray = npt.NDArray[np.int64]
 WALKS = (PHASE_CODE["walk_out"], PHASE_CODE["walk_back"])
@@ -142,3 +143,17 @@ def tune_offsets(events: Sequence[dict[str, float]], labels: Sequence[npt.ArrayL
                 if d in ev and np.isfinite(ev[d]):
                     diffs[d].append(truth[boundary] - ev[d])
     return {d: round(float(np.median(v)) / fps, 3) if v else 0.0 for d, v in diffs.items()}
+
+
+def tune_params(signals: Sequence[TugSignals], labels: Sequence[npt.ArrayLike],
+                base: Params | None = None) -> Params:
+    """``base`` (default `Params`) with the offsets tuned on labelled single-trial
+    recordings (the first standing bout of each)."""
+    base = base or Params()
+    raw = replace(base, offsets_s={})
+    events = []
+    for sig in signals:
+        bouts = find_bouts(sig, raw)
+        events.append(detect_events(sig, bouts[0], raw.thresholds) if bouts else {})
+    fps = signals[0].fps if signals else 30.0
+    return replace(base, offsets_s=tune_offsets(events, labels, DETECTORS, fps))

@@ -30,8 +30,8 @@ DETECTORS: dict[str, tuple[str, ...]] = {
     "start": ("head_moves", "trunk_speeds_up", "head_speeds_up"),
     "standing": ("path_leaves_chair", "height_reaches_standing"),
     "turn_start": ("shoulders_rotate", "near_turn_point"),
-    "turn_end": ("turn_point", "leaves_turn_point", "heads_back", "hips_square"),
-    "approach": ("near_chair", "hips_rotate"),
+    "turn_end": ("turn_point", "heads_back", "hips_square"),
+    "approach": ("near_chair", "hips_rotate", "body_rotates"),
     "seated": ("height_settles", "head_settles", "trunk_settles"),
 }
 
@@ -74,20 +74,18 @@ class Thresholds:
 
     head_move_m: float = 0.02
     pitch_rate_quiet: float = 10.0
-    pitch_rate_moving: float = 30.0
     head_speed_quiet: float = 0.1
-    head_speed_moving: float = 0.3
     leave_chair_legs: float = 0.55
     standing_margin_rel: float = 0.03
     shoulder_turn_deg: float = 10.0
     turn_point_before_m: float = 0.3
-    turn_point_after_m: float = 0.2
     heading_back_deg: float = 30.0
     heading_back_speed: float = 0.3
     hip_square_deg: float = 15.0
     near_chair_m: float = 1.0
     approach_from_m: float = 1.6
     hip_turn_deg: float = 15.0
+    body_turn_onset_deg: float = 5.0
     settle_height_rate: float = 0.05
     settle_head_speed: float = 0.1
     settle_pitch_rate: float = 20.0
@@ -122,24 +120,27 @@ def detect_events(sig: TugSignals, bout: Bout, th: Thresholds | None = None) -> 
 
 
 def _start_events(sig: TugSignals, b: Bout, th: Thresholds) -> dict[str, float]:
-    """The last quiet frame before the head (or the trunk) starts the sit-to-stand."""
-    rest = b.rest_before
-    lo = rest.start
-    head0 = np.median(sig.head_path_m[rest])
-    pitch_rate = derivative(sig.trunk_pitch_deg, sig.fps)
+    """The last quiet frame before the head (or the trunk) starts the sit-to-stand: back
+    from its fastest motion in the 2 s before the rise; and where the head has moved
+    ``head_move_m`` from that quiet position."""
+    lo = b.rest_before.start
     window = max(lo, b.rise - int(2 * sig.fps))
+    pitch_rate = derivative(sig.trunk_pitch_deg, sig.fps)
 
-    def quiet_before(moving: BoolArray, quiet: BoolArray) -> float:
-        m = first_true(moving, window, 1, b.rise)
-        return first_true(quiet, b.rise if np.isnan(m) else int(m), -1, lo - 1)
+    def quiet_before(rate: FloatArray, quiet: float) -> float:
+        peak = window + int(np.argmax(rate[window:b.rise + 1]))
+        return first_true(rate < quiet, peak, -1, lo - 1)
 
+    head_quiet = quiet_before(sig.head_speed, th.head_speed_quiet)
+    moved = float("nan")
+    if not np.isnan(head_quiet):
+        q = int(head_quiet)
+        moved = first_true(np.abs(sig.head_path_m - sig.head_path_m[q]) > th.head_move_m,
+                           q, 1, b.rise + 1)
     return {
-        "head_moves": first_true(np.abs(sig.head_path_m - head0) < th.head_move_m,
-                                 b.rise, -1, lo - 1),
-        "trunk_speeds_up": quiet_before(pitch_rate > th.pitch_rate_moving,
-                                        pitch_rate < th.pitch_rate_quiet),
-        "head_speeds_up": quiet_before(sig.head_speed > th.head_speed_moving,
-                                       sig.head_speed < th.head_speed_quiet),
+        "head_moves": moved,
+        "trunk_speeds_up": quiet_before(pitch_rate, th.pitch_rate_quiet),
+        "head_speeds_up": head_quiet,
     }
 
 
@@ -170,7 +171,6 @@ def _turn_events(sig: TugSignals, b: Bout, th: Thresholds) -> dict[str, float]:
         "shoulders_rotate": first_true(dev < th.shoulder_turn_deg, r, -1, b.rise),
         "near_turn_point": first_true(s0 < s0[r] - th.turn_point_before_m, r, -1, b.rise),
         "turn_point": float(r),
-        "leaves_turn_point": first_true(s0 < s0[r] - th.turn_point_after_m, r, 1, b.sit),
         "heads_back": first_true(back, r, 1, b.sit),
         "hips_square": first_true(sig.hip_line_dev_deg < th.hip_square_deg, hip_peak, 1, b.sit),
     }
@@ -183,7 +183,10 @@ def _approach_events(sig: TugSignals, b: Bout, th: Thresholds) -> dict[str, floa
         return {}
     near = first_true(s0 < th.near_chair_m, b.turn, 1, b.sit + 1)
     hips = first_true(sig.hip_line_dev_deg > th.hip_turn_deg, int(start), 1, b.sit + 1)
-    return {"near_chair": near, "hips_rotate": hips}
+    body = (sig.hip_line_dev_deg + sig.line_dev_deg) / 2
+    peak = int(start) + int(np.argmax(body[int(start):b.sit + 1]))
+    rotates = first_true(body < th.body_turn_onset_deg, peak, -1, int(start) - 1)
+    return {"near_chair": near, "hips_rotate": hips, "body_rotates": rotates}
 
 
 def _seated_events(sig: TugSignals, b: Bout, th: Thresholds) -> dict[str, float]:

@@ -119,7 +119,7 @@ class TrialMetrics:
     phase_durations_s: dict[str, float]
     steps: dict[str, int]
     cadence_steps_per_min: float | None
-    gait_speed_m_s: dict[str, float]
+    gait_speed_m_s: dict[str, float]  # median speed along the walkway in each walk
     turn_duration_s: float | None
     turn_angle_deg: float | None
     turn_side: str | None
@@ -160,8 +160,8 @@ def trial_metrics(sig: TugSignals, trial: Trial,
         idx = np.flatnonzero(mask)
         steps[name] = int(np.isin(step_frames(sig), idx).sum())
         walk_frames += len(idx)
-        dist = abs(float(sig.path_m[idx[-1]] - sig.path_m[idx[0]]))
-        speeds[name] = round(dist / (len(idx) / fps), 3)
+        # median speed: robust to a boundary that cuts into the slower turn next to it
+        speeds[name] = round(float(np.median(np.abs(sig.forward_velocity[idx]))), 3)
     cadence = (round(60.0 * sum(steps.values()) / (walk_frames / fps), 1)
                if walk_frames else None)
     turn = _turn_metrics(sig, trial)

@@ -34,25 +34,26 @@ PHASE_CODE = {name: i for i, name in enumerate(PHASES)}
 #: Phase that follows each boundary.
 AFTER = dict(zip(BOUNDARIES, (*PHASES[1:6], "sitting"), strict=True))
 
-#: Offsets (seconds) added to each detector's event; tuned on the even-numbered Kinect
-#: trials with ``scripts/evaluate_tug.py --tune``.
+#: Offsets (seconds) added to each detector's event: the labelling convention of the 35
+#: Kinect trials, ``scripts/evaluate_tug.py --tune all``. Held-out performance is measured
+#: by 2-fold cross-validation (``--cv``: offsets tuned on one half, scored on the other).
 DEFAULT_OFFSETS_S: dict[str, float] = {
-    "head_moves": -0.083,
+    "head_moves": -0.133,
     "trunk_speeds_up": -0.033,
     "head_speeds_up": 0.033,
-    "path_leaves_chair": 0.033,
-    "height_reaches_standing": 0.167,
+    "path_leaves_chair": 0.0,
+    "height_reaches_standing": 0.2,
     "shoulders_rotate": -0.133,
-    "near_turn_point": -0.2,
+    "near_turn_point": -0.233,
     "turn_point": 0.567,
-    "leaves_turn_point": 0.017,
-    "heads_back": 0.25,
-    "hips_square": 0.517,
-    "near_chair": 0.017,
+    "heads_back": 0.2,
+    "hips_square": 0.5,
+    "near_chair": 0.033,
     "hips_rotate": -0.3,
+    "body_rotates": 0.0,
     "height_settles": 0.7,
     "head_settles": 0.033,
-    "trunk_settles": 0.183,
+    "trunk_settles": 0.2,
 }
 
 
@@ -230,6 +231,7 @@ def segment(sig: TugSignals, params: Params | None = None) -> Segmentation:
     trials = []
     for bout in find_bouts(sig, params):
         bounds = combine(detect_events(sig, bout, params.thresholds), params, sig.fps)
+        bounds = {k: None if f is None else int(np.clip(f, 0, n)) for k, f in bounds.items()}
         phases = _trial_phases(bounds, bout, n)
         problems = _problems(bounds, bout, n)
         lo = bounds["start"] if bounds["start"] is not None else bout.rise

@@ -1,9 +1,8 @@
 """Score the TUG segmentation on the labelled Kinect trials (``../shared/data/tug_kinect_dev``).
 
-    .venv/bin/python scripts/evaluate_tug.py                 # all 35 trials, shipped offsets
-    .venv/bin/python scripts/evaluate_tug.py --split odd     # the held-out half
-    .venv/bin/python scripts/evaluate_tug.py --tune          # re-tune offsets on the even
-                                                             # trials, score the odd ones
+    .venv/bin/python scripts/evaluate_tug.py            # all 35 trials, shipped offsets
+    .venv/bin/python scripts/evaluate_tug.py --cv       # 2-fold cross-validation (held out)
+    .venv/bin/python scripts/evaluate_tug.py --tune all # offsets to ship (tuned on all 35)
 
 Prints frame accuracy (overall and per phase), per-transition timing error (mean |error|,
 max |error|, mean signed) and how many trials were segmented completely. A ``pause`` is
@@ -14,7 +13,6 @@ from __future__ import annotations
 
 import argparse
 import sys
-from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
@@ -22,10 +20,10 @@ import numpy as np
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
-from analysis.evaluation import Score, score, tune_offsets  # noqa: E402
-from analysis.events import BOUNDARIES, DETECTORS, detect_events  # noqa: E402
+from analysis.evaluation import Score, score, tune_params  # noqa: E402
+from analysis.events import BOUNDARIES  # noqa: E402
 from analysis.features import compute_signals  # noqa: E402
-from analysis.segmentation import Params, find_bouts, segment  # noqa: E402
+from analysis.segmentation import Params, segment  # noqa: E402
 from iaso.kinect import KINECT_UP_AXIS, load_kinect_trials  # noqa: E402
 
 DEFAULT_DATA = ROOT.parent / "shared" / "data" / "tug_kinect_dev" / "tug_kinect_dev.npz"
@@ -48,39 +46,59 @@ def report(title: str, s: Score, complete: int, total: int) -> None:
     print(f"trials segmented completely: {complete}/{total}")
 
 
-def main(argv: list[str] | None = None) -> int:
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--data", type=Path, default=DEFAULT_DATA)
-    ap.add_argument("--split", choices=("all", "even", "odd"), default="all")
-    ap.add_argument("--tune", action="store_true",
-                    help="tune the detector offsets on the even trials and score the odd ones")
-    args = ap.parse_args(argv)
-    trials = load_kinect_trials(args.data)
-    sigs = [compute_signals(t.points, KINECT_UP_AXIS, t.fps, f"trial {t.index}") for t in trials]
-    params = Params()
-    split = args.split
-    if args.tune:
-        base = Params(offsets_s={})
-        tune = [i for i in range(len(trials)) if i % 2 == 0]
-        events = []
-        for i in tune:
-            bouts = find_bouts(sigs[i], base)
-            events.append(detect_events(sigs[i], bouts[0], base.thresholds) if bouts else {})
-        offsets = tune_offsets(events, [trials[i].labels for i in tune], DETECTORS,
-                               trials[0].fps)
-        print("tuned offsets (s) on the even trials:")
-        print("{\n" + "".join(f'    "{k}": {v},\n' for k, v in offsets.items()) + "}")
-        params = replace(base, offsets_s=offsets)
-        split = "odd"
-    idx = [i for i in range(len(trials))
-           if split == "all" or (i % 2 == 0) == (split == "even")]
+def tuned_params(trials, sigs, idx: list[int]) -> Params:
+    """Params with the detector offsets tuned on the trials ``idx``."""
+    return tune_params([sigs[i] for i in idx], [trials[i].labels for i in idx])
+
+
+def predict(sigs, idx: list[int], params: Params) -> tuple[list, int]:
     preds, complete = [], 0
     for i in idx:
         seg = segment(sigs[i], params)
         preds.append(seg.codes)
         complete += int(len(seg.trials) == 1 and seg.trials[0].complete)
-    s = score(preds, [trials[i].labels for i in idx], trials[0].fps)
-    report(f"{split} trials", s, complete, len(idx))
+    return preds, complete
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--data", type=Path, default=DEFAULT_DATA)
+    ap.add_argument("--split", choices=("all", "even", "odd"), default="all",
+                    help="trials to score with the shipped offsets")
+    ap.add_argument("--cv", action="store_true",
+                    help="2-fold cross-validation: tune the offsets on the even trials and "
+                    "score the odd ones, then the other way round; pooled held-out score")
+    ap.add_argument("--tune", choices=("all", "even", "odd"),
+                    help="print the offsets tuned on these trials (to paste into "
+                    "analysis/segmentation.py)")
+    args = ap.parse_args(argv)
+    trials = load_kinect_trials(args.data)
+    sigs = [compute_signals(t.points, KINECT_UP_AXIS, t.fps, f"trial {t.index}") for t in trials]
+    folds = {"all": list(range(len(trials))),
+             "even": [i for i in range(len(trials)) if i % 2 == 0],
+             "odd": [i for i in range(len(trials)) if i % 2 == 1]}
+    fps = trials[0].fps
+    if args.tune:
+        offsets = tuned_params(trials, sigs, folds[args.tune]).offsets_s
+        print(f"offsets (s) tuned on the {args.tune} trials:")
+        print("{\n" + "".join(f'    "{k}": {v},\n' for k, v in offsets.items()) + "}")
+        return 0
+    if args.cv:
+        preds, labels, complete = [], [], 0
+        for tune, test in (("even", "odd"), ("odd", "even")):
+            p, c = predict(sigs, folds[test], tuned_params(trials, sigs, folds[tune]))
+            s = score(p, [trials[i].labels for i in folds[test]], fps)
+            report(f"tuned on {tune}, scored on {test}", s, c, len(folds[test]))
+            preds += p
+            labels += [trials[i].labels for i in folds[test]]
+            complete += c
+        report("2-fold cross-validation, all trials held out", score(preds, labels, fps),
+               complete, len(trials))
+        return 0
+    idx = folds[args.split]
+    preds, complete = predict(sigs, idx, Params())
+    s = score(preds, [trials[i].labels for i in idx], fps)
+    report(f"{args.split} trials, shipped offsets", s, complete, len(idx))
     return 0
 
 

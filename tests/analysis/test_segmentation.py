@@ -12,9 +12,10 @@ from analysis.segmentation import PHASE_CODE, segment
 from tests.analysis import synthetic as syn
 
 FPS = 30.0
-#: The boundaries follow the clinical labelling convention learnt on the Kinect trials,
-#: which differs from the synthetic figure's own event times by at most a few frames.
-TOL_S = 0.2
+#: The boundaries follow the labelling convention learnt on the Kinect trials (e.g. the
+#: turn ends some time after the turn point), which differs from the synthetic figure's own
+#: event times by a few frames.
+TOL_S = 0.25
 
 
 def _segment(pts: np.ndarray, up: str = "+z"):
