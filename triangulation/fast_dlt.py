@@ -9,7 +9,8 @@ are formed component-wise over all points at once (points on the last axis); the
 is squared a few times, so that power iterations converge at the rate
 ``(lambda_1 / lambda_2) ** 16`` even for noisy points; points that have not
 converged to ``tol`` (nearly degenerate geometry) are re-solved with the SVD, so the result
-equals `triangulation.dlt.triangulate` to floating-point precision.
+equals `triangulation.dlt.triangulate` to floating-point precision. Small batches (live
+frames) go straight to the SVD, which is faster there.
 """
 
 from __future__ import annotations
@@ -17,12 +18,14 @@ from __future__ import annotations
 import numpy as np
 import numpy.typing as npt
 
-from triangulation.dlt import _check
+from triangulation.dlt import _check, triangulate
 
 FloatArray = npt.NDArray[np.float64]
 
 #: Points solved together: small enough for the ~60 work arrays to stay in cache.
 CHUNK = 4096
+#: Below this many points the per-point SVD is faster than ~700 small array operations.
+SMALL = 1024
 
 
 def _normal_matrix(rows: FloatArray) -> list[list[FloatArray]]:
@@ -128,6 +131,8 @@ def triangulate_fast(projections: FloatArray, points_2d: FloatArray,
     P, x, w = _check(projections, points_2d, weights)
     C = P.shape[0]
     batch = x.shape[1:-1]
+    if int(np.prod(batch)) < SMALL:
+        return triangulate(P, x, w)
     x = x.reshape(C, -1, 2)
     w = w.reshape(C, -1)
     usable = np.isfinite(x).all(axis=-1) & np.isfinite(w) & (w > 0)

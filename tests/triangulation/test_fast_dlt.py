@@ -12,7 +12,7 @@ from triangulation.fast_dlt import triangulate_fast
 
 def test_recovers_known_points_exactly_without_noise():
     rig = ring_rig(4)
-    X = random_points(500)
+    X = random_points(2000)
     x = rig.undistort(rig.project(X))
     np.testing.assert_allclose(triangulate_fast(rig.projections(), x), X, atol=1e-9)
 
