@@ -1,0 +1,32 @@
+"""Board detections on the real recordings, computed once per test session."""
+
+from __future__ import annotations
+
+import pytest
+
+from calibration.boards import parse_board
+from calibration.detection import detect_frames
+from calibration.frames import FrameSource
+
+
+def _detect(board, spec: str):
+    with FrameSource(spec) as src:
+        return detect_frames(board, src, spec)
+
+
+@pytest.fixture(scope="session")
+def opencv_stereo(shared_data):
+    """OpenCV's 9x6 stereo sample: (board, left detections, right detections)."""
+    board = parse_board("chessboard:9x6:25")
+    folder = shared_data / "opencv_stereo"
+    return board, _detect(board, str(folder / "left*.jpg")), _detect(board, str(folder /
+                                                                            "right*.jpg"))
+
+
+@pytest.fixture(scope="session")
+def charuco_4cam(shared_data):
+    """caliscope's 4-camera ChArUco videos: (board, [detections per camera])."""
+    folder = shared_data / "charuco_4cam"
+    board = parse_board(str(folder / "charuco.toml"))
+    return board, [_detect(board, str(folder / "calibration" / "extrinsic" / f"cam_{i}.mp4"))
+                   for i in range(4)]
