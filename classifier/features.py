@@ -29,9 +29,6 @@ FEATURE_NAMES: tuple[str, ...] = (
 )
 N_FEATURES = len(FEATURE_NAMES)
 
-_SIDES = ("LEFT", "RIGHT")
-
-
 def up_vector(up_axis: str) -> FloatArray:
     """Unit vector of an up axis such as ``"+z"`` or ``"-y"``.
 
@@ -49,49 +46,47 @@ def up_vector(up_axis: str) -> FloatArray:
 
 def _angle_deg(a: FloatArray, b: FloatArray) -> FloatArray:
     """Angle between vectors of shape (..., 3), NaN where either is missing or zero."""
-    na = np.linalg.norm(a, axis=-1)
-    nb = np.linalg.norm(b, axis=-1)
     with np.errstate(invalid="ignore", divide="ignore"):
-        c = np.sum(a * b, axis=-1) / (na * nb)
+        c = np.einsum("...i,...i->...", a, b) / np.sqrt(
+            np.einsum("...i,...i->...", a, a) * np.einsum("...i,...i->...", b, b))
     return np.degrees(np.arccos(np.clip(c, -1.0, 1.0)))
 
 
-def _nanmean_sides(values: list[FloatArray]) -> FloatArray:
-    stack = np.stack(values)
-    count = np.sum(~np.isnan(stack), axis=0)
-    total = np.nansum(stack, axis=0)
+def _side_mean(values: FloatArray) -> FloatArray:
+    """Mean over the last axis (the two sides) of what is present; NaN if neither is."""
+    present = ~np.isnan(values)
+    count = present.sum(axis=-1)
     with np.errstate(invalid="ignore", divide="ignore"):
-        return np.where(count > 0, total / np.maximum(count, 1), np.nan)
+        return np.where(count > 0, np.where(present, values, 0.0).sum(axis=-1) / count, np.nan)
 
 
-def _side_features(p: FloatArray, side: str, up: FloatArray) -> list[FloatArray]:
-    hip = p[:, Landmark[f"{side}_HIP"]]
-    knee = p[:, Landmark[f"{side}_KNEE"]]
-    ankle = p[:, Landmark[f"{side}_ANKLE"]]
-    shoulder = p[:, Landmark[f"{side}_SHOULDER"]]
-    thigh = knee - hip
-    shank = ankle - knee
-    leg_m = np.linalg.norm(thigh, axis=-1) + np.linalg.norm(shank, axis=-1)
+#: (segment end, segment start) landmarks per side: [left, right].
+_JOINTS = np.array([
+    [Landmark.LEFT_HIP, Landmark.RIGHT_HIP],
+    [Landmark.LEFT_KNEE, Landmark.RIGHT_KNEE],
+    [Landmark.LEFT_ANKLE, Landmark.RIGHT_ANKLE],
+    [Landmark.LEFT_SHOULDER, Landmark.RIGHT_SHOULDER],
+])
+
+
+def _features(p: FloatArray, up: FloatArray) -> FloatArray:
+    """Features of poses (N, 33, 3); both sides computed at once, then averaged."""
+    hip, knee, ankle, shoulder = (p[:, _JOINTS[j]] for j in range(4))  # (N, 2, 3) each
+    thigh, shank, trunk = knee - hip, ankle - knee, shoulder - hip
+    down = np.broadcast_to(-up, thigh.shape)
+    first = np.stack([thigh, trunk, thigh, shank, trunk], axis=1)  # (N, 5, 2, 3)
+    second = np.stack([shank, -thigh, down, down, -down], axis=1)
+    angles = _angle_deg(first, second)  # knee, hip, thigh, shank, trunk per side
+    leg_m = np.sqrt(np.einsum("nsi,nsi->ns", thigh, thigh)) + np.sqrt(
+        np.einsum("nsi,nsi->ns", shank, shank))
     with np.errstate(invalid="ignore", divide="ignore"):
-        pelvis = ((hip - ankle) @ up) / leg_m
-    return [
-        _angle_deg(thigh, shank),
-        _angle_deg(shoulder - hip, -thigh),
-        _angle_deg(thigh, -up),
-        _angle_deg(shank, -up),
-        pelvis,
-    ]
-
-
-def _trunk(p: FloatArray, up: FloatArray) -> FloatArray:
-    """Trunk inclination from the hip and shoulder midpoints, or one side when the other is
-    missing (the side segments are parallel to the midline in an upright trunk)."""
-    hips = p[:, [Landmark.LEFT_HIP, Landmark.RIGHT_HIP]]
-    shoulders = p[:, [Landmark.LEFT_SHOULDER, Landmark.RIGHT_SHOULDER]]
-    both = ~np.isnan(hips).any(-1).any(-1) & ~np.isnan(shoulders).any(-1).any(-1)
-    mid = _angle_deg(shoulders.mean(axis=1) - hips.mean(axis=1), up)
-    per_side = _nanmean_sides([_angle_deg(shoulders[:, i] - hips[:, i], up) for i in (0, 1)])
-    return np.where(both, mid, per_side)
+        pelvis = ((hip - ankle) @ up) / leg_m  # (N, 2)
+    per_side = _side_mean(np.concatenate([angles, pelvis[:, None]], axis=1))  # (N, 6)
+    # The trunk from the hip and shoulder midpoints when all four are there (the side
+    # segments are parallel to the midline only in an upright trunk).
+    mid = _angle_deg(shoulder.mean(axis=1) - hip.mean(axis=1), up)
+    per_side[:, 4] = np.where(np.isnan(mid), per_side[:, 4], mid)
+    return per_side
 
 
 def posture_features(points: npt.ArrayLike, up_axis: str) -> FloatArray:
@@ -117,9 +112,5 @@ def posture_features(points: npt.ArrayLike, up_axis: str) -> FloatArray:
         p = p[None]
     if p.ndim != 3 or p.shape[1:] != (len(Landmark), 3):
         raise ValueError(f"points must have shape (N, 33, 3) or (33, 3), got {p.shape}")
-    sides = [_side_features(p, s, up) for s in _SIDES]
-    knee, hip, thigh, shank, pelvis = (
-        _nanmean_sides([sides[0][j], sides[1][j]]) for j in range(5)
-    )
-    out = np.stack([knee, hip, thigh, shank, _trunk(p, up), pelvis], axis=-1)
+    out = _features(p, up)
     return out[0] if single else out

@@ -42,9 +42,12 @@ class PostureKNN(ClassifierMixin, BaseEstimator):
     scale_ : ndarray of shape (n_features,)
         Standardization of each feature, from the training samples (NaN ignored).
     samples_ : ndarray of shape (n_samples, n_features)
-        Standardized training samples.
+        Standardized training samples (NaN where a feature was missing).
     labels_ : ndarray of shape (n_samples,), int
         0 sitting, 1 standing.
+    filled_, present_, filled_sq_, sq_norms_, complete_, class_index_
+        Precomputed forms of ``samples_`` for fast distances (NaN as 0 and its mask, their
+        squares, row norms, whether nothing is missing, the rows of each class).
     n_features_in_ : int
     """
 
@@ -90,10 +93,12 @@ class PostureKNN(ClassifierMixin, BaseEstimator):
         self.scale_ = np.where(scale > 0, scale, 1.0)
         self.samples_ = (X - self.mean_) / self.scale_
         self.labels_ = (y == STANDING).astype(np.int64)
-        present = ~np.isnan(self.samples_)
         self.filled_ = np.nan_to_num(self.samples_)
-        self.present_ = present.astype(np.float64)
+        self.present_ = (~np.isnan(self.samples_)).astype(np.float64)
         self.filled_sq_ = self.filled_**2
+        self.complete_ = bool(self.present_.all())
+        self.sq_norms_ = self.filled_sq_.sum(axis=1)
+        self.class_index_ = [np.flatnonzero(self.labels_ == c) for c in (0, 1)]
         return self
 
     def _usable(self, X: FloatArray) -> npt.NDArray[np.bool_]:
@@ -128,8 +133,8 @@ class PostureKNN(ClassifierMixin, BaseEstimator):
         if ok.any():
             d2 = self._squared_distances((X[ok] - self.mean_) / self.scale_)
             p[ok] = self._vote(d2)
-            dist[ok] = np.stack([self._class_distance(d2[:, self.labels_ == c])
-                                 for c in (0, 1)], axis=1)
+            dist[ok] = np.stack([self._class_distance(d2[:, idx])
+                                 for idx in self.class_index_], axis=1)
         return p, dist
 
     def standing_probability(self, X: npt.ArrayLike) -> FloatArray:
@@ -139,6 +144,9 @@ class PostureKNN(ClassifierMixin, BaseEstimator):
     def _squared_distances(self, Z: FloatArray) -> FloatArray:
         """Squared distances (n_queries, n_samples) over the features both sides have,
         scaled to the full feature count (as scikit-learn's ``nan_euclidean``)."""
+        if self.complete_ and not np.isnan(Z).any():  # the usual case: one product
+            sq = (Z**2).sum(axis=1)[:, None] + self.sq_norms_ - 2.0 * Z @ self.filled_.T
+            return np.maximum(sq, 0.0)
         zq = np.nan_to_num(Z)
         mq = (~np.isnan(Z)).astype(np.float64)
         sq = (zq**2) @ self.present_.T + mq @ self.filled_sq_.T - 2.0 * zq @ self.filled_.T
