@@ -27,3 +27,7 @@ class TooShortError(TugInputError):
 
 class NoTrialError(TugInputError):
     """No trial (sitting, then standing up) was found."""
+
+
+class HipCentredError(TugInputError):
+    """Coordinates relative to the hips (no walking path): no distance, no turn point."""

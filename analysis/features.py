@@ -11,6 +11,7 @@ from dataclasses import dataclass
 import numpy as np
 import numpy.typing as npt
 
+from analysis.errors import HipCentredError
 from analysis.signals import (
     ANKLES,
     HIPS,
@@ -23,6 +24,7 @@ from analysis.signals import (
     fill_gaps,
     floor_height,
     frame_from_up,
+    is_hip_centred,
     leg_length,
     level_frame,
     midpoint,
@@ -121,6 +123,11 @@ def compute_signals(points: FloatArray, up_axis: str, fps: float,
     check_landmarks(points, where)
     up0 = up_vector(up_axis)
     check_upright(points, up0, where)
+    if is_hip_centred(points):
+        raise HipCentredError(
+            f"{where}: the pelvis does not move while the feet do: these are hip-centred "
+            "landmarks (MediaPipe world landmarks of a single camera), with no walking path; "
+            "a TUG needs positions in a room frame (a calibrated recording)")
     pts = fill_gaps(despike(points, fps))
     pelvis, neck = midpoint(pts, HIPS), midpoint(pts, SHOULDERS)
     head = midpoint(pts, (Landmark.NOSE,))

@@ -16,6 +16,7 @@ from matplotlib.figure import Figure
 
 from analysis.metrics import ankle_separation, step_frames, turn_angle_deg
 from analysis.segmentation import PHASE_CODE, PHASES
+from analysis.signals import derivative
 from analysis.tug import TugResult
 from iaso.errors import RecordingError
 
@@ -72,7 +73,7 @@ def figures(result: TugResult, times: npt.NDArray[np.float64]) -> list[tuple[str
         ang, source = turn_angle_deg(sig, trial)
         lo, hi = trial.first_frame, min(trial.end_frame, len(sig))
         ax3.plot(times[lo:hi], ang[lo:hi], "k", lw=1.2)
-        rate = np.gradient(ang, 1.0 / sig.fps)
+        rate = derivative(ang, sig.fps, 0.3)  # as for the peak velocity metric
         ax4.plot(times[lo:hi], np.abs(rate[lo:hi]), "k", lw=1.0)
         ax3.set_title(f"turn angle from the {source}", fontsize=9)
     ax3.set_ylabel("turn angle (deg)")

@@ -113,8 +113,6 @@ def check_landmarks(points: FloatArray, where: str = "input") -> None:
             f"{where}: landmark(s) {', '.join(missing)} missing in more than half of the "
             f"{len(points)} frames; TUG analysis needs hips, knees, ankles and shoulders"
         )
-    if not np.isfinite(points[:, list(HEAD)]).all(axis=-1).any():
-        pass  # the head only refines trunk flexion; the shoulders stand in for it
 
 
 @dataclass
@@ -235,3 +233,20 @@ def despike(x: FloatArray, fps: float, window_s: float = 0.2) -> FloatArray:
         return median_filter(x, size=size, mode="nearest")
     return median_filter(x, size=(size,) + (1,) * (x.ndim - 1), mode="nearest")
 
+
+
+def is_hip_centred(points: FloatArray, tol_m: float = 0.05) -> bool:
+    """True when the pelvis never moves but the feet do: coordinates relative to the hips
+    (MediaPipe world landmarks of a single camera), with no walking path in them.
+
+    Parameters
+    ----------
+    points : ndarray of shape (N, 33, 3)
+    """
+    pelvis = midpoint(points, HIPS)
+    feet = midpoint(points, ANKLES)
+    ok = np.isfinite(pelvis).all(axis=1) & np.isfinite(feet).all(axis=1)
+    if ok.sum() < 2:
+        return False
+    return bool(np.ptp(pelvis[ok], axis=0).max() < tol_m
+                and np.ptp(feet[ok] - pelvis[ok], axis=0).max() > 6 * tol_m)

@@ -123,6 +123,12 @@ def _no_knees() -> np.ndarray:
     return pts
 
 
+def _hip_centred() -> np.ndarray:
+    pts, _ = syn.recording((1,))
+    hips = (pts[:, Landmark.LEFT_HIP] + pts[:, Landmark.RIGHT_HIP]) / 2
+    return pts - hips[:, None, :]
+
+
 @pytest.mark.parametrize(("make", "up", "message"), [
     (lambda: np.full((200, 33, 3), np.nan), "+z", r"no person in any of the 200 frames"),
     (lambda: syn.recording((1,))[0][:60], "+z", r"60 frames = 2\.0 s .* at least 3 s"),
@@ -130,7 +136,9 @@ def _no_knees() -> np.ndarray:
     (lambda: syn.recording((1,))[0], "-z", r"head is 1\.\d+ m below the feet.*pass --up"),
     (_sitting_only, "+z", r"the person never stands up"),
     (_starts_standing, "+z", r"no sitting at the start"),
-], ids=["no person", "too short", "no knees", "upside down", "never stands", "no sitting"])
+    (_hip_centred, "+z", r"hip-centred landmarks .* no walking path"),
+], ids=["no person", "too short", "no knees", "upside down", "never stands", "no sitting",
+        "hip-centred"])
 def test_unusable_recordings_exit_2_with_a_clear_message(tmp_path, capsys, make, up, message):
     csv_path = _write(tmp_path / "bad.csv", make())
     code, err = _run(capsys, str(csv_path), f"--up={up}", "--out", str(tmp_path / "o"))
