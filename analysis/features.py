@@ -55,6 +55,7 @@ class TugSignals:
     height_m : pelvis height above the floor.
     height_rel : ``height_m`` over the standing pelvis height (leg + ankle height);
         about 1 standing, 0.5-0.75 sitting.
+    pelvis_m : ndarray of shape (N, 3), pelvis (hip centre) in the input coordinates.
     pelvis_xy : ndarray of shape (N, 2), horizontal pelvis position.
     axis_xy : ndarray of shape (2,), unit vector of the main walking axis.
     path_m : pelvis position along ``axis_xy`` (grows away from the first seat).
@@ -80,6 +81,7 @@ class TugSignals:
     leg_length_m: float
     height_m: FloatArray
     height_rel: FloatArray
+    pelvis_m: FloatArray
     pelvis_xy: FloatArray
     axis_xy: FloatArray
     path_m: FloatArray
@@ -97,6 +99,11 @@ class TugSignals:
 
     def __len__(self) -> int:
         return len(self.time_s)
+
+    @property
+    def axis_m(self) -> FloatArray:
+        """The walking axis as a 3D unit vector in the input coordinates; (3,)."""
+        return self.axis_xy[0] * self.frame.h1 + self.axis_xy[1] * self.frame.h2
 
     @property
     def forward_velocity(self) -> FloatArray:
@@ -141,12 +148,13 @@ def compute_signals(points: FloatArray, up_axis: str, fps: float,
     height = smooth(frame.height(pelvis) - floor, fps)
     xy = smooth(frame.horizontal(pelvis), fps)
     axis = _walk_axis(xy, height / stand_h > UPRIGHT_REL)
-    axis3 = axis[0] * frame.h1 + axis[1] * frame.h2
+    axis3 = axis[0] * frame.h1 + axis[1] * frame.h2  # = TugSignals.axis_m
     vel = derivative(frame.horizontal(pelvis), fps, 0.35)
     trunk = neck - pelvis
     return TugSignals(
         time_s=np.arange(len(points)) / fps, fps=fps, frame=frame, leg_length_m=legs,
-        height_m=height, height_rel=height / stand_h, pelvis_xy=xy, axis_xy=axis,
+        height_m=height, height_rel=height / stand_h, pelvis_m=smooth(pelvis, fps),
+        pelvis_xy=xy, axis_xy=axis,
         path_m=xy @ axis, velocity_xy=vel, speed=np.linalg.norm(vel, axis=1),
         trunk_deg=smooth(trunk_flexion_deg(pelvis, neck, frame.up), fps),
         trunk_pitch_deg=smooth(np.degrees(np.arctan2(trunk @ axis3, trunk @ frame.up)), fps),

@@ -11,7 +11,7 @@ from typing import Any
 import numpy as np
 import numpy.typing as npt
 
-from analysis.segmentation import PHASES
+from analysis.segmentation import PHASES, Trial
 from analysis.tug import TugResult
 from iaso import __version__
 from iaso.errors import RecordingError
@@ -46,6 +46,7 @@ def result_dict(result: TugResult, input_path: str, times: npt.NDArray[np.float6
             "index": trial.index,
             "complete": trial.complete,
             "problems": trial.problems,
+            "chair_position_m": _chair(result, trial),
             "boundaries_s": {k: (None if f is None else _time(times, f, fps))
                              for k, f in trial.boundaries.items()},
             "phases": [{"phase": name, "start_s": _time(times, a, fps),
@@ -62,9 +63,20 @@ def result_dict(result: TugResult, input_path: str, times: npt.NDArray[np.float6
         "frames": len(sig),
         "duration_s": round(len(sig) / fps, 3),
         "leg_length_m": round(sig.leg_length_m, 3),
+        "walk_direction": [round(float(v), 4) for v in sig.axis_m],
+        "vertical": [round(float(v), 4) for v in sig.frame.up],
         "phases_note": PAUSE_NOTE,
         "trials": trials,
     }
+
+
+def _chair(result: TugResult, trial: Trial) -> list[float] | None:
+    """Pelvis position (input coordinates) while seated before the trial (else after)."""
+    b = trial.bout
+    seat = b.rest_before if b.rest_before.stop > b.rest_before.start else b.rest_after
+    if seat.stop <= seat.start:
+        return None
+    return [round(float(v), 3) for v in np.median(result.signals.pelvis_m[seat], axis=0)]
 
 
 def write_outputs(out_dir: Path, data: dict[str, Any], codes: npt.ArrayLike,

@@ -60,6 +60,9 @@ def test_tug_on_a_bare_csv_writes_json_phases_and_report(tmp_path, capsys):
     assert trial["boundaries_s"]["seated"] == pytest.approx(5.0 + truth["seated"], abs=0.2)
     assert trial["metrics"]["turn_side"] == "left"
     assert trial["metrics"]["steps"] == {"walk_out": 4, "walk_back": 3}
+    assert trial["chair_position_m"] == pytest.approx([0.0, 0.0, syn.SIT_H], abs=0.02)
+    assert data["walk_direction"] == pytest.approx([1.0, 0.0, 0.0], abs=0.05)  # 3 deg
+    assert data["vertical"] == pytest.approx([0.0, 0.0, 1.0], abs=0.01)
     with open(out / "tug_phases.csv", newline="") as fh:
         rows = list(csv.DictReader(fh))
     assert len(rows) == len(pts)

@@ -103,3 +103,13 @@ def test_standing_up_and_sitting_down_without_walking_is_not_forced_into_phases(
     names = {p[0] for p in trial.phases}
     assert "turn" not in names and "walk_back" not in names
     assert "unlabelled" in names
+
+
+def test_only_hips_knees_ankles_feet_shoulders_and_head_are_enough():
+    pts, track = syn.recording((1,))
+    keep = [syn.L.NOSE, syn.L.LEFT_SHOULDER, syn.L.RIGHT_SHOULDER, syn.L.LEFT_HIP,
+            syn.L.RIGHT_HIP, syn.L.LEFT_KNEE, syn.L.RIGHT_KNEE, syn.L.LEFT_ANKLE,
+            syn.L.RIGHT_ANKLE, syn.L.LEFT_FOOT_INDEX, syn.L.RIGHT_FOOT_INDEX]
+    sparse = np.full_like(pts, np.nan)
+    sparse[:, keep] = pts[:, keep]
+    _check_boundaries(_segment(sparse), track)
