@@ -7,6 +7,7 @@ import logging
 from pathlib import Path
 
 from iaso.errors import UsageError
+from iaso.session import UP_AXES
 
 log = logging.getLogger(__name__)
 
@@ -22,6 +23,8 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--height", type=int, default=480, help="export height in pixels")
     p.add_argument("--phases", type=Path, metavar="CSV",
                    help="tug_phases.csv (default: the one in the session folder)")
+    p.add_argument("--up", choices=UP_AXES,
+                   help="up axis of the data (default: from session.json, else +z)")
     p.set_defaults(func=run_replay)
 
 
@@ -32,7 +35,7 @@ def run_replay(args: argparse.Namespace) -> int:
         raise UsageError("--start/--end go with --export")
     if args.height < 64:
         raise UsageError(f"--height must be at least 64 pixels, got {args.height}")
-    data = load_session(args.session, phases=args.phases)
+    data = load_session(args.session, phases=args.phases, up_axis=args.up)
     if args.export is not None:
         from replay.export import export
 

@@ -117,13 +117,18 @@ def read_phases(path: Path, frame: npt.NDArray[np.int64]) -> list[str]:
     return [by_frame.get(int(f), "") for f in frame]
 
 
-def load_session(path: str | os.PathLike[str], *, phases: Path | None = None) -> ReplayData:
-    """Load a session folder or ``pose3d.csv`` for replay (see module docstring)."""
+def load_session(path: str | os.PathLike[str], *, phases: Path | None = None,
+                 up_axis: str | None = None) -> ReplayData:
+    """Load a session folder or ``pose3d.csv`` for replay (see module docstring).
+
+    ``up_axis`` overrides the session's (a bare CSV without ``session.json`` defaults to
+    ``"+z"``).
+    """
     csv_path, info = resolve_pose3d(path)
     table = csvio.read_pose3d(csv_path)
     if len(table) == 0:
         raise InputFileError(f"{csv_path}: no frames to replay")
-    up = info.up_axis if info else "+z"
+    up = up_axis or (info.up_axis if info else "+z")
     fps = _fps(info, table.time_s)
     times = clean_times(table.time_s, fps)
     folder = csv_path.parent

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import contextlib
+import gc
 import os
 import shutil
 import subprocess
@@ -61,6 +62,9 @@ def tk_root(xdisplay):
     yield root
     with contextlib.suppress(tk.TclError):  # the app may have closed its own window
         root.destroy()
+    # Collect the dead widgets' Tk variables here, on the Tk thread, not later in whatever
+    # thread (a capture worker) the garbage collector happens to run in.
+    gc.collect()
 
 
 def pump(root, until: Callable[[], bool] = lambda: False, timeout_s: float = 1.0) -> bool:
