@@ -1,6 +1,6 @@
 """Offline processing of a whole take (``iaso process``): robust triangulation, spikes
-dropped (points far from their running median), short gaps filled, zero-phase Butterworth
-smoothing. The raw result is kept alongside.
+dropped (points far from their running median, joints that stretch a limb bone), short gaps
+filled, zero-phase Butterworth smoothing. The raw result is kept alongside.
 """
 
 from __future__ import annotations
@@ -12,6 +12,7 @@ import numpy.typing as npt
 
 from calibration.rig import Rig
 from iaso.errors import UsageError
+from triangulation.bones import reject_bone_outliers
 from triangulation.filters import butterworth_zero_phase
 from triangulation.gaps import fill_gaps, reject_spikes
 from triangulation.robust import RobustResult, RobustSettings, triangulate_robust
@@ -26,6 +27,8 @@ class OfflineSettings:
     robust : settings of the robust triangulation.
     spike_window : frames of the running median spikes are measured against (odd).
     max_spike_m : points farther than this from that median are dropped (None: keep all).
+    bone_tolerance : drop the joint to blame where a limb bone leaves its median length by
+        more than this fraction (None: keep all).
     max_gap_s : longest gap to interpolate (seconds); longer gaps stay NaN.
     cutoff_hz : -3 dB frequency of the zero-phase Butterworth; None leaves points unsmoothed.
     order : order of each Butterworth pass.
@@ -34,6 +37,7 @@ class OfflineSettings:
     robust: RobustSettings = field(default_factory=RobustSettings)
     spike_window: int = 9
     max_spike_m: float | None = 0.05
+    bone_tolerance: float | None = 0.15
     max_gap_s: float = 0.2
     cutoff_hz: float | None = 6.0
     order: int = 2
@@ -56,7 +60,7 @@ class OfflineResult:
     gap_filled : ndarray of shape (F, 33), bool
         Landmarks that were interpolated (missing in ``raw`` or rejected as spikes).
     spikes : ndarray of shape (F, 33), bool
-        Raw landmarks dropped as spikes.
+        Raw landmarks dropped as spikes or as the cause of a stretched bone.
     """
 
     raw: RobustResult
@@ -77,6 +81,9 @@ def smooth_offline(points: FloatArray, fps: float, settings: OfflineSettings | N
     kept = points
     if s.max_spike_m is not None and points.shape[0] >= s.spike_window:
         kept, spikes = reject_spikes(points, s.spike_window, s.max_spike_m)
+    if s.bone_tolerance is not None and points.shape[0] >= s.spike_window:
+        kept, stretched = reject_bone_outliers(kept, s.bone_tolerance, s.spike_window)
+        spikes |= stretched
     filled = fill_gaps(kept, fps, s.max_gap_s)
     gap = ~np.isfinite(kept).all(-1) & np.isfinite(filled).all(-1)
     if s.cutoff_hz is not None:

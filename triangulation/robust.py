@@ -58,7 +58,7 @@ class RobustSettings:
     """
 
     min_visibility: float = 0.5
-    max_reprojection_px: float = 15.0
+    max_reprojection_px: float = 10.0
     weighted: bool = True
     fix_swaps: bool = True
     swap_truncate_px: float = 30.0

@@ -28,7 +28,7 @@ def standing_person() -> np.ndarray:
     return out
 
 
-def moving_person(n_frames: int, seed: int = 0) -> np.ndarray:
+def moving_person(n_frames: int, seed: int = 0, jitter_m: float = 0.01) -> np.ndarray:
     """(F, 33, 3): the person walking slowly and turning a little, with small jitter."""
     rng = np.random.default_rng(seed)
     base = standing_person()
@@ -37,7 +37,7 @@ def moving_person(n_frames: int, seed: int = 0) -> np.ndarray:
         a = 0.3 * np.sin(f / 7.0)
         R = np.array([[np.cos(a), -np.sin(a), 0], [np.sin(a), np.cos(a), 0], [0, 0, 1]])
         shift = np.array([0.2 * np.sin(f / 11.0), 0.01 * f, 0.0])
-        out[f] = base @ R.T + shift + rng.normal(0, 0.01, size=base.shape)
+        out[f] = base @ R.T + shift + rng.normal(0, jitter_m, size=base.shape)
     return out
 
 

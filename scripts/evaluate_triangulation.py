@@ -1,0 +1,156 @@
+"""Evaluate the robust triangulation on the pose2sim Demo_SinglePerson recording.
+
+Runs MediaPipe on the four 60 fps videos (one estimator per camera, every frame), imports
+the Qualisys calibration and prints, for all four cameras and for cam01+cam02:
+reprojection errors of the naive DLT and of the robust triangulation, shares of landmarks,
+swaps corrected, bone-length variation raw and after offline processing, the distance
+between the two-camera and four-camera landmarks, and the lag of the live One-Euro output
+behind the offline result.
+
+Run: ``GLOG_minloglevel=2 .venv/bin/python scripts/evaluate_triangulation.py
+[--cache /tmp/iaso_demo_kp.npz] [--json out.json]``
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+from pathlib import Path
+
+import numpy as np
+
+from calibration.importers import import_qualisys
+from iaso.skeleton import LIMB_JOINTS
+from triangulation.landmarks import triangulate_landmarks
+from triangulation.live import LiveTriangulator
+from triangulation.offline import OfflineSettings, process_offline
+from triangulation.quality import bone_length_cv, format_quality, quality_summary
+from triangulation.robust import RobustSettings
+
+FPS = 60.0
+LIMB = [int(j) for j in LIMB_JOINTS]
+SETS = {"all four": [0, 1, 2, 3], "cam01+cam02": [0, 1]}
+
+
+def demo_keypoints(demo: Path, cache: Path | None = None) -> tuple[np.ndarray, np.ndarray]:
+    """MediaPipe keypoints (4, F, 33, 3) and world landmarks (4, F, 33, 3) of the demo."""
+    if cache is not None and cache.is_file():
+        z = np.load(cache)
+        return z["keypoints"], z["world"]
+    import cv2
+
+    from capture.pose import PoseEstimator
+
+    kps, worlds = [], []
+    for c in range(1, 5):
+        cap = cv2.VideoCapture(str(demo / "videos" / f"cam{c:02d}.mp4"))
+        k, w = [], []
+        with PoseEstimator() as est:
+            f = 0
+            while True:
+                ok, img = cap.read()
+                if not ok:
+                    break
+                r = est.estimate(img, f / FPS)
+                k.append(r.keypoints)
+                w.append(r.world)
+                f += 1
+        cap.release()
+        kps.append(np.array(k))
+        worlds.append(np.array(w))
+    n = min(len(k) for k in kps)
+    kp, wl = np.stack([k[:n] for k in kps]), np.stack([w[:n] for w in worlds])
+    if cache is not None:
+        np.savez(cache, keypoints=kp, world=wl)
+    return kp, wl
+
+
+def _stats(err: np.ndarray) -> str:
+    e = err[np.isfinite(err)]
+    return f"median {np.median(e):5.1f} px, p90 {np.percentile(e, 90):6.1f} px"
+
+
+def naive(rig, kp) -> dict[str, str]:
+    """Unweighted DLT of every view with visibility >= 0.5."""
+    t = triangulate_landmarks(rig, kp, weighted=False)
+    err = np.where(t.used, t.view_err_px, np.nan)
+    return {"limb": _stats(err[:, :, LIMB]), "all": _stats(err)}
+
+
+def lag_frames(live: np.ndarray, offline: np.ndarray, max_lag: int = 8,
+               min_std_m: float = 0.01) -> np.ndarray:
+    """Per moving trajectory, the lag (frames; sub-frame by a parabola through the peak) of
+    ``live`` behind ``offline`` that maximises the normalised cross-correlation of their
+    velocities (first differences, so that a walking drift does not bias it); both
+    (F, L, 3)."""
+    lags = []
+    F = live.shape[0]
+    va, vb = np.diff(offline, axis=0), np.diff(live, axis=0)
+    n = F - 1
+    for j in range(live.shape[1]):
+        for k in range(3):
+            a, b = va[:, j, k], vb[:, j, k]
+            if not (np.isfinite(a).all() and np.isfinite(b).all()):
+                continue
+            if np.std(offline[:, j, k]) < min_std_m:
+                continue
+            seg = a[max_lag:n - max_lag]
+            cc = np.array([np.corrcoef(seg, b[max_lag + d:n - max_lag + d])[0, 1]
+                           for d in range(-max_lag, max_lag + 1)])
+            i = int(np.argmax(cc))
+            shift = 0.0
+            if 0 < i < len(cc) - 1:
+                den = cc[i - 1] - 2 * cc[i] + cc[i + 1]
+                shift = 0.5 * (cc[i - 1] - cc[i + 1]) / den if den != 0 else 0.0
+            lags.append(i - max_lag + shift)
+    return np.array(lags)
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--cache", type=Path, help="npz cache of the MediaPipe output")
+    parser.add_argument("--json", type=Path, help="write the quality summaries here")
+    parser.add_argument("--max-reprojection-px", type=float,
+                        default=RobustSettings().max_reprojection_px)
+    args = parser.parse_args()
+    from capture.samples import fetch_demo
+
+    demo = fetch_demo()
+    rig = import_qualisys(demo / "calibration" / "Calib.qca.txt")
+    kp, wl = demo_keypoints(demo, args.cache)
+    settings = OfflineSettings(robust=RobustSettings(max_reprojection_px=args.max_reprojection_px))
+    print(f"{kp.shape[1]} frames, cameras {rig.names}")
+    results, summaries = {}, {}
+    for name, sub in SETS.items():
+        r, k, w = rig.subset(sub), kp[sub], wl[sub]
+        off = process_offline(r, k, w, FPS, settings)
+        results[name] = off
+        summaries[name] = quality_summary(off.raw, off.points)
+        base = naive(r, k)
+        print(f"\n== {name}")
+        print(f"naive DLT (visibility >= 0.5, unweighted): limb joints {base['limb']}; "
+              f"all {base['all']}")
+        print(format_quality(summaries[name]))
+    print("\n== cam01+cam02 vs all four (distance of the landmarks)")
+    for stage in ("raw", "processed"):
+        a = results["all four"].raw.points if stage == "raw" else results["all four"].points
+        b = results["cam01+cam02"].raw.points if stage == "raw" else results["cam01+cam02"].points
+        d = np.linalg.norm(a - b, axis=-1)
+        dl = d[:, LIMB]
+        print(f"{stage:9s}: all landmarks median {100 * np.nanmedian(d):.1f} cm, p90 "
+              f"{100 * np.nanpercentile(d, 90):.1f} cm; limb joints median "
+              f"{100 * np.nanmedian(dl):.1f} cm, p90 {100 * np.nanpercentile(dl, 90):.1f} cm")
+    print("\n== live One-Euro vs offline (all four cameras)")
+    live = LiveTriangulator(rig, settings.robust)
+    pts = np.stack([live.update(f / FPS, kp[:, f], wl[:, f]).points for f in range(kp.shape[1])])
+    lags = lag_frames(pts, results["all four"].points)
+    print(f"lag maximising cross-correlation over {lags.size} moving trajectories: mean "
+          f"{lags.mean():.2f} frames, median {np.median(lags):.2f} frames")
+    cv_live = bone_length_cv(pts)
+    print(f"live bone length variation: thigh {cv_live['thigh']} %, shank {cv_live['shank']} %")
+    if args.json:
+        args.json.write_text(json.dumps(summaries, indent=2))
+
+
+if __name__ == "__main__":
+    main()
