@@ -66,6 +66,10 @@ class Board:
     inverted: bool = False
 
     def __post_init__(self) -> None:
+        # 5.4 cm and 54 mm must compare equal: sizes are kept to the nanometre.
+        object.__setattr__(self, "square_m", round(float(self.square_m), 9))
+        if self.marker_m is not None:
+            object.__setattr__(self, "marker_m", round(float(self.marker_m), 9))
         if self.kind not in KINDS:
             raise UsageError(f"board kind must be one of {', '.join(KINDS)}, got {self.kind!r}")
         low = 3 if self.kind == "chessboard" else 2

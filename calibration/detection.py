@@ -169,8 +169,28 @@ def _diagnose_chessboard(board: Board, gray: npt.NDArray[np.uint8]) -> str:
     return _generic_reason(gray)
 
 
+def check_corner_count(board: Board, image: npt.NDArray[np.uint8], name: str) -> None:
+    """Refuse a chessboard found as part of a larger one (OpenCV finds a 8x6 grid inside a
+    9x6 board): the corners would be numbered from an arbitrary sub-grid."""
+    from iaso.errors import BoardNotFoundError
+
+    if board.kind != "chessboard":
+        return
+    gray = to_gray(image)
+    cols, rows = board.corner_grid
+    for grid in ((cols + 1, rows), (cols, rows + 1), (cols + 2, rows), (cols, rows + 2)):
+        for g in (grid, grid[::-1]):
+            if _find_grid(gray, g) is not None:
+                raise BoardNotFoundError(
+                    f"{name}: wrong corner count: --board says {cols}x{rows} inner corners but "
+                    f"the board has at least {g[0]}x{g[1]} (count the inner corners, where "
+                    f"four squares meet; try --board chessboard:{g[0]}x{g[1]}:"
+                    f"{board.square_m * 1000:g})")
+
+
 def _generic_reason(gray: npt.NDArray[np.uint8]) -> str:
-    if float(gray.std()) < 12:
+    lo, hi = np.percentile(gray, (0.1, 99.9))
+    if hi - lo < 40:
         return "the image has almost no contrast (lens covered, too dark or overexposed)"
     small = cv2.resize(gray, (640, round(640 * gray.shape[0] / gray.shape[1])))
     if cv2.Laplacian(small, cv2.CV_64F).var() < 15:
@@ -263,6 +283,8 @@ def detect_frames(board: Board, frames, spec: str, *, require: bool = True) -> S
                                    f"{size[0]}x{size[1]} but {fr.name} is {this[0]}x{this[1]}; "
                                    f"calibrate each camera resolution separately")
         det = detect(board, fr.image, fr.index, fr.name)
+        if det is not None and not found:
+            check_corner_count(board, fr.image, fr.name)
         if det is None:
             missing.append(fr.name)
             if first_missing is None:
