@@ -1,11 +1,14 @@
 """Print the thesis' tables for the posture classifier on the real labelled recordings.
 
-* Kinect TUG trials (35, 30 fps): leave-one-trial-out, each trial scored by a model fitted on
-  the shipped sample table without that trial's rows.
-* Office sit/stand video (187 frames, 20 fps, single camera, MediaPipe world landmarks):
-  scored by a model fitted on the Kinect rows only (no office frame in training).
+* Kinect TUG trials (35, 30 fps): leave-one-trial-out; each trial scored by a model fitted
+  on the shipped sample table without that trial's rows.
+* Office sit/stand video (187 frames, 20 fps, one camera, MediaPipe world landmarks through
+  the capture pipeline's pose estimator), two protocols:
+  - Kinect only: the model has no office frame at all (train on the Kinect rows);
+  - leave-transition-out: the video cut into one piece per labelled transition, each scored
+    by a model without the office rows of that transition's neighbouring segments.
 
-Both in offline and live mode. Usage::
+Each in offline and live mode. Usage::
 
     GLOG_minloglevel=2 .venv/bin/python scripts/evaluate_posture.py [--data ../shared/data]
 """
@@ -15,31 +18,28 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-import numpy as np
-
-from classifier.datasets import Recording, kinect_recordings, office_recording
-from classifier.evaluation import Evaluation, combine, evaluate, format_report
-from classifier.labelling import label_recording
-from classifier.model import default_samples, train
+from classifier.crossval import leave_one_recording_out, leave_transition_out, score
+from classifier.datasets import kinect_recordings, office_recording
+from classifier.evaluation import Evaluation, combine, format_report
+from classifier.model import default_samples
 
 ROOT = Path(__file__).resolve().parents[1]
 
 
-def score(rec: Recording, exclude: set[str], offline: bool) -> Evaluation:
-    samples = default_samples()
-    model = train(samples.subset(~np.isin(samples.recording, list(exclude))))
-    labels, _ = label_recording(rec.points, rec.t_s, rec.up_axis, model, offline=offline)
-    return evaluate(rec.truth, labels, rec.fps)
-
-
 def run(data: Path) -> dict[str, Evaluation]:
-    """Evaluations keyed ``"<dataset> <mode>"``."""
+    """Evaluations keyed by a title."""
+    samples = default_samples()
     kinect = kinect_recordings(data)
     office = office_recording(data)
+    kinect_rows = samples.subset(samples.recording != office.name)
     out = {}
     for mode, offline in (("offline", True), ("live", False)):
-        out[f"kinect {mode}"] = combine([score(r, {r.name}, offline) for r in kinect])
-        out[f"office {mode}"] = score(office, {"office"}, offline)
+        out[f"Kinect TUG, 35 trials, leave-one-trial-out ({mode})"] = combine(
+            leave_one_recording_out(kinect, samples, offline=offline))
+        out[f"office video, single camera, model from Kinect trials only ({mode})"] = score(
+            office, kinect_rows, offline=offline)
+        out[f"office video, single camera, leave-transition-out ({mode})"] = (
+            leave_transition_out(office, samples, offline=offline))
     return out
 
 
@@ -47,13 +47,8 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--data", type=Path, default=ROOT.parent / "shared" / "data")
     args = ap.parse_args()
-    titles = {
-        "kinect": "Kinect TUG, 35 trials, leave-one-trial-out",
-        "office": "office video, single camera, model without office samples",
-    }
-    for key, ev in run(args.data).items():
-        name, mode = key.split()
-        print(format_report(ev, f"== {titles[name]} ({mode}) =="), end="\n\n")
+    for title, ev in sorted(run(args.data).items(), key=lambda kv: "live" in kv[0]):
+        print(format_report(ev, f"== {title} =="), end="\n\n")
 
 
 if __name__ == "__main__":
