@@ -1,12 +1,38 @@
 """Physical events that bound the TUG phases, found inside one standing bout.
 
-Each phase boundary has two or three independent *detectors*: a threshold crossing on one
-signal (pelvis height, distance from the chair, speed along the walkway, head motion,
-trunk pitch, the orientation of the shoulder line). A detector returns the frame (float)
-of its event, NaN when it does not fire. `analysis.segmentation` adds to each a fixed
-offset (the labelling convention: clinicians start "sit-to-stand" at the first lean, a
-few frames before the head has moved 2 cm) and takes the median, so one detector fooled
-by a tracking glitch does not move the boundary. Pure numpy.
+Each phase boundary has two or three independent *detectors*, each a threshold crossing
+on one signal. A detector returns the frame (float) of its event, NaN when it does not
+fire. `analysis.segmentation` adds to each a fixed offset (the labelling convention, e.g.
+the labellers of the Kinect trials end "turn to sit" 0.7 s after the pelvis stops on the
+seat, while the trunk settles back) and takes the median, so that one detector fooled by
+a tracking glitch does not move the boundary. Pure numpy.
+
+==========  =======================  ================================================
+boundary    detector                 event
+==========  =======================  ================================================
+start       head_moves               head 2 cm forward/back of its last quiet position
+            trunk_speeds_up          last frame with trunk pitch rate < 10 deg/s, back
+                                     from the fastest lean before the rise
+            head_speeds_up           the same for the head speed (< 0.1 m/s)
+standing    path_leaves_chair        pelvis 0.55 leg lengths from the seat
+            height_reaches_standing  pelvis within 3 % of its standing height
+turn_start  shoulders_rotate         shoulder line starts to turn (> 10 deg from the
+                                     walkway normal), back from the turn point
+            near_turn_point          pelvis 0.3 m before the farthest point
+turn_end    turn_point               the farthest point from the chair
+            heads_back               travel within 30 deg of "back to the chair", faster
+                                     than 0.3 m/s
+            hips_square              hip line back within 15 deg of the walkway normal
+approach    near_chair               pelvis 1.0 m from the seat
+            hips_rotate              hip line > 15 deg off, once within 1.6 m
+            body_rotates             onset (< 5 deg) of the hip + shoulder rotation
+seated      height_settles           pelvis down and vertical speed < 0.05 m/s
+            head_settles             head speed < 0.1 m/s with the pelvis down
+            trunk_settles            trunk pitch rate < 20 deg/s after a 15 deg drop
+==========  =======================  ================================================
+
+The line orientations are axial (0-90 degrees, blind to left/right swaps), so they work
+for sensors that mirror a person walking away (a Kinect) as for multi-view MediaPipe.
 """
 
 from __future__ import annotations
