@@ -17,6 +17,7 @@ from collections.abc import Sequence
 
 from iaso import __version__
 from iaso.errors import IasoError
+from iaso.session import UP_AXES
 
 COMMAND_MODULES = (
     "capture.cli",
@@ -60,9 +61,23 @@ def configure_logging(verbose: int, quiet: bool) -> None:
     logging.basicConfig(level=level, format="iaso: %(message)s", stream=sys.stderr, force=True)
 
 
+def _attach_axis_values(argv: list[str]) -> list[str]:
+    """``--up -y`` -> ``--up=-y``: argparse would take ``-y`` for an option."""
+    out: list[str] = []
+    i = 0
+    while i < len(argv):
+        if argv[i] == "--up" and i + 1 < len(argv) and argv[i + 1] in UP_AXES:
+            out.append(f"--up={argv[i + 1]}")
+            i += 2
+            continue
+        out.append(argv[i])
+        i += 1
+    return out
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     parser = build_parser()
-    args = parser.parse_args(argv)
+    args = parser.parse_args(_attach_axis_values(list(sys.argv[1:] if argv is None else argv)))
     configure_logging(args.verbose, args.quiet)
     try:
         return int(args.func(args) or 0)
