@@ -9,9 +9,11 @@ landmarks; the only Python loops run over the few camera subsets and swap patter
    exchanged in a frame are detected and mirrored back before anything else.
 3. Outlier views: for every landmark all subsets of >= 2 usable views are triangulated
    (visibility-weighted DLT); the largest subset whose largest reprojection error is at most
-   ``max_reprojection_px`` is kept, ties broken by the lower mean error. This is the
-   consensus idea of Pose2Sim's view dropping and FreeMoCap's subset rejection, exhaustive
-   because C <= 4 gives at most 11 subsets. Landmarks without such a subset are missing.
+   ``max_reprojection_px`` is kept; between subsets of that size the one whose point also
+   reprojects best into the views left out wins (capped errors summed over all usable
+   views, as MSAC scores a RANSAC hypothesis). This is the consensus idea of Pose2Sim's
+   view dropping and FreeMoCap's subset rejection, exhaustive because C <= 4 gives at most
+   11 subsets. Landmarks without such a subset are missing.
 4. Single view (`triangulation.single_view`): a missing landmark that one camera still sees
    is placed from that camera's MediaPipe world landmarks, fitted to the frame's
    triangulated joints; it gets ``ncams = 1`` and ``err_px = NaN`` (one view measures no
@@ -38,6 +40,8 @@ from triangulation.landmarks import Triangulated, summarise, usable_views
 from triangulation.single_view import fill_from_world
 from triangulation.swaps import SWAP_GROUPS, apply_swaps, detect_swaps, pinhole_errors
 
+#: Cap, in multiples of ``max_reprojection_px``, on one view's error in a subset's support.
+SUPPORT_CAP = 6.0
 FloatArray = npt.NDArray[np.float64]
 BoolArray = npt.NDArray[np.bool_]
 
@@ -124,13 +128,18 @@ def consensus_subsets(projections: FloatArray, points_2d: FloatArray, weights: F
                       max_reprojection_px: float) -> tuple[FloatArray, BoolArray]:
     """Triangulate every point from its largest consistent subset of views.
 
+    A subset qualifies when each of its views reprojects within ``max_reprojection_px``.
+    Among the qualifying subsets of the largest size, the one best supported by all usable
+    views wins: the lowest sum of reprojection errors over every usable view, each capped
+    at ``SUPPORT_CAP * max_reprojection_px`` (MSAC-like scoring; a pair that agrees by
+    accident is beaten by the pair the left-out views also point to).
+
     Parameters
     ----------
     projections : ndarray of shape (C, 3, 4)
     points_2d : ndarray of shape (C, N, 2), undistorted pixels
     weights : ndarray of shape (C, N); 0 for views not to use
     max_reprojection_px : float
-        Every view of a kept subset reprojects within this many pixels.
 
     Returns
     -------
@@ -142,9 +151,10 @@ def consensus_subsets(projections: FloatArray, points_2d: FloatArray, weights: F
     w = np.asarray(weights, dtype=np.float64)
     C, N = w.shape
     usable = (w > 0) & np.isfinite(x).all(-1)
+    cap = SUPPORT_CAP * max_reprojection_px
     points = np.full((N, 3), np.nan)
     used = np.zeros((C, N), dtype=bool)
-    best_err = np.full(N, np.inf)
+    best_cost = np.full(N, np.inf)
     for size in range(C, 1, -1):
         done = np.isfinite(points).all(-1)
         for subset in combinations(range(C), size):
@@ -154,12 +164,14 @@ def consensus_subsets(projections: FloatArray, points_2d: FloatArray, weights: F
             if idx.size == 0:
                 continue
             X = triangulate(P, x[:, idx], np.where(sel[:, None], w[:, idx], 0.0))
-            err = pinhole_errors(P[sel], X, x[sel][:, idx])
-            mean = err.mean(axis=0)
-            better = (err.max(axis=0) <= max_reprojection_px) & (mean < best_err[idx])
+            err = pinhole_errors(P, X, x[:, idx])  # (C, n), every view
+            cost = np.where(usable[:, idx], np.minimum(np.nan_to_num(err, nan=cap), cap),
+                            0.0).sum(axis=0)
+            fits = np.where(sel[:, None], err, 0.0).max(axis=0) <= max_reprojection_px
+            better = fits & (cost < best_cost[idx])
             take = idx[better]
             points[take] = X[better]
-            best_err[take] = mean[better]
+            best_cost[take] = cost[better]
             used[:, take] = sel[:, None]
     return points, used
 
