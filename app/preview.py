@@ -17,6 +17,7 @@ from PIL import Image
 
 from capture.pipeline import Instant
 from replay.render_pil import draw_pose2d
+from replay.videos import shrink
 from replay.view3d import Bounds, OrbitView, to_z_up
 
 FloatArray = npt.NDArray[np.float64]
@@ -58,12 +59,10 @@ def fit_size(size: tuple[int, int], box: tuple[int, int]) -> tuple[int, int]:
 def camera_preview(image_bgr: npt.NDArray[np.uint8], keypoints: FloatArray | None,
                    box: tuple[int, int]) -> Image.Image:
     """The camera picture shrunk into ``box`` (w, h) with its 2D skeleton, RGB."""
-    import cv2
-
     h, w = image_bgr.shape[:2]
     size = fit_size((w, h), box)
-    small = cv2.resize(image_bgr, size, interpolation=cv2.INTER_AREA)
-    img = Image.fromarray(cv2.cvtColor(small, cv2.COLOR_BGR2RGB))
+    small = shrink(image_bgr, size)
+    img = Image.fromarray(np.ascontiguousarray(small[..., ::-1]))
     draw_pose2d(img, keypoints, size[0] / w)
     return img
 

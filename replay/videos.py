@@ -13,6 +13,20 @@ from iaso.errors import InputFileError
 log = logging.getLogger(__name__)
 
 
+def shrink(image: npt.NDArray[np.uint8], size: tuple[int, int]) -> npt.NDArray[np.uint8]:
+    """``image`` resized to ``size`` (w, h): area averaging by a whole factor (OpenCV's fast
+    path, no aliasing), then bilinear for the rest; 10x faster than area at odd factors."""
+    import cv2
+
+    h, w = image.shape[:2]
+    k = int(min(w / size[0], h / size[1]))
+    if k >= 2:
+        image = cv2.resize(image, (w // k, h // k), interpolation=cv2.INTER_AREA)
+    if (image.shape[1], image.shape[0]) == tuple(size):
+        return image
+    return cv2.resize(image, size, interpolation=cv2.INTER_LINEAR)
+
+
 class VideoFrames:
     """Frames of one ``camN.mp4`` by index, downscaled to fit ``max_size`` (w, h).
 
@@ -59,7 +73,7 @@ class VideoFrames:
             return None
         self._next = index + 1
         if self.scale != 1.0:
-            img = cv2.resize(img, self.size, interpolation=cv2.INTER_AREA)
+            img = shrink(img, self.size)
         self._last = (index, img)
         return img
 

@@ -195,8 +195,10 @@ class ReplayWindow:
         self.seek_frame(round(event.x / w * (len(self.timeline) - 1)))
 
     def _slider_moved(self, value: str) -> None:
-        if not self._slider_busy:
-            self.seek_frame(int(float(value)))
+        # Tk calls this at idle time also after our own slider.set(): skip the echo.
+        index = int(float(value))
+        if not self._slider_busy and index != self.timeline.index:
+            self.seek_frame(index)
 
     def _tick(self) -> None:
         if self._closed:
