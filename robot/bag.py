@@ -38,17 +38,17 @@ def _unix_times(table: csvio.Pose3DTable, start_unix: float) -> np.ndarray:
     return unix
 
 
-def _tug_phases(folder: Path) -> list[tuple[float, str]]:
-    """(time_s, phase) at each phase change of ``tug_phases.csv``; [] when absent."""
+def _tug_phases(folder: Path) -> list[tuple[int, float, str]]:
+    """(frame, time_s, phase) at each phase change of ``tug_phases.csv``; [] when absent."""
     path = folder / TUG_PHASES_FILE
     if not path.is_file():
         return []
-    out: list[tuple[float, str]] = []
+    out: list[tuple[int, float, str]] = []
     try:
         with open(path, newline="", encoding="utf-8") as fh:
             for row in csv.DictReader(fh):
-                if not out or out[-1][1] != row["phase"]:
-                    out.append((float(row["time_s"]), row["phase"]))
+                if not out or out[-1][2] != row["phase"]:
+                    out.append((int(row["frame"]), float(row["time_s"]), row["phase"]))
     except (KeyError, ValueError) as err:
         raise InputFileError(f"{path}: expected columns frame,time_s,phase ({err})") from err
     return out
@@ -64,13 +64,15 @@ def session_messages(folder: Path) -> Iterator[tuple[str, int, object]]:
     unix = _unix_times(table, info.start_unix)
     postures = table.extra.get("posture")
     phases = _tug_phases(folder)
-    offset = float(np.median(unix - table.time_s))
     last = None
     for i in range(len(table)):
-        t, ns = unix[i], round(unix[i] * 1e9)
-        while phases and phases[0][0] <= table.time_s[i]:
-            t_phase, phase = phases.pop(0)
-            yield "tug_phase", round((t_phase + offset) * 1e9), convert.posture_message(phase)
+        t, ns = unix[i], convert.stamp_ns(unix[i])
+        while phases and (phases[0][0] <= table.frame[i] or phases[0][1] <= table.time_s[i]):
+            frame, t_phase, phase = phases.pop(0)
+            # the capture clock of that frame (phase times in the CSV are rounded)
+            t_unix = unix[i] if frame == table.frame[i] else float(
+                np.interp(t_phase, table.time_s, unix))
+            yield "tug_phase", convert.stamp_ns(t_unix), convert.posture_message(phase)
         if postures is not None:
             label = postures[i] or "unknown"
             yield "posture", ns, convert.posture_message(label)

@@ -42,6 +42,12 @@ def stamp(unix_time_s: float) -> msgs.Time:
     return msgs.Time(int(sec), int(nanosec))
 
 
+def stamp_ns(unix_time_s: float) -> int:
+    """Unix seconds -> integer nanoseconds, exactly as `stamp` rounds them."""
+    t = stamp(unix_time_s)
+    return t.sec * 1_000_000_000 + t.nanosec
+
+
 def stamp_to_unix(t: msgs.Time) -> float:
     return t.sec + t.nanosec * 1e-9
 

@@ -1,0 +1,112 @@
+"""The fuser node over real DDS (in-process peers): pairing, triangulation, bad peers, silence.
+
+Camera peers publish keypoints projected from known 3D points through a synthetic rig, so the
+fused 3D has a known answer; bad peers (unknown name, wrong frame size, wrong-sized arrays)
+must each be logged once and dropped while the fuser goes on.
+"""
+
+from __future__ import annotations
+
+import logging
+import threading
+import time
+
+import numpy as np
+import pytest
+
+from robot import convert, msgs
+from robot.dds import DdsLink
+from robot.fuser_node import KEYPOINTS_TOPIC, FuserNode, FuserSettings
+from tests.rigs import random_points, ring_rig
+from tests.robot.wire import wait_matched
+
+N_FRAMES = 20
+FPS = 30.0
+UNIX0 = 1_765_540_000.0
+
+
+def _truth(k: int) -> np.ndarray:
+    return random_points(33, seed=1) + np.array([0.01 * k, 0.0, 0.0])
+
+
+def _message(rig, cam: int, k: int, *, size=None, name=None) -> msgs.Keypoints2D:
+    c = rig.cameras[cam]
+    uv = c.project(_truth(k))
+    kp = np.column_stack([uv, np.ones(33)])
+    world = np.full((33, 3), np.nan)
+    return convert.keypoints_message(name or c.name, k, k / FPS, msgs.TIME_MEDIA,
+                                     UNIX0 + k / FPS, FPS, size or c.size, kp, world)
+
+
+class _Records(logging.Handler):
+    def __init__(self):
+        super().__init__(logging.WARNING)
+        self.messages: list[str] = []
+
+    def emit(self, record):
+        self.messages.append(record.getMessage())
+
+
+@pytest.fixture(scope="module")
+def fused(domain_id):
+    """Run the scenario once; returns (node, summary, warning messages)."""
+    records = _Records()
+    logging.getLogger("robot").addHandler(records)
+    rig = ring_rig(3)
+    link = DdsLink(domain_id=domain_id, topic_prefix="/fuser_test")
+    node = FuserNode(rig, link, FuserSettings(silence_s=0.5, smooth=False, classify=False,
+                                              until_end=True))
+    out: dict = {}
+    thread = threading.Thread(target=lambda: out.setdefault("summary", node.run()))
+    thread.start()
+    peer = DdsLink(domain_id=domain_id, topic_prefix="/fuser_test")
+    w = peer.writer(KEYPOINTS_TOPIC, msgs.Keypoints2D, depth=256)
+    wait_matched(w)
+    for k in range(N_FRAMES):
+        for cam in (0, 1, 2) if k < 10 else (0, 1):
+            w.write(_message(rig, cam, k))
+        if k == 3:
+            for _ in range(3):
+                w.write(_message(rig, 0, k, name="camX"))
+            w.write(_message(rig, 1, k, size=(640, 480)))
+            bad = _message(rig, 0, k)
+            bad.keypoints = bad.keypoints[:66]
+            w.write(bad)
+        time.sleep(0.1 if k >= 10 else 0.01)
+    for cam in (0, 1):
+        w.write(convert.end_of_stream_message(rig.names[cam], UNIX0, msgs.TIME_MEDIA, FPS,
+                                              rig.cameras[cam].size))
+    thread.join(timeout=20)
+    peer.close()
+    link.close()
+    logging.getLogger("robot").removeHandler(records)
+    assert not thread.is_alive(), "the fuser did not stop after every camera ended"
+    return node, out["summary"], records.messages
+
+
+def test_fused_3d_has_the_known_answer(fused):
+    node, summary, _log = fused
+    assert summary.frames_3d == N_FRAMES
+    p, _e, n = (np.stack(x) for x in zip(*node._quality, strict=True))
+    truth = np.stack([_truth(k) for k in range(N_FRAMES)])
+    np.testing.assert_allclose(p, truth, atol=1e-6)
+    assert (n[:10] == 3).all() and (n[10:] == 2).all()
+
+
+def test_bad_peers_are_logged_once_and_dropped(fused):
+    _node, summary, text = fused
+    robot = summary.info.extra["robot"]
+    assert robot["unknown_cameras"] == {"camX": 3}
+    assert robot["dropped"] == {"cam0": 1, "cam1": 1}
+    assert sum("'camX' is not in the calibration" in t for t in text) == 1
+    assert sum("640x480" in t and "expects 1280x720" in t for t in text) == 1
+    assert sum("must hold 99 values (33 x 3), got 66" in t for t in text) == 1
+
+
+def test_a_silent_camera_is_reported_and_the_others_go_on(fused):
+    _node, summary, text = fused
+    robot = summary.info.extra["robot"]
+    assert robot["silent"] == ["cam2"] and robot["ended"] == ["cam0", "cam1"]
+    assert sum("camera cam2 silent" in t and "going on with cam0, cam1" in t
+               for t in text) == 1
+    assert summary.info.settings["sync_tolerance_s"] == pytest.approx(0.5 / FPS)
