@@ -58,7 +58,9 @@ class OfflineResult:
     points : ndarray of shape (F, 33, 3)
         Gap-filled and smoothed points (metres); NaN in long gaps.
     gap_filled : ndarray of shape (F, 33), bool
-        Landmarks that were interpolated (missing in ``raw`` or rejected as spikes).
+        Landmarks that were interpolated (missing in ``raw`` or rejected as spikes;
+        single-view fills inside a short gap are replaced by interpolation too, but are not
+        marked here: ``raw.single_view`` has them).
     spikes : ndarray of shape (F, 33), bool
         Raw landmarks dropped as spikes or as the cause of a stretched bone.
     """
@@ -70,15 +72,22 @@ class OfflineResult:
 
 
 def smooth_offline(points: FloatArray, fps: float, settings: OfflineSettings | None = None,
+                   single_view: npt.NDArray[np.bool_] | None = None,
                    ) -> tuple[FloatArray, npt.NDArray[np.bool_], npt.NDArray[np.bool_]]:
-    """Drop spikes, fill short gaps, smooth.
+    """Prefer interpolation to single-view fills, drop spikes, fill short gaps, smooth.
 
-    points : ndarray of shape (F, 33, 3) -> (points (F, 33, 3), gap_filled (F, 33),
-    spikes (F, 33)).
+    points : ndarray of shape (F, 33, 3); single_view : ndarray of shape (F, 33), optional
+    -> (points (F, 33, 3), gap_filled (F, 33), spikes (F, 33)).
     """
     s = settings or OfflineSettings()
     spikes = np.zeros(points.shape[:2], dtype=bool)
     kept = points
+    if single_view is not None and single_view.any():
+        # a short gap between multi-view samples is better bridged than guessed from one
+        # camera's world landmarks (~10 cm off on the pose2sim demo)
+        multi = np.where(single_view[..., None], np.nan, points)
+        bridged = fill_gaps(multi, fps, s.max_gap_s)
+        kept = np.where((single_view & np.isfinite(bridged).all(-1))[..., None], bridged, points)
     if s.max_spike_m is not None and points.shape[0] >= s.spike_window:
         kept, spikes = reject_spikes(points, s.spike_window, s.max_spike_m)
     if s.bone_tolerance is not None and points.shape[0] >= s.spike_window:
@@ -114,5 +123,5 @@ def process_offline(rig: Rig, keypoints: FloatArray, world: FloatArray | None, f
         raise UsageError(f"fps must be positive, got {fps}")
     s = settings or OfflineSettings()
     raw = triangulate_robust(rig, keypoints, world, s.robust)
-    points, gap, spikes = smooth_offline(raw.points, fps, s)
+    points, gap, spikes = smooth_offline(raw.points, fps, s, raw.single_view)
     return OfflineResult(raw, points, gap, spikes)
