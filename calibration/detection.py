@@ -169,23 +169,22 @@ def _diagnose_chessboard(board: Board, gray: npt.NDArray[np.uint8]) -> str:
     return _generic_reason(gray)
 
 
-def check_corner_count(board: Board, image: npt.NDArray[np.uint8], name: str) -> None:
-    """Refuse a chessboard found as part of a larger one (OpenCV finds a 8x6 grid inside a
-    9x6 board): the corners would be numbered from an arbitrary sub-grid."""
+def check_corner_count(board: Board, det: Detection, image: npt.NDArray[np.uint8]) -> None:
+    """Refuse a chessboard found as part of a larger one (OpenCV finds an 8x6 grid inside a
+    9x6 board): the corners would be numbered from an arbitrary sub-grid. Run once per
+    source (two searches at 640 px, ~0.2 s)."""
     from iaso.errors import BoardNotFoundError
 
     if board.kind != "chessboard":
         return
     gray = to_gray(image)
     cols, rows = board.corner_grid
-    for grid in ((cols + 1, rows), (cols, rows + 1), (cols + 2, rows), (cols, rows + 2)):
-        for g in (grid, grid[::-1]):
-            if _find_grid(gray, g) is not None:
-                raise BoardNotFoundError(
-                    f"{name}: wrong corner count: --board says {cols}x{rows} inner corners but "
-                    f"the board has at least {g[0]}x{g[1]} (count the inner corners, where "
-                    f"four squares meet; try --board chessboard:{g[0]}x{g[1]}:"
-                    f"{board.square_m * 1000:g})")
+    for g in ((cols + 1, rows), (cols, rows + 1)):
+        if _find_grid(gray, g, max_side=640) is not None:
+            raise BoardNotFoundError(
+                f"{det.name}: wrong corner count: --board says {cols}x{rows} inner corners but "
+                f"the board has at least {g[0]}x{g[1]} (count the inner corners, where four "
+                f"squares meet; try --board chessboard:{g[0]}x{g[1]}:{board.square_m * 1000:g})")
 
 
 def _generic_reason(gray: npt.NDArray[np.uint8]) -> str:
@@ -284,7 +283,7 @@ def detect_frames(board: Board, frames, spec: str, *, require: bool = True) -> S
                                    f"calibrate each camera resolution separately")
         det = detect(board, fr.image, fr.index, fr.name)
         if det is not None and not found:
-            check_corner_count(board, fr.image, fr.name)
+            check_corner_count(board, det, fr.image)
         if det is None:
             missing.append(fr.name)
             if first_missing is None:
