@@ -27,7 +27,8 @@ USAGE = """iaso classify SESSION_OR_POSE3D_CSV [--up AXIS] [--offline] [--model 
 def register(subparsers: argparse._SubParsersAction) -> None:
     p = subparsers.add_parser(
         "classify", help="sitting/standing labels: relabel a recording, train, evaluate",
-        usage=USAGE, description=__doc__.split("\n\n")[0],
+        usage=USAGE, description="(Re)label a recording with sitting/standing, train a "
+        "posture model, or score labels against reference labels.",
         formatter_class=argparse.RawDescriptionHelpFormatter,
         epilog="Run 'iaso classify train --help' or 'iaso classify evaluate --help' for theirs.\n"
                "Relabel options: --up AXIS (one of " + ", ".join(UP_AXES) + "; default: "

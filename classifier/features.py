@@ -29,6 +29,7 @@ FEATURE_NAMES: tuple[str, ...] = (
 )
 N_FEATURES = len(FEATURE_NAMES)
 
+
 def up_vector(up_axis: str) -> FloatArray:
     """Unit vector of an up axis such as ``"+z"`` or ``"-y"``.
 
