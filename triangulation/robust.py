@@ -14,7 +14,10 @@ landmarks; the only Python loops run over the few camera subsets and swap patter
    views, as MSAC scores a RANSAC hypothesis). This is the consensus idea of Pose2Sim's
    view dropping and FreeMoCap's subset rejection, exhaustive because C <= 4 gives at most
    11 subsets. Landmarks without such a subset are missing.
-4. Single view (`triangulation.single_view`): a missing landmark that one camera still sees
+4. Faces seen from behind (`triangulation.facing`): MediaPipe draws a face on the back of
+   a head; cameras behind the person (by the triangulated torso) lose their nose, eyes and
+   mouth views, and those landmarks are triangulated again from the others.
+5. Single view (`triangulation.single_view`): a missing landmark that one camera still sees
    is placed from that camera's MediaPipe world landmarks, fitted to the frame's
    triangulated joints; it gets ``ncams = 1`` and ``err_px = NaN`` (one view measures no
    reprojection error) and ``single_view = True``.
@@ -35,6 +38,7 @@ import numpy.typing as npt
 from calibration.rig import Rig
 from iaso.errors import UsageError
 from iaso.skeleton import N_LANDMARKS
+from triangulation.facing import FACE, facing_cosine
 from triangulation.fast_dlt import triangulate_fast as triangulate
 from triangulation.landmarks import Triangulated, summarise, usable_views
 from triangulation.single_view import fill_from_world
@@ -56,6 +60,9 @@ class RobustSettings:
     fix_swaps : detect and correct left/right swapped cameras.
     swap_truncate_px : cap on one view's error in the swap cost (pixels).
     swap_margin : relative cost reduction a swap must bring to be applied.
+    face_behind_cosine : cameras whose direction from the person makes a cosine below this
+        with the body's forward direction see the back: their nose, eyes and mouth are not
+        used (None: use them).
     fill_single_view : fill landmarks seen by one camera from its world landmarks.
     single_view_min_common : fewest triangulated joints to fit the world landmarks to.
     single_view_max_rms_m : largest residual (metres) of that fit for it to be used.
@@ -67,6 +74,7 @@ class RobustSettings:
     fix_swaps: bool = True
     swap_truncate_px: float = 30.0
     swap_margin: float = 0.25
+    face_behind_cosine: float | None = -0.2
     fill_single_view: bool = True
     single_view_min_common: int = 6
     single_view_max_rms_m: float = 0.12
@@ -214,9 +222,10 @@ def triangulate_robust(rig: Rig, keypoints: FloatArray, world: FloatArray | None
             kp, und = apply_swaps(kp, swapped), apply_swaps(und, swapped)
             use, weights = apply_swaps(use, swapped), apply_swaps(weights, swapped)
             wl = None if wl is None else apply_swaps(wl, swapped)
-    pts, used = consensus_subsets(P, und.reshape(C, F * L, 2), weights.reshape(C, F * L),
-                                  s.max_reprojection_px)
-    pts, used = pts.reshape(F, L, 3), used.reshape(C, F, L)
+    pts, used = _consensus(P, und, weights, s.max_reprojection_px)
+    if s.face_behind_cosine is not None:
+        pts, used, use, weights = _drop_faces_from_behind(rig, P, und, pts, used, use,
+                                                          weights, s)
     single = np.zeros((F, L), dtype=bool)
     if s.fill_single_view and wl is not None:
         pts, single, source = _fill_single(rig, pts, used, wl, und, use, kp[..., 2], s)
@@ -228,6 +237,34 @@ def triangulate_robust(rig: Rig, keypoints: FloatArray, world: FloatArray | None
     return RobustResult(**base, swapped=swapped.any(axis=0), swapped_parts=swapped,
                         single_view=single,
                         camera_names=tuple(rig.names))
+
+
+def _consensus(P, und, weights, max_px):
+    """`consensus_subsets` on (C, F, L) arrays -> points (F, L, 3), used (C, F, L)."""
+    C, F, L = weights.shape
+    pts, used = consensus_subsets(P, und.reshape(C, F * L, 2), weights.reshape(C, F * L),
+                                  max_px)
+    return pts.reshape(F, L, 3), used.reshape(C, F, L)
+
+
+def _drop_faces_from_behind(rig, P, und, pts, used, use, weights, s: RobustSettings):
+    """Leave out the face views of cameras behind the person and triangulate those again."""
+    behind = facing_cosine(rig, pts) < s.face_behind_cosine  # (C, F); NaN compares False
+    face = np.zeros(pts.shape[1], dtype=bool)
+    face[[int(j) for j in FACE]] = True
+    drop = behind[:, :, None] & face[None, None, :] & use
+    if not drop.any():
+        return pts, used, use, weights
+    use = use & ~drop
+    weights = np.where(drop, 0.0, weights)
+    frames = np.flatnonzero(drop.any(axis=(0, 2)))
+    sub_pts, sub_used = _consensus(P, und[:, frames][:, :, face], weights[:, frames][:, :, face],
+                                   s.max_reprojection_px)
+    pts, used = pts.copy(), used.copy()
+    block, ublock = pts[frames], used[:, frames]
+    block[:, face], ublock[:, :, face] = sub_pts, sub_used
+    pts[frames], used[:, frames] = block, ublock
+    return pts, used, use, weights
 
 
 def _fill_single(rig, pts, used, wl, und, use, visibility, s: RobustSettings):

@@ -10,6 +10,7 @@ from iaso.errors import UsageError
 from iaso.skeleton import MIRROR_PERMUTATION, Landmark
 from tests.rigs import ring_rig
 from tests.triangulation.synthetic import moving_person, observe, world_landmarks
+from triangulation.facing import FACE, facing_cosine
 from triangulation.landmarks import triangulate_landmarks
 from triangulation.robust import RobustSettings, consensus_subsets, triangulate_robust
 
@@ -25,7 +26,7 @@ def scene():
 
 def test_clean_views_recover_the_points_with_all_cameras(scene):
     rig, truth, kp, world = scene
-    res = triangulate_robust(rig, kp, world)
+    res = triangulate_robust(rig, kp, world, RobustSettings(face_behind_cosine=None))
     np.testing.assert_allclose(res.points, truth, atol=1e-6)
     assert (res.ncams == 4).all() and res.used.all()
     assert np.nanmax(res.err_px) < 1e-3
@@ -127,3 +128,31 @@ def test_bad_inputs_are_refused(scene):
         RobustSettings(max_reprojection_px=0)
     with pytest.raises(UsageError, match="min_visibility"):
         RobustSettings(min_visibility=2)
+
+
+def test_faces_seen_from_behind_are_not_used(scene):
+    rig, truth, kp, world = scene
+    behind = facing_cosine(rig, truth) < -0.2
+    assert behind.any(axis=1).sum() == 2  # two cameras of the ring see the person's back
+    fake = kp.copy()
+    face = [int(j) for j in FACE]
+    back = truth.copy()
+    back[:, face] -= (0.0, 0.2, 0.0)  # the "face" on the back of the head
+    fake[:, :, face, :2] = np.where(behind[:, :, None, None], rig.project(back)[:, :, face],
+                                    kp[:, :, face, :2])
+    res = triangulate_robust(rig, fake, world)
+    np.testing.assert_allclose(res.points[:, face], truth[:, face], atol=1e-6)
+    assert not (res.used[:, :, face] & behind[:, :, None]).any()
+    assert (res.ncams[:, face] == (4 - behind.sum(axis=0))[:, None]).all()
+    fooled = triangulate_robust(rig, fake, world, RobustSettings(face_behind_cosine=None))
+    assert np.nanmax(np.linalg.norm(fooled.points[:, face] - truth[:, face], axis=-1)) > 0.05
+
+
+def test_facing_cosine_of_a_person_facing_plus_y():
+    rig = ring_rig(4)
+    p = moving_person(1, jitter_m=0.0)  # frame 0: no turn, facing +y
+    cos = facing_cosine(rig, p)[:, 0]
+    toward = np.array([c.position[1] for c in rig.cameras]) > 0
+    assert (cos[toward] > 0).all() and (cos[~toward] < 0).all()
+    with pytest.raises(ValueError, match="points must have shape"):
+        facing_cosine(rig, p[0])
