@@ -22,6 +22,7 @@ import logging
 import queue
 import re
 import threading
+import time
 from collections.abc import Callable
 from dataclasses import dataclass
 from functools import partial
@@ -53,6 +54,7 @@ class SendStats:
     sent: int = 0
     dropped: int = 0  # the queue was full: the caller was never made to wait
     failed: int = 0
+    cpu_s: float = 0.0  # CPU time the sending thread spent building and writing messages
 
 
 class SendThread(threading.Thread):
@@ -81,6 +83,7 @@ class SendThread(threading.Thread):
             job = self._q.get()
             if job is None:
                 return
+            t_cpu = time.thread_time()
             try:
                 job()
                 self.stats.sent += 1
@@ -91,6 +94,8 @@ class SendThread(threading.Thread):
                     self._failures_logged.add(kind)
                     log.warning("%s: could not publish (%s); later failures are counted only",
                                 self.name, err)
+            finally:
+                self.stats.cpu_s += time.thread_time() - t_cpu
 
     def close(self, timeout_s: float = 5.0) -> None:
         """Send what is queued, then stop the thread."""
