@@ -24,7 +24,7 @@ from iaso.skeleton import LIMB_JOINTS
 from triangulation.landmarks import triangulate_landmarks
 from triangulation.live import LiveTriangulator
 from triangulation.offline import OfflineSettings, process_offline
-from triangulation.quality import bone_length_cv, format_quality, quality_summary
+from triangulation.quality import bone_length_cv, format_quality, lag_frames, quality_summary
 from triangulation.robust import RobustSettings
 
 FPS = 60.0
@@ -75,35 +75,6 @@ def naive(rig, kp) -> dict[str, str]:
     t = triangulate_landmarks(rig, kp, weighted=False)
     err = np.where(t.used, t.view_err_px, np.nan)
     return {"limb": _stats(err[:, :, LIMB]), "all": _stats(err)}
-
-
-def lag_frames(live: np.ndarray, offline: np.ndarray, max_lag: int = 8,
-               min_std_m: float = 0.01) -> np.ndarray:
-    """Per moving trajectory, the lag (frames; sub-frame by a parabola through the peak) of
-    ``live`` behind ``offline`` that maximises the normalised cross-correlation of their
-    velocities (first differences, so that a walking drift does not bias it); both
-    (F, L, 3)."""
-    lags = []
-    F = live.shape[0]
-    va, vb = np.diff(offline, axis=0), np.diff(live, axis=0)
-    n = F - 1
-    for j in range(live.shape[1]):
-        for k in range(3):
-            a, b = va[:, j, k], vb[:, j, k]
-            if not (np.isfinite(a).all() and np.isfinite(b).all()):
-                continue
-            if np.std(offline[:, j, k]) < min_std_m:
-                continue
-            seg = a[max_lag:n - max_lag]
-            cc = np.array([np.corrcoef(seg, b[max_lag + d:n - max_lag + d])[0, 1]
-                           for d in range(-max_lag, max_lag + 1)])
-            i = int(np.argmax(cc))
-            shift = 0.0
-            if 0 < i < len(cc) - 1:
-                den = cc[i - 1] - 2 * cc[i] + cc[i + 1]
-                shift = 0.5 * (cc[i - 1] - cc[i + 1]) / den if den != 0 else 0.0
-            lags.append(i - max_lag + shift)
-    return np.array(lags)
 
 
 def main() -> None:

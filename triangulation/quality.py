@@ -139,3 +139,51 @@ def format_quality(summary: dict) -> str:
         lines.append(f"bone length variation ({stage}): thigh {f(values['thigh'], ' %')}, "
                      f"shank {f(values['shank'], ' %')}")
     return "\n".join(lines)
+
+
+def lag_frames(live: FloatArray, offline: FloatArray, max_lag: int = 8,
+               min_std_m: float = 0.01) -> FloatArray:
+    """How many frames ``live`` trails ``offline``, per moving trajectory.
+
+    The lag maximising the normalised cross-correlation of the two velocities (first
+    differences, so that a walking drift does not bias it), refined to a sub-frame value by
+    a parabola through the peak.
+
+    Parameters
+    ----------
+    live, offline : ndarray of shape (F, L, 3)
+    max_lag : int
+        Lags searched: -max_lag .. max_lag frames.
+    min_std_m : float
+        Trajectories (landmark coordinates) moving less than this are skipped.
+
+    Returns
+    -------
+    ndarray of shape (K,): one lag per complete, moving trajectory; positive = live is late.
+    """
+    if live.shape != offline.shape or live.ndim != 3:
+        raise ValueError(f"live and offline must have the same shape (F, L, 3), got "
+                         f"{live.shape} and {offline.shape}")
+    if live.shape[0] <= 2 * max_lag + 3:
+        raise ValueError(f"need more than {2 * max_lag + 3} frames, got {live.shape[0]}")
+    lags = []
+    F = live.shape[0]
+    va, vb = np.diff(offline, axis=0), np.diff(live, axis=0)
+    n = F - 1
+    for j in range(live.shape[1]):
+        for k in range(3):
+            a, b = va[:, j, k], vb[:, j, k]
+            if not (np.isfinite(a).all() and np.isfinite(b).all()):
+                continue
+            if np.std(offline[:, j, k]) < min_std_m:
+                continue
+            seg = a[max_lag:n - max_lag]
+            cc = np.array([np.corrcoef(seg, b[max_lag + d:n - max_lag + d])[0, 1]
+                           for d in range(-max_lag, max_lag + 1)])
+            i = int(np.argmax(cc))
+            shift = 0.0
+            if 0 < i < len(cc) - 1:
+                den = cc[i - 1] - 2 * cc[i] + cc[i + 1]
+                shift = 0.5 * (cc[i - 1] - cc[i + 1]) / den if den != 0 else 0.0
+            lags.append(i - max_lag + shift)
+    return np.array(lags)

@@ -5,11 +5,12 @@ from __future__ import annotations
 import json
 
 import numpy as np
+import pytest
 
 from iaso.skeleton import Landmark
 from tests.rigs import ring_rig
 from tests.triangulation.synthetic import moving_person, observe, world_landmarks
-from triangulation.quality import bone_length_cv, format_quality, quality_summary
+from triangulation.quality import bone_length_cv, format_quality, lag_frames, quality_summary
 from triangulation.robust import triangulate_robust
 
 
@@ -46,3 +47,17 @@ def test_summary_of_a_synthetic_take():
     assert set(q["bone_length_cv_percent"]) == {"raw", "final"}
     text = format_quality(q)
     assert "from 1 view 3.0 %" in text and "missing 3.0 %" in text
+
+
+def test_lag_frames_finds_a_known_delay():
+    t = np.arange(200) / 60.0
+    ref = np.stack([np.sin(2 * np.pi * 0.7 * t), 0.5 * t, np.cos(2 * np.pi * 1.3 * t)], -1)
+    ref = 0.2 * ref[:, None, :] * np.ones((1, 4, 1))
+    late = np.roll(ref, 3, axis=0)
+    late[:3] = ref[:3]
+    lags = lag_frames(late, ref)
+    assert lags.size == 12
+    np.testing.assert_allclose(lags, 3.0, atol=0.05)
+    np.testing.assert_allclose(lag_frames(ref, ref), 0.0, atol=0.02)  # parabola bias
+    with pytest.raises(ValueError, match="same shape"):
+        lag_frames(ref, ref[:, :2])
