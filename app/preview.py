@@ -17,7 +17,6 @@ from PIL import Image
 
 from capture.pipeline import Instant
 from replay.render_pil import draw_pose2d
-from replay.videos import shrink
 from replay.view3d import Bounds, OrbitView, to_z_up
 
 FloatArray = npt.NDArray[np.float64]
@@ -58,10 +57,15 @@ def fit_size(size: tuple[int, int], box: tuple[int, int]) -> tuple[int, int]:
 
 def camera_preview(image_bgr: npt.NDArray[np.uint8], keypoints: FloatArray | None,
                    box: tuple[int, int]) -> Image.Image:
-    """The camera picture shrunk into ``box`` (w, h) with its 2D skeleton, RGB."""
+    """The camera picture shrunk into ``box`` (w, h) with its 2D skeleton, RGB.
+
+    Plain bilinear resizing: some aliasing, but 1 ms instead of 6 for a 1080x1920 frame,
+    and the preview runs beside the pipeline (the replay uses `replay.videos.shrink`)."""
+    import cv2
+
     h, w = image_bgr.shape[:2]
     size = fit_size((w, h), box)
-    small = shrink(image_bgr, size)
+    small = cv2.resize(image_bgr, size, interpolation=cv2.INTER_LINEAR)
     img = Image.fromarray(np.ascontiguousarray(small[..., ::-1]))
     draw_pose2d(img, keypoints, size[0] / w)
     return img
