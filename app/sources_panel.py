@@ -44,6 +44,7 @@ class SourcesPanel(ttk.LabelFrame):
 
     def __init__(self, master: tk.Misc, *, on_status=None):
         super().__init__(master, text="Sources", padding=6)
+        self._specs: list[str] = []
         self.on_status = on_status or (lambda _t: None)
         self.listbox = tk.Listbox(self, height=5, width=46, exportselection=False)
         self.listbox.grid(row=0, column=0, columnspan=4, sticky="nsew")
@@ -70,24 +71,31 @@ class SourcesPanel(ttk.LabelFrame):
     # -- sources --------------------------------------------------------------------------
     def specs(self) -> list[str]:
         """The sources in order, as ``--source`` values (device index or file path)."""
-        return [self._spec_of(t) for t in self.listbox.get(0, tk.END)]
+        return list(self._specs)
 
     @staticmethod
-    def _spec_of(text: str) -> str:
-        return text.split(" ", 2)[1] if text.startswith("camera ") else text
+    def describe(spec: str) -> str:
+        """List text: ``camera 0`` or ``cam01.mp4  (…/videos)``."""
+        if spec.isdigit():
+            return f"camera {spec}  (/dev/video{spec})"
+        p = Path(spec)
+        return f"{p.name}  (…/{p.parent.name})" if p.parent.name else p.name
 
     def add_spec(self, spec: str) -> None:
-        """Add a device index or a video path (skipped when already listed)."""
-        text = f"camera {spec}" if spec.isdigit() else str(spec)
-        if text not in self.listbox.get(0, tk.END):
-            self.listbox.insert(tk.END, text)
+        """Add a device index or a video/image-folder path (skipped when already listed)."""
+        spec = str(spec)
+        if spec not in self._specs:
+            self._specs.append(spec)
+            self.listbox.insert(tk.END, self.describe(spec))
 
     def remove_selected(self) -> None:
         for i in reversed(self.listbox.curselection()):
             self.listbox.delete(i)
+            del self._specs[i]
 
     def clear(self) -> None:
         self.listbox.delete(0, tk.END)
+        self._specs.clear()
 
     def _add_video_dialog(self) -> None:
         for path in filedialog.askopenfilenames(parent=self, title="Add video files",

@@ -79,6 +79,12 @@ class ReplayWindow:
         self.timeline_canvas.bind("<Configure>", lambda _e: self._draw_timeline())
         self.timeline_canvas.bind("<ButtonPress-1>", self._timeline_click)
         self.timeline_canvas.bind("<B1-Motion>", self._timeline_click)
+        if self.spans:
+            legend = ttk.Frame(master)
+            legend.pack(side=tk.TOP, fill=tk.X, padx=6)
+            for name in dict.fromkeys(s.phase for s in self.spans):
+                tk.Label(legend, text="  ", background=phase_colour(name)).pack(side=tk.LEFT)
+                ttk.Label(legend, text=name.replace("_", " ")).pack(side=tk.LEFT, padx=(2, 10))
         self.slider = tk.Scale(master, from_=0, to=len(self.timeline) - 1, orient=tk.HORIZONTAL,
                                showvalue=False, command=self._slider_moved)
         self.slider.pack(side=tk.TOP, fill=tk.X, padx=6)

@@ -69,6 +69,7 @@ def make_session(folder: Path, *, frames: int = 20, cameras: int = 2, up_axis: s
                        np.full(N_LANDMARKS, cameras), ("standing" if f >= frames // 2 else
                                                        "sitting", "0.9"))
         written.append(pts)
+    info.duration_s = (frames - 1) / FPS  # as the pipeline sets it
     rec.close("complete")
     if phases is not None:
         lines = ["frame,time_s,phase"] + [f"{f},{f / FPS:.4f},{p}" for f, p in enumerate(phases)]
