@@ -2,8 +2,10 @@
 
 Two cameras: OpenCV's ``stereoCalibrate`` with the intrinsics fixed. More: every camera's
 board pose by PnP, relative poses averaged over shared frames, a spanning tree from camera 0
-for a first guess, then a joint refinement of all camera and board poses (bundle adjustment
-with `scipy.optimize.least_squares`, intrinsics fixed, Huber loss) so that every camera lands
+for a first guess, then a joint refinement of all camera and board poses (bundle adjustment,
+intrinsics fixed, Huber loss; Levenberg-Marquardt on the normal equations: scipy's
+``least_squares`` needed 100+ evaluations here, its sparse solver converging slowly and its
+dense one paying an SVD per step) so that every camera lands
 in one frame: camera 0's. Residuals are measured on undistorted normalised coordinates scaled
 by the focal length (pixels, near enough), which makes the model pure numpy; the reported
 RMS is recomputed in raw pixels through the full distortion model.
@@ -17,8 +19,7 @@ from dataclasses import dataclass, field
 import cv2
 import numpy as np
 import numpy.typing as npt
-from scipy.optimize import least_squares
-from scipy.sparse import coo_matrix
+from scipy.sparse import csr_matrix
 
 from calibration.boards import Board
 from calibration.detection import Detection
@@ -211,19 +212,69 @@ def _residuals(x: FloatArray, C: int, ci, fi, obj, xy, focal) -> FloatArray:
     return ((proj - xy) * focal[ci, None]).ravel()
 
 
-def _sparsity(C: int, F: int, ci, fi):
-    """Which parameters each residual depends on: its camera's 6 and its board's 6."""
-    n = ci.size
-    rows, cols = [], []
-    for axis in (0, 1):
-        r = 2 * np.arange(n) + axis
-        m = ci > 0
-        for k in range(6):
-            rows += [r[m], r]
-            cols += [6 * (ci[m] - 1) + k, 6 * (C - 1) + 6 * fi + k]
-    rows, cols = np.concatenate(rows), np.concatenate(cols)
-    return coo_matrix((np.ones(rows.size, np.int8), (rows, cols)),
-                      shape=(2 * n, 6 * (C - 1) + 6 * F))
+def _jacobian(x: FloatArray, C: int, ci, fi, obj, xy, focal):
+    """Sparse forward differences, shape (2M, P). Columns are grouped: a board's parameters
+    touch only its own residuals, so one step moves every board at once (6 (C - 1) + 6
+    evaluations); a camera's touch only its own observations."""
+    n_cam = 6 * (C - 1)
+    F = (x.size - n_cam) // 6
+    base = _residuals(x, C, ci, fi, obj, xy, focal)
+    rows2 = np.stack([2 * np.arange(ci.size), 2 * np.arange(ci.size) + 1], axis=1)
+    R, Cc, V = [], [], []
+    for k in range(n_cam + 6):
+        cols = [k] if k < n_cam else list(n_cam + 6 * np.arange(F) + (k - n_cam))
+        h = 1e-6 * np.maximum(np.abs(x[cols]), 1e-2)
+        step = x.copy()
+        step[cols] += h
+        diff = (_residuals(step, C, ci, fi, obj, xy, focal) - base).reshape(-1, 2)
+        if k < n_cam:
+            m = ci == k // 6 + 1
+            R.append(rows2[m].ravel())
+            Cc.append(np.full(2 * m.sum(), k))
+            V.append((diff[m] / h[0]).ravel())
+        else:
+            R.append(rows2.ravel())
+            Cc.append(np.repeat(n_cam + 6 * fi + (k - n_cam), 2))
+            V.append((diff / h[fi, None]).ravel())
+    return csr_matrix((np.concatenate(V), (np.concatenate(R), np.concatenate(Cc))),
+                      shape=(base.size, x.size))
+
+
+def _huber_cost(r: FloatArray, k: float) -> float:
+    e = np.linalg.norm(r.reshape(-1, 2), axis=1)
+    return float(np.where(e <= k, 0.5 * e**2, k * (e - 0.5 * k)).sum())
+
+
+def levenberg_marquardt(x: FloatArray, args: tuple, *, huber_px: float = 1.0,
+                        max_iter: int = 60) -> tuple[FloatArray, FloatArray]:
+    """Minimise the Huber cost of `_residuals` (per 2-D residual) from ``x``.
+
+    Damped Gauss-Newton on the dense normal equations (a few hundred parameters) with
+    iteratively reweighted residuals for the Huber loss (Triggs et al., Bundle adjustment:
+    a modern synthesis, 2000, section 6). Returns (x, residuals).
+    """
+    r = _residuals(x, *args)
+    cost, lam = _huber_cost(r, huber_px), 1e-3
+    for _ in range(max_iter):
+        J = _jacobian(x, *args)
+        e = np.linalg.norm(r.reshape(-1, 2), axis=1)
+        w = np.repeat(np.where(e <= huber_px, 1.0, huber_px / np.maximum(e, 1e-12)), 2)
+        H = (J.T @ J.multiply(w[:, None]).tocsr()).toarray()
+        g = J.T @ (w * r)
+        while True:
+            step = np.linalg.solve(H + lam * np.diag(np.diag(H) + 1e-12), -g)
+            r_new = _residuals(x + step, *args)
+            cost_new = _huber_cost(r_new, huber_px)
+            if cost_new < cost:
+                break
+            lam *= 10
+            if lam > 1e8:
+                return x, r
+        done = cost - cost_new < 1e-10 * cost or np.abs(step).max() < 1e-10
+        x, r, cost, lam = x + step, r_new, cost_new, max(lam / 10, 1e-9)
+        if done:
+            break
+    return x, r
 
 
 def _bundle(board: Board, views: Views, cams: list[Camera]) -> ExtrinsicsResult:
@@ -240,13 +291,10 @@ def _bundle(board: Board, views: Views, cams: list[Camera]) -> ExtrinsicsResult:
     obs = _observations(board, views, cams, frames)
     for rnd in range(2):  # refine, drop (camera, frame) outliers once, refine again
         ci, fi = obs[0], obs[1]
-        sol = least_squares(_residuals, x0, jac_sparsity=_sparsity(C, len(frames), ci, fi),
-                            args=(C, *obs, focal), loss="huber", f_scale=1.0, x_scale="jac",
-                            method="trf", max_nfev=100)
-        x0 = sol.x
+        x0, fun = levenberg_marquardt(x0, (C, *obs, focal))
         if rnd == 1:
             break
-        res = sol.fun.reshape(-1, 2)
+        res = fun.reshape(-1, 2)
         key = ci * len(frames) + fi
         sq = np.bincount(key, (res**2).sum(axis=1), C * len(frames))
         cnt = np.bincount(key, None, C * len(frames))
