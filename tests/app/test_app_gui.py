@@ -95,6 +95,10 @@ def test_record_stop_replay_step_and_scrub(tk_root, xdisplay, demo, demo_rig_tom
     # The new take is selected in the recordings list: open it in the replay.
     app.notebook.select(1)
     assert app.sessions.selected() == folder
+    pump(root, timeout_s=0.3)
+    shot = tmp_path / "app_recordings.png"
+    _screenshot(xdisplay, shot, root)
+    _keep_screenshot(shot)
     app.sessions.open_button.invoke()
     win = app.replays[-1]
     win.master.geometry("+0+0")
