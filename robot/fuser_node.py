@@ -199,7 +199,8 @@ class FuserNode:
         if self.frames == 0:
             self.info.extra["first_time_s"] = group.time_s
         self._last_group_s = group.time_s
-        self._quality.append((raw.points, raw.err_px, raw.ncams))
+        if self.recorder is not None:  # a live fuser without --out keeps no history
+            self._quality.append((raw.points, raw.err_px, raw.ncams))
         inst = Instant(self.frames, group.time_s, first.unix_time_s, {}, fused, label, conf)
         self.frames += 1
         for listener in self.listeners:

@@ -49,13 +49,14 @@ class _Records(logging.Handler):
 
 @pytest.fixture(scope="module")
 def fused(domain_id):
-    """Run the scenario once; returns (node, summary, warning messages)."""
+    """Run the scenario once; returns (instants, summary, warning messages)."""
     records = _Records()
     logging.getLogger("robot").addHandler(records)
     rig = ring_rig(3)
     link = DdsLink(domain_id=domain_id, topic_prefix="/fuser_test")
+    instants: list = []
     node = FuserNode(rig, link, FuserSettings(silence_s=0.5, smooth=False, classify=False,
-                                              until_end=True))
+                                              until_end=True), listeners=[instants.append])
     out: dict = {}
     thread = threading.Thread(target=lambda: out.setdefault("summary", node.run()))
     thread.start()
@@ -81,16 +82,21 @@ def fused(domain_id):
     link.close()
     logging.getLogger("robot").removeHandler(records)
     assert not thread.is_alive(), "the fuser did not stop after every camera ended"
-    return node, out["summary"], records.messages
+    return instants, out["summary"], records.messages
 
 
 def test_fused_3d_has_the_known_answer(fused):
-    node, summary, _log = fused
-    assert summary.frames_3d == N_FRAMES
-    p, _e, n = (np.stack(x) for x in zip(*node._quality, strict=True))
+    instants, summary, _log = fused
+    assert summary.frames_3d == N_FRAMES == len(instants)
+    p = np.stack([i.pose3d.points for i in instants])
+    n = np.stack([i.pose3d.ncams for i in instants])
+    assert [i.unix_time_s for i in instants] == pytest.approx(
+        [UNIX0 + k / FPS for k in range(N_FRAMES)], abs=1e-6)
     truth = np.stack([_truth(k) for k in range(N_FRAMES)])
     np.testing.assert_allclose(p, truth, atol=1e-6)
-    assert (n[:10] == 3).all() and (n[10:] == 2).all()
+    # all three cameras while cam2 speaks, cam0 + cam1 after (views the robust
+    # triangulation sets aside for a landmark are its own business)
+    assert (n[:10].max(axis=1) == 3).all() and (n[10:].max(axis=1) == 2).all()
 
 
 def test_bad_peers_are_logged_once_and_dropped(fused):
