@@ -349,8 +349,9 @@ def run_check(args: argparse.Namespace) -> int:
     board = parse_board(args.board)
     views = [f.by_frame() for f in _all_views(board, args.source, args.step)]
     res = check_calibration(rig, board, views)
-    for cam, rms, n in zip(rig.cameras, res.rms_px, res.n_frames, strict=True):
-        print(f"  {cam.name}: reprojection RMS {rms:.2f} px over {n} frames")
+    for cam, rms, mm, n in zip(rig.cameras, res.rms_px, res.rms_mm, res.n_frames, strict=True):
+        print(f"  {cam.name}: reprojection RMS {rms:.2f} px ({mm:.2f} mm at the board) over "
+              f"{n} frames")
     shape = ("" if math.isnan(res.square_error_pct)
              else f"; square size {res.square_error_pct:+.2f} %")
     print(f"  board shape error {res.board_rms_mm:.2f} mm RMS over {res.n_views} frames{shape}")

@@ -32,6 +32,8 @@ class CheckResult:
     ----------
     rms_px : ndarray of shape (C,)
         Reprojection RMS per camera (NaN where the camera saw no usable board).
+    rms_mm : ndarray of shape (C,)
+        The same errors as distances at the board (px x depth / focal length).
     n_frames : ndarray of shape (C,)
     board_rms_mm : float
         RMS distance between the triangulated corners and the rigidly fitted board model
@@ -43,6 +45,7 @@ class CheckResult:
     """
 
     rms_px: FloatArray
+    rms_mm: FloatArray
     n_frames: npt.NDArray[np.int64]
     board_rms_mm: float
     square_error_pct: float
@@ -72,7 +75,9 @@ def check_calibration(rig: Rig, board: Board,
                                "(are the sources synchronised and the board visible?)")
     obj = board.object_points()
     sq = np.zeros(len(rig))
+    sq_mm = np.zeros(len(rig))
     cnt = np.zeros(len(rig))
+    focal = np.array([c.matrix[[0, 1], [0, 1]].mean() for c in rig.cameras])
     nfr = np.zeros(len(rig), int)
     shape_sq, shape_n, scales = 0.0, 0, []
     for f in frames:
@@ -87,6 +92,9 @@ def check_calibration(rig: Rig, board: Board,
         err = rig.reprojection_error(np.where(ok[:, None], X, np.nan), pts)
         seen = np.isfinite(err)
         sq += (np.where(seen, err, 0.0) ** 2).sum(axis=1)
+        depth = np.stack([c.depth(np.where(ok[:, None], X, 0.0)) for c in rig.cameras])
+        err_mm = err * depth / focal[:, None] * 1000
+        sq_mm += (np.where(seen, err_mm, 0.0) ** 2).sum(axis=1)
         cnt += seen.sum(axis=1)
         nfr += seen.any(axis=1)
         R, t = fit_rigid(obj[ok], X[ok])
@@ -96,8 +104,8 @@ def check_calibration(rig: Rig, board: Board,
     if shape_n == 0:
         raise CalibrationError("check: no frame had 4+ corners seen by two cameras")
     with np.errstate(invalid="ignore"):
-        rms = np.sqrt(sq / cnt)
-    return CheckResult(rms, nfr, 1000 * float(np.sqrt(shape_sq / shape_n)),
+        rms, rms_mm = np.sqrt(sq / cnt), np.sqrt(sq_mm / cnt)
+    return CheckResult(rms, rms_mm, nfr, 1000 * float(np.sqrt(shape_sq / shape_n)),
                        100 * (float(np.nanmean(scales)) - 1), len(frames))
 
 
@@ -127,5 +135,6 @@ def _check_single(rig: Rig, board: Board, view: dict[int, Detection]) -> CheckRe
         n += d.n
     if n == 0:
         raise CalibrationError(f"check: the board was not seen by {cam.name}")
-    return CheckResult(np.array([np.sqrt(sq / n)]), np.array([len(view)]),
-                       float(np.sqrt(mm_sq / n)), np.nan, len(view))
+    mm = float(np.sqrt(mm_sq / n))
+    return CheckResult(np.array([np.sqrt(sq / n)]), np.array([mm]), np.array([len(view)]),
+                       mm, np.nan, len(view))

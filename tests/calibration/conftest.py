@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import logging
+
 import pytest
 
 from calibration.boards import parse_board
@@ -30,3 +32,16 @@ def charuco_4cam(shared_data):
     board = parse_board(str(folder / "charuco.toml"))
     return board, [_detect(board, str(folder / "calibration" / "extrinsic" / f"cam_{i}.mp4"))
                    for i in range(4)]
+
+
+@pytest.fixture(autouse=True)
+def _restore_logging():
+    """``iaso.cli.main`` configures the root logger on the test's captured stderr; undo it
+    so later tests do not log into a closed stream."""
+    root = logging.getLogger()
+    handlers, level = list(root.handlers), root.level
+    yield
+    for h in root.handlers[:]:
+        if h not in handlers:
+            root.removeHandler(h)
+    root.setLevel(level)

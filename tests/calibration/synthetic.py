@@ -74,3 +74,24 @@ def observe(rig: Rig, board: Board, poses, noise_px: float = 0.0, seed: int = 0)
                 ids = np.arange(len(obj))
             views[k][f] = Detection(f, f"synthetic {f}", ids, px[ids], cam.size, 100.0)
     return views
+
+
+def render_view(cam: Camera, board: Board, pose, dpi: int = 200) -> np.ndarray:
+    """A BGR image of the printed board at ``pose`` (board -> world) through ``cam``
+    (pinhole; distortion ignored, so give an undistorted camera), grey background."""
+    from calibration.boards import render_board
+
+    page = render_board(board, dpi=dpi)
+    px_per_m = round(board.square_m * dpi / 0.0254) / board.square_m
+    margin = max(round(board.square_m * px_per_m / 2), round(0.008 * px_per_m))
+    # page pixel -> board metres (the pattern starts one margin in; corner 0 one square in
+    # for chessboards is at (square, square) of the pattern, origin of the board frame)
+    offset = board.square_m if board.kind == "chessboard" else 0.0
+    P = np.array([[1 / px_per_m, 0, -margin / px_per_m - offset],
+                  [0, 1 / px_per_m, -margin / px_per_m - offset], [0, 0, 1]])
+    R, t = pose
+    Rc, tc = cam.rotation_matrix, cam.translation
+    Rcb, tcb = Rc @ R, Rc @ t + tc  # board -> camera
+    H = cam.matrix @ np.column_stack([Rcb[:, 0], Rcb[:, 1], tcb]) @ P
+    out = cv2.warpPerspective(page, H, cam.size, flags=cv2.INTER_AREA, borderValue=110)
+    return cv2.cvtColor(out, cv2.COLOR_GRAY2BGR)
