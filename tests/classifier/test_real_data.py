@@ -58,7 +58,7 @@ def test_kinect_offline_every_clear_frame_right_and_no_spurious_change(kinect_of
     assert kinect_offline.scores.tp + kinect_offline.scores.tn == 8219
 
 
-@pytest.mark.xfail(strict=True, reason="Kinect phases 1/5 include the lean and the turn: "
+@pytest.mark.xfail(strict=True, reason="Kinect phase 1 starts before the body moves, phase 5 includes the turn: "
                    "measured mean +0.18 s / +0.31 s, max 0.50 s / 0.60 s")
 def test_kinect_offline_delay_targets(kinect_offline):
     for k in DIRECTIONS:
