@@ -46,6 +46,8 @@ from triangulation.swaps import SWAP_GROUPS, apply_swaps, detect_swaps, pinhole_
 
 #: Cap, in multiples of ``max_reprojection_px``, on one view's error in a subset's support.
 SUPPORT_CAP = 6.0
+#: Points per consensus batch (6 pair subsets x 4 cameras x this many stay ~100 MB).
+CONSENSUS_CHUNK = 100_000
 FloatArray = npt.NDArray[np.float64]
 BoolArray = npt.NDArray[np.bool_]
 
@@ -158,6 +160,11 @@ def consensus_subsets(projections: FloatArray, points_2d: FloatArray, weights: F
     x = np.asarray(points_2d, dtype=np.float64)
     w = np.asarray(weights, dtype=np.float64)
     C, N = w.shape
+    if N > CONSENSUS_CHUNK:  # bound the memory of the stacked subsets on long takes
+        parts = [consensus_subsets(P, x[:, i:i + CONSENSUS_CHUNK], w[:, i:i + CONSENSUS_CHUNK],
+                                   max_reprojection_px) for i in range(0, N, CONSENSUS_CHUNK)]
+        return (np.concatenate([p for p, _ in parts]),
+                np.concatenate([u for _, u in parts], axis=1))
     usable = (w > 0) & np.isfinite(x).all(-1)
     cap = SUPPORT_CAP * max_reprojection_px
     points = np.full((N, 3), np.nan)
@@ -165,21 +172,33 @@ def consensus_subsets(projections: FloatArray, points_2d: FloatArray, weights: F
     best_cost = np.full(N, np.inf)
     for size in range(C, 1, -1):
         done = np.isfinite(points).all(-1)
+        # every subset of this size in one DLT call: (subset, point) pairs side by side
+        subsets, pairs = [], []
         for subset in combinations(range(C), size):
             sel = np.zeros(C, dtype=bool)
             sel[list(subset)] = True
             idx = np.flatnonzero(usable[sel].all(axis=0) & ~done)
-            if idx.size == 0:
-                continue
-            X = triangulate(P, x[:, idx], np.where(sel[:, None], w[:, idx], 0.0))
-            err = pinhole_errors(P, X, x[:, idx])  # (C, n), every view
-            cost = np.where(usable[:, idx], np.minimum(np.nan_to_num(err, nan=cap), cap),
-                            0.0).sum(axis=0)
-            fits = np.where(sel[:, None], err, 0.0).max(axis=0) <= max_reprojection_px
-            better = fits & (cost < best_cost[idx])
+            if idx.size:
+                subsets.append(sel)
+                pairs.append(idx)
+        if not pairs:
+            continue
+        idx_all = np.concatenate(pairs)
+        sel_all = np.concatenate([np.repeat(sel[:, None], len(i), axis=1)
+                                  for sel, i in zip(subsets, pairs, strict=True)], axis=1)
+        X = triangulate(P, x[:, idx_all], np.where(sel_all, w[:, idx_all], 0.0))
+        err = pinhole_errors(P, X, x[:, idx_all])  # (C, n), every view
+        cost = np.where(usable[:, idx_all], np.minimum(np.nan_to_num(err, nan=cap), cap),
+                        0.0).sum(axis=0)
+        fits = np.where(sel_all, err, 0.0).max(axis=0) <= max_reprojection_px
+        start = 0
+        for sel, idx in zip(subsets, pairs, strict=True):
+            part = slice(start, start + len(idx))
+            start += len(idx)
+            better = fits[part] & (cost[part] < best_cost[idx])
             take = idx[better]
-            points[take] = X[better]
-            best_cost[take] = cost[better]
+            points[take] = X[part][better]
+            best_cost[take] = cost[part][better]
             used[:, take] = sel[:, None]
     return points, used
 

@@ -181,30 +181,46 @@ def detect_swaps(projections: FloatArray, points_2d: FloatArray, weights: FloatA
     out = np.zeros((len(SWAP_GROUPS), C, F), dtype=bool)
     if C < 2 or F == 0:
         return out
+    patterns = _patterns(C)
+    cost, points = _pattern_costs(P, x, w, patterns, truncate_px)
     for g, (name, group) in enumerate(SWAP_GROUPS.items()):
         torso = name == "torso"
-        out[g] = _detect_group(P, x, w, group, truncate_px, margin, previous,
-                               use_chirality=torso, hint=None if torso else out[0])
+        lateral = group[_PERM[group] != group]
+        out[g] = _decide_group(patterns, cost[:, :, lateral].sum(axis=2), points[:, :, group],
+                               group, margin, previous, use_chirality=torso,
+                               hint=None if torso else out[0])
     return out
 
 
-def _detect_group(P, x, w, group, truncate_px, margin, previous, use_chirality, hint):
-    """`detect_swaps` for one group of landmarks; returns (C, F) bool."""
-    C, F = x.shape[:2]
+def _pattern_costs(P, x, w, patterns, truncate_px, frames_per_call: int = 1000):
+    """Truncated reprojection cost (K, F, 33) and points (K, F, 33, 3) under each pattern.
+
+    Groups are closed under mirroring, so one whole-body triangulation per pattern scores
+    every group at once; all patterns go into one DLT call per block of frames.
+    """
+    K = patterns.shape[0]
+    F = x.shape[1]
+    cost = np.empty((K, F, len(_PERM)))
+    points = np.empty((K, F, len(_PERM), 3))
+    m = patterns.T[:, :, None, None]  # (C, K, 1, 1)
+    for lo in range(0, F, frames_per_call):
+        xb, wb = x[:, lo:lo + frames_per_call], w[:, lo:lo + frames_per_call]
+        xs = np.where(m[..., None], xb[:, None][:, :, :, _PERM], xb[:, None])  # (C,K,f,33,2)
+        ws = np.where(m, wb[:, None][:, :, :, _PERM], wb[:, None])
+        X = triangulate(P, xs, ws)
+        err = pinhole_errors(P, X, xs)
+        points[:, lo:lo + frames_per_call] = X
+        cost[:, lo:lo + frames_per_call] = np.where(
+            ws > 0, np.minimum(np.nan_to_num(err, nan=truncate_px), truncate_px), 0.0).sum(0)
+    return cost, points
+
+
+def _decide_group(patterns, costs, points, group, margin, previous, use_chirality, hint):
+    """Swap decision for one group from its costs (K, F) and points (K, F, G, 3) per
+    pattern; returns (C, F) bool."""
+    F = costs.shape[1]
+    C = patterns.shape[1]
     gperm = np.searchsorted(group, _PERM[group])  # mirroring inside the group's columns
-    xg, wg = x[:, :, group], w[:, :, group]
-    lateral = gperm != np.arange(len(group))
-    patterns = _patterns(C)
-    costs = np.empty((len(patterns), F))
-    points = np.empty((len(patterns), F, len(group), 3))
-    for k, pattern in enumerate(patterns):
-        m = pattern[:, None, None]
-        xs = np.where(m[..., None], xg[:, :, gperm], xg)
-        ws = np.where(m, wg[:, :, gperm], wg)
-        points[k] = triangulate(P, xs, ws)
-        err = pinhole_errors(P, points[k], xs)
-        cost = np.where(ws > 0, np.minimum(np.nan_to_num(err, nan=truncate_px), truncate_px), 0)
-        costs[k] = cost[:, :, lateral].sum(axis=(0, 2))
     best = np.argmin(costs, axis=0)
     frames = np.arange(F)
     accept = (best > 0) & (costs[best, frames] < (1.0 - margin) * costs[0])
