@@ -1,1 +1,26 @@
-"""Turning 2D landmarks from calibrated cameras into 3D: DLT and its refinements."""
+"""Turning 2D landmarks from calibrated cameras into 3D: DLT and its refinements.
+
+Modules (one job each):
+
+- `triangulation.dlt`: N-view weighted DLT, batched (``triangulate``) and per point
+  (``triangulate_loop``, the reference); `triangulation.fast_dlt.triangulate_fast` solves
+  the same DLT in component-wise numpy (same answer to ~1e-13 m, for large batches).
+- `triangulation.landmarks`: visibility-weighted DLT of MediaPipe arrays, ``Triangulated``.
+- `triangulation.robust`: ``RobustSettings``, ``triangulate_robust(rig, keypoints (C,F,33,3),
+  world=None, settings=None, *, previous=None) -> RobustResult`` (``Triangulated`` fields plus
+  ``swapped (C,F)``, ``swapped_parts (3,C,F)``, ``single_view (F,33)``, ``camera_names``):
+  left/right swaps fixed (`triangulation.swaps`), outlier views dropped by consensus
+  subsets, faces seen from behind ignored (`triangulation.facing`), joints seen by one
+  camera filled from its world landmarks (`triangulation.single_view`). F = 1 for live use.
+- `triangulation.filters`: ``OneEuroFilter`` (live, causal, per call ``(t_s, points)``) and
+  ``butterworth_zero_phase(points, fps, cutoff_hz=6.0)`` (offline).
+- `triangulation.gaps`: ``fill_gaps(points, fps, max_gap_s=0.2)``, ``reject_spikes``;
+  `triangulation.bones`: ``reject_bone_outliers``.
+- `triangulation.offline`: ``process_offline(rig, keypoints, world, fps, settings=None) ->
+  OfflineResult(raw, points, gap_filled, spikes)`` for ``iaso process``.
+- `triangulation.live`: ``LiveTriangulator(rig).update(t_s, keypoints (C,33,3), world)`` ->
+  ``LiveFrame(raw, points)`` for ``iaso record`` (robust + One-Euro).
+- `triangulation.quality`: ``quality_summary(result, points_final=None) -> dict`` (JSON-ready,
+  for ``session.json``), ``format_quality(summary) -> str`` (end-of-take print),
+  ``bone_length_cv``, ``lag_frames``.
+"""
