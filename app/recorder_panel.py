@@ -14,6 +14,7 @@ from app.preview import POLL_MS, LatestInstant, render_instant
 from app.preview_panel import CAMERA_BOX, PreviewPanel
 from app.recording import RecordingJob
 from app.sources_panel import SourcesPanel
+from capture.fusion import SINGLE_UP_AXIS
 from iaso.errors import IasoError, UsageError
 
 log = logging.getLogger(__name__)
@@ -128,7 +129,7 @@ class RecorderPanel(ttk.LabelFrame):
     def _preview(self, job: RecordingJob, instant) -> None:
         if not self._sized and job.pipeline is not None and job.pipeline.sources:
             self.preview.reset([s.size for s in job.pipeline.sources])
-            self._up_axis = job.pipeline.rig.up_axis if job.pipeline.rig else "-y"
+            self._up_axis = job.pipeline.rig.up_axis if job.pipeline.rig else SINGLE_UP_AXIS
             self._sized = True
         self.preview.show(render_instant(instant, self._up_axis, CAMERA_BOX))
 

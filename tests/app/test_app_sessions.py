@@ -67,6 +67,19 @@ def test_start_without_sources_or_with_a_bad_calibration(tk_root, tmp_path, demo
     assert app.recorder.button.cget("text") == "Start recording"
 
 
+def test_scan_cameras_lists_only_cameras_that_open(tk_root, tmp_path):
+    from app.sources_panel import device_indices, probe_cameras
+
+    app = App(tk_root, tmp_path)
+    app.sources.scan_button.invoke()
+    assert pump(tk_root, lambda: app.sources.scan_button.instate(["!disabled"]), timeout_s=60)
+    expected = probe_cameras()
+    assert app.sources.specs() == [str(i) for i in expected]
+    found = ", ".join(map(str, expected)) or "none"
+    assert app.status.cget("text") == (f"cameras that open: {found} (of "
+                                       f"{len(device_indices())} device nodes)")
+
+
 @pytest.mark.slow
 def test_a_source_that_vanishes_mid_preview(tk_root, tmp_path, image_folder):
     """The frames of an image source disappear while it is previewed: the take ends with a
