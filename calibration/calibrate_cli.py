@@ -110,6 +110,9 @@ def _check_parser(csub) -> None:
     _common(p, many=True)
     p.add_argument("--max-px", type=float, default=2.0,
                    help="exit 1 when a camera's RMS is above this (default 2 px)")
+    p.add_argument("--max-scale-pct", type=float, default=2.0,
+                   help="exit 1 when the triangulated squares are off by more (default 2 %%; "
+                   "a camera moved along the baseline only rescales the scene)")
     p.set_defaults(func=run_check)
 
 
@@ -358,6 +361,11 @@ def run_check(args: argparse.Namespace) -> int:
     if res.worst_px() > args.max_px:
         log.warning("the calibration no longer fits (%.2f px > %.2f px): the cameras moved or "
                     "refocused; recalibrate", res.worst_px(), args.max_px)
+        return 1
+    if abs(res.square_error_pct) > args.max_scale_pct:
+        log.warning("the board measures %+.1f %% off its true size (limit %.1f %%): a camera "
+                    "moved or the wrong --board size was given; recalibrate",
+                    res.square_error_pct, args.max_scale_pct)
         return 1
     print("calibration OK")
     return 0
