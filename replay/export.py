@@ -56,6 +56,8 @@ class FrameComposer:
         label = f"frame {int(d.frame[index])}   t = {d.time_s[index]:.2f} s"
         if d.posture:
             label += f"   posture: {d.posture[index] or 'unknown'}"
+        if d.phases and d.phases[index]:
+            label += f"   TUG phase: {d.phases[index].replace('_', ' ')}"
         draw.text((8, self.height + 4), label, fill="#000000")
         img.paste(phase_strip(d.phases, d.time_s, index, (self.width - 16, 14)),
                   (8, self.height + BAR_H - 18))
