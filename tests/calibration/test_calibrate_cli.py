@@ -138,3 +138,36 @@ def test_floor_command_on_rendered_views(tmp_path, capsys):
     rig = load_rig(tmp_path / "floor.toml")
     assert rig.up_axis == "+z" and rig.world_frame == "floor board"
     np.testing.assert_allclose([c.position[2] for c in rig.cameras], [1.4, 1.8, 2.2], atol=0.02)
+
+
+def test_extrinsics_with_origin_frame_on_rendered_views(tmp_path, capsys):
+    """Three cameras film a board waved in front of them, then lying on the floor (last
+    frame): the rig comes back in the floor frame with the true camera heights."""
+    from calibration.rig import Camera, Rig
+    from tests.calibration.synthetic import facing_pose
+
+    truth = floor_rig(3, distortion=False)
+    rng = np.random.default_rng(7)
+    poses = [facing_pose(truth, np.array([0.2, 0.1, 0.6]) + rng.uniform(-0.25, 0.25, 3),
+                         tuple(rng.uniform(-25, 25, 2)), rng.uniform(-30, 30))
+             for _ in range(10)] + [floor_pose()]
+    save_rig(Rig([Camera(c.name, c.size, c.matrix, c.distortions) for c in truth.cameras]),
+             tmp_path / "intrinsics.toml")
+    sources = []
+    for k, cam in enumerate(truth.cameras):
+        folder = tmp_path / f"cam{k}"
+        folder.mkdir()
+        for f, pose in enumerate(poses):
+            cv2.imwrite(str(folder / f"{f:02d}.png"), render_view(cam, CHESS, pose))
+        sources += ["--source", str(folder)]
+    out = tmp_path / "rig.toml"
+    code, text, _ = _run(capsys, "calibrate", "extrinsics", *sources, "--board", CHESS.spec(),
+                         "--intrinsics", str(tmp_path / "intrinsics.toml"), "--origin-frame",
+                         str(len(poses) - 1), "--out", str(out))
+    assert code == 0 and "camera heights above the floor" in text
+    rig = load_rig(out)
+    assert rig.up_axis == "+z"
+    np.testing.assert_allclose([c.position[2] for c in rig.cameras], [1.4, 1.8, 2.2], atol=0.02)
+    d_true = np.linalg.norm(truth.cameras[0].position - truth.cameras[2].position)
+    assert np.linalg.norm(rig.cameras[0].position - rig.cameras[2].position) == pytest.approx(
+        d_true, abs=0.01)
