@@ -142,8 +142,9 @@ def process_session(folder: str | os.PathLike[str], *, cutoff_hz: float | None =
 
 
 def _posture_columns(points: np.ndarray, time_s: np.ndarray, up_axis: str) -> dict[str, list[str]]:
-    from classifier.api import classify_points
+    from classifier.labelling import label_recording
+    from classifier.model import default_model
 
-    labels, conf = classify_points(points, time_s, up_axis=up_axis, offline=True)
+    labels, conf = label_recording(points, time_s, up_axis, default_model(), offline=True)
     return {"posture": list(labels),
             "posture_confidence": ["" if c != c else f"{c:.3f}" for c in conf]}
