@@ -39,6 +39,8 @@ class ReplayWindow:
         self._closed = False
         self._after: str | None = None
         self._slider_busy = False
+        self._camera_job: str | None = None
+        self._camera_index = 0
         master.title(f"iaso replay: {data.source}")
         body = ttk.Frame(master)
         body.pack(side=tk.TOP, fill=tk.BOTH, expand=True)
@@ -151,8 +153,11 @@ class ReplayWindow:
         """Draw frame ``index`` everywhere (3D, videos, labels, slider, timeline cursor)."""
         d = self.data
         self.stick.show(d.points[index])
-        for k, cam in enumerate(d.cameras):
-            self._show_camera(k, cam, index)
+        # Pictures follow at idle time, for the newest index only: a seek in a video costs
+        # up to a keyframe interval of decoding, and the slider must not queue them up.
+        self._camera_index = index
+        if self._camera_job is None and d.cameras:
+            self._camera_job = self.master.after_idle(self._show_cameras)
         posture = d.posture[index] if d.posture else ""
         span = span_at(self.spans, index)
         self.time_label.configure(text=f"frame {int(d.frame[index])} / {int(d.frame[-1])}   "
@@ -165,6 +170,11 @@ class ReplayWindow:
         self._slider_busy = False
         self._draw_cursor()
         return index
+
+    def _show_cameras(self) -> None:
+        self._camera_job = None
+        for k, cam in enumerate(self.data.cameras):
+            self._show_camera(k, cam, self._camera_index)
 
     def _show_camera(self, k: int, cam, index: int) -> None:
         row = int(cam.frame_map[index])
@@ -225,8 +235,9 @@ class ReplayWindow:
         if self._closed:
             return
         self._closed = True
-        if self._after is not None:
-            self.master.after_cancel(self._after)
+        for job in (self._after, self._camera_job):
+            if job is not None:
+                self.master.after_cancel(job)
         for v in self.videos:
             if v is not None:
                 v.close()
