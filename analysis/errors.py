@@ -31,3 +31,7 @@ class NoTrialError(TugInputError):
 
 class HipCentredError(TugInputError):
     """Coordinates relative to the hips (no walking path): no distance, no turn point."""
+
+
+class ModelFileError(InputFileError):
+    """A file of learned parameters (TUG templates) that cannot be read."""

@@ -122,6 +122,18 @@ def score(predicted: Sequence[npt.ArrayLike], labels: Sequence[npt.ArrayLike],
     return s
 
 
+def boundary_frames(labels: npt.ArrayLike) -> dict[str, int]:
+    """Boundary name (see `analysis.events.BOUNDARIES`) to the first frame after it, for
+    the transitions of a labelled trial (shape (N,)) that follow the phase order."""
+    t = np.asarray(labels, dtype=np.int64)
+    out = {}
+    for f, a, b in transitions(t):
+        name = _boundary_name(a, b)
+        if name is not None:
+            out[name] = f
+    return out
+
+
 def tune_offsets(events: Sequence[dict[str, float]], labels: Sequence[npt.ArrayLike],
                  detectors: dict[str, tuple[str, ...]], fps: float) -> dict[str, float]:
     """Offset (seconds) of each detector: the median of (labelled boundary - event).
@@ -134,8 +146,7 @@ def tune_offsets(events: Sequence[dict[str, float]], labels: Sequence[npt.ArrayL
     """
     diffs: dict[str, list[float]] = {d: [] for names in detectors.values() for d in names}
     for ev, lab in zip(events, labels, strict=True):
-        t = np.asarray(lab, dtype=np.int64)
-        truth = {_boundary_name(a, b): f for f, a, b in transitions(t)}
+        truth = boundary_frames(lab)
         for boundary, names in detectors.items():
             if boundary not in truth:
                 continue

@@ -6,8 +6,11 @@
    to move, the pelvis leaves the chair, the shoulders start and stop rotating at the turn,
    the person nears the chair again and settles in the seat.
 3. *Boundaries*: per boundary, the median over its detectors of (event + offset). The
-   offsets are the labelling convention, tuned once on half of the Kinect trials
-   (``scripts/evaluate_tug.py --tune``) and reported on the other half.
+   offsets are the labelling convention, tuned on the Kinect trials
+   (``scripts/evaluate_tug.py --tune``; held-out figures by cross-validation).
+   Where it helps (chosen by cross-validation), the boundary is then moved towards the
+   frame that best matches the average movement around that boundary
+   (`analysis.alignment`, templates shipped in ``analysis/tug_templates.json``).
 4. *Pauses*: inside the walks, a run of at least `Params.pause_min_s` with the pelvis
    slower than `Params.pause_speed` becomes a ``pause``.
 
@@ -24,6 +27,7 @@ import numpy as np
 import numpy.typing as npt
 from scipy.ndimage import binary_closing, binary_opening
 
+from analysis.alignment import Template, channels, refine, shipped_templates
 from analysis.events import BOUNDARIES, DETECTORS, Bout, Thresholds, detect_events
 from analysis.features import TugSignals
 
@@ -69,6 +73,7 @@ class Params:
     min_return_m: float = 0.5
     pause_speed: float = 0.15
     pause_min_s: float = 1.0
+    templates: dict[str, Template] = field(default_factory=shipped_templates)
 
 
 @dataclass
@@ -229,8 +234,11 @@ def segment(sig: TugSignals, params: Params | None = None) -> Segmentation:
     n = len(sig)
     codes = np.full(n, PHASE_CODE["sitting"], dtype=np.int64)
     trials = []
+    chans = channels(sig) if params.templates else np.zeros((n, 0))
     for bout in find_bouts(sig, params):
         bounds = combine(detect_events(sig, bout, params.thresholds), params, sig.fps)
+        if params.templates:
+            bounds = refine(bounds, chans, params.templates)
         bounds = {k: None if f is None else int(np.clip(f, 0, n)) for k, f in bounds.items()}
         phases = _trial_phases(bounds, bout, n)
         problems = _problems(bounds, bout, n)

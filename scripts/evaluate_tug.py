@@ -1,8 +1,15 @@
 """Score the TUG segmentation on the labelled Kinect trials (``../shared/data/tug_kinect_dev``).
 
-    .venv/bin/python scripts/evaluate_tug.py            # all 35 trials, shipped offsets
-    .venv/bin/python scripts/evaluate_tug.py --cv       # 2-fold cross-validation (held out)
-    .venv/bin/python scripts/evaluate_tug.py --tune all # offsets to ship (tuned on all 35)
+    .venv/bin/python scripts/evaluate_tug.py             # all 35 trials, shipped model (in-sample)
+    .venv/bin/python scripts/evaluate_tug.py --kfold 5   # 5-fold cross-validation by trial
+    .venv/bin/python scripts/evaluate_tug.py --kfold 35  # leave one trial out
+    .venv/bin/python scripts/evaluate_tug.py --cv        # 2-fold (even/odd trials)
+    .venv/bin/python scripts/evaluate_tug.py --tune all  # offsets to ship (tuned on all 35)
+    .venv/bin/python scripts/evaluate_tug.py --fit       # templates to ship (all 35), written
+                                                         # to analysis/tug_templates.json
+
+In every cross-validation, everything learned (detector offsets, boundary templates and
+their weights, `analysis.training.fit_params`) is fitted on the training trials only.
 
 Prints frame accuracy (overall and per phase), per-transition timing error (mean |error|,
 max |error|, mean signed) and how many trials were segmented completely. A ``pause`` is
@@ -20,10 +27,12 @@ import numpy as np
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
-from analysis.evaluation import Score, score, tune_params  # noqa: E402
+from analysis.alignment import TEMPLATES_PATH, templates_to_json  # noqa: E402
+from analysis.evaluation import Score, score  # noqa: E402
 from analysis.events import BOUNDARIES  # noqa: E402
 from analysis.features import compute_signals  # noqa: E402
 from analysis.segmentation import Params, segment  # noqa: E402
+from analysis.training import fit_params  # noqa: E402
 from iaso.kinect import KINECT_UP_AXIS, load_kinect_trials  # noqa: E402
 
 DEFAULT_DATA = ROOT.parent / "shared" / "data" / "tug_kinect_dev" / "tug_kinect_dev.npz"
@@ -47,8 +56,25 @@ def report(title: str, s: Score, complete: int, total: int) -> None:
 
 
 def tuned_params(trials, sigs, idx: list[int]) -> Params:
-    """Params with the detector offsets tuned on the trials ``idx``."""
-    return tune_params([sigs[i] for i in idx], [trials[i].labels for i in idx])
+    """Params with offsets, templates and weights fitted on the trials ``idx``."""
+    return fit_params([sigs[i] for i in idx], [trials[i].labels for i in idx])
+
+
+def cross_validate(trials, sigs, folds: list[list[int]], verbose: bool) -> None:
+    preds, labels, complete = [], [], 0
+    fps = trials[0].fps
+    for k, test in enumerate(folds):
+        train = [i for i in range(len(trials)) if i not in test]
+        params = tuned_params(trials, sigs, train)
+        p, c = predict(sigs, test, params)
+        if verbose:
+            weights = {b: t.weight for b, t in params.templates.items()}
+            print(f"fold {k}: scored {test}, template weights {weights}")
+        preds += p
+        labels += [trials[i].labels for i in test]
+        complete += c
+    report(f"{len(folds)}-fold cross-validation by trial, all trials held out",
+           score(preds, labels, fps), complete, len(trials))
 
 
 def predict(sigs, idx: list[int], params: Params) -> tuple[list, int]:
@@ -68,6 +94,12 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--cv", action="store_true",
                     help="2-fold cross-validation: tune the offsets on the even trials and "
                     "score the odd ones, then the other way round; pooled held-out score")
+    ap.add_argument("--kfold", type=int, metavar="K",
+                    help="K-fold cross-validation by trial (trial i in fold i mod K; "
+                    "K = number of trials is leave-one-trial-out)")
+    ap.add_argument("--fit", action="store_true",
+                    help="fit the templates on all trials and write them to "
+                    f"{TEMPLATES_PATH.name}")
     ap.add_argument("--tune", choices=("all", "even", "odd"),
                     help="print the offsets tuned on these trials (to paste into "
                     "analysis/segmentation.py)")
@@ -82,6 +114,17 @@ def main(argv: list[str] | None = None) -> int:
         offsets = tuned_params(trials, sigs, folds[args.tune]).offsets_s
         print(f"offsets (s) tuned on the {args.tune} trials:")
         print("{\n" + "".join(f'    "{k}": {v},\n' for k, v in offsets.items()) + "}")
+        return 0
+    if args.fit:
+        params = tuned_params(trials, sigs, folds["all"])
+        TEMPLATES_PATH.write_text(templates_to_json(params.templates) + "\n")
+        print(f"wrote {TEMPLATES_PATH}: weights "
+              f"{ {b: t.weight for b, t in params.templates.items()} }")
+        return 0
+    if args.kfold:
+        k = args.kfold
+        cross_validate(trials, sigs, [list(range(j, len(trials), k)) for j in range(k)],
+                       verbose=True)
         return 0
     if args.cv:
         preds, labels, complete = [], [], 0
@@ -98,7 +141,7 @@ def main(argv: list[str] | None = None) -> int:
     idx = folds[args.split]
     preds, complete = predict(sigs, idx, Params())
     s = score(preds, [trials[i].labels for i in idx], fps)
-    report(f"{args.split} trials, shipped offsets", s, complete, len(idx))
+    report(f"{args.split} trials, shipped model (in-sample)", s, complete, len(idx))
     return 0
 
 
