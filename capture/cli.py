@@ -74,6 +74,8 @@ def register(sub: argparse._SubParsersAction) -> None:
                      help="DDS domain for --publish (default: $ROS_DOMAIN_ID, else 0)")
     rec.add_argument("--topic-prefix", default="/iaso", metavar="PREFIX",
                      help="ROS 2 namespace of the --publish topics (default /iaso)")
+    rec.add_argument("--ros-distro", choices=("galactic", "humble"), default="galactic",
+                     help="--publish: visualization_msgs layout of the subscribers")
     rec.set_defaults(func=run_record)
 
     proc = sub.add_parser("process", help="re-run pose and 3D offline from a session's videos")
@@ -125,7 +127,7 @@ def run_record(args: argparse.Namespace) -> int:
         from robot.publisher import open_publisher
 
         publisher = open_publisher(rig, domain_id=args.domain_id,
-                                   topic_prefix=args.topic_prefix)
+                                   topic_prefix=args.topic_prefix, distro=args.ros_distro)
         listeners.append(publisher.on_instant)
     pipe = Pipeline(args.source, rig=rig, settings=settings, folder=args.out,
                     listeners=listeners)

@@ -4,7 +4,8 @@ The bag holds what ``iaso record --publish`` would have published live, stamped 
 capture clock: ``<prefix>/posture``, ``posture_change``, ``position``, ``skeleton`` and, when
 the TUG analysis wrote ``tug_phases.csv`` into the session, ``tug_phase``. Messages are
 serialised by the same IDL types the publisher writes to DDS (byte-identical to ROS 2 CDR,
-see tests/robot/test_wire.py); message definitions are ROS 2 Galactic's.
+see tests/robot/test_wire.py); message definitions are ROS 2 Galactic's, or Humble's with
+``distro="humble"``.
 """
 
 from __future__ import annotations
@@ -18,7 +19,7 @@ from pathlib import Path
 import numpy as np
 
 from iaso import csvio
-from iaso.errors import InputFileError, RecordingError
+from iaso.errors import InputFileError, RecordingError, UsageError
 from iaso.session import POSE3D_FILE, read_session_info
 from robot import convert
 from robot.dds import DEFAULT_TOPIC_PREFIX, check_topic_prefix
@@ -54,7 +55,7 @@ def _tug_phases(folder: Path) -> list[tuple[int, float, str]]:
     return out
 
 
-def session_messages(folder: Path) -> Iterator[tuple[str, int, object]]:
+def session_messages(folder: Path, distro: str = "galactic") -> Iterator[tuple[str, int, object]]:
     """(topic name, stamp ns, IDL message) in time order for a session folder."""
     info = read_session_info(folder)
     table = csvio.read_pose3d(folder / POSE3D_FILE)
@@ -82,12 +83,16 @@ def session_messages(folder: Path) -> Iterator[tuple[str, int, object]]:
         position = convert.position_message(table.points[i], t, frame_id)
         if position is not None:
             yield "position", ns, position
-        yield "skeleton", ns, convert.skeleton_message(table.points[i], t, frame_id)
+        yield "skeleton", ns, convert.skeleton_message(table.points[i], t, frame_id,
+                                                       distro=distro)
 
 
 def export_rosbag(session: Path, out: Path, *, topic_prefix: str = DEFAULT_TOPIC_PREFIX,
-                  storage: str = "sqlite3") -> dict[str, int]:
-    """Write ``session``'s topics into the new bag folder ``out``; message count per topic."""
+                  storage: str = "sqlite3", distro: str = "galactic") -> dict[str, int]:
+    """Write ``session``'s topics into the new bag folder ``out``; message count per topic.
+
+    ``distro`` (``galactic`` or ``humble``) picks the message definitions stored in the bag.
+    """
     from rosbags.rosbag2 import StoragePlugin, Writer
     from rosbags.typesys import Stores, get_typestore
 
@@ -97,11 +102,14 @@ def export_rosbag(session: Path, out: Path, *, topic_prefix: str = DEFAULT_TOPIC
     check_topic_prefix(topic_prefix)
     if out.exists():
         raise RecordingError(f"{out}: already exists; rosbag2 writes a new folder")
-    typestore = get_typestore(Stores.ROS2_GALACTIC)
+    stores = {"galactic": Stores.ROS2_GALACTIC, "humble": Stores.ROS2_HUMBLE}
+    if distro not in stores:
+        raise UsageError(f"--ros-distro must be one of {', '.join(stores)}, got {distro!r}")
+    typestore = get_typestore(stores[distro])
     plugin = StoragePlugin.MCAP if storage == "mcap" else StoragePlugin.SQLITE3
     counts: dict[str, int] = {}
     connections = {}
-    messages = session_messages(session)  # read errors surface before the bag is created
+    messages = session_messages(session, distro)  # read errors surface before the bag is created
     first = next(messages)
     try:
         with Writer(out, version=8, storage_plugin=plugin) as writer:

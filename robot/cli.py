@@ -38,6 +38,12 @@ def add_dds_options(p: argparse.ArgumentParser) -> None:
                    help="ROS 2 namespace of the topics (default /iaso)")
 
 
+def add_distro_option(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--ros-distro", choices=("galactic", "humble"), default="galactic",
+                   help="visualization_msgs layout: galactic (also foxy, the default) or "
+                   "humble (also iron, jazzy)")
+
+
 def register(sub: argparse._SubParsersAction) -> None:
     node = sub.add_parser("node", help="two-machine mode: camera nodes and a fuser over DDS")
     nsub = node.add_subparsers(dest="node", metavar="ROLE", parser_class=type(node))
@@ -53,6 +59,7 @@ def register(sub: argparse._SubParsersAction) -> None:
                      help="bag folder to create (must not exist)")
     bag.add_argument("--topic-prefix", default="/iaso", metavar="PREFIX")
     bag.add_argument("--storage", choices=("sqlite3", "mcap"), default="sqlite3")
+    add_distro_option(bag)
     bag.set_defaults(func=run_export_rosbag)
 
 
@@ -99,6 +106,7 @@ def _register_fuser(nsub) -> None:
     fus.add_argument("--until-end", action="store_true",
                      help="stop when every camera has ended or gone silent")
     add_dds_options(fus)
+    add_distro_option(fus)
     fus.set_defaults(func=run_fuser)
 
 
@@ -145,7 +153,8 @@ def run_fuser(args: argparse.Namespace) -> int:
         classify=not args.no_classify, until_end=args.until_end, max_frames=args.max_frames,
         overwrite=args.overwrite)
     link = open_link(domain_id=args.domain_id, topic_prefix=args.topic_prefix)
-    publisher = None if args.no_publish else Publisher(link, frame_id_for(rig.world_frame))
+    publisher = None if args.no_publish else Publisher(link, frame_id_for(rig.world_frame),
+                                                       distro=args.ros_distro)
     node = FuserNode(rig, link, settings, folder=args.out,
                      listeners=[publisher.on_instant] if publisher else [])
     previous = _stop_on_signals(node.stop)
@@ -167,7 +176,7 @@ def run_export_rosbag(args: argparse.Namespace) -> int:
     from robot.bag import export_rosbag
 
     counts = export_rosbag(args.session, args.out, topic_prefix=args.topic_prefix,
-                           storage=args.storage)
+                           storage=args.storage, distro=args.ros_distro)
     total = sum(counts.values())
     print(f"wrote {args.out}: {total} messages ("
           + ", ".join(f"{t} {n}" for t, n in counts.items()) + ")")

@@ -79,18 +79,22 @@ def _colour(lm: Landmark) -> msgs.ColorRGBA:
 
 
 def skeleton_message(points: FloatArray, unix_time_s: float, frame_id: str,
-                     namespace: str = "iaso") -> msgs.MarkerArray:
+                     namespace: str = "iaso", *, distro: str = "galactic"):
     """Landmarks as one SPHERE_LIST marker and bones as one LINE_LIST marker.
 
     points : ndarray of shape (33, 3)
         Metres in the world frame ``frame_id``; NaN rows are left out.
+    distro : one of `msgs.DISTROS`, the ``visualization_msgs`` layout to build.
     """
+    if distro not in msgs.MARKER_TYPES:
+        raise ValueError(f"distro must be one of {', '.join(msgs.DISTROS)}, got {distro!r}")
+    marker, marker_array = msgs.MARKER_TYPES[distro]
     if points.shape != (N_LANDMARKS, 3):
         raise ValueError(f"points must have shape ({N_LANDMARKS}, 3), got {points.shape}")
     header = msgs.Header(stamp(unix_time_s), frame_id)
     lifetime = msgs.Duration(0, int(MARKER_LIFETIME_S * 1e9))
     ok = np.isfinite(points).all(axis=1)
-    joints = msgs.Marker(
+    joints = marker(
         header=header, ns=f"{namespace}/landmarks", id=0, type=msgs.MARKER_SPHERE_LIST,
         action=msgs.MARKER_ADD,
         scale=msgs.Vector3(LANDMARK_DIAMETER_M, LANDMARK_DIAMETER_M, LANDMARK_DIAMETER_M),
@@ -103,12 +107,12 @@ def skeleton_message(points: FloatArray, unix_time_s: float, frame_id: str,
         if ok[a] and ok[b]:
             bone_points += [msgs.Point(*map(float, points[a])), msgs.Point(*map(float, points[b]))]
             bone_colours += [_colour(a), _colour(b)]
-    bones = msgs.Marker(
+    bones = marker(
         header=header, ns=f"{namespace}/bones", id=1, type=msgs.MARKER_LINE_LIST,
         action=msgs.MARKER_ADD, scale=msgs.Vector3(BONE_WIDTH_M, 0.0, 0.0),
         color=msgs.ColorRGBA(*SIDE_COLOURS["centre"]), lifetime=lifetime,
         points=bone_points, colors=bone_colours)
-    return msgs.MarkerArray([joints, bones])
+    return marker_array([joints, bones])
 
 
 def _flat(values: FloatArray, name: str) -> list[float]:

@@ -2,7 +2,8 @@
 
 ROS 2 maps ``pkg/msg/Name`` to the DDS type ``pkg::msg::dds_::Name_`` (rmw_cyclonedds) and
 serialises it as plain XCDR1, little endian. Field order and types below follow the ROS 2
-Galactic definitions (the robot's distribution; Foxy is identical): a field out of place would
+Galactic definitions (the robot's distribution; Foxy is identical; ``MarkerHumble`` for Humble
+and later, which added fields to ``visualization_msgs/Marker``): a field out of place would
 still travel but any ROS 2 node would decode garbage, which is why ``tests/robot`` compares
 our bytes with what rosbags' ROS 2 serialiser makes of the same message.
 
@@ -124,6 +125,54 @@ class Marker(IdlStruct, typename=dds_type_name("visualization_msgs/msg/Marker"))
     mesh_use_embedded_materials: bool = False
 
 
+@final
+@dataclass
+class UVCoordinate(IdlStruct, typename=dds_type_name("visualization_msgs/msg/UVCoordinate")):
+    u: float32 = 0.0
+    v: float32 = 0.0
+
+
+@final
+@dataclass
+class CompressedImage(IdlStruct, typename=dds_type_name("sensor_msgs/msg/CompressedImage")):
+    header: Header = field(default_factory=Header)
+    format: str = ""
+    data: sequence[uint8] = field(default_factory=list)
+
+
+@final
+@dataclass
+class MeshFile(IdlStruct, typename=dds_type_name("visualization_msgs/msg/MeshFile")):
+    filename: str = ""
+    data: sequence[uint8] = field(default_factory=list)
+
+
+@final
+@dataclass
+class MarkerHumble(IdlStruct, typename=dds_type_name("visualization_msgs/msg/Marker")):
+    """``visualization_msgs/Marker`` from Humble on (texture and mesh-file fields added)."""
+
+    header: Header = field(default_factory=Header)
+    ns: str = ""
+    id: int32 = 0
+    type: int32 = 0
+    action: int32 = 0
+    pose: Pose = field(default_factory=Pose)
+    scale: Vector3 = field(default_factory=Vector3)
+    color: ColorRGBA = field(default_factory=ColorRGBA)
+    lifetime: Duration = field(default_factory=Duration)
+    frame_locked: bool = False
+    points: sequence[Point] = field(default_factory=list)
+    colors: sequence[ColorRGBA] = field(default_factory=list)
+    texture_resource: str = ""
+    texture: CompressedImage = field(default_factory=CompressedImage)
+    uv_coordinates: sequence[UVCoordinate] = field(default_factory=list)
+    text: str = ""
+    mesh_resource: str = ""
+    mesh_file: MeshFile = field(default_factory=MeshFile)
+    mesh_use_embedded_materials: bool = False
+
+
 # visualization_msgs/msg/Marker constants
 MARKER_LINE_LIST = 5
 MARKER_SPHERE_LIST = 7
@@ -135,6 +184,20 @@ MARKER_DELETEALL = 3
 @dataclass
 class MarkerArray(IdlStruct, typename=dds_type_name("visualization_msgs/msg/MarkerArray")):
     markers: sequence[Marker] = field(default_factory=list)
+
+
+@final
+@dataclass
+class MarkerArrayHumble(IdlStruct,
+                        typename=dds_type_name("visualization_msgs/msg/MarkerArray")):
+    markers: sequence[MarkerHumble] = field(default_factory=list)
+
+
+#: ROS 2 distributions whose ``visualization_msgs`` layout we speak: Foxy/Galactic, and
+#: Humble and later (Iron, Jazzy). All other types are the same in both.
+DISTROS = ("galactic", "humble")
+MARKER_TYPES: dict[str, tuple[type, type]] = {"galactic": (Marker, MarkerArray),
+                                             "humble": (MarkerHumble, MarkerArrayHumble)}
 
 
 @final
@@ -164,5 +227,6 @@ ROS_TYPES: dict[type, str] = {
     String: "std_msgs/msg/String",
     PointStamped: "geometry_msgs/msg/PointStamped",
     MarkerArray: "visualization_msgs/msg/MarkerArray",
+    MarkerArrayHumble: "visualization_msgs/msg/MarkerArray",
     Keypoints2D: KEYPOINTS_TYPE,
 }

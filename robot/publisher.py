@@ -29,6 +29,7 @@ from functools import partial
 
 import numpy as np
 
+from iaso.errors import UsageError
 from robot.dds import DEFAULT_TOPIC_PREFIX, DdsLink
 
 log = logging.getLogger(__name__)
@@ -108,16 +109,21 @@ class SendThread(threading.Thread):
 class Publisher:
     """The take's ROS 2 topics on one `DdsLink` (see the module notes)."""
 
-    def __init__(self, link: DdsLink, frame_id: str, *, queue_size: int = DEFAULT_QUEUE_SIZE):
+    def __init__(self, link: DdsLink, frame_id: str, *, queue_size: int = DEFAULT_QUEUE_SIZE,
+                 distro: str = "galactic"):
         from robot import msgs
 
+        if distro not in msgs.DISTROS:
+            raise UsageError(f"--ros-distro must be one of {', '.join(msgs.DISTROS)}, "
+                             f"got {distro!r}")
         self.link = link
         self.frame_id = frame_id
+        self.distro = distro
         self._w = {
             "posture": link.writer("posture", msgs.String),
             "posture_change": link.writer("posture_change", msgs.String, depth=1, latched=True),
             "position": link.writer("position", msgs.PointStamped),
-            "skeleton": link.writer("skeleton", msgs.MarkerArray),
+            "skeleton": link.writer("skeleton", msgs.MARKER_TYPES[distro][1]),
             "tug_phase": link.writer("tug_phase", msgs.String, depth=1, latched=True),
         }
         self._last_posture: str | None = None
@@ -150,7 +156,8 @@ class Publisher:
         position = convert.position_message(points, unix_time_s, self.frame_id)
         if position is not None:
             self._w["position"].write(position)
-        self._w["skeleton"].write(convert.skeleton_message(points, unix_time_s, self.frame_id))
+        self._w["skeleton"].write(convert.skeleton_message(points, unix_time_s, self.frame_id,
+                                                           distro=self.distro))
 
     def close(self) -> None:
         """Flush the queue, then leave the DDS domain; logs the drop count if any."""
@@ -164,22 +171,25 @@ class Publisher:
 
 def open_publisher(rig=None, *, domain_id: int | None = None,
                    topic_prefix: str = DEFAULT_TOPIC_PREFIX,
-                   queue_size: int = DEFAULT_QUEUE_SIZE) -> Publisher:
+                   queue_size: int = DEFAULT_QUEUE_SIZE, distro: str = "galactic") -> Publisher:
     """A `Publisher` for a take with calibration ``rig`` (None: uncalibrated take).
 
     Raises `iaso.errors.UsageError` for a bad domain id or prefix, and when the
-    ``cyclonedds`` package (``pip install 'iaso-mocap[ros]'``) is missing.
+    ``cyclonedds`` package (``pip install 'iaso-mocap[ros]'``) is missing. ``distro``:
+    the ``visualization_msgs`` layout of the subscribers (``galactic`` or ``humble``).
     """
     link = open_link(domain_id=domain_id, topic_prefix=topic_prefix)
-    return Publisher(link, frame_id_for(rig.world_frame if rig is not None else None),
-                     queue_size=queue_size)
+    try:
+        return Publisher(link, frame_id_for(rig.world_frame if rig is not None else None),
+                         queue_size=queue_size, distro=distro)
+    except UsageError:
+        link.close()
+        raise
 
 
 def open_link(*, domain_id: int | None = None,
               topic_prefix: str = DEFAULT_TOPIC_PREFIX) -> DdsLink:
     """A `DdsLink`, with a clear error when Cyclone DDS is not installed."""
-    from iaso.errors import UsageError
-
     try:
         import cyclonedds.domain  # noqa: F401
     except ImportError as err:

@@ -11,15 +11,15 @@ from rosbags.typesys import Stores, get_typestore
 
 from iaso import csvio
 from iaso.cli import main
-from iaso.errors import InputFileError, RecordingError
+from iaso.errors import InputFileError, RecordingError, UsageError
 from iaso.skeleton import Landmark
 from robot.bag import export_rosbag
 
 pytestmark = pytest.mark.slow
 
 
-def _read(bag):
-    ts = get_typestore(Stores.ROS2_GALACTIC)
+def _read(bag, store=Stores.ROS2_GALACTIC):
+    ts = get_typestore(store)
     out: dict[str, list] = {}
     with Reader(bag) as reader:
         types = {c.topic: c.msgtype for c in reader.connections}
@@ -74,16 +74,20 @@ def test_bag_holds_every_instant_with_its_capture_stamp(session, tmp_path):
     assert [t for t, _ in phases] == [stamps_ns[0], stamps_ns[20], stamps_ns[45]]
 
 
-def test_mcap_storage(session, tmp_path):
-    counts = export_rosbag(session, tmp_path / "bag", storage="mcap")
-    _types, msgs = _read(tmp_path / "bag")
+def test_mcap_storage_with_humble_definitions(session, tmp_path):
+    counts = export_rosbag(session, tmp_path / "bag", storage="mcap", distro="humble")
+    _types, msgs = _read(tmp_path / "bag", Stores.ROS2_HUMBLE)
     assert {k.removeprefix("/iaso/"): len(v) for k, v in msgs.items()} == counts
+    assert counts["skeleton"] == 60
+    assert msgs["/iaso/skeleton"][0][1].markers[0].texture_resource == ""
 
 
 def test_export_errors(session, tmp_path):
     (tmp_path / "exists").mkdir()
     with pytest.raises(RecordingError, match="already exists"):
         export_rosbag(session, tmp_path / "exists")
+    with pytest.raises(UsageError, match="--ros-distro must be one of galactic, humble"):
+        export_rosbag(session, tmp_path / "bag", distro="rolling")
     empty = tmp_path / "empty"
     shutil.copytree(session, empty)
     (empty / "pose3d.csv").unlink()

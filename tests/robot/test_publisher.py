@@ -91,6 +91,21 @@ def test_a_missing_hip_publishes_no_position(pub_and_readers):
     assert _take(r["position"], 1, timeout_s=0.5) == []
 
 
+def test_humble_subscribers_get_the_humble_marker_layout(domain_id):
+    link = DdsLink(domain_id=domain_id, topic_prefix="/pub_humble")
+    pub = Publisher(link, "w", distro="humble")
+    sub = DdsLink(domain_id=domain_id, topic_prefix="/pub_humble")
+    reader = sub.reader("skeleton", msgs.MarkerArrayHumble)
+    wait_matched(pub._w["skeleton"])
+    pub.on_instant(_instant("standing", _points()))
+    (got,) = _take(reader, 1)
+    assert len(got.markers[0].points) == 32 and got.markers[1].texture.format == ""
+    pub.close()
+    sub.close()
+    with pytest.raises(UsageError, match="--ros-distro must be one of galactic, humble"):
+        Publisher(DdsLink(domain_id=domain_id), "w", distro="rolling")
+
+
 def test_a_full_queue_drops_and_counts_instead_of_waiting(domain_id):
     link = DdsLink(domain_id=domain_id, topic_prefix="/pub_flood")
     pub = Publisher(link, "w", queue_size=1)

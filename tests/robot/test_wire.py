@@ -39,6 +39,11 @@ def _points() -> np.ndarray:
     return pts
 
 
+@pytest.fixture(scope="module")
+def humble_store():
+    return get_typestore(Stores.ROS2_HUMBLE)
+
+
 def _round_trip(link, typestore, name: str, message) -> tuple[bytes, bytes]:
     writer = link.writer(name, type(message))
     reader = link.reader(name, type(message))
@@ -85,6 +90,15 @@ def test_marker_array(link, typestore):
     assert joints.type == joints.SPHERE_LIST and bones.type == bones.LINE_LIST
     assert len(joints.points) == 32 and len(joints.colors) == 32  # the wrist is missing
     assert len(bones.points) == 2 * len(bones.colors) // 2 and len(bones.points) % 2 == 0
+
+
+def test_marker_array_humble_layout(domain_id, humble_store):
+    with DdsLink(domain_id=domain_id, topic_prefix="/iaso_humble") as lk:
+        msg = convert.skeleton_message(_points(), UNIX_T, "qualisys_lab", distro="humble")
+        wire, ros = _round_trip(lk, humble_store, "skeleton", msg)
+    _same_cdr(wire, ros)
+    back = humble_store.deserialize_cdr(wire[:len(ros)], "visualization_msgs/msg/MarkerArray")
+    assert len(back.markers[0].points) == 32 and back.markers[1].mesh_file.filename == ""
 
 
 def test_keypoints2d(link, typestore):
