@@ -37,8 +37,18 @@ def _normal_matrix(rows: FloatArray) -> list[list[FloatArray]]:
     return M
 
 
+def _scaled(m: list[list[FloatArray]], factor: FloatArray) -> list[list[FloatArray]]:
+    """Symmetric component-wise 4x4 matrices times per-point factors."""
+    out = [[None] * 4 for _ in range(4)]
+    for i in range(4):
+        for j in range(i, 4):
+            out[i][j] = out[j][i] = m[i][j] * factor
+    return out
+
+
 def _adjugate(m: list[list[FloatArray]]) -> list[list[FloatArray]]:
-    """Adjugate of 4x4 matrices given component-wise (Laplace expansion in 2x2 minors)."""
+    """Adjugate of symmetric 4x4 matrices given component-wise (Laplace expansion in 2x2
+    minors)."""
     s0 = m[0][0] * m[1][1] - m[1][0] * m[0][1]
     s1 = m[0][0] * m[1][2] - m[1][0] * m[0][2]
     s2 = m[0][0] * m[1][3] - m[1][0] * m[0][3]
@@ -50,17 +60,19 @@ def _adjugate(m: list[list[FloatArray]]) -> list[list[FloatArray]]:
     c3 = m[2][1] * m[3][2] - m[3][1] * m[2][2]
     c2 = m[2][0] * m[3][3] - m[3][0] * m[2][3]
     c1 = m[2][0] * m[3][2] - m[3][0] * m[2][2]
-    c0 = m[2][0] * m[3][1] - m[3][0] * m[2][1]
-    return [
-        [m[1][1] * c5 - m[1][2] * c4 + m[1][3] * c3, -m[0][1] * c5 + m[0][2] * c4 - m[0][3] * c3,
-         m[3][1] * s5 - m[3][2] * s4 + m[3][3] * s3, -m[2][1] * s5 + m[2][2] * s4 - m[2][3] * s3],
-        [-m[1][0] * c5 + m[1][2] * c2 - m[1][3] * c1, m[0][0] * c5 - m[0][2] * c2 + m[0][3] * c1,
-         -m[3][0] * s5 + m[3][2] * s2 - m[3][3] * s1, m[2][0] * s5 - m[2][2] * s2 + m[2][3] * s1],
-        [m[1][0] * c4 - m[1][1] * c2 + m[1][3] * c0, -m[0][0] * c4 + m[0][1] * c2 - m[0][3] * c0,
-         m[3][0] * s4 - m[3][1] * s2 + m[3][3] * s0, -m[2][0] * s4 + m[2][1] * s2 - m[2][3] * s0],
-        [-m[1][0] * c3 + m[1][1] * c1 - m[1][2] * c0, m[0][0] * c3 - m[0][1] * c1 + m[0][2] * c0,
-         -m[3][0] * s3 + m[3][1] * s1 - m[3][2] * s0, m[2][0] * s3 - m[2][1] * s1 + m[2][2] * s0],
-    ]
+    # M is symmetric, so is its adjugate: the upper triangle is enough
+    a00 = m[1][1] * c5 - m[1][2] * c4 + m[1][3] * c3
+    a01 = -m[0][1] * c5 + m[0][2] * c4 - m[0][3] * c3
+    a02 = m[3][1] * s5 - m[3][2] * s4 + m[3][3] * s3
+    a03 = -m[2][1] * s5 + m[2][2] * s4 - m[2][3] * s3
+    a11 = m[0][0] * c5 - m[0][2] * c2 + m[0][3] * c1
+    a12 = -m[3][0] * s5 + m[3][2] * s2 - m[3][3] * s1
+    a13 = m[2][0] * s5 - m[2][2] * s2 + m[2][3] * s1
+    a22 = m[3][0] * s4 - m[3][1] * s2 + m[3][3] * s0
+    a23 = -m[2][0] * s4 + m[2][1] * s2 - m[2][3] * s0
+    a33 = m[2][0] * s3 - m[2][1] * s1 + m[2][2] * s0
+    return [[a00, a01, a02, a03], [a01, a11, a12, a13], [a02, a12, a22, a23],
+            [a03, a13, a23, a33]]
 
 
 def _square(a: list[list[FloatArray]]) -> list[list[FloatArray]]:
@@ -68,11 +80,15 @@ def _square(a: list[list[FloatArray]]) -> list[list[FloatArray]]:
     b = [[None] * 4 for _ in range(4)]
     for i in range(4):
         for j in range(i, 4):
-            b[i][j] = b[j][i] = (a[i][0] * a[0][j] + a[i][1] * a[1][j] + a[i][2] * a[2][j]
-                                 + a[i][3] * a[3][j])
-    trace = b[0][0] + b[1][1] + b[2][2] + b[3][3]
-    trace = np.where(trace > 0, trace, 1.0)
-    return [[v / trace for v in row] for row in b]
+            b[i][j] = (a[i][0] * a[0][j] + a[i][1] * a[1][j] + a[i][2] * a[2][j]
+                       + a[i][3] * a[3][j])
+    with np.errstate(divide="ignore", invalid="ignore"):
+        inv = 1.0 / (b[0][0] + b[1][1] + b[2][2] + b[3][3])
+    for i in range(4):
+        for j in range(i, 4):
+            b[i][j] *= inv
+            b[j][i] = b[i][j]
+    return b
 
 
 def _power(adj: list[list[FloatArray]], squarings: int,
@@ -91,12 +107,11 @@ def _power(adj: list[list[FloatArray]], squarings: int,
     with np.errstate(invalid="ignore", divide="ignore"):
         v /= np.linalg.norm(v, axis=0)
     change = np.full(v.shape[1], np.inf)
-    for _ in range(iterations):
+    for _ in range(iterations):  # b is positive semi-definite: b v keeps v's sign
         new = np.stack([b[i][0] * v[0] + b[i][1] * v[1] + b[i][2] * v[2]
                         + b[i][3] * v[3] for i in range(4)])
         with np.errstate(invalid="ignore", divide="ignore"):
-            new /= np.linalg.norm(new, axis=0)
-        new *= np.sign(np.einsum("in,in->n", new, v))  # eigenvectors have no sign
+            new /= np.sqrt(np.einsum("in,in->n", new, new))
         change = np.abs(new - v).max(axis=0)
         v = new
     return v, change
@@ -157,13 +172,11 @@ def _solve_chunk(P, x, w, ok, squarings, iterations, tol) -> FloatArray:
             for k in range(4):
                 rows[2 * c + r, k] = w[c] * (xr * P[c, 2, k] - P[c, r, k])
     M = _normal_matrix(rows)
-    scale = M[0][0] + M[1][1] + M[2][2] + M[3][3]
-    scale = np.where(scale > 0, scale, 1.0)
-    M = [[m / scale for m in row] for row in M]
-    adj = _adjugate(M)
-    trace = adj[0][0] + adj[1][1] + adj[2][2] + adj[3][3]
-    trace = np.where(trace > 0, trace, 1.0)
-    v, change = _power([[a / trace for a in row] for row in adj], squarings, iterations)
+    with np.errstate(divide="ignore", invalid="ignore"):  # unusable points: NaN, masked
+        M = _scaled(M, 1.0 / (M[0][0] + M[1][1] + M[2][2] + M[3][3]))
+        adj = _adjugate(M)
+        adj = _scaled(adj, 1.0 / (adj[0][0] + adj[1][1] + adj[2][2] + adj[3][3]))
+        v, change = _power(adj, squarings, iterations)
     redo = ok & ~(change <= tol)
     out = np.full((n, 3), np.nan)
     with np.errstate(divide="ignore", invalid="ignore"):
