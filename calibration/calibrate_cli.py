@@ -216,7 +216,8 @@ def _print_intrinsics(result, found) -> None:
     print(f"  RMS {result.rms_px:.3f} px; fx {K[0, 0]:.1f} fy {K[1, 1]:.1f} px; principal point "
           f"({K[0, 2]:.1f}, {K[1, 2]:.1f}) {pp}; coverage {100 * result.coverage:.0f}% of frame")
     worst = sorted(zip(result.view_errors_px, result.view_names, strict=True), reverse=True)
-    print("  per-view RMS (px): " + ", ".join(f"{n} {e:.2f}" for e, n in worst))
+    more = f" ... {len(worst) - 8} more, best {worst[-1][0]:.2f}" if len(worst) > 8 else ""
+    print("  per-view RMS (px): " + ", ".join(f"{n} {e:.2f}" for e, n in worst[:8]) + more)
     for n, e in result.dropped:
         print(f"  dropped {n} ({e:.2f} px)")
     if result.coverage < 0.25:
