@@ -93,6 +93,17 @@ def measure(session: Path, rounds: int) -> None:
         win.show(i % n)
         root.update()
 
+    shown = []
+    real_show = win.show
+    win.show = lambda i: shown.append(i) or real_show(i)
+    win.home()
+    shown.clear()
+    win.toggle()
+    t0 = time.perf_counter()
+    while win.timeline.playing:
+        root.update()
+    play_s = time.perf_counter() - t0
+    win.show = real_show
     draw_3d(0)
     fps_3d = rate(draw_3d, rounds * n)
     fps_orbit = rate(orbit, rounds * n)
@@ -106,6 +117,9 @@ def measure(session: Path, rounds: int) -> None:
     print(f"stickman + grid while orbiting (drag) : {fps_orbit:7.1f} fps")
     print(f"whole replay window (3D + 2 videos)   : {fps_window:7.1f} fps")
     print(f"PIL export frame (3D, no video)       : {fps_pil:7.1f} fps")
+    print(f"playback at 1x: {data.time_s[-1] - data.time_s[0]:.2f} s of session in "
+          f"{play_s:.2f} s, {len(set(shown))} of {n} frames shown "
+          f"({len(set(shown)) / play_s:.1f} per second)")
 
 
 def main() -> int:

@@ -11,6 +11,7 @@ import numpy.typing as npt
 from iaso.errors import InputFileError
 
 log = logging.getLogger(__name__)
+MAX_SKIP = 12
 
 
 def shrink(image: npt.NDArray[np.uint8], size: tuple[int, int]) -> npt.NDArray[np.uint8]:
@@ -30,7 +31,8 @@ def shrink(image: npt.NDArray[np.uint8], size: tuple[int, int]) -> npt.NDArray[n
 class VideoFrames:
     """Frames of one ``camN.mp4`` by index, downscaled to fit ``max_size`` (w, h).
 
-    Reading index ``i + 1`` after ``i`` decodes one frame; any other jump seeks. The last
+    Reading index ``i + 1`` after ``i`` decodes one frame, a short jump forwards decodes the
+    frames in between, any other jump seeks. The last
     picture is kept, so asking twice costs nothing. Use as a context manager.
     """
 
@@ -65,7 +67,13 @@ class VideoFrames:
             return None
         if self._last is not None and self._last[0] == index:
             return self._last[1]
-        if index != self._next:
+        if 0 < index - self._next <= MAX_SKIP and self._next >= 0:
+            # A short jump forwards (playback that skips frames): grabbing the frames in
+            # between is cheaper than a seek, which decodes from the previous keyframe.
+            for _ in range(index - self._next):
+                if not self._cap.grab():
+                    break
+        elif index != self._next:
             self._cap.set(cv2.CAP_PROP_POS_FRAMES, index)
         ok, img = self._cap.read()
         if not ok or img is None:

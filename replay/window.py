@@ -96,7 +96,7 @@ class ReplayWindow:
                    ("1 >", lambda: self.step(1)), (">|", self.end))
         self.buttons = {}
         for text, cmd in buttons:
-            b = ttk.Button(bar, text=text, width=5, command=cmd)
+            b = ttk.Button(bar, text=text, width=5, command=cmd, takefocus=False)
             b.pack(side=tk.LEFT, padx=1)
             self.buttons[text] = b
         ttk.Label(bar, text="speed").pack(side=tk.LEFT, padx=(10, 2))
