@@ -3,8 +3,9 @@
 
 Targets of issue 6: frame accuracy >= 95 % over the 6 labels, mean |transition error|
 <= 0.15 s, every trial segmented. The timing and segmentation targets are met, on held-out
-trials too (2-fold cross-validation of the detector offsets); frame accuracy reaches 94 %
-(in-sample and held out), short of 95 %: that test is a strict expected failure.
+trials too (5-fold cross-validation by trial of everything learned: detector offsets,
+boundary templates and their weights); frame accuracy reaches 94.6 % in-sample and 94.0 %
+held out, short of 95 %: that test is a strict expected failure.
 """
 
 from __future__ import annotations
@@ -14,9 +15,10 @@ import json
 import numpy as np
 import pytest
 
-from analysis.evaluation import score, tune_params
+from analysis.evaluation import score
 from analysis.features import compute_signals
 from analysis.segmentation import segment
+from analysis.training import fit_params
 from iaso.cli import main
 from iaso.csvio import Pose3DTable, write_pose3d
 from iaso.kinect import KINECT_UP_AXIS, load_kinect_trials
@@ -42,16 +44,16 @@ def signals(kinect):
     return [compute_signals(t.points, KINECT_UP_AXIS, t.fps) for t in kinect]
 
 
-def _cross_validated(kinect, signals):
-    """Offsets tuned on the even trials score the odd ones, and the other way round."""
+@pytest.fixture(scope="module")
+def cross_validated(kinect, signals):
+    """5-fold by trial: all learned parameters fitted on 4 folds score the fifth."""
     preds, labels = [], []
-    for tune in (0, 1):
-        idx = [i for i in range(len(kinect)) if i % 2 == tune]
-        params = tune_params([signals[i] for i in idx], [kinect[i].labels for i in idx])
-        for i in range(len(kinect)):
-            if i % 2 != tune:
-                preds.append(segment(signals[i], params).codes)
-                labels.append(kinect[i].labels)
+    for fold in range(5):
+        train = [i for i in range(len(kinect)) if i % 5 != fold]
+        params = fit_params([signals[i] for i in train], [kinect[i].labels for i in train])
+        for i in range(fold, len(kinect), 5):
+            preds.append(segment(signals[i], params).codes)
+            labels.append(kinect[i].labels)
     return score(preds, labels, kinect[0].fps)
 
 
@@ -59,20 +61,22 @@ def test_targets_with_the_shipped_offsets(kinect, predictions):
     s = score([p.codes for p in predictions], [t.labels for t in kinect], kinect[0].fps)
     assert s.missed <= 1
     assert s.abs_errors().mean() <= 0.15
-    assert s.frame_accuracy >= 0.935
-    assert min(s.phase_accuracy.values()) >= 0.90
+    assert s.frame_accuracy >= 0.943
+    assert min(s.phase_accuracy.values()) >= 0.92
 
 
-def test_targets_on_held_out_trials(kinect, signals):
-    s = _cross_validated(kinect, signals)
+def test_targets_on_held_out_trials(cross_validated):
+    s = cross_validated
+    assert s.missed == 0
     assert s.abs_errors().mean() <= 0.15
     assert s.frame_accuracy >= 0.935
     assert min(s.phase_accuracy.values()) >= 0.90
 
 
-@pytest.mark.xfail(strict=True, reason="frame accuracy is 94 %, the issue asks for 95 %")
-def test_frame_accuracy_target_of_95_percent(kinect, signals):
-    assert _cross_validated(kinect, signals).frame_accuracy >= 0.95
+@pytest.mark.xfail(strict=True, reason="held-out frame accuracy is 94.0 %, the issue asks "
+                   "for 95 %")
+def test_frame_accuracy_target_of_95_percent(cross_validated):
+    assert cross_validated.frame_accuracy >= 0.95
 
 
 def test_cli_on_a_kinect_trial_written_as_pose3d_csv(kinect, tmp_path, capsys):
