@@ -59,14 +59,7 @@ def check_calibration(rig: Rig, board: Board,
                       views: list[dict[int, Detection]]) -> CheckResult:
     """Reprojection and shape errors of ``board`` seen in ``views`` (per camera,
     frame -> detection, synchronised)."""
-    if len(views) != len(rig):
-        raise CalibrationError(f"check: {len(views)} sources for a calibration of "
-                               f"{len(rig)} cameras ({', '.join(rig.names)})")
-    for cam, v in zip(rig.cameras, views, strict=True):
-        sizes = {d.image_size for d in v.values()}
-        if sizes and sizes != {cam.size}:
-            raise CalibrationError(f"check: {cam.name} images are {sizes.pop()}, the "
-                                   f"calibration is for {cam.size[0]}x{cam.size[1]}")
+    _check_inputs(rig, views)
     if len(rig) == 1:
         return _check_single(rig, board, views[0])
     frames = [f for f in sorted(set().union(*views)) if sum(f in v for v in views) >= 2]
@@ -107,6 +100,17 @@ def check_calibration(rig: Rig, board: Board,
         rms, rms_mm = np.sqrt(sq / cnt), np.sqrt(sq_mm / cnt)
     return CheckResult(rms, rms_mm, nfr, 1000 * float(np.sqrt(shape_sq / shape_n)),
                        100 * (float(np.nanmean(scales)) - 1), len(frames))
+
+
+def _check_inputs(rig: Rig, views: list[dict[int, Detection]]) -> None:
+    if len(views) != len(rig):
+        raise CalibrationError(f"check: {len(views)} sources for a calibration of "
+                               f"{len(rig)} cameras ({', '.join(rig.names)})")
+    for cam, v in zip(rig.cameras, views, strict=True):
+        sizes = {d.image_size for d in v.values()}
+        if sizes and sizes != {cam.size}:
+            raise CalibrationError(f"check: {cam.name} images are {sizes.pop()}, the "
+                                   f"calibration is for {cam.size[0]}x{cam.size[1]}")
 
 
 def _square_scale(board: Board, X: FloatArray, ok: npt.NDArray[np.bool_]) -> float:

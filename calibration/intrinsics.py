@@ -194,21 +194,29 @@ def calibrate_intrinsics(board: Board, detections: list[Detection], *, name: str
         log.info("%s: corners cover only %.0f%% of the frame: fitting fx = fy, k1, k2 only "
                  "(show the board near the edges and corners for a full model)", name,
                  100 * cover)
-    rms, K, dist, errs = _fit(board, views, size, fix_pp, simple)
+    views, (rms, K, dist, errs), dropped = _fit_dropping_outliers(board, views, fix_pp, simple)
+    for nm, e in dropped:
+        log.info("%s: dropped outlier view %s (%.2f px)", name, nm, e)
+    cam = Camera(name, size, K, dist)
+    return IntrinsicsResult(cam, rms, [v.name for v in views], errs, dropped, len(detections),
+                            fix_pp, coverage_fraction(views, size), views)
+
+
+def _fit_dropping_outliers(board: Board, views: list[Detection], fix_pp: bool, simple: bool):
+    """Fit, drop views over 2.5 x the median error (at most 3 rounds), refit."""
+    size = views[0].image_size
+    fit = _fit(board, views, size, fix_pp, simple)
     dropped: list[tuple[str, float]] = []
     for _ in range(3):
+        errs = fit[3]
         limit = max(2.5 * float(np.median(errs)), 0.3)
         bad = [i for i, e in enumerate(errs) if e > limit]
         if not bad or len(views) - len(bad) < MIN_VIEWS:
             break
         dropped += [(views[i].name, float(errs[i])) for i in bad]
         views = [v for i, v in enumerate(views) if i not in bad]
-        rms, K, dist, errs = _fit(board, views, size, fix_pp, simple)
-    for nm, e in dropped:
-        log.info("%s: dropped outlier view %s (%.2f px)", name, nm, e)
-    cam = Camera(name, size, K, dist)
-    return IntrinsicsResult(cam, rms, [v.name for v in views], errs, dropped, len(detections),
-                            fix_pp, coverage_fraction(views, size), views)
+        fit = _fit(board, views, size, fix_pp, simple)
+    return views, fit, dropped
 
 
 def coverage_fraction(views: list[Detection], size: tuple[int, int]) -> float:
