@@ -24,8 +24,9 @@ FloatArray = npt.NDArray[np.float64]
 
 #: Points solved together: small enough for the ~60 work arrays to stay in cache.
 CHUNK = 4096
-#: Below this many points the per-point SVD is faster than ~700 small array operations.
-SMALL = 1024
+#: Below this many points the per-point SVD is faster than ~700 small array operations
+#: (measured crossover ~130 points for 4 cameras).
+SMALL = 128
 
 
 def _normal_matrix(rows: FloatArray) -> list[list[FloatArray]]:
