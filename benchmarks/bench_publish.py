@@ -7,7 +7,7 @@ takes every published topic, so the samples really travel (loopback only). Print
 pipeline's synchronised frames per second for both, the relative cost, and what the
 listener costs the pipeline thread per instant (it only queues).
 
-    .venv/bin/python benchmarks/bench_publish.py [--frames 100] [--repeats 2]
+    .venv/bin/python benchmarks/bench_publish.py [--frames 100] [--repeats 4]
 """
 
 from __future__ import annotations
@@ -53,16 +53,17 @@ def take(rig, videos: list[str], frames: int, publish: bool) -> dict[str, float]
     from capture.pipeline import Pipeline, PipelineSettings
     from robot.publisher import open_publisher
 
-    listeners, publisher, calls = [], None, []
+    publisher, calls = None, []
     if publish:
         publisher = open_publisher(rig, domain_id=DOMAIN)
 
-        def timed(inst, on_instant=publisher.on_instant):
-            t = time.perf_counter()
-            on_instant(inst)
-            calls.append(time.perf_counter() - t)
+    def timed(inst, on_instant=publisher.on_instant if publisher else lambda _inst: None):
+        # plain takes time a do-nothing listener: the baseline of this measurement
+        t = time.perf_counter()
+        on_instant(inst)
+        calls.append(time.perf_counter() - t)
 
-        listeners.append(timed)
+    listeners = [timed]
     cpu0 = time.process_time()
     with tempfile.TemporaryDirectory() as tmp:
         settings = PipelineSettings(max_frames=frames, write_video=False, smooth=False)
@@ -71,19 +72,18 @@ def take(rig, videos: list[str], frames: int, publish: bool) -> dict[str, float]
         summary = pipe.run()
     out = {"fps": summary.frames_3d / summary.wall_s, "frames": summary.frames_3d,
            "cpu_per_instant_s": (time.process_time() - cpu0) / summary.frames_3d}
+    out.update(call_mean_us=1e6 * statistics.mean(calls), call_max_us=1e6 * max(calls))
     if publisher is not None:
         publisher.close()
         s = publisher.stats
-        out.update(sent=s.sent, dropped=s.dropped, publish_cpu_s=s.cpu_s / max(s.sent, 1),
-                   call_mean_us=1e6 * statistics.mean(calls),
-                   call_max_us=1e6 * max(calls))
+        out.update(sent=s.sent, dropped=s.dropped, publish_cpu_s=s.cpu_s / max(s.sent, 1))
     return out
 
 
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--frames", type=int, default=100, help="instants per take")
-    parser.add_argument("--repeats", type=int, default=2, help="takes of each kind")
+    parser.add_argument("--repeats", type=int, default=4, help="takes of each kind")
     parser.add_argument("--subscriber", action="store_true", help=argparse.SUPPRESS)
     args = parser.parse_args()
     if args.subscriber:
@@ -120,13 +120,17 @@ def main() -> int:
           f"{1e3 * cpu_plain:.1f} ms CPU per instant")
     print(f"  with publishing:    {pub:.2f} frames/s (median), "
           f"{1e3 * cpu_pub:.1f} ms CPU per instant")
+    pairs = [1 - b["fps"] / a["fps"] for a, b in zip(results[False], results[True],
+                                                       strict=True)]
     print(f"  wall-clock cost: {100 * (plain - pub) / plain:+.1f} % of throughput "
-          "(target <= 5 %; noisy on a shared machine)")
+          f"(medians); per A/B pair: {', '.join(f'{100 * p:+.0f} %' for p in pairs)} "
+          "(target <= 5 %; wall clock is noisy on a shared machine)")
     print(f"  publisher thread: {1e3 * cpu_sender:.2f} ms CPU per instant = "
           f"{100 * cpu_sender / cpu_plain:.1f} % of the pipeline's CPU per instant")
-    print(f"  listener on the pipeline thread: mean "
-          f"{statistics.mean(c['call_mean_us'] for c in calls):.1f} us, max "
-          f"{max(c['call_max_us'] for c in calls):.1f} us per instant")
+    for label, rs in (("publisher listener", calls), ("do-nothing listener", results[False])):
+        print(f"  {label} on the pipeline thread (wall, GIL waits included): mean "
+              f"{statistics.mean(c['call_mean_us'] for c in rs):.0f} us, max "
+              f"{max(c['call_max_us'] for c in rs):.0f} us per instant")
     print(f"  published instants: {sum(c['sent'] for c in calls):.0f} sent, "
           f"{sum(c['dropped'] for c in calls):.0f} dropped; subscriber took {received} samples")
     return 0
