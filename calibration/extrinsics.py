@@ -23,7 +23,7 @@ from scipy.sparse import csr_matrix
 
 from calibration.boards import Board
 from calibration.detection import Detection
-from calibration.poses import average_rotation, compose, invert, rodrigues, rotvec
+from calibration.poses import angle_deg, average_rotation, compose, invert, rodrigues, rotvec
 from calibration.rig import Camera, Rig
 from iaso.errors import CalibrationError
 
@@ -32,6 +32,7 @@ log = logging.getLogger(__name__)
 FloatArray = npt.NDArray[np.float64]
 MIN_SHARED_FRAMES = 3
 MIN_CORNERS = 6
+MAX_SPREAD_DEG = 5.0  # median disagreement of per-frame relative rotations
 
 
 @dataclass
@@ -168,7 +169,13 @@ def _initial_poses(board: Board, views: Views, cams: list[Camera]):
                 Rji, tji = compose(*pnp[j][f][:2], Rbi, tbi)
                 Rs.append(Rji)
                 ts.append(tji)
-            rel[(i, j)] = (average_rotation(np.array(Rs)), np.median(ts, axis=0), len(common))
+            R_mean = average_rotation(np.array(Rs))
+            spread = float(np.median([angle_deg(R, R_mean) for R in Rs]))
+            if spread > MAX_SPREAD_DEG and i < j:
+                log.warning("%s-%s: their relative pose varies by %.0f deg between frames: "
+                            "views not synchronised, or a symmetric board seen half-turned",
+                            cams[i].name, cams[j].name, spread)
+            rel[(i, j)] = (R_mean, np.median(ts, axis=0), len(common))
     world = {0: (np.eye(3), np.zeros(3))}
     while len(world) < C:  # Prim: attach the camera sharing most frames with a placed one
         edges = [(rel[(i, j)][2], i, j) for (i, j) in rel if i in world and j not in world]

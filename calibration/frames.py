@@ -119,13 +119,17 @@ class FrameSource:
             raise RuntimeError("use FrameSource as a context manager: with FrameSource(...)")
         index = 0
         while self.max_frames is None or index < self.max_frames:
+            if index % self.step:  # skipped: grab without converting the image
+                if not self._capture.grab():
+                    return
+                index += 1
+                continue
             ok, image = self._capture.read()
             if not ok:
                 if self.kind == "device" and index == 0:
                     raise CameraError(f"camera {self.spec} opened but delivers no frames")
                 return
-            if index % self.step == 0:
-                yield Frame(index, f"{Path(self.spec).name}#{index}", image)
+            yield Frame(index, f"{Path(self.spec).name}#{index}", image)
             index += 1
 
     def _images(self) -> Iterator[Frame]:

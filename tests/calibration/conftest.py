@@ -11,8 +11,8 @@ from calibration.detection import detect_frames
 from calibration.frames import FrameSource
 
 
-def _detect(board, spec: str):
-    with FrameSource(spec) as src:
+def _detect(board, spec: str, step: int = 1):
+    with FrameSource(spec, step=step) as src:
         return detect_frames(board, src, spec)
 
 
@@ -27,11 +27,13 @@ def opencv_stereo(shared_data):
 
 @pytest.fixture(scope="session")
 def charuco_4cam(shared_data):
-    """caliscope's 4-camera ChArUco videos: (board, [detections per camera])."""
+    """caliscope's 4-camera ChArUco videos: (board, [detections per camera]), every second
+    frame (6 fps video: neighbours are near-duplicates; the full set is measured by
+    scripts/calibration_report.py)."""
     folder = shared_data / "charuco_4cam"
     board = parse_board(str(folder / "charuco.toml"))
-    return board, [_detect(board, str(folder / "calibration" / "extrinsic" / f"cam_{i}.mp4"))
-                   for i in range(4)]
+    return board, [_detect(board, str(folder / "calibration" / "extrinsic" / f"cam_{i}.mp4"),
+                           step=2) for i in range(4)]
 
 
 @pytest.fixture(autouse=True)

@@ -147,3 +147,17 @@ def test_charuco_4cam_against_caliscope(charuco_4cam, shared_data):
           f"{np.abs(d_ours - d_theirs).max() * 100:.2f} cm")
     assert (residual < 0.03).all()
     assert np.abs(d_ours - d_theirs).max() < 0.03
+
+
+def test_shuffled_frames_are_flagged(caplog):
+    """Frames of one camera paired with other moments of the other: the per-frame relative
+    poses disagree, which is reported as unsynchronised views."""
+    import logging
+
+    truth = floor_rig(3)
+    views = observe(truth, CHESS, _poses(truth, n=20, seed=6), noise_px=0.2)
+    frames = sorted(views[1])
+    views[1] = {f: views[1][g] for f, g in zip(frames, frames[3:] + frames[:3], strict=True)}
+    with caplog.at_level(logging.WARNING):
+        calibrate_extrinsics(CHESS, views, _intrinsics_only(truth))
+    assert "views not synchronised" in caplog.text
