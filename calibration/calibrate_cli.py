@@ -149,9 +149,9 @@ def _live_detections(board, spec: str, args: argparse.Namespace):
     selector = LiveViewSelector()
     t0 = time.monotonic()
     n, size = 0, None
-    print(f"camera {spec}: show the board, hold it still in many places, distances and angles "
-          f"(views are taken automatically; {args.views} wanted)")
     with FrameSource(spec) as src:
+        print(f"camera {spec}: show the board, hold it still in many places, distances and "
+              f"angles (views are taken automatically; {args.views} wanted)")
         for fr in src:
             n += 1
             size = (fr.image.shape[1], fr.image.shape[0])
