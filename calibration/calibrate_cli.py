@@ -295,7 +295,9 @@ def run_extrinsics(args: argparse.Namespace) -> int:
             raise UsageError(f"--origin-frame {args.origin_frame}: the board is not seen by two "
                              f"cameras in that frame")
         R, t = result.board_poses[args.origin_frame]
-        floor = level_rig(rig, board, [Candidate(R, t, f"board in frame {args.origin_frame}")])
+        seen = [k for k, f in enumerate(found) if args.origin_frame in f.by_frame()]
+        floor = level_rig(rig, board, [Candidate(R, t, f"board in frame {args.origin_frame}")],
+                          seen)
         _print_floor(floor)
         rig = floor.rig
     rig.metadata.update({"board": board.spec(),
