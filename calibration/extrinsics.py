@@ -182,7 +182,8 @@ def _initial_poses(board: Board, views: Views, cams: list[Camera]):
         if not edges:
             lost = [cams[k].name for k in range(C) if k not in world]
             raise CalibrationError(
-                f"{', '.join(lost)} never see the board in {MIN_SHARED_FRAMES}+ frames "
+                f"{', '.join(lost)} never {'sees' if len(lost) == 1 else 'see'} the board "
+                f"in {MIN_SHARED_FRAMES}+ frames "
                 f"together with an already placed camera: cannot join them to the rig")
         _, i, j = max(edges)
         Rji, tji = rel[(i, j)][:2]

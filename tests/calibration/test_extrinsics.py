@@ -161,3 +161,13 @@ def test_shuffled_frames_are_flagged(caplog):
     with caplog.at_level(logging.WARNING):
         calibrate_extrinsics(CHESS, views, _intrinsics_only(truth))
     assert "views not synchronised" in caplog.text
+
+
+def test_camera_never_seen_with_the_others():
+    truth = floor_rig(3)
+    views = observe(truth, CHESS, _poses(truth, n=16, seed=8), noise_px=0.2)
+    views[2] = {f + 1000: d for f, d in views[2].items()}  # its frames match no other's
+    views[2].update({f: views[2].pop(f + 1000) for f in list(views[0])[:1] if f + 1000 in
+                     views[2]})  # one shared frame is not enough
+    with pytest.raises(CalibrationError, match="cam2 never sees the board in 3"):
+        calibrate_extrinsics(CHESS, views, _intrinsics_only(truth))
