@@ -66,7 +66,7 @@ def camera_preview(image_bgr: npt.NDArray[np.uint8], keypoints: FloatArray | Non
     h, w = image_bgr.shape[:2]
     size = fit_size((w, h), box)
     small = cv2.resize(image_bgr, size, interpolation=cv2.INTER_LINEAR)
-    img = Image.fromarray(np.ascontiguousarray(small[..., ::-1]))
+    img = Image.fromarray(cv2.cvtColor(small, cv2.COLOR_BGR2RGB))
     draw_pose2d(img, keypoints, size[0] / w)
     return img
 

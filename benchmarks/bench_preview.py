@@ -37,6 +37,8 @@ class PreviewLoad(threading.Thread):
         self.stop = threading.Event()
         self.rendered = 0
         self.busy_s = 0.0
+        self.cpu_s = 0.0  # CPU time of this thread only
+        self.frames = 0  # 3D frames of the run it watched
 
     def run(self) -> None:
         from app.preview import render_instant
@@ -46,19 +48,20 @@ class PreviewLoad(threading.Thread):
             inst = self.slot.take()
             if inst is None:
                 continue
-            t = time.perf_counter()
+            t, c = time.perf_counter(), time.thread_time()
             pf = render_instant(inst, self.up_axis, CAMERA_BOX)
             self.view.project(pf.points_z_up)
             _ = f"posture: {pf.posture} ({pf.posture_confidence:.0%})"
             for img in pf.pictures.values():
                 img.tobytes()  # what PhotoImage.paste reads
             self.busy_s += time.perf_counter() - t
+            self.cpu_s += time.thread_time() - c
             self.rendered += 1
 
 
-def one_run(specs, rig, with_preview: bool) -> tuple[float, float, int, float]:
-    """(3D frames per second of wall time, process CPU seconds per 3D frame, previews
-    rendered, seconds spent rendering them)."""
+def one_run(specs, rig, with_preview: bool) -> tuple[float, float, PreviewLoad | None]:
+    """(3D frames per second of wall time, process CPU seconds per 3D frame, the preview
+    thread with its counters)."""
     from app.preview import LatestInstant
     from capture.pipeline import Pipeline, PipelineSettings
 
@@ -74,8 +77,9 @@ def one_run(specs, rig, with_preview: bool) -> tuple[float, float, int, float]:
         load.stop.set()
         load.join()
     cpu = (time.process_time() - cpu0) / summary.frames_3d
-    return summary.frames_3d / summary.wall_s, cpu, (load.rendered if load else 0), \
-        (load.busy_s if load else 0.0)
+    if load:
+        load.frames = summary.frames_3d
+    return summary.frames_3d / summary.wall_s, cpu, load
 
 
 def main() -> int:
@@ -90,25 +94,35 @@ def main() -> int:
     specs = [str(demo / "videos" / f"cam0{i}.mp4") for i in (1, 2)]
     one_run(specs, rig, False)  # warm-up: model files, caches
     runs: dict[bool, list[tuple[float, float]]] = {False: [], True: []}
-    renders, busy = 0, 0.0
+    loads: list[PreviewLoad] = []
     for _ in range(args.repeats):
         for with_preview in (False, True):
-            fps, cpu, n, b = one_run(specs, rig, with_preview)
+            fps, cpu, load = one_run(specs, rig, with_preview)
             runs[with_preview].append((fps, cpu))
-            renders, busy = renders + n, busy + b
+            if load is not None:
+                loads.append(load)
     med = {k: (statistics.median(f for f, _ in v), statistics.median(c for _, c in v))
            for k, v in runs.items()}
     for k, name in ((False, "pipeline alone         "), (True, "pipeline + preview + 3D")):
         listing = ", ".join(f"{f:.2f}" for f, _ in runs[k])
         print(f"{name}: {med[k][0]:6.2f} fps median (runs {listing}); "
               f"CPU {1000 * med[k][1]:.0f} ms per 3D frame")
-    print(f"previews rendered      : {renders} ({1000 * busy / max(1, renders):.1f} ms wall each)")
-    ratio = med[True][0] / med[False][0]
-    cpu_cost = 100 * (med[True][1] / med[False][1] - 1)
-    print(f"throughput ratio       : {ratio:.3f} -> cost {100 * (1 - ratio):.1f} % "
+    renders = sum(ld.rendered for ld in loads)
+    cpu_each = 1000 * sum(ld.cpu_s for ld in loads) / renders
+    wall_each = 1000 * sum(ld.busy_s for ld in loads) / renders
+    print(f"previews rendered      : {renders}, {cpu_each:.1f} ms CPU ({wall_each:.1f} ms wall) "
+          "each")
+    paired = [b[0] / a[0] for a, b in zip(runs[False], runs[True], strict=True)]
+    ratio = statistics.median(paired)
+    print(f"throughput ratio       : {ratio:.3f} median of pairs "
+          f"({', '.join(f'{r:.2f}' for r in paired)}) -> cost {100 * (1 - ratio):.1f} % "
           "(target <= 10 %)")
-    print(f"CPU time ratio         : {med[True][1] / med[False][1]:.3f} -> cost {cpu_cost:.1f} %"
-          " (robust to other load on the machine)")
+    cpu_ratio = med[True][1] / med[False][1]
+    print(f"process CPU ratio      : {cpu_ratio:.3f} -> cost {100 * (cpu_ratio - 1):.1f} %")
+    frames = sum(ld.frames for ld in loads)
+    share = sum(ld.cpu_s for ld in loads) / (med[False][1] * frames)
+    print(f"preview thread CPU     : {100 * share:.1f} % of the pipeline's own CPU time "
+          "(the work the preview adds, free of other load on the machine)")
     return 0
 
 
