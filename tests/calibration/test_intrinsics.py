@@ -141,3 +141,35 @@ def test_select_views_drops_duplicates_and_blur():
     kept = select_views(board, [*dets, blurred])
     assert [d.frame for d in kept] == [0, 2] or [d.frame for d in kept] == [1, 2]
     assert coverage_fraction(kept, (1280, 720)) == pytest.approx(8 / 64)  # 2x2 cells each
+
+
+def test_many_views_are_thinned_to_the_most_different():
+    truth = floor_rig(1)
+    rng = np.random.default_rng(11)
+    poses = [facing_pose(truth, np.array([0.2, 0.1, 0.6]) + rng.uniform(-0.6, 0.6, 3),
+                         tuple(rng.uniform(-35, 35, 2)), rng.uniform(-30, 30))
+             for _ in range(80)]
+    dets = list(observe(truth, CHESS, poses)[0].values())
+    assert len(dets) > 30
+    kept = select_views(CHESS, dets, max_views=12)
+    assert len(kept) == 12
+    centres = np.array([d.corners_px.mean(axis=0) for d in kept])
+    every = np.array([d.corners_px.mean(axis=0) for d in dets])
+    # The chosen views span (nearly) the whole range of board positions seen.
+    assert (np.ptp(centres, axis=0) > 0.8 * np.ptp(every, axis=0)).all()
+
+
+def test_partial_charuco_views_only_when_complete_ones_are_few():
+    board = parse_board("charuco:5x4:40:30:DICT_4X4_50")  # 4x3 = 12 corners
+    grid = np.stack(np.meshgrid(np.arange(4), np.arange(3)), -1).reshape(-1, 2) * 40.0
+
+    def view(frame, ids, shift):
+        return Detection(frame, str(frame), np.asarray(ids), grid[ids] + shift, (1280, 720),
+                         100.0)
+
+    complete = [view(k, np.arange(12), (60 * k, 30 * k)) for k in range(10)]
+    partial = [view(20 + k, np.arange(7), (500 + 40 * k, 300)) for k in range(5)]
+    tiny = [view(40, np.arange(4), (900, 100))]
+    assert {d.frame for d in select_views(board, complete + partial + tiny)} == set(range(10))
+    few = select_views(board, complete[:3] + partial + tiny)
+    assert {d.frame for d in few} == {0, 1, 2, 20, 21, 22, 23, 24}  # 4 corners: too few
