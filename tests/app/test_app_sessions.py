@@ -109,6 +109,26 @@ def test_a_source_that_vanishes_mid_preview(tk_root, tmp_path, image_folder):
 
 
 @pytest.mark.slow
+def test_stop_button_ends_the_take(tk_root, tmp_path, image_folder):
+    app = App(tk_root, tmp_path)
+    app.sources.add_spec(str(image_folder))
+    app.recorder.realtime_var.set(True)
+    app.recorder.name_var.set("take")
+    app.recorder.button.invoke()
+    assert app.recorder.button.cget("text") == "Stop recording"
+    assert pump(tk_root, lambda: app.preview.shown >= 3, timeout_s=60)
+    app.recorder.button.invoke()
+    assert app.recorder.button.cget("text") == "Stopping…"
+    assert pump(tk_root, lambda: app.recorder.button.cget("text") == "Start recording",
+                timeout_s=30)
+    info = read_session_info(tmp_path / "take")
+    n = len(csvio.read_pose3d(tmp_path / "take" / "pose3d.csv"))
+    assert info.status == "complete (stopped)" and 0 < n == info.frames_3d < 200
+    assert app.status.cget("text").startswith(f"saved {tmp_path / 'take'}: {n} frames in ")
+    assert app.preview.posture_var.get().startswith("posture: ")
+
+
+@pytest.mark.slow
 def test_closing_the_window_mid_take_stops_and_saves(tk_root, tmp_path, image_folder):
     app = App(tk_root, tmp_path)
     app.sources.add_spec(str(image_folder))
