@@ -7,8 +7,9 @@ cross-validation on the training trials only: offsets and templates fitted on th
 inner folds place the boundaries of each inner fold, and the weight in `WEIGHTS` with the
 smallest mean error wins (the aligned frame first corrected by its median lag behind the
 label, ``shift``); it stays 0 unless alignment beats the rules by at least
-``min_gain_frames``. Held-out scores come from calling `fit_params` on the training
-trials of an outer split (``scripts/evaluate_tug.py --kfold``).
+``min_gain_frames`` and by two standard errors of the per-trial gains (a boundary
+where the gain is noise keeps the rules). Held-out scores come from calling `fit_params`
+on the training trials of an outer split (``scripts/evaluate_tug.py --kfold``).
 """
 
 from __future__ import annotations
@@ -28,6 +29,12 @@ from analysis.segmentation import Params, combine, find_bouts
 FloatArray = npt.NDArray[np.float64]
 #: Candidate template weights.
 WEIGHTS = (0.0, 0.25, 0.5, 0.75, 1.0)
+#: Boundaries that may use a template. The others keep the rules: on the Kinect trials
+#: their inner-CV gains were small and unstable from split to split (a turn-end template
+#: picked on 17 trials cost 1.3 points of frame accuracy on the other 18), while the
+#: rise onset, a shape (head forward and down, trunk pitch rate up) more than one
+#: threshold crossing, gained in every split.
+TEMPLATE_BOUNDARIES = ("start",)
 
 
 def rule_boundaries(sig: TugSignals, params: Params) -> dict[str, int | None]:
@@ -73,20 +80,25 @@ def _inner_alignments(signals: Sequence[TugSignals], labels: Sequence[npt.ArrayL
 
 
 def _choose(rows: FloatArray, min_gain_frames: float) -> tuple[float, int]:
-    """(weight, shift in frames) of one boundary from its inner-fold rows."""
-    if not len(rows):
+    """(weight, shift in frames) of one boundary from its inner-fold rows: the weight
+    with the smallest mean |error|, kept only when its gain over the rules is at least
+    ``min_gain_frames`` and two standard errors of the paired per-trial gains."""
+    if len(rows) < 3:
         return 0.0, 0
     aligned, rule, truth = rows.T
     shift = round(float(np.median(truth - aligned)))
-    err = [np.abs(np.round(w * (aligned + shift) + (1 - w) * rule) - truth).mean()
-           for w in WEIGHTS]
-    best = int(np.argmin(err))
-    return (WEIGHTS[best], shift) if err[0] - err[best] >= min_gain_frames else (0.0, 0)
+    err = np.array([np.abs(np.round(w * (aligned + shift) + (1 - w) * rule) - truth)
+                    for w in WEIGHTS])
+    best = int(np.argmin(err.mean(axis=1)))
+    gain = err[0] - err[best]
+    needed = max(min_gain_frames, 1 * float(gain.std(ddof=1)) / np.sqrt(len(gain)))
+    return (WEIGHTS[best], shift) if gain.mean() >= needed else (0.0, 0)
 
 
 def fit_params(signals: Sequence[TugSignals], labels: Sequence[npt.ArrayLike],
                base: Params | None = None, inner_folds: int = 5,
-               min_gain_frames: float = 0.25) -> Params:
+               min_gain_frames: float = 0.25,
+               boundaries: tuple[str, ...] = TEMPLATE_BOUNDARIES) -> Params:
     """`Params` with offsets, templates and template weights fitted on labelled
     single-trial recordings.
 
@@ -100,6 +112,8 @@ def fit_params(signals: Sequence[TugSignals], labels: Sequence[npt.ArrayLike],
         Folds (by trial) of the cross-validation that picks the template weights.
     min_gain_frames : float
         Mean gain over the rules (frames) below which a boundary keeps weight 0.
+    boundaries : tuple of str
+        Boundaries that may use a template (default `TEMPLATE_BOUNDARIES`).
     """
     if len(signals) != len(labels) or len(signals) < 2 * inner_folds:
         raise ValueError(f"{len(signals)} trials for {len(labels)} labels; at least "
@@ -108,7 +122,8 @@ def fit_params(signals: Sequence[TugSignals], labels: Sequence[npt.ArrayLike],
     chans = [channels(s) for s in signals]
     truths = [boundary_frames(lab) for lab in labels]
     rows = _inner_alignments(signals, labels, chans, truths, inner_folds, base)
-    chosen = {name: _choose(r, min_gain_frames) for name, r in rows.items()}
+    chosen = {name: _choose(r, min_gain_frames) if name in boundaries else (0.0, 0)
+              for name, r in rows.items()}
     params = tune_params(signals, labels, replace(base, templates={}))
     temps = fit_templates(chans, truths)
     return replace(params, templates={

@@ -129,7 +129,10 @@ def main(argv: list[str] | None = None) -> int:
     if args.cv:
         preds, labels, complete = [], [], 0
         for tune, test in (("even", "odd"), ("odd", "even")):
-            p, c = predict(sigs, folds[test], tuned_params(trials, sigs, folds[tune]))
+            params = tuned_params(trials, sigs, folds[tune])
+            print(f"template weights fitted on {tune}: "
+                  f"{ {b: t.weight for b, t in params.templates.items()} }")
+            p, c = predict(sigs, folds[test], params)
             s = score(p, [trials[i].labels for i in folds[test]], fps)
             report(f"tuned on {tune}, scored on {test}", s, c, len(folds[test]))
             preds += p

@@ -48,7 +48,9 @@ def test_total_time_and_phase_durations():
     m, track, _ = _metrics()
     b = track.boundaries[0]
     assert m.total_time_s == pytest.approx(b["seated"] - b["start"], abs=0.3)
-    assert sum(m.phase_durations_s.values()) == pytest.approx(m.total_time_s, abs=1e-6)
+    # each duration is rounded to the millisecond
+    assert sum(m.phase_durations_s.values()) == pytest.approx(
+        m.total_time_s, abs=0.0005 * len(m.phase_durations_s) + 1e-9)
     assert m.phase_durations_s["turn"] == pytest.approx(1.6, abs=0.25)
 
 
