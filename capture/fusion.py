@@ -20,6 +20,9 @@ from calibration.rig import Rig
 from capture.pose import PoseResult
 from iaso.errors import CalibrationError, UsageError
 from iaso.skeleton import N_LANDMARKS
+from triangulation.filters import OneEuroFilter
+from triangulation.live import LiveTriangulator
+from triangulation.robust import RobustResult, RobustSettings
 
 log = logging.getLogger(__name__)
 FloatArray = npt.NDArray[np.float64]
@@ -92,61 +95,44 @@ class Fused:
 
 
 class Fuser:
-    """Per-instant 3D for the live pipeline (stateful: the One-Euro filter)."""
+    """Per-instant 3D for the live pipeline (stateful: the filter and the previous frame).
+
+    ``fuse`` returns (filtered, raw) 3D and keeps each raw instant's full triangulation
+    (`RobustResult` with F = 1) in `results` for the take's quality summary.
+    """
 
     def __init__(self, rig: Rig | None, n_cameras: int, *, min_visibility: float = 0.5,
                  smooth: bool = True):
         self.rig = rig
         self.n = n_cameras
-        self.min_visibility = min_visibility
-        self._filter = None
-        self.swaps = np.zeros(n_cameras, dtype=np.int64)
-        if smooth:
-            try:
-                from triangulation.filters import OneEuroFilter
-            except ImportError:  # the filters module is optional at this layer
-                OneEuroFilter = None
-            if OneEuroFilter is not None:
-                self._filter = OneEuroFilter()
+        self.smooth = smooth
+        self.results: list[RobustResult] = []
+        self._filter = OneEuroFilter()
+        self._live = None
+        if rig is not None:
+            self._live = LiveTriangulator(rig, RobustSettings(min_visibility=min_visibility))
 
     @property
     def mode(self) -> str:
         return "multi" if self.rig is not None else "single"
 
     def fuse(self, time_s: float, poses: dict[int, PoseResult]) -> tuple[Fused, Fused]:
-        """(filtered, raw) 3D of one instant; the two are the same object without a filter."""
-        raw = self._single(poses) if self.rig is None else self._multi(poses)
-        if self._filter is None:
+        """(filtered, raw) 3D of one instant; the same object twice when not smoothing."""
+        if self._live is None:
+            p = poses.get(0)
+            pts = p.world.copy() if p is not None else np.full((N_LANDMARKS, 3), np.nan)
+            ncams = np.isfinite(pts).all(axis=1).astype(np.int64)
+            raw = Fused(pts, np.full(N_LANDMARKS, np.nan), ncams)
+            smoothed = self._filter(time_s, pts) if self.smooth else pts
+        else:
+            kp = np.full((self.n, N_LANDMARKS, 3), np.nan)
+            world = np.full((self.n, N_LANDMARKS, 3), np.nan)
+            for cam, pose in poses.items():
+                kp[cam], world[cam] = pose.keypoints, pose.world
+            frame = self._live.update(time_s, kp, world)
+            self.results.append(frame.raw)
+            raw = Fused(frame.raw.points[0], frame.raw.err_px[0], frame.raw.ncams[0])
+            smoothed = frame.points if self.smooth else raw.points
+        if not self.smooth:
             return raw, raw
-        return Fused(self._filter(time_s, raw.points), raw.err_px, raw.ncams), raw
-
-    def _single(self, poses: dict[int, PoseResult]) -> Fused:
-        p = poses.get(0)
-        pts = p.world.copy() if p is not None else np.full((N_LANDMARKS, 3), np.nan)
-        ncams = np.isfinite(pts).all(axis=1).astype(np.int64)
-        return Fused(pts, np.full(N_LANDMARKS, np.nan), ncams)
-
-    def _multi(self, poses: dict[int, PoseResult]) -> Fused:
-        kp = np.full((self.n, 1, N_LANDMARKS, 3), np.nan)
-        world = np.full((self.n, 1, N_LANDMARKS, 3), np.nan)
-        for cam, p in poses.items():
-            kp[cam, 0] = p.keypoints
-            world[cam, 0] = p.world
-        tri = triangulate_instant(self.rig, kp, world, self.min_visibility)
-        swapped = getattr(tri, "swapped", None)
-        if swapped is not None:
-            self.swaps += swapped[:, 0].astype(np.int64)
-        return Fused(tri.points[0], tri.err_px[0], tri.ncams[0])
-
-
-def triangulate_instant(rig: Rig, keypoints: FloatArray, world: FloatArray,
-                        min_visibility: float):
-    """Robust triangulation when `triangulation.robust` is available, else weighted DLT."""
-    try:
-        from triangulation.robust import RobustSettings, triangulate_robust
-    except ImportError:
-        from triangulation.landmarks import triangulate_landmarks
-
-        return triangulate_landmarks(rig, keypoints, min_visibility=min_visibility)
-    return triangulate_robust(rig, keypoints, world,
-                              RobustSettings(min_visibility=min_visibility))
+        return Fused(smoothed, raw.err_px, raw.ncams), raw

@@ -31,6 +31,7 @@ from capture.fusion import (
     match_rig,
 )
 from capture.pose import PoseSettings
+from capture.quality import take_quality
 from capture.recorder import RecorderOptions, SessionRecorder, prepare_folder
 from capture.sources import FrameSource, open_source
 from capture.sync import Synchronizer
@@ -249,9 +250,8 @@ class _Loop:
         self.first_time = 0.0
         self.last_time = 0.0
         self.end_status = "complete"
-        self._err: list[np.ndarray] = []
-        self._ncams: list[np.ndarray] = []
         self._points: list[np.ndarray] = []
+        self._final: list[np.ndarray] = []
 
     def run(self) -> None:
         pipe, sync = self.pipe, self.pipe._sync
@@ -301,9 +301,8 @@ class _Loop:
         if self.recorder is not None:
             self.recorder.add_pose3d(self.frames, group.time_s, first.frame.unix_time_s,
                                      fused.points, fused.err_px, fused.ncams, extra)
-        self._err.append(raw.err_px)
-        self._ncams.append(raw.ncams)
         self._points.append(raw.points)
+        self._final.append(fused.points)
         inst = Instant(self.frames, group.time_s, first.frame.unix_time_s, samples, fused,
                        label, conf)
         self.frames += 1
@@ -317,9 +316,6 @@ class _Loop:
         return st.duration_s is not None and self.last_time - self.first_time >= st.duration_s
 
     def quality(self, fuser: Fuser) -> dict:
-        from capture.quality import take_quality
-
         if not self._points:
             return {}
-        return take_quality(np.stack(self._points), np.stack(self._err), np.stack(self._ncams),
-                            fuser.swaps, fuser.mode)
+        return take_quality(fuser.results, np.stack(self._points), np.stack(self._final))

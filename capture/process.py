@@ -19,7 +19,6 @@ import numpy as np
 
 from calibration.toml_io import rig_from_dict
 from capture.pipeline import Instant, Pipeline, PipelineSettings
-from capture.quality import take_quality
 from iaso import csvio
 from iaso.errors import InputFileError
 from iaso.session import (
@@ -30,6 +29,8 @@ from iaso.session import (
     write_session_info,
 )
 from iaso.skeleton import N_LANDMARKS
+from triangulation.landmarks import Triangulated
+from triangulation.quality import quality_summary
 
 log = logging.getLogger(__name__)
 RAW_FILE = "pose3d_raw.csv"
@@ -64,37 +65,36 @@ class ProcessResult:
 
     def __str__(self) -> str:
         q = self.quality
-        rep = q.get("reprojection_limb_joints_px") or {}
+        rep = (q.get("reprojection_px") or {}).get("limb") or {}
         parts = [f"processed {self.folder}: {self.frames} frames"]
         if rep.get("median") is not None:
-            parts.append(f"reprojection median {rep['median']:.1f} px, p90 {rep['p90']:.1f} px")
-        if q.get("thigh_length_cv") is not None:
-            parts.append(f"thigh CV {100 * q['thigh_length_cv']:.1f} %, "
-                         f"shank CV {100 * q['shank_length_cv']:.1f} %")
+            parts.append(f"reprojection (limb joints) median {rep['median']:.1f} px, "
+                         f"p90 {rep['p90']:.1f} px")
+        cv = q.get("bone_length_cv_percent", {})
+        for stage in ("raw", "final"):
+            c = cv.get(stage) or {}
+            if c.get("thigh") is not None and c.get("shank") is not None:
+                parts.append(f"bone length CV {stage}: thigh {c['thigh']:.1f} %, "
+                             f"shank {c['shank']:.1f} %")
         return "; ".join(parts)
 
 
 def _offline_3d(rig, kp: np.ndarray, world: np.ndarray, fps: float, cutoff_hz: float | None,
-                max_gap_s: float):
-    """Batch 3D of a take: (raw table fields, final points, swaps per camera)."""
-    from triangulation.filters import butterworth_zero_phase
-    from triangulation.gaps import fill_gaps
+                max_gap_s: float, min_visibility: float):
+    """Batch 3D of a take: (raw `Triangulated`, final points (F, 33, 3))."""
+    from triangulation.offline import OfflineSettings, process_offline, smooth_offline
+    from triangulation.robust import RobustSettings
 
-    if rig is None:
+    settings = OfflineSettings(robust=RobustSettings(min_visibility=min_visibility),
+                               max_gap_s=max_gap_s, cutoff_hz=cutoff_hz)
+    if rig is None:  # single camera: MediaPipe world landmarks of camera 0
         raw = world[0]
-        err = np.full(raw.shape[:2], np.nan)
         ncams = np.isfinite(raw).all(axis=-1).astype(np.int64)
-        swaps = np.zeros(kp.shape[0], dtype=np.int64)
-    else:
-        from triangulation.robust import triangulate_robust
-
-        res = triangulate_robust(rig, kp, world)
-        raw, err, ncams = res.points, res.err_px, res.ncams
-        swaps = res.swapped.sum(axis=1).astype(np.int64)
-    final = fill_gaps(raw, fps, max_gap_s)
-    if cutoff_hz is not None:
-        final = butterworth_zero_phase(final, fps, cutoff_hz)
-    return raw, err, ncams, final, swaps
+        tri = Triangulated(raw, np.full(ncams.shape, np.nan), ncams,
+                           np.full((1, *ncams.shape), np.nan), np.zeros((1, *ncams.shape), bool))
+        return tri, smooth_offline(raw, fps, settings)[0]
+    result = process_offline(rig, kp, world, fps, settings)
+    return result.raw, result.points
 
 
 def process_session(folder: str | os.PathLike[str], *, cutoff_hz: float | None = 6.0,
@@ -112,7 +112,7 @@ def process_session(folder: str | os.PathLike[str], *, cutoff_hz: float | None =
     shutil.rmtree(work, ignore_errors=True)
     collector = _Collector(len(specs))
     settings = PipelineSettings(smooth=False, classify=False, write_video=False, overwrite=True,
-                                min_visibility=info.settings.get("min_visibility", 0.5))
+                                min_visibility=float(info.settings.get("min_visibility", 0.5)))
     Pipeline([str(p) for p in specs], rig=rig, settings=settings, folder=work,
              listeners=[collector]).run()
     if not collector.time_s:
@@ -121,8 +121,10 @@ def process_session(folder: str | os.PathLike[str], *, cutoff_hz: float | None =
     fps = 1.0 / float(np.median(np.diff(t))) if t.size > 1 else info.sources[0].fps
     kp = np.stack(collector.kp, axis=1)
     world = np.stack(collector.world, axis=1)
-    raw, err, ncams, final, swaps = _offline_3d(rig, kp, world, fps, cutoff_hz, max_gap_s)
-    table = csvio.Pose3DTable(np.arange(t.size), t, np.array(collector.unix), raw, err, ncams)
+    min_vis = float(info.settings.get("min_visibility", 0.5))
+    tri, final = _offline_3d(rig, kp, world, fps, cutoff_hz, max_gap_s, min_vis)
+    table = csvio.Pose3DTable(np.arange(t.size), t, np.array(collector.unix), tri.points,
+                              tri.err_px, tri.ncams)
     csvio.write_pose3d(work / RAW_FILE, table)
     table.points = final
     table.extra = _posture_columns(final, t, info.up_axis)
@@ -130,12 +132,10 @@ def process_session(folder: str | os.PathLike[str], *, cutoff_hz: float | None =
     for name in [RAW_FILE, POSE3D_FILE, *(pose2d_name(s.index) for s in info.sources)]:
         os.replace(work / name, folder / name)
     shutil.rmtree(work, ignore_errors=True)
-    info.quality = take_quality(raw, err, ncams, swaps, info.mode)
-    info.quality["processed"] = {
-        "cutoff_hz": cutoff_hz, "max_gap_s": max_gap_s,
-        "thigh_length_cv": take_quality(final, err, ncams, swaps, info.mode)["thigh_length_cv"],
-        "shank_length_cv": take_quality(final, err, ncams, swaps, info.mode)["shank_length_cv"],
-    }
+    info.quality = {"mode": info.mode, **quality_summary(tri, final),
+                    "processed": {"cutoff_hz": cutoff_hz, "max_gap_s": max_gap_s}}
+    if rig is None:
+        info.quality.pop("reprojection_px")
     info.frames_3d = int(t.size)
     write_session_info(folder, info)
     return ProcessResult(folder, int(t.size), info.quality)

@@ -17,17 +17,23 @@ def summary_lines(summary: RunSummary) -> list[str]:
     for s in info.sources:
         lines.append(f"  cam{s.index} {s.name}: {s.frames} frames, {s.drops} dropped, "
                      f"{s.unpaired} unpaired, {s.width}x{s.height} @ {s.fps:.1f} fps")
-    rep = q.get("reprojection_limb_joints_px") or {}
+    rep = (q.get("reprojection_px") or {}).get("limb") or {}
     if rep.get("median") is not None:
-        lines.append(f"  reprojection (limb joints): median {rep['median']:.1f} px, "
+        lines.append(f"  reprojection (limb joints, views kept): median {rep['median']:.1f} px, "
                      f"p90 {rep['p90']:.1f} px")
-    if q.get("share_multi_view") is not None:
-        lines.append(f"  landmarks: {100 * q['share_multi_view']:.1f} % from >= 2 views, "
-                     f"{100 * q['share_single_view']:.1f} % from 1, "
-                     f"{100 * q['share_missing']:.1f} % missing")
-    if q.get("thigh_length_cv") is not None:
-        lines.append(f"  bone length CV: thigh {100 * q['thigh_length_cv']:.1f} %, "
-                     f"shank {100 * (q.get('shank_length_cv') or 0):.1f} %")
+    share = q.get("share") or {}
+    if share.get("multi_view") is not None:
+        lines.append(f"  landmarks: {100 * share['multi_view']:.1f} % from >= 2 views, "
+                     f"{100 * share['single_view']:.1f} % from 1, "
+                     f"{100 * share['missing']:.1f} % missing")
+    cv = (q.get("bone_length_cv_percent") or {}).get("raw") or {}
+    if cv.get("thigh") is not None and cv.get("shank") is not None:
+        lines.append(f"  bone length CV (raw): thigh {cv['thigh']:.1f} %, "
+                     f"shank {cv['shank']:.1f} %")
+    swaps = q.get("swaps_corrected") or {}
+    if any(swaps.values()):
+        lines.append("  left/right swaps corrected: "
+                     + ", ".join(f"{k} {v}" for k, v in swaps.items()))
     if summary.folder is not None:
         lines.append(f"  session: {summary.folder}")
     return lines

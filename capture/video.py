@@ -4,7 +4,7 @@
 keyframe every second and ``frag_duration`` close a fragment at least every half second, so a
 file whose writer was killed (``kill -9``) still plays up to its last second. OpenCV's own
 mp4v writer leaves a file with no index (unreadable) in that case. Presentation times are
-the frames' session times (ms).
+the frames' session times (1/90000 s).
 """
 
 from __future__ import annotations
@@ -24,7 +24,7 @@ CONTAINER_OPTIONS = {
     "frag_duration": "500000",  # also close a fragment every 0.5 s between keyframes
     "flush_packets": "1",
 }
-TIME_BASE = Fraction(1, 1000)
+TIME_BASE = Fraction(1, 90000)  # the MPEG clock: exact for 30, 60, 25, 50 fps
 
 
 class VideoWriter:
@@ -61,8 +61,8 @@ class VideoWriter:
                           "sc_threshold": "0", "threads": str(threads)}
         self._stream = stream
         self._last_pts = -1
-        self._last_key_ms: int | None = None
-        self.keyframe_interval_ms = 1000
+        self._last_key: int | None = None
+        self.keyframe_interval = round(1 / TIME_BASE)  # one second, in TIME_BASE units
         self.frames = 0
 
     def write(self, image_bgr: npt.NDArray[np.uint8], time_s: float) -> None:
@@ -71,12 +71,12 @@ class VideoWriter:
         w, h = self._crop
         frame = av.VideoFrame.from_ndarray(np.ascontiguousarray(image_bgr[:h, :w]),
                                            format="bgr24")
-        pts = max(round(time_s * 1000), self._last_pts + 1)
+        pts = max(round(time_s / TIME_BASE), self._last_pts + 1)
         frame.pts = pts
         frame.time_base = TIME_BASE
-        if self._last_key_ms is None or pts - self._last_key_ms >= self.keyframe_interval_ms:
+        if self._last_key is None or pts - self._last_key >= self.keyframe_interval:
             frame.pict_type = av.video.frame.PictureType.I
-            self._last_key_ms = pts
+            self._last_key = pts
         self._last_pts = pts
         try:
             for packet in self._stream.encode(frame):

@@ -45,7 +45,7 @@ def test_session_description(two_cam_session):
     assert [s.unpaired for s in info.sources] == [0, 0]
     assert info.calibration["cam_0"]["name"] == "cam01"
     assert info.settings["sync_tolerance_s"] == pytest.approx(0.5 / 60, rel=1e-3)
-    assert info.quality["reprojection_limb_joints_px"]["median"] < 10
+    assert info.quality["reprojection_px"]["limb"]["median"] < 10
 
 
 def test_pose3d_matches_the_format_and_is_plausible(two_cam_session):
