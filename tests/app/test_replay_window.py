@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import numpy as np
+
 from replay.session_data import load_session
 from replay.window import ReplayWindow
 from tests.app.conftest import pump
@@ -44,3 +46,16 @@ def test_speed_box_and_single_camera_session(tk_root, tmp_path):
     assert win.posture_label.cget("text") == "posture: standing"
     win.close()
     assert win._closed and all(v is None or v._cap is None for v in win.videos)
+
+
+def test_one_frame_and_no_landmarks_at_all(tk_root, tmp_path):
+    from iaso.skeleton import Landmark
+
+    make_session(tmp_path, frames=1, cameras=1, missing=tuple(Landmark))
+    win = ReplayWindow(tk_root, load_session(tmp_path))
+    win.toggle()
+    pump(tk_root, timeout_s=0.1)
+    assert win.timeline.index == 0 and not win.timeline.playing
+    assert all(win.stick.canvas.itemcget(i, "state") == "hidden"
+               for i in (*win.stick.joint_items, *win.stick.bone_items))
+    assert np.isnan(win.stick.joint_centres()).all()

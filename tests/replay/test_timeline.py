@@ -117,3 +117,10 @@ def test_phase_spans_and_lookup():
     assert spans[2].start_s == 2.0 and spans[2].end_s == 2.5
     assert span_at(spans, 5).phase == "walk_out"
     assert span_at(spans, 0) is None
+
+
+def test_a_single_frame_recording():
+    tl = Timeline(np.array([2.5]))
+    tl.play()
+    assert tl.advance(1.0) == 0 and not tl.playing
+    assert tl.step(1) == 0 and tl.seek_time(0) == 0 and tl.duration_s == 0
