@@ -25,6 +25,7 @@ from replay.view3d import Bounds
 log = logging.getLogger(__name__)
 TICK_MS = 15
 VIDEO_H = 420
+MAX_VIDEO_W = 1000
 TIMELINE_H = 22
 
 
@@ -50,8 +51,11 @@ class ReplayWindow:
         self.camera_labels: list[tk.Label] = []
         self._photos: list[ImageTk.PhotoImage] = []
         self._panel_sizes: list[tuple[int, int]] = []
-        for cam in data.cameras:
-            box = (max(2, round(video_height * cam.size[0] / max(1, cam.size[1]))), video_height)
+        aspects = [c.size[0] / max(1, c.size[1]) for c in data.cameras]
+        # Landscape or many cameras: lower the pictures so they fit beside the 3D view.
+        video_height = min(video_height, round(MAX_VIDEO_W / max(1e-6, sum(aspects) or 1)))
+        for cam, aspect in zip(data.cameras, aspects, strict=True):
+            box = (max(2, round(video_height * aspect)), video_height)
             self._panel_sizes.append(box)
             self.videos.append(self._open_video(cam.video_path, box))
             photo = ImageTk.PhotoImage(Image.new("RGB", box, "#202020"), master=master)
