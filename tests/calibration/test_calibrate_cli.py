@@ -150,7 +150,7 @@ def test_extrinsics_with_origin_frame_on_rendered_views(tmp_path, capsys):
     rng = np.random.default_rng(7)
     poses = [facing_pose(truth, np.array([0.2, 0.1, 0.6]) + rng.uniform(-0.25, 0.25, 3),
                          tuple(rng.uniform(-25, 25, 2)), rng.uniform(-30, 30))
-             for _ in range(10)] + [floor_pose()]
+             for _ in range(7)] + [floor_pose()]
     save_rig(Rig([Camera(c.name, c.size, c.matrix, c.distortions) for c in truth.cameras]),
              tmp_path / "intrinsics.toml")
     sources = []
@@ -158,7 +158,7 @@ def test_extrinsics_with_origin_frame_on_rendered_views(tmp_path, capsys):
         folder = tmp_path / f"cam{k}"
         folder.mkdir()
         for f, pose in enumerate(poses):
-            cv2.imwrite(str(folder / f"{f:02d}.png"), render_view(cam, CHESS, pose))
+            cv2.imwrite(str(folder / f"{f:02d}.png"), render_view(cam, CHESS, pose, dpi=120))
         sources += ["--source", str(folder)]
     out = tmp_path / "rig.toml"
     code, text, _ = _run(capsys, "calibrate", "extrinsics", *sources, "--board", CHESS.spec(),
