@@ -18,7 +18,7 @@ from calibration.floor import (
 )
 from calibration.rig import Rig
 from iaso.errors import CalibrationError
-from tests.calibration.synthetic import CHESS, floor_pose, floor_rig, observe
+from tests.calibration.synthetic import CHARUCO, CHESS, floor_pose, floor_rig, observe
 
 
 def _in_camera0_frame(rig: Rig) -> Rig:
@@ -32,14 +32,15 @@ def _expected_positions(rig: Rig, pose) -> np.ndarray:
     return np.array([FLIP @ R.T @ (c.position - t) for c in rig.cameras])
 
 
-def test_floor_board_defines_origin_and_z_up(caplog):
+@pytest.mark.parametrize("board", [CHESS, CHARUCO], ids=["chessboard", "charuco"])
+def test_floor_board_defines_origin_and_z_up(board, caplog):
     truth = floor_rig(3)
     pose = floor_pose(spin_deg=25.0)
-    views = observe(truth, CHESS, [pose], noise_px=0.1)
+    views = observe(truth, board, [pose], noise_px=0.1)
     dets = [v.get(0) for v in views]
     assert all(d is not None for d in dets)
     with caplog.at_level(logging.INFO):
-        res = floor_from_detections(_in_camera0_frame(truth), CHESS, dets)
+        res = floor_from_detections(_in_camera0_frame(truth), board, dets)
     assert res.rig.up_axis == "+z" and res.rig.world_frame == "floor board"
     got = np.array([c.position for c in res.rig.cameras])
     np.testing.assert_allclose(got, _expected_positions(truth, pose), atol=0.01)
