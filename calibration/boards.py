@@ -11,7 +11,8 @@ A board TOML is caliscope's ``charuco.toml`` (``columns``, ``rows``, ``dictionar
 ``square_size_override_cm``, ``aruco_scale``, ``inverted``) or the same keys as the spec
 (``kind``, ``columns``, ``rows``, ``square_mm``, ``marker_mm``, ``dictionary``, ``inverted``).
 
-Board frame: origin at the first corner, x along a row, y down the columns, z = x × y, which
+Board frame: origin at the first inner corner (chessboard) or the outer corner next to corner 0
+(ChArUco, as OpenCV defines it), x along a row, y down the columns, z = x × y, which
 points *into* the board (away from a camera that sees its printed side).
 """
 

@@ -339,7 +339,7 @@ def run_floor(args: argparse.Namespace) -> int:
     floor = floor_from_detections(rig, board, dets)
     _print_floor(floor)
     out = save_rig(floor.rig, args.out or args.calibration)
-    print(f"wrote {out}: origin at the board's first corner, Z up")
+    print(f"wrote {out}: origin on the board ({board.kind} frame origin), Z up")
     return 0
 
 

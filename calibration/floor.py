@@ -1,4 +1,4 @@
-"""World frame from a board lying on the floor: origin at its first corner, Z up.
+"""World frame from a board lying on the floor: origin at the board frame's origin, Z up.
 
 The board frame has z pointing into the board (see `calibration.boards`), so on the floor
 the natural world is ``(x, -y, -z)`` of the board: x along its first row, z up. A plane fixes
