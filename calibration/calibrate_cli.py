@@ -187,11 +187,14 @@ def run_intrinsics(args: argparse.Namespace) -> int:
     check_rms(result.rms_px, f"{name} intrinsics", max_rms_px=args.max_rms, accept=args.accept)
     out = args.out or DEFAULT_DIR / f"intrinsics_{name}.toml"
     cams = [result.camera]
-    if args.append and out.is_file():
-        old = load_rig(out)
-        cams = [c for c in old.cameras if c.name != name] + cams
-    rig = Rig(cams, world_frame="unspecified (intrinsics only)", up_axis="-y",
-              metadata={"board": board.spec(), "rms_px": round(result.rms_px, 4)})
+    meta: dict[str, object] = {"board": board.spec(), "rms_px": round(result.rms_px, 4)}
+    if args.append and out.is_file():  # replace a camera of that name in place, else add
+        old = load_rig(out).cameras
+        names = [c.name for c in old]
+        cams = [result.camera if c.name == name else c for c in old]
+        cams += [] if name in names else [result.camera]
+        meta.pop("rms_px")
+    rig = Rig(cams, world_frame="unspecified (intrinsics only)", up_axis="-y", metadata=meta)
     save_rig(rig, out)
     cover = args.coverage or out.with_name(f"{out.stem}_{name}_coverage.png")
     background = _first_frame(spec) if kind != "device" else None
