@@ -3,9 +3,11 @@
 Runs MediaPipe on the four 60 fps videos (one estimator per camera, every frame), imports
 the Qualisys calibration and prints, for all four cameras and for cam01+cam02:
 reprojection errors of the naive DLT and of the robust triangulation, shares of landmarks,
-swaps corrected, bone-length variation raw and after offline processing, the distance
-between the two-camera and four-camera landmarks, and the lag of the live One-Euro output
-behind the offline result.
+swaps corrected, bone-length variation raw and after offline processing with and without
+the spatio-temporal refinement (`triangulation.refine`) together with the reprojection error
+of the processed points on the views kept, the distance between the two-camera and
+four-camera landmarks at each stage, and the lag of the live One-Euro output behind the
+offline result.
 
 Run: ``GLOG_minloglevel=2 .venv/bin/python scripts/evaluate_triangulation.py
 [--cache /tmp/iaso_demo_kp.npz] [--json out.json]``
@@ -14,7 +16,9 @@ Run: ``GLOG_minloglevel=2 .venv/bin/python scripts/evaluate_triangulation.py
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import json
+import time
 from pathlib import Path
 
 import numpy as np
@@ -26,6 +30,7 @@ from triangulation.live import LiveTriangulator
 from triangulation.offline import OfflineSettings, process_offline
 from triangulation.quality import bone_length_cv, format_quality, lag_frames, quality_summary
 from triangulation.robust import RobustSettings
+from triangulation.swaps import apply_swaps
 
 FPS = 60.0
 LIMB = [int(j) for j in LIMB_JOINTS]
@@ -77,6 +82,23 @@ def naive(rig, kp) -> dict[str, str]:
     return {"limb": _stats(err[:, :, LIMB]), "all": _stats(err)}
 
 
+def kept_view_errors(rig, kp, raw, points) -> np.ndarray:
+    """Reprojection errors (px, full camera model) of ``points`` (F, 33, 3) on the views the
+    robust triangulation kept for landmarks seen by >= 2 of them."""
+    if raw.swapped_parts is not None and raw.swapped_parts.any():
+        kp = apply_swaps(kp, raw.swapped_parts)
+    err = np.linalg.norm(rig.project(points) - kp[..., :2], axis=-1)
+    return np.where(raw.used & (raw.ncams >= 2)[None], err, np.nan)
+
+
+def _distance(a: np.ndarray, b: np.ndarray) -> str:
+    d = np.linalg.norm(a - b, axis=-1)
+    dl = d[:, LIMB]
+    return (f"all landmarks median {100 * np.nanmedian(d):.1f} cm, p90 "
+            f"{100 * np.nanpercentile(d, 90):.1f} cm; limb joints median "
+            f"{100 * np.nanmedian(dl):.1f} cm, p90 {100 * np.nanpercentile(dl, 90):.1f} cm")
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--cache", type=Path, help="npz cache of the MediaPipe output")
@@ -91,30 +113,42 @@ def main() -> None:
     kp, wl = demo_keypoints(demo, args.cache)
     settings = OfflineSettings(robust=RobustSettings(max_reprojection_px=args.max_reprojection_px))
     print(f"{kp.shape[1]} frames, cameras {rig.names}")
+    variants = {"without refinement": dataclasses.replace(settings, refine=None),
+                "refined": settings}
     results, summaries = {}, {}
     for name, sub in SETS.items():
         r, k, w = rig.subset(sub), kp[sub], wl[sub]
-        off = process_offline(r, k, w, FPS, settings)
-        results[name] = off
-        summaries[name] = quality_summary(off.raw, off.points)
         base = naive(r, k)
         print(f"\n== {name}")
         print(f"naive DLT (visibility >= 0.5, unweighted): limb joints {base['limb']}; "
               f"all {base['all']}")
-        print(format_quality(summaries[name]))
+        for variant, vs in variants.items():
+            t0 = time.perf_counter()
+            off = process_offline(r, k, w, FPS, vs)
+            took = time.perf_counter() - t0
+            results[name, variant] = off
+            summary = quality_summary(off.raw, off.points)
+            if variant == "without refinement":
+                print(format_quality(summary))
+            else:
+                summaries[name] = summary
+            cv = summary["bone_length_cv_percent"]["final"]
+            err = kept_view_errors(r, k, off.raw, off.points)
+            print(f"processed {variant:18s}: thigh {cv['thigh']:.1f} %, shank "
+                  f"{cv['shank']:.1f} %; reprojection of the processed points on the views "
+                  f"kept: limb joints {_stats(err[:, :, LIMB])}, all {_stats(err)}; "
+                  f"process_offline {took:.2f} s")
     print("\n== cam01+cam02 vs all four (distance of the landmarks)")
-    for stage in ("raw", "processed"):
-        a = results["all four"].raw.points if stage == "raw" else results["all four"].points
-        b = results["cam01+cam02"].raw.points if stage == "raw" else results["cam01+cam02"].points
-        d = np.linalg.norm(a - b, axis=-1)
-        dl = d[:, LIMB]
-        print(f"{stage:9s}: all landmarks median {100 * np.nanmedian(d):.1f} cm, p90 "
-              f"{100 * np.nanpercentile(d, 90):.1f} cm; limb joints median "
-              f"{100 * np.nanmedian(dl):.1f} cm, p90 {100 * np.nanpercentile(dl, 90):.1f} cm")
+    four, two = results["all four", "refined"], results["cam01+cam02", "refined"]
+    print(f"{'raw':29s}: {_distance(four.raw.points, two.raw.points)}")
+    for variant in variants:
+        a = results["all four", variant].points
+        b = results["cam01+cam02", variant].points
+        print(f"{'processed ' + variant:29s}: {_distance(a, b)}")
     print("\n== live One-Euro vs offline (all four cameras)")
     live = LiveTriangulator(rig, settings.robust)
     pts = np.stack([live.update(f / FPS, kp[:, f], wl[:, f]).points for f in range(kp.shape[1])])
-    lags = lag_frames(pts, results["all four"].points)
+    lags = lag_frames(pts, results["all four", "refined"].points)
     print(f"lag maximising cross-correlation over {lags.size} moving trajectories: mean "
           f"{lags.mean():.2f} frames, median {np.median(lags):.2f} frames")
     cv_live = bone_length_cv(pts)

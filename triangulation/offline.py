@@ -1,6 +1,8 @@
 """Offline processing of a whole take (``iaso process``): robust triangulation, spikes
-dropped (points far from their running median, joints that stretch a limb bone), short gaps
-filled, zero-phase Butterworth smoothing. The raw result is kept alongside.
+dropped (points far from their running median, joints that stretch a limb bone), a
+spatio-temporal refinement against the views kept (`triangulation.refine`: reprojection,
+smooth motion, steady limb lengths), short gaps filled, zero-phase Butterworth smoothing.
+The raw result is kept alongside.
 """
 
 from __future__ import annotations
@@ -15,7 +17,9 @@ from iaso.errors import UsageError
 from triangulation.bones import reject_bone_outliers
 from triangulation.filters import butterworth_zero_phase
 from triangulation.gaps import fill_gaps, reject_spikes
+from triangulation.refine import RefineSettings, refine_points
 from triangulation.robust import RobustResult, RobustSettings, triangulate_robust
+from triangulation.swaps import apply_swaps
 
 FloatArray = npt.NDArray[np.float64]
 
@@ -32,6 +36,8 @@ class OfflineSettings:
     max_gap_s : longest gap to interpolate (seconds); longer gaps stay NaN.
     cutoff_hz : -3 dB frequency of the zero-phase Butterworth; None leaves points unsmoothed.
     order : order of each Butterworth pass.
+    refine : settings of the spatio-temporal refinement (`triangulation.refine`) run on the
+        kept points before gap filling; None skips it.
     """
 
     robust: RobustSettings = field(default_factory=RobustSettings)
@@ -41,6 +47,7 @@ class OfflineSettings:
     max_gap_s: float = 0.2
     cutoff_hz: float | None = 6.0
     order: int = 2
+    refine: RefineSettings | None = field(default_factory=RefineSettings)
 
     def __post_init__(self) -> None:
         if not self.max_gap_s >= 0:
@@ -71,13 +78,13 @@ class OfflineResult:
     spikes: npt.NDArray[np.bool_]
 
 
-def smooth_offline(points: FloatArray, fps: float, settings: OfflineSettings | None = None,
-                   single_view: npt.NDArray[np.bool_] | None = None,
-                   ) -> tuple[FloatArray, npt.NDArray[np.bool_], npt.NDArray[np.bool_]]:
-    """Prefer interpolation to single-view fills, drop spikes, fill short gaps, smooth.
+def reject_outliers(points: FloatArray, fps: float, settings: OfflineSettings | None = None,
+                    single_view: npt.NDArray[np.bool_] | None = None,
+                    ) -> tuple[FloatArray, npt.NDArray[np.bool_]]:
+    """Prefer interpolation to single-view fills, drop spikes and bone-stretching joints.
 
     points : ndarray of shape (F, 33, 3); single_view : ndarray of shape (F, 33), optional
-    -> (points (F, 33, 3), gap_filled (F, 33), spikes (F, 33)).
+    -> (points (F, 33, 3) with rejected samples NaN, spikes (F, 33)).
     """
     s = settings or OfflineSettings()
     spikes = np.zeros(points.shape[:2], dtype=bool)
@@ -93,11 +100,53 @@ def smooth_offline(points: FloatArray, fps: float, settings: OfflineSettings | N
     if s.bone_tolerance is not None and points.shape[0] >= s.spike_window:
         kept, stretched = reject_bone_outliers(kept, s.bone_tolerance, s.spike_window)
         spikes |= stretched
+    return kept, spikes
+
+
+def fill_and_smooth(kept: FloatArray, fps: float, settings: OfflineSettings | None = None,
+                    ) -> tuple[FloatArray, npt.NDArray[np.bool_]]:
+    """Fill short gaps and smooth: kept (F, 33, 3) -> (points (F, 33, 3), gap_filled (F, 33))."""
+    s = settings or OfflineSettings()
     filled = fill_gaps(kept, fps, s.max_gap_s)
     gap = ~np.isfinite(kept).all(-1) & np.isfinite(filled).all(-1)
-    if s.cutoff_hz is not None:
-        filled = butterworth_zero_phase(filled, fps, min(s.cutoff_hz, 0.45 * fps), s.order)
+    return _smooth(filled, fps, s), gap
+
+
+def _smooth(points: FloatArray, fps: float, s: OfflineSettings) -> FloatArray:
+    if s.cutoff_hz is None:
+        return points
+    return butterworth_zero_phase(points, fps, min(s.cutoff_hz, 0.45 * fps), s.order)
+
+
+def smooth_offline(points: FloatArray, fps: float, settings: OfflineSettings | None = None,
+                   single_view: npt.NDArray[np.bool_] | None = None,
+                   ) -> tuple[FloatArray, npt.NDArray[np.bool_], npt.NDArray[np.bool_]]:
+    """Points without camera views (no refinement): `reject_outliers` then `fill_and_smooth`.
+
+    points : ndarray of shape (F, 33, 3); single_view : ndarray of shape (F, 33), optional
+    -> (points (F, 33, 3), gap_filled (F, 33), spikes (F, 33)).
+    """
+    kept, spikes = reject_outliers(points, fps, settings, single_view)
+    filled, gap = fill_and_smooth(kept, fps, settings)
     return filled, gap, spikes
+
+
+def refine_take(rig: Rig, keypoints: FloatArray, raw: RobustResult, points: FloatArray,
+                fps: float, settings: RefineSettings | None = None) -> FloatArray:
+    """`triangulation.refine.refine_points` of ``points`` (F, 33, 3) against the views of
+    ``raw`` (swap-corrected keypoints (C, F, 33, 3)) -> points (F, 33, 3).
+
+    Only landmarks still equal to ``raw.points`` keep their views; interpolated or replaced
+    ones are held by smoothness and bone lengths alone.
+    """
+    observed = (points == raw.points).all(-1)
+    kp = np.asarray(keypoints, dtype=np.float64)
+    if raw.swapped_parts is not None and raw.swapped_parts.any():
+        kp = apply_swaps(kp, raw.swapped_parts)
+    und = rig.undistort(kp[..., :2])
+    weights = np.nan_to_num(kp[..., 2])
+    return refine_points(rig.projections(), points, raw.used & observed[None], und, weights,
+                         fps, settings)
 
 
 def process_offline(rig: Rig, keypoints: FloatArray, world: FloatArray | None, fps: float,
@@ -123,5 +172,12 @@ def process_offline(rig: Rig, keypoints: FloatArray, world: FloatArray | None, f
         raise UsageError(f"fps must be positive, got {fps}")
     s = settings or OfflineSettings()
     raw = triangulate_robust(rig, keypoints, world, s.robust)
-    points, gap, spikes = smooth_offline(raw.points, fps, s, raw.single_view)
+    kept, spikes = reject_outliers(raw.points, fps, s, raw.single_view)
+    if s.refine is None:
+        points, gap = fill_and_smooth(kept, fps, s)
+        return OfflineResult(raw, points, gap, spikes)
+    filled = fill_gaps(kept, fps, s.max_gap_s)
+    gap = ~np.isfinite(kept).all(-1) & np.isfinite(filled).all(-1)
+    # after gap filling, so interpolated samples are pulled to the bone lengths too
+    points = _smooth(refine_take(rig, keypoints, raw, filled, fps, s.refine), fps, s)
     return OfflineResult(raw, points, gap, spikes)
