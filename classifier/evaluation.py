@@ -16,6 +16,7 @@ labelled); predictions are ``sitting``, ``standing`` or ``unknown``.
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -118,7 +119,8 @@ def _switch_frame(pred: StrArray, target: str, lo: int, hi: int, middle: float) 
     return int(entries[np.argmin(np.abs(entries - middle))])
 
 
-def evaluate(truth: npt.ArrayLike, pred: npt.ArrayLike, fps: float) -> Evaluation:
+def evaluate(truth: npt.ArrayLike, pred: npt.ArrayLike, fps: float,
+             middles: Mapping[int, float] | None = None) -> Evaluation:
     """Score predicted labels against reference labels.
 
     Parameters
@@ -129,6 +131,11 @@ def evaluate(truth: npt.ArrayLike, pred: npt.ArrayLike, fps: float) -> Evaluatio
         Prediction per frame: sitting | standing | unknown.
     fps : float
         Frame rate, to give delays in seconds.
+    middles : mapping of int to float, optional
+        Reference instant (frame) of each transition, keyed by the transition's first frame,
+        to measure delays from instead of the labelled middle (e.g. the body's own movement
+        middle, `classifier.movement.pelvis_middles`); transitions it leaves out are not
+        timed (but their switches are still matched, so they are not spurious).
     """
     t, p = np.asarray(truth).astype(str), np.asarray(pred).astype(str)
     if t.shape != p.shape or t.ndim != 1:
@@ -149,9 +156,12 @@ def evaluate(truth: npt.ArrayLike, pred: npt.ArrayLike, fps: float) -> Evaluatio
         f = _switch_frame(p, target, lo, hi, tr.middle)
         if f is None:
             missed[tr.direction] += 1
-        else:
+            continue
+        allowed[f] = True
+        if middles is None:
             delays[tr.direction].append(f - tr.middle)
-            allowed[f] = True
+        elif tr.first in middles:
+            delays[tr.direction].append(f - middles[tr.first])
     changes = np.flatnonzero(p[1:] != p[:-1]) + 1
     spurious = [int(f) for f in changes if not allowed[f]]
     return Evaluation(frame_scores(t, p), delays, missed, len(spurious), float(fps), spurious)

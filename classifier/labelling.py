@@ -5,9 +5,10 @@ from __future__ import annotations
 import numpy as np
 import numpy.typing as npt
 
+from classifier.causal import CausalLabeller
 from classifier.features import posture_features
 from classifier.knn import PostureKNN
-from classifier.temporal import CausalStabilizer, StabilityParams, stabilize_offline
+from classifier.temporal import StabilityParams, stabilize_offline
 
 
 def label_recording(
@@ -36,11 +37,12 @@ def label_recording(
     confidence : ndarray of shape (N,)
     """
     t = np.asarray(t_s, dtype=np.float64)
-    p, dist = model.assess(posture_features(points, up_axis))
+    features = posture_features(points, up_axis)
+    p, dist = model.assess(features)
     if offline:
         return stabilize_offline(p, t, dist, params)
-    machine = CausalStabilizer(params)
-    out = [machine.update(float(p[i]), float(t[i]), (float(dist[i, 0]), float(dist[i, 1])))
+    machine = CausalLabeller(model, params)
+    out = [machine.update(features[i], float(p[i]), dist[i], float(t[i]))
            for i in range(len(p))]
     labels = np.array([lab for lab, _ in out], dtype="<U8")
     return labels, np.array([c for _, c in out], dtype=np.float64)

@@ -12,9 +12,10 @@ from __future__ import annotations
 import numpy as np
 import numpy.typing as npt
 
+from classifier.causal import CausalLabeller
 from classifier.features import posture_features, up_vector
 from classifier.knn import PostureKNN
-from classifier.temporal import CausalStabilizer, StabilityParams
+from classifier.temporal import StabilityParams
 
 
 class LivePostureClassifier:
@@ -37,10 +38,13 @@ class LivePostureClassifier:
     an all-NaN array when no person was found) and the frame time ``t_s`` in seconds
     (increasing), and returns ``(label, confidence)``: ``label`` is ``"sitting"``,
     ``"standing"`` or ``"unknown"`` (no usable pose for ``params.lost_after_s``, or none yet),
-    ``confidence`` in [0, 1] the smoothed probability of that label (0.0 when unknown). The
-    label changes only after the smoothed probability has crossed the hysteresis band and the
-    previous label has been held ``params.min_dwell_s``, so it lags the body by about
-    ``params.window_s``. Costs well under a millisecond per call.
+    ``confidence`` in [0, 1] the smoothed probability of that label (0.0 when unknown, 0.5
+    while a pose the body cannot take holds the label). The label changes after the
+    smoothed probability has crossed the hysteresis band, or earlier when the pelvis moves
+    past the midpoint between this person's standing and sitting levels with the knees
+    following (`classifier.causal.CausalLabeller`), and only once the previous label has
+    been held ``params.min_dwell_s``; implausible poses (tracking glitches) never switch it.
+    Costs well under a millisecond per call.
 
     Raises
     ------
@@ -59,7 +63,7 @@ class LivePostureClassifier:
             model = default_model()
         self.model = model
         self.up_axis = up_axis
-        self._stabilizer = CausalStabilizer(params)
+        self._labeller = CausalLabeller(model, params)
 
     def update(self, points_3d: npt.ArrayLike, t_s: float) -> tuple[str, float]:
         """Label one frame; see the class notes for inputs and outputs."""
@@ -68,5 +72,4 @@ class LivePostureClassifier:
             raise ValueError(f"points_3d must have shape (33, 3), got {pts.shape}")
         features = posture_features(pts, self.up_axis)
         p, dist = self.model.assess(features[None])
-        return self._stabilizer.update(float(p[0]), float(t_s),
-                                       (float(dist[0, 0]), float(dist[0, 1])))
+        return self._labeller.update(features, float(p[0]), dist[0], float(t_s))

@@ -20,12 +20,14 @@ frame typical of the new one (where the labelled transitions put it too).
 from __future__ import annotations
 
 from collections import deque
-from dataclasses import dataclass, replace
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 import numpy.typing as npt
 
 from classifier.knn import SITTING, STANDING, UNKNOWN
+from classifier.movement_trigger import MovementParams
+from classifier.plausibility import PlausibilityParams
 
 FloatArray = npt.NDArray[np.float64]
 BoolArray = npt.NDArray[np.bool_]
@@ -46,6 +48,8 @@ class StabilityParams:
     small). ``typical_distance``: offline, a pose at most this far from a posture is
     *typical* of it; offline a posture is entered only where typical, and a movement runs
     from the last typical frame of the old posture to the first typical of the new one.
+    ``plausibility``, ``movement``: live, the glitch hold and the movement trigger
+    (`classifier.causal.CausalLabeller`).
     """
 
     enter_standing: float = 0.7
@@ -56,6 +60,8 @@ class StabilityParams:
     lost_after_s: float = 0.5
     enter_distance: float = 3.0
     typical_distance: float = 1.2
+    plausibility: PlausibilityParams = field(default_factory=PlausibilityParams)
+    movement: MovementParams = field(default_factory=MovementParams)
 
 
 class CausalStabilizer:
@@ -68,8 +74,22 @@ class CausalStabilizer:
         self._since_s = -np.inf
         self._last_seen_s = -np.inf
 
+    @property
+    def label(self) -> str:
+        """The label currently given."""
+        return self._label
+
+    def switch(self, label: str, t_s: float) -> bool:
+        """Switch to ``label`` now if the current label has been held ``min_dwell_s`` (a
+        decision taken outside, e.g. `classifier.movement_trigger`); True if switched."""
+        if label == self._label or t_s - self._since_s < self.params.min_dwell_s:
+            return False
+        self._label, self._since_s = label, t_s
+        return True
+
     def update(
-        self, p_standing: float, t_s: float, class_distance: tuple[float, float] = (0.0, 0.0)
+        self, p_standing: float, t_s: float, class_distance: tuple[float, float] = (0.0, 0.0),
+        hold: bool = False,
     ) -> tuple[str, float]:
         """Take one frame.
 
@@ -81,6 +101,9 @@ class CausalStabilizer:
             Frame time in seconds (non-decreasing).
         class_distance : (float, float)
             Distance of the pose to sitting and to standing (0, 0 when not known).
+        hold : bool, default False
+            The pose is not to be trusted (`classifier.plausibility`): the person counts as
+            seen but the frame is no evidence; the label is kept, confidence 0.5.
 
         Returns
         -------
@@ -90,6 +113,9 @@ class CausalStabilizer:
             Smoothed probability of that label (0 when unknown).
         """
         prm = self.params
+        if hold:
+            self._last_seen_s = t_s
+            return self._label, 0.0 if self._label == UNKNOWN else 0.5
         if not np.isnan(p_standing):
             self._window.append((t_s, float(p_standing)))
             self._last_seen_s = t_s

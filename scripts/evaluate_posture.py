@@ -8,7 +8,10 @@
   - leave-transition-out: the video cut into one piece per labelled transition, each scored
     by a model without the office rows of that transition's neighbouring segments.
 
-Each in offline and live mode. Usage::
+Each in offline and live mode. Delays are given twice: from the middle of the labelled
+transition (the issue's measure) and from the middle of the body's vertical movement inside
+it (the pelvis height's halfway crossing, `classifier.movement.pelvis_middles`), since the
+Kinect labels put their transitions earlier than the body's movement. Usage::
 
     GLOG_minloglevel=2 .venv/bin/python scripts/evaluate_posture.py [--data ../shared/data]
 """
@@ -26,20 +29,22 @@ from classifier.model import default_samples
 ROOT = Path(__file__).resolve().parents[1]
 
 
-def run(data: Path) -> dict[str, Evaluation]:
-    """Evaluations keyed by a title."""
+def run(data: Path) -> dict[str, tuple[Evaluation, Evaluation]]:
+    """(delays from the labelled middle, delays from the movement middle), keyed by a title."""
     samples = default_samples()
     kinect = kinect_recordings(data)
     office = office_recording(data)
     kinect_rows = samples.subset(samples.recording != office.name)
     out = {}
     for mode, offline in (("offline", True), ("live", False)):
-        out[f"Kinect TUG, 35 trials, leave-one-trial-out ({mode})"] = combine(
-            leave_one_recording_out(kinect, samples, offline=offline))
-        out[f"office video, single camera, model from Kinect trials only ({mode})"] = score(
-            office, kinect_rows, offline=offline)
-        out[f"office video, single camera, leave-transition-out ({mode})"] = (
-            leave_transition_out(office, samples, offline=offline))
+        out[f"Kinect TUG, 35 trials, leave-one-trial-out ({mode})"] = tuple(combine(
+            leave_one_recording_out(kinect, samples, offline=offline, body=b))
+            for b in (False, True))
+        out[f"office video, single camera, model from Kinect trials only ({mode})"] = tuple(
+            score(office, kinect_rows, offline=offline, body=b) for b in (False, True))
+        out[f"office video, single camera, leave-transition-out ({mode})"] = tuple(
+            leave_transition_out(office, samples, offline=offline, body=b)
+            for b in (False, True))
     return out
 
 
@@ -47,8 +52,11 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--data", type=Path, default=ROOT.parent / "shared" / "data")
     args = ap.parse_args()
-    for title, ev in sorted(run(args.data).items(), key=lambda kv: "live" in kv[0]):
-        print(format_report(ev, f"== {title} =="), end="\n\n")
+    for title, (ev, body) in sorted(run(args.data).items(), key=lambda kv: "live" in kv[0]):
+        print(format_report(ev, f"== {title} =="))
+        rows = format_report(body).splitlines()[4:-1]
+        print("delays from the middle of the pelvis movement inside each labelled transition:")
+        print("\n".join(rows), end="\n\n")
 
 
 if __name__ == "__main__":

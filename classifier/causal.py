@@ -1,0 +1,89 @@
+"""The live (causal) labeller: shape vote, plausibility hold and movement trigger together.
+
+Per frame: a pose that a body cannot take, or reach from the previous frame, holds the label
+(`classifier.plausibility`); otherwise the smoothed k-NN vote decides with hysteresis and
+dwell (`classifier.temporal.CausalStabilizer`), and the body's vertical movement may switch
+earlier, when the pose is no longer typical of the current posture
+(`classifier.movement_trigger`). Used by `classifier.live.LivePostureClassifier` and by
+`classifier.labelling.label_recording` in live mode, so both give the same labels.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import numpy.typing as npt
+
+from classifier.knn import STANDING, UNKNOWN, PostureKNN
+from classifier.movement_trigger import MovementTrigger, class_levels
+from classifier.plausibility import PlausibilityGuard
+from classifier.temporal import CausalStabilizer, StabilityParams
+
+
+class CausalLabeller:
+    """One frame at a time, in time order.
+
+    Parameters
+    ----------
+    model : PostureKNN
+        Fitted classifier (its class medians start the movement trigger's levels).
+    params : StabilityParams or None
+        Settings; None for the defaults.
+    """
+
+    def __init__(self, model: PostureKNN, params: StabilityParams | None = None) -> None:
+        self.params = params or StabilityParams()
+        self._stabilizer = CausalStabilizer(self.params)
+        self._guard = PlausibilityGuard(self.params.plausibility)
+        self._trigger = MovementTrigger(*class_levels(model), self.params.movement)
+
+    def update(self, features: npt.ArrayLike, p_standing: float,
+               class_distance: npt.ArrayLike, t_s: float) -> tuple[str, float]:
+        """Label one frame.
+
+        Parameters
+        ----------
+        features : array of shape (6,)
+            The frame's posture features (`classifier.features.posture_features`).
+        p_standing : float
+            Its k-NN standing probability (NaN when not classifiable).
+        class_distance : array of shape (2,)
+            Its distance to sitting and to standing (`classifier.knn.PostureKNN.assess`).
+        t_s : float
+            Frame time in seconds.
+
+        Returns
+        -------
+        label : str
+            ``sitting``, ``standing`` or ``unknown``.
+        confidence : float
+            Smoothed probability of that label (0.5 while held, 0 when unknown).
+        """
+        f = np.asarray(features, dtype=np.float64)
+        d = np.asarray(class_distance, dtype=np.float64)
+        current = self._stabilizer.label
+        hold = self._guard.update(f, t_s, self._typical(current, p_standing, d))
+        if hold:
+            self._trigger.forget()
+            return self._stabilizer.update(np.nan, t_s, hold=True)
+        label, conf = self._stabilizer.update(p_standing, t_s, (float(d[0]), float(d[1])))
+        if np.isnan(p_standing):
+            return label, conf
+        proposal = self._trigger.update(f, t_s, label, p_standing)
+        # a pose still typical of the current posture (turning, a leg lifted) is no switch
+        k = 1 if label == STANDING else 0
+        if proposal is not None and d[k] > self.params.typical_distance \
+                and self._stabilizer.switch(proposal, t_s):
+            label = proposal
+            conf = p_standing if label == STANDING else 1.0 - p_standing
+        return label, float(conf)
+
+    def _typical(self, label: str, p: float, d: npt.NDArray[np.float64]) -> bool:
+        """Whether the pose is voted, and typical of, ``label`` (always for unknown)."""
+        if label == UNKNOWN:
+            return True
+        if np.isnan(p):
+            return False
+        k = 1 if label == STANDING else 0
+        votes = p >= 0.5 if label == STANDING else p < 0.5
+        return bool(votes and d[k] <= self.params.typical_distance)
+
