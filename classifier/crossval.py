@@ -15,6 +15,9 @@ from __future__ import annotations
 
 from itertools import pairwise
 
+import numpy as np
+import numpy.typing as npt
+
 from classifier.datasets import Recording
 from classifier.evaluation import Evaluation, combine, evaluate, find_transitions
 from classifier.features import FEATURE_NAMES, posture_features
@@ -40,12 +43,23 @@ def score(rec: Recording, samples: SampleTable, *, offline: bool,
     return evaluate(rec.truth, labels, rec.fps, body_middles(rec) if body else None)
 
 
+def leave_one_recording_out_labels(
+    recs: list[Recording], samples: SampleTable, *, offline: bool,
+    params: StabilityParams | None = None,
+) -> list[npt.NDArray[np.str_]]:
+    """Labels of each recording by a model fitted without its own sample rows."""
+    return [label_recording(r.points, r.t_s, r.up_axis,
+                            train(samples.subset(samples.recording != r.name)),
+                            offline=offline, params=params)[0] for r in recs]
+
+
 def leave_one_recording_out(recs: list[Recording], samples: SampleTable, *, offline: bool,
                             params: StabilityParams | None = None,
                             body: bool = False) -> list[Evaluation]:
     """One evaluation per recording, its own sample rows left out of training."""
-    return [score(r, samples.subset(samples.recording != r.name), offline=offline,
-                  params=params, body=body) for r in recs]
+    labels = leave_one_recording_out_labels(recs, samples, offline=offline, params=params)
+    return [evaluate(r.truth, lab, r.fps, body_middles(r) if body else None)
+            for r, lab in zip(recs, labels, strict=True)]
 
 
 def leave_transition_out(rec: Recording, samples: SampleTable, *, offline: bool,

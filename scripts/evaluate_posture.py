@@ -21,9 +21,14 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from classifier.crossval import leave_one_recording_out, leave_transition_out, score
+from classifier.crossval import (
+    body_middles,
+    leave_one_recording_out_labels,
+    leave_transition_out,
+    score,
+)
 from classifier.datasets import kinect_recordings, office_recording
-from classifier.evaluation import Evaluation, combine, format_report
+from classifier.evaluation import Evaluation, combine, evaluate, format_report
 from classifier.model import default_samples
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -37,9 +42,10 @@ def run(data: Path) -> dict[str, tuple[Evaluation, Evaluation]]:
     kinect_rows = samples.subset(samples.recording != office.name)
     out = {}
     for mode, offline in (("offline", True), ("live", False)):
-        out[f"Kinect TUG, 35 trials, leave-one-trial-out ({mode})"] = tuple(combine(
-            leave_one_recording_out(kinect, samples, offline=offline, body=b))
-            for b in (False, True))
+        labels = leave_one_recording_out_labels(kinect, samples, offline=offline)
+        out[f"Kinect TUG, 35 trials, leave-one-trial-out ({mode})"] = tuple(combine([
+            evaluate(r.truth, lab, r.fps, body_middles(r) if b else None)
+            for r, lab in zip(kinect, labels, strict=True)]) for b in (False, True))
         out[f"office video, single camera, model from Kinect trials only ({mode})"] = tuple(
             score(office, kinect_rows, offline=offline, body=b) for b in (False, True))
         out[f"office video, single camera, leave-transition-out ({mode})"] = tuple(

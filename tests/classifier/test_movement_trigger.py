@@ -41,8 +41,9 @@ def test_sit_down_proposed_once_pelvis_and_knees_pass_the_midpoint():
 
 
 def test_stand_up_proposed_and_nothing_while_still():
-    i, out, _, _ = _run([("sitting", 1.0), ("standing", 1.0)], "sitting", 0.0)
+    i, out, _, truth = _run([("sitting", 1.0), ("standing", 1.0)], "sitting", 0.0)
     assert out == "standing"
+    assert abs(i - np.flatnonzero(truth == "transition").mean()) <= 0.2 * FPS
     assert _run([("standing", 2.0)], "standing", 1.0)[1] is None
     assert _run([("sitting", 2.0)], "sitting", 0.0)[1] is None
 
