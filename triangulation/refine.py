@@ -1,9 +1,9 @@
 """Offline spatio-temporal refinement of a triangulated take (Anipose's idea).
 
 After the robust per-frame triangulation, all 3D landmarks of a window of frames are
-adjusted together by robust non-linear least squares
-(``scipy.optimize.least_squares``, sparse analytic Jacobian, ``soft_l1`` loss), every term
-scaled to pixels so that one loss scale fits all:
+adjusted together by robust non-linear least squares (soft-L1 loss, sparse analytic
+Jacobian, Levenberg-Marquardt with sparse direct steps), every term scaled to pixels so
+that one loss scale fits all:
 
 (a) reprojection: the views each landmark was triangulated from (``used``), pinhole
     projection of undistorted pixels, weighted by ``sqrt(visibility)``;
@@ -26,8 +26,8 @@ from dataclasses import dataclass
 
 import numpy as np
 import numpy.typing as npt
-from scipy.optimize import least_squares
-from scipy.sparse import coo_matrix
+from scipy.sparse import coo_matrix, diags
+from scipy.sparse.linalg import splu
 
 from iaso.errors import UsageError
 from iaso.skeleton import Landmark
@@ -64,16 +64,16 @@ class RefineSettings:
     symmetry_m : left/right length difference (metres) weighted like one pixel.
     window_s : frames solved together (seconds); longer takes are split.
     overlap_s : frames on each side of a window's kept part, solved but not kept.
-    max_nfev : iteration cap of each least-squares solve.
+    max_iter : iteration cap of each window's solve.
     """
 
     scale_px: float = 3.0
     accel_m: float = 0.002
-    bone_m: float = 0.001
+    bone_m: float = 0.002
     symmetry_m: float = 0.02
     window_s: float = 2.0
     overlap_s: float = 0.25
-    max_nfev: int = 30
+    max_iter: int = 20
 
     def __post_init__(self) -> None:
         for name in ("scale_px", "accel_m", "bone_m", "symmetry_m", "window_s"):
@@ -81,8 +81,8 @@ class RefineSettings:
                 raise UsageError(f"refine {name} must be positive, got {getattr(self, name)}")
         if not self.overlap_s >= 0:
             raise UsageError(f"refine overlap_s must be >= 0, got {self.overlap_s}")
-        if self.max_nfev < 1:
-            raise UsageError(f"refine max_nfev must be at least 1, got {self.max_nfev}")
+        if self.max_iter < 1:
+            raise UsageError(f"refine max_iter must be at least 1, got {self.max_iter}")
 
 
 @dataclass(frozen=True)
@@ -173,6 +173,47 @@ def _residuals(z: FloatArray, pr: _Problem, P: FloatArray, s: RefineSettings):
     return r, J
 
 
+def _soft_l1_cost(r: FloatArray, scale: float) -> float:
+    return float(scale ** 2 * np.sum(np.sqrt(1.0 + (r / scale) ** 2) - 1.0))
+
+
+def _levenberg_marquardt(fun_jac, z0: FloatArray, scale: float, max_iter: int,
+                         rtol: float = 1e-4) -> FloatArray:
+    """Minimise the soft-L1 cost of ``fun_jac(z) -> (r, sparse J)`` from ``z0``.
+
+    Iteratively reweighted Gauss-Newton (weights ``1 / sqrt(1 + (r / scale)^2)``, the
+    soft-L1 influence) with Levenberg-Marquardt damping; each step is one sparse direct
+    solve of the (banded: neighbouring frames only) normal equations, which converges in
+    far fewer iterations than an iterative (LSMR) trust-region step.
+    """
+    z = z0
+    r, J = fun_jac(z)
+    cost = _soft_l1_cost(r, scale)
+    lam = 1e-3
+    for _ in range(max_iter):
+        w = 1.0 / np.sqrt(1.0 + (r / scale) ** 2)
+        JtW = J.T.multiply(w[None, :]).tocsr()
+        A = (JtW @ J).tocsc()
+        g = JtW @ r
+        d = A.diagonal() + 1e-12
+        # symmetric mode with a minimum-degree ordering of A + A^T: ~10x faster than the
+        # default column ordering on these arrow-banded normal equations
+        step = splu((A + diags(lam * d)).tocsc(), permc_spec="MMD_AT_PLUS_A",
+                    options={"SymmetricMode": True}).solve(-g)
+        r_new, J_new = fun_jac(z + step)
+        new_cost = _soft_l1_cost(r_new, scale)
+        if new_cost < cost:
+            z, r, J = z + step, r_new, J_new
+            converged = cost - new_cost <= rtol * cost
+            cost = new_cost
+            lam = max(lam / 3.0, 1e-7)
+            if converged:
+                break
+        else:
+            lam *= 4.0
+    return z
+
+
 def _solve_window(P, points, used, points_2d, weights, s: RefineSettings, bones, sym):
     pr = _build(points, used, points_2d, weights, bones, sym)
     if pr.n_points == 0:
@@ -184,20 +225,10 @@ def _solve_window(P, points, used, points_2d, weights, s: RefineSettings, bones,
         b = [int(y) for _, y in bones]
         med = np.nanmedian(np.linalg.norm(points[:, a] - points[:, b], axis=-1), axis=0)
     med = np.where(np.isfinite(med), med, 0.3)
-    cache: dict[str, tuple] = {}
-
-    def fun(z):
-        cache["rJ"] = _residuals(z, pr, P, s)
-        return cache["rJ"][0]
-
-    def jac(z):
-        return cache["rJ"][1]  # least_squares evaluates jac at the z of the last fun call
-
-    sol = least_squares(fun, np.concatenate([X0.ravel(), med]), jac=jac, loss="soft_l1",
-                        f_scale=s.scale_px, tr_solver="lsmr", x_scale="jac",
-                        max_nfev=s.max_nfev, method="trf")
+    z = _levenberg_marquardt(lambda z: _residuals(z, pr, P, s),
+                             np.concatenate([X0.ravel(), med]), s.scale_px, s.max_iter)
     out = np.full_like(points, np.nan)
-    out[pr.var >= 0] = sol.x[:3 * pr.n_points].reshape(-1, 3)
+    out[pr.var >= 0] = z[:3 * pr.n_points].reshape(-1, 3)
     return out
 
 
