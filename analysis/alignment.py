@@ -53,6 +53,8 @@ class Template:
     search : int, frames either side of the rule estimate searched.
     weight : float, 0-1, share of the aligned frame in the final boundary.
     shift : int, frames added to the aligned frame (its median lag behind the labels).
+    fps : float, frame rate of the training trials (frames above are at this rate; other
+        rates are scaled).
     """
 
     mean: FloatArray
@@ -61,6 +63,7 @@ class Template:
     search: int
     weight: float
     shift: int = 0
+    fps: float = 30.0
 
 
 def channels(sig: TugSignals) -> FloatArray:
@@ -84,7 +87,7 @@ def window(x: FloatArray, frame: int, half_window: int) -> FloatArray:
 
 
 def fit_template(chans: Sequence[FloatArray], frames: Sequence[int], half_window: int = 20,
-                 search: int = 15, weight: float = 1.0) -> Template:
+                 search: int = 15, weight: float = 1.0, fps: float = 30.0) -> Template:
     """Template of one boundary from labelled trials.
 
     Parameters
@@ -97,10 +100,10 @@ def fit_template(chans: Sequence[FloatArray], frames: Sequence[int], half_window
     w = np.stack([window(c, int(f), half_window) for c, f in zip(chans, frames, strict=True)])
     spread = w.reshape(-1, w.shape[2]).std(axis=0)
     return Template(w.mean(axis=0), w.var(axis=0) + (VAR_FLOOR * spread) ** 2 + 1e-12,
-                    half_window, search, weight)
+                    half_window, search, weight, fps=fps)
 
 
-def align(t: Template, chans: FloatArray, anchor: int) -> int:
+def align(t: Template, chans: FloatArray, anchor: int, fps: float | None = None) -> int:
     """Frame within ``t.search`` of ``anchor`` where the signals best match the template.
 
     Parameters
@@ -108,18 +111,23 @@ def align(t: Template, chans: FloatArray, anchor: int) -> int:
     t : Template
     chans : ndarray of shape (N, len(CHANNELS))
     anchor : int, the rule estimate of the boundary.
+    fps : float, optional
+        Frame rate of ``chans`` (default: that of the template).
     """
-    cands = np.arange(max(0, anchor - t.search), min(len(chans), anchor + t.search + 1))
+    rate = 1.0 if fps is None else fps / t.fps
+    search = max(1, round(t.search * rate))
+    cands = np.arange(max(0, anchor - search), min(len(chans), anchor + search + 1))
     if not len(cands):
         return anchor
-    offs = np.arange(-t.half_window, t.half_window + 1)
+    offs = np.round(np.arange(-t.half_window, t.half_window + 1) * rate).astype(np.int64)
     idx = np.clip(cands[:, None] + offs[None, :], 0, len(chans) - 1)
     cost = (((chans[idx] - t.mean) ** 2) / t.var).sum(axis=(1, 2))
     return int(cands[int(np.argmin(cost))])
 
 
 def refine(bounds: dict[str, int | None], chans: FloatArray,
-           templates: dict[str, Template]) -> dict[str, int | None]:
+           templates: dict[str, Template], fps: float | None = None
+           ) -> dict[str, int | None]:
     """Boundaries moved towards their aligned frames by each template's weight, kept in
     the given order (each at least one frame after the previous one found)."""
     out: dict[str, int | None] = {}
@@ -127,7 +135,9 @@ def refine(bounds: dict[str, int | None], chans: FloatArray,
     for name, f in bounds.items():
         t = templates.get(name)
         if f is not None and t is not None and t.weight > 0:
-            f = round(t.weight * (align(t, chans, f) + t.shift) + (1 - t.weight) * f)
+            rate = 1.0 if fps is None else fps / t.fps
+            aligned = align(t, chans, f, fps) + t.shift * rate
+            f = round(t.weight * aligned + (1 - t.weight) * f)
         if f is not None:
             f = max(f, last + 1)
             last = f
@@ -139,7 +149,7 @@ def templates_to_json(templates: dict[str, Template]) -> str:
     """JSON text of templates (only those with a weight > 0 are kept)."""
     data = {"channels": list(CHANNELS), "boundaries": {
         name: {"half_window": t.half_window, "search": t.search, "weight": t.weight,
-               "shift": t.shift, "mean": np.round(t.mean, 5).tolist(),
+               "shift": t.shift, "fps": t.fps, "mean": np.round(t.mean, 5).tolist(),
                "var": np.round(t.var, 7).tolist()}
         for name, t in templates.items() if t.weight > 0}}
     return json.dumps(data, indent=1)
@@ -160,7 +170,8 @@ def templates_from_json(text: str, where: str = "templates") -> dict[str, Templa
                 raise ModelFileError(f"{where}: {name}.mean/var must be {shape}, got "
                                      f"{mean.shape}/{var.shape}")
             out[name] = Template(mean, var, int(d["half_window"]), int(d["search"]),
-                                 float(d["weight"]), int(d.get("shift", 0)))
+                                 float(d["weight"]), int(d.get("shift", 0)),
+                                 float(d.get("fps", 30.0)))
         return out
     except (ValueError, KeyError, TypeError) as err:
         raise ModelFileError(f"{where}: not a TUG template file ({err})") from err

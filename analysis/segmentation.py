@@ -8,9 +8,11 @@
 3. *Boundaries*: per boundary, the median over its detectors of (event + offset). The
    offsets are the labelling convention, tuned on the Kinect trials
    (``scripts/evaluate_tug.py --tune``; held-out figures by cross-validation).
-   Where it helps (chosen by cross-validation), the boundary is then moved towards the
-   frame that best matches the average movement around that boundary
-   (`analysis.alignment`, templates shipped in ``analysis/tug_templates.json``).
+   Each boundary is then the median vote of the frames around it, each frame predicting
+   by a linear model of the body signals how far the boundary is (`analysis.voting`,
+   ``analysis/tug_voters.json``); and where it helps (chosen by cross-validation) it is
+   moved towards the frame that best matches the average movement around that boundary
+   (`analysis.alignment`, ``analysis/tug_templates.json``).
 4. *Pauses*: inside the walks, a run of at least `Params.pause_min_s` with the pelvis
    slower than `Params.pause_speed` becomes a ``pause``.
 
@@ -30,6 +32,7 @@ from scipy.ndimage import binary_closing, binary_opening
 from analysis.alignment import Template, channels, refine, shipped_templates
 from analysis.events import BOUNDARIES, DETECTORS, Bout, Thresholds, detect_events
 from analysis.features import TugSignals
+from analysis.voting import Voter, shipped_voters, vote_all
 
 #: Phase names; codes 0-5 are those of the labelled Kinect trials.
 PHASES = ("sitting", "sit_to_stand", "walk_out", "turn", "walk_back", "turn_to_sit", "pause",
@@ -73,6 +76,7 @@ class Params:
     min_return_m: float = 0.5
     pause_speed: float = 0.15
     pause_min_s: float = 1.0
+    voters: dict[str, Voter] = field(default_factory=shipped_voters)
     templates: dict[str, Template] = field(default_factory=shipped_templates)
 
 
@@ -234,11 +238,13 @@ def segment(sig: TugSignals, params: Params | None = None) -> Segmentation:
     n = len(sig)
     codes = np.full(n, PHASE_CODE["sitting"], dtype=np.int64)
     trials = []
-    chans = channels(sig) if params.templates else np.zeros((n, 0))
+    chans = channels(sig) if params.templates or params.voters else np.zeros((n, 0))
     for bout in find_bouts(sig, params):
         bounds = combine(detect_events(sig, bout, params.thresholds), params, sig.fps)
+        if params.voters:
+            bounds = vote_all(bounds, chans, params.voters, sig.fps)
         if params.templates:
-            bounds = refine(bounds, chans, params.templates)
+            bounds = refine(bounds, chans, params.templates, sig.fps)
         bounds = {k: None if f is None else int(np.clip(f, 0, n)) for k, f in bounds.items()}
         phases = _trial_phases(bounds, bout, n)
         problems = _problems(bounds, bout, n)

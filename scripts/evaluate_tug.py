@@ -5,11 +5,11 @@
     .venv/bin/python scripts/evaluate_tug.py --kfold 35  # leave one trial out
     .venv/bin/python scripts/evaluate_tug.py --cv        # 2-fold (even/odd trials)
     .venv/bin/python scripts/evaluate_tug.py --tune all  # offsets to ship (tuned on all 35)
-    .venv/bin/python scripts/evaluate_tug.py --fit       # templates to ship (all 35), written
-                                                         # to analysis/tug_templates.json
+    .venv/bin/python scripts/evaluate_tug.py --fit       # voters and templates to ship (all
+                                                         # 35), written to analysis/tug_*.json
 
-In every cross-validation, everything learned (detector offsets, boundary templates and
-their weights, `analysis.training.fit_params`) is fitted on the training trials only.
+In every cross-validation, everything learned (detector offsets, boundary voters, templates
+and their weights, `analysis.training.fit_params`) is fitted on the training trials only.
 
 Prints frame accuracy (overall and per phase), per-transition timing error (mean |error|,
 max |error|, mean signed) and how many trials were segmented completely. A ``pause`` is
@@ -33,6 +33,7 @@ from analysis.events import BOUNDARIES  # noqa: E402
 from analysis.features import compute_signals  # noqa: E402
 from analysis.segmentation import Params, segment  # noqa: E402
 from analysis.training import fit_params  # noqa: E402
+from analysis.voting import VOTERS_PATH, voters_to_json  # noqa: E402
 from iaso.kinect import KINECT_UP_AXIS, load_kinect_trials  # noqa: E402
 
 DEFAULT_DATA = ROOT.parent / "shared" / "data" / "tug_kinect_dev" / "tug_kinect_dev.npz"
@@ -69,7 +70,8 @@ def cross_validate(trials, sigs, folds: list[list[int]], verbose: bool) -> None:
         p, c = predict(sigs, test, params)
         if verbose:
             weights = {b: t.weight for b, t in params.templates.items()}
-            print(f"fold {k}: scored {test}, template weights {weights}")
+            print(f"fold {k}: scored {test}, voters {sorted(params.voters)}, "
+                  f"template weights {weights}")
         preds += p
         labels += [trials[i].labels for i in test]
         complete += c
@@ -98,8 +100,8 @@ def main(argv: list[str] | None = None) -> int:
                     help="K-fold cross-validation by trial (trial i in fold i mod K; "
                     "K = number of trials is leave-one-trial-out)")
     ap.add_argument("--fit", action="store_true",
-                    help="fit the templates on all trials and write them to "
-                    f"{TEMPLATES_PATH.name}")
+                    help="fit voters and templates on all trials and write them to "
+                    f"{VOTERS_PATH.name} and {TEMPLATES_PATH.name}")
     ap.add_argument("--tune", choices=("all", "even", "odd"),
                     help="print the offsets tuned on these trials (to paste into "
                     "analysis/segmentation.py)")
@@ -118,6 +120,8 @@ def main(argv: list[str] | None = None) -> int:
     if args.fit:
         params = tuned_params(trials, sigs, folds["all"])
         TEMPLATES_PATH.write_text(templates_to_json(params.templates) + "\n")
+        VOTERS_PATH.write_text(voters_to_json(params.voters) + "\n")
+        print(f"wrote {VOTERS_PATH}: {len(params.voters)} voters")
         print(f"wrote {TEMPLATES_PATH}: weights "
               f"{ {b: t.weight for b, t in params.templates.items()} }")
         return 0

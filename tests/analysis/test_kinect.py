@@ -4,8 +4,9 @@
 Targets of issue 6: frame accuracy >= 95 % over the 6 labels, mean |transition error|
 <= 0.15 s, every trial segmented. The timing and segmentation targets are met, on held-out
 trials too (5-fold cross-validation by trial of everything learned: detector offsets,
-boundary templates and their weights); frame accuracy reaches 94.4 % in-sample and 94.0 %
-held out, short of 95 %: that test is a strict expected failure.
+boundary voters, templates and their weights). Frame accuracy reaches 96.0 % in-sample
+(the shipped model, fitted on all 35 trials) but 94.5 % held out, short of 95 %: that
+test is a strict expected failure.
 """
 
 from __future__ import annotations
@@ -61,19 +62,19 @@ def test_targets_with_the_shipped_offsets(kinect, predictions):
     s = score([p.codes for p in predictions], [t.labels for t in kinect], kinect[0].fps)
     assert s.missed <= 1
     assert s.abs_errors().mean() <= 0.15
-    assert s.frame_accuracy >= 0.943
-    assert min(s.phase_accuracy.values()) >= 0.92
+    assert s.frame_accuracy >= 0.955
+    assert min(s.phase_accuracy.values()) >= 0.93
 
 
 def test_targets_on_held_out_trials(cross_validated):
     s = cross_validated
     assert s.missed <= 1
-    assert s.abs_errors().mean() <= 0.15
-    assert s.frame_accuracy >= 0.935
-    assert min(s.phase_accuracy.values()) >= 0.90
+    assert s.abs_errors().mean() <= 0.12
+    assert s.frame_accuracy >= 0.94
+    assert min(s.phase_accuracy.values()) >= 0.91
 
 
-@pytest.mark.xfail(strict=True, reason="held-out frame accuracy is 94.0 %, the issue asks "
+@pytest.mark.xfail(strict=True, reason="held-out frame accuracy is 94.5 %, the issue asks "
                    "for 95 %")
 def test_frame_accuracy_target_of_95_percent(cross_validated):
     assert cross_validated.frame_accuracy >= 0.95
