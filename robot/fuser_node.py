@@ -81,7 +81,7 @@ class FuserNode:
         self.late = 0
         self._last_group_s = float("-inf")
         self._classifier = None
-        self._quality: list[tuple[np.ndarray, np.ndarray, np.ndarray]] = []
+        self._quality: list[tuple[np.ndarray, np.ndarray]] = []  # (raw, final) points
         self.info = self._session_info()
 
     def stop(self) -> None:
@@ -199,8 +199,10 @@ class FuserNode:
         if self.frames == 0:
             self.info.extra["first_time_s"] = group.time_s
         self._last_group_s = group.time_s
-        if self.recorder is not None:  # a live fuser without --out keeps no history
-            self._quality.append((raw.points, raw.err_px, raw.ncams))
+        if self.recorder is not None:  # for the take's quality summary
+            self._quality.append((raw.points, fused.points))
+        else:  # a live fuser without --out keeps no history
+            self.fuser.results.clear()
         inst = Instant(self.frames, group.time_s, first.unix_time_s, {}, fused, label, conf)
         self.frames += 1
         for listener in self.listeners:
@@ -221,8 +223,8 @@ class FuserNode:
             "dropped": {c.name: c.dropped for c in self.intake.cameras if c.dropped},
             "unknown_cameras": dict(self.intake.foreign), "late_frames": self.late})
         if self._quality:
-            p, e, n = (np.stack(x) for x in zip(*self._quality, strict=True))
-            info.quality = take_quality(p, e, n, self.fuser.swaps, self.fuser.mode)
+            raw, final = (np.stack(x) for x in zip(*self._quality, strict=True))
+            info.quality = take_quality(self.fuser.results, raw, final)
         if self.recorder is not None:
             self.recorder.close(status)
         else:

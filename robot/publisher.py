@@ -2,8 +2,8 @@
 
 ``iaso record --publish`` adds `Publisher.on_instant` as a pipeline listener. The listener
 runs on the pipeline thread, so it only hands the instant to a bounded queue; a publisher
-thread builds the messages and writes them. When the queue is full the instant is dropped
-and counted: publishing never blocks or slows capture.
+thread builds the messages and writes them. When the queue is full the oldest queued instant
+is dropped and counted: publishing never blocks or slows capture.
 
 Topics (``<prefix>`` defaults to ``/iaso``):
 
@@ -19,10 +19,10 @@ Topics (``<prefix>`` defaults to ``/iaso``):
 from __future__ import annotations
 
 import logging
-import queue
 import re
 import threading
 import time
+from collections import deque
 from collections.abc import Callable
 from dataclasses import dataclass
 from functools import partial
@@ -53,57 +53,99 @@ def frame_id_for(world_frame: str | None) -> str:
 class SendStats:
     submitted: int = 0
     sent: int = 0
-    dropped: int = 0  # the queue was full: the caller was never made to wait
+    dropped: int = 0  # pushed out of the full queue by newer jobs; the caller never waited
     failed: int = 0
     cpu_s: float = 0.0  # CPU time the sending thread spent building and writing messages
 
 
 class SendThread(threading.Thread):
-    """Runs queued jobs off the caller's thread; a full queue drops the job and counts it."""
+    """Runs jobs off the caller's thread.
+
+    ``submit`` never waits: jobs go into a bounded deque, and when it is full the oldest job
+    is dropped (counted). While jobs keep coming (within `STREAM_S` of the last one) the
+    thread polls every `POLL_S`, so the caller only appends; the caller takes no lock then.
+    A `queue.Queue`, or waking the thread through an event for each job, made the caller wait
+    for the GIL the woken thread took: about 1 ms per call on average on the pipeline thread,
+    against 0.1 ms polling (benchmarks/bench_publish.py). Idle, the thread sleeps on an event
+    and costs nothing.
+    """
+
+    POLL_S = 0.005
+    STREAM_S = 0.5
+    IDLE_WAIT_S = 0.1
 
     def __init__(self, name: str, maxsize: int = DEFAULT_QUEUE_SIZE):
         super().__init__(name=name, daemon=True)
-        self._q: queue.Queue = queue.Queue(maxsize=maxsize)
-        self.stats = SendStats()
+        self._jobs: deque[Callable[[], None]] = deque(maxlen=maxsize)
+        self._closing = threading.Event()
+        self._wake = threading.Event()
+        self._sleeping = False
+        self._last_job_s = 0.0
+        self._submitted = 0
+        self._taken = 0
+        self._sent = 0
+        self._failed = 0
+        self._cpu_s = 0.0
         self._failures_logged: set[str] = set()
 
+    @property
+    def stats(self) -> SendStats:
+        dropped = self._submitted - self._taken - len(self._jobs)
+        return SendStats(self._submitted, self._sent, max(dropped, 0), self._failed,
+                         self._cpu_s)
+
     def submit(self, job: Callable[[], None]) -> bool:
-        """Queue ``job`` without waiting; False (and counted) when the queue is full."""
-        self.stats.submitted += 1
-        try:
-            self._q.put_nowait(job)
-            return True
-        except queue.Full:
-            self.stats.dropped += 1
-            return False
+        """Queue ``job`` without waiting; False when that pushed an older job out."""
+        self._submitted += 1
+        full = len(self._jobs) == self._jobs.maxlen
+        self._jobs.append(job)
+        if self._sleeping:
+            self._wake.set()
+        return not full
 
     def run(self) -> None:
         from cyclonedds.core import DDSException
 
         while True:
-            job = self._q.get()
-            if job is None:
-                return
+            try:
+                job = self._jobs.popleft()
+            except IndexError:
+                if self._closing.is_set():
+                    return
+                self._sleep()
+                continue
+            self._taken += 1
+            self._last_job_s = time.monotonic()
             t_cpu = time.thread_time()
             try:
                 job()
-                self.stats.sent += 1
+                self._sent += 1
             except (DDSException, ValueError) as err:
-                self.stats.failed += 1
+                self._failed += 1
                 kind = type(err).__name__
                 if kind not in self._failures_logged:
                     self._failures_logged.add(kind)
                     log.warning("%s: could not publish (%s); later failures are counted only",
                                 self.name, err)
             finally:
-                self.stats.cpu_s += time.thread_time() - t_cpu
+                self._cpu_s += time.thread_time() - t_cpu
+
+    def _sleep(self) -> None:
+        if time.monotonic() - self._last_job_s < self.STREAM_S:
+            time.sleep(self.POLL_S)
+            return
+        self._sleeping = True
+        if not self._jobs:  # re-check: a job queued before the flag was seen would wait
+            self._wake.wait(self.IDLE_WAIT_S)
+        self._wake.clear()
+        self._sleeping = False
 
     def close(self, timeout_s: float = 5.0) -> None:
         """Send what is queued, then stop the thread."""
-        if not self.is_alive():
-            return
-        self._q.put(None)
-        self.join(timeout=timeout_s)
+        self._closing.set()
+        self._wake.set()
+        if self.is_alive():
+            self.join(timeout=timeout_s)
 
 
 class Publisher:
