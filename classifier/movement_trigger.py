@@ -109,16 +109,17 @@ class MovementTrigger:
         self._history.append((t_s, y))
         while self._history and self._history[0][0] < t_s - prm.move_lag_s - prm.move_window_s:
             self._history.popleft()
-        old = [v for s, v in self._history if s <= t_s - prm.move_lag_s]
+        old = [v[_PELVIS] for s, v in self._history if s <= t_s - prm.move_lag_s]
         if label not in (SITTING, STANDING) or not old:
             return None
-        now = np.mean([v for s, v in self._history if s > t_s - prm.move_window_s], axis=0)
+        recent = [v for s, v in self._history if s > t_s - prm.move_window_s]
+        now = sum(recent) / len(recent)
         sit, stand = self.levels_[SITTING], self.levels_[STANDING]
         span = stand - sit
         if not (span[_PELVIS] > 0 > span[0]):  # levels crossed over: no midpoint to pass
             return None
         towards_sitting = (now - stand) / (sit - stand)  # 0 at standing, 1 at sitting
-        rise = (now[_PELVIS] - np.mean(old, axis=0)[_PELVIS]) / span[_PELVIS]
+        rise = (now[_PELVIS] - sum(old) / len(old)) / span[_PELVIS]
         if label == STANDING and (towards_sitting >= 0.5).all() and rise <= -prm.move_fraction:
             return SITTING
         if label == SITTING and (towards_sitting <= 0.5).all() and rise >= prm.move_fraction:
