@@ -131,15 +131,16 @@ class Intake:
             return []  # nobody has spoken yet: nothing to compare with
         out = []
         for cam, st in enumerate(self.cameras):
-            if st.ended or st.silent:
-                continue
-            since = max(st.last_rx_s, self.first_rx_s)
-            if now_s - since > self.silence_s:
+            if not (st.ended or st.silent) and now_s - max(st.last_rx_s,
+                                                           self.first_rx_s) > self.silence_s:
                 st.silent = True
                 out.append(cam)
-                alive = [c.name for c in self.cameras if not (c.silent or c.ended)]
-                log.warning("camera %s silent for %.1f s; going on with %s", st.name,
-                            now_s - since, ", ".join(alive) or "no camera")
+        alive = [c.name for c in self.cameras if not (c.silent or c.ended)]
+        for cam in out:
+            st = self.cameras[cam]
+            log.warning("camera %s silent for %.1f s; going on with %s", st.name,
+                        now_s - max(st.last_rx_s, self.first_rx_s), ", ".join(alive) or
+                        "no camera")
         return out
 
     @property
