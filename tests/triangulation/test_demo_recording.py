@@ -1,10 +1,11 @@
 """Robust triangulation on the real pose2sim Demo_SinglePerson recording (4 x 100 frames,
 60 fps, Qualisys calibration), MediaPipe run once per module over every frame.
 
-The issue's targets that this recording meets are asserted; the two it does not meet with
-MediaPipe's 2D landmarks (bone-length variation <= 3 %, cam01+cam02 within 2 cm / 6 cm of
-all four) are kept as non-strict xfails with the measured values in the report, next to
-regression bounds on what is achieved.
+The issue's targets that this recording meets are asserted (bone-length variation <= 3 %
+after offline processing with the spatio-temporal refinement, which must not raise the
+reprojection error of the views kept); the one it does not meet with MediaPipe's 2D
+landmarks (cam01+cam02 within 2 cm / 6 cm of all four at p90) is kept as a non-strict xfail
+with the measured values in the report, next to regression bounds on what is achieved.
 """
 
 from __future__ import annotations
@@ -15,8 +16,9 @@ import pytest
 from iaso.skeleton import LIMB_JOINTS
 from triangulation.landmarks import triangulate_landmarks
 from triangulation.live import LiveTriangulator
-from triangulation.offline import process_offline
-from triangulation.quality import lag_frames, quality_summary
+from triangulation.offline import OfflineSettings, process_offline
+from triangulation.quality import bone_length_cv, lag_frames, quality_summary
+from triangulation.swaps import apply_swaps
 
 pytestmark = pytest.mark.slow
 FPS = 60.0
@@ -52,7 +54,10 @@ def recording(demo):
     wl = np.array([w[:n] for w in worlds])
     offline = {name: process_offline(rig.subset(sub), kp[sub], wl[sub], FPS)
                for name, sub in SETS.items()}
-    return rig, kp, wl, offline
+    plain = {name: process_offline(rig.subset(sub), kp[sub], wl[sub], FPS,
+                                   OfflineSettings(refine=None))
+             for name, sub in SETS.items()}
+    return rig, kp, wl, offline, plain
 
 
 def _kept_errors(result, joints=LIMB):
@@ -62,7 +67,7 @@ def _kept_errors(result, joints=LIMB):
 
 
 def test_four_cameras_reproject_within_target(recording):
-    _, _, _, offline = recording
+    _, _, _, offline, _ = recording
     q = quality_summary(offline["all four"].raw)
     for part in ("limb", "all"):
         assert q["reprojection_px"][part]["median"] <= 5.0
@@ -72,7 +77,7 @@ def test_four_cameras_reproject_within_target(recording):
 
 @pytest.mark.parametrize("name", list(SETS))
 def test_robust_is_better_than_naive_on_limb_joints(recording, name):
-    rig, kp, _, offline = recording
+    rig, kp, _, offline, _ = recording
     sub = SETS[name]
     naive = triangulate_landmarks(rig.subset(sub), kp[sub], weighted=False)
     e_naive = np.where(naive.used, naive.view_err_px, np.nan)[:, :, LIMB]
@@ -83,14 +88,14 @@ def test_robust_is_better_than_naive_on_limb_joints(recording, name):
 
 
 def test_cam02_left_right_swaps_are_found(recording):
-    _, _, _, offline = recording
+    _, _, _, offline, _ = recording
     swaps = offline["all four"].raw.swaps_per_camera
     assert swaps["cam02"] >= 20  # cam02 mirrors the person from frame 41 to 61
     assert swaps["cam01"] == swaps["cam03"] == swaps["cam04"] == 0
 
 
 def test_bone_lengths_vary_less_than_naive(recording):
-    rig, kp, _, offline = recording
+    rig, kp, _, offline, _ = recording
     for name, sub in SETS.items():
         naive = quality_summary(triangulate_landmarks(rig.subset(sub), kp[sub]))
         q = quality_summary(offline[name].raw, offline[name].points)
@@ -99,17 +104,50 @@ def test_bone_lengths_vary_less_than_naive(recording):
         assert final["shank"] < naive["bone_length_cv_percent"]["raw"]["shank"]
 
 
-@pytest.mark.xfail(strict=False, reason="MediaPipe landmarks: 3.9/4.5 % (4 cams), "
-                   "5.2/5.6 % (cam01+cam02) after processing, see issue 7 report")
 def test_bone_length_target_three_percent(recording):
-    _, _, _, offline = recording
+    # measured: thigh/shank 1.5/1.9 % (4 cams), 1.4/0.6 % (cam01+cam02); 3.9/4.5 % and
+    # 5.2/5.6 % without the refinement
+    _, _, _, offline, plain = recording
     for name in SETS:
-        final = quality_summary(offline[name].raw, offline[name].points)
-        assert final["bone_length_cv_percent"]["final"]["thigh"] <= 3.0
-        assert final["bone_length_cv_percent"]["final"]["shank"] <= 3.0
+        final = bone_length_cv(offline[name].points)
+        assert final["thigh"] <= 3.0 and final["shank"] <= 3.0
+        before = bone_length_cv(plain[name].points)
+        assert final["thigh"] < before["thigh"] and final["shank"] < before["shank"]
+
+
+def _processed_errors(rig, kp, off):
+    raw = off.raw
+    k = apply_swaps(kp, raw.swapped_parts) if raw.swapped_parts.any() else kp
+    err = np.linalg.norm(rig.project(off.points) - k[..., :2], axis=-1)
+    err = np.where(raw.used & (raw.ncams >= 2)[None], err, np.nan)
+    return err[np.isfinite(err)]
+
+
+@pytest.mark.parametrize("name", list(SETS))
+def test_refinement_keeps_the_views_kept(recording, name):
+    # measured median 4.7 vs 4.9 px (4 cams), 3.5 vs 3.7 px (cam01+cam02)
+    rig, kp, _, offline, plain = recording
+    sub = SETS[name]
+    refined = _processed_errors(rig.subset(sub), kp[sub], offline[name])
+    before = _processed_errors(rig.subset(sub), kp[sub], plain[name])
+    assert np.median(refined) <= np.median(before) + 1.0
+    assert np.percentile(refined, 90) <= np.percentile(before, 90) + 3.0
+
+
+def test_refinement_brings_two_cameras_no_farther_from_four(recording):
+    # measured processed p90 8.0 cm (all landmarks), 8.6 cm limb joints; 8.6 / 9.8 without
+    _, _, _, offline, plain = recording
+    d = {k: np.linalg.norm(v["all four"].points - v["cam01+cam02"].points, axis=-1)
+         for k, v in (("refined", offline), ("plain", plain))}
+    for key in d:
+        d[key] = d[key][:, LIMB]
+    assert np.nanpercentile(d["refined"], 90) <= np.nanpercentile(d["plain"], 90)
+    assert np.nanmedian(d["refined"]) <= np.nanmedian(d["plain"]) + 0.002
+    assert np.nanpercentile(d["refined"], 90) <= 0.095
 
 
 def _two_vs_four(offline):
+    # raw points: the per-frame robust triangulation
     d = np.linalg.norm(offline["all four"].raw.points - offline["cam01+cam02"].raw.points,
                        axis=-1)
     return np.nanmedian(d), np.nanpercentile(d, 90)
@@ -121,14 +159,15 @@ def test_two_cameras_agree_with_four(recording):
 
 
 @pytest.mark.xfail(strict=False, reason="front-only views put limb joints ~2.5 cm forward "
-                   "of the 4-camera result (MediaPipe's view-dependent bias): p90 ~10 cm")
+                   "of the 4-camera result (MediaPipe's view-dependent bias): raw p90 10.6 cm, "
+                   "processed 8.0 cm with the refinement")
 def test_two_cameras_agree_with_four_target(recording):
     median, p90 = _two_vs_four(recording[3])
     assert median <= 0.02 and p90 <= 0.06
 
 
 def test_live_one_euro_lags_offline_by_at_most_one_frame(recording):
-    rig, kp, wl, offline = recording
+    rig, kp, wl, offline, _ = recording
     live = LiveTriangulator(rig)
     pts = np.stack([live.update(f / FPS, kp[:, f], wl[:, f]).points
                     for f in range(kp.shape[1])])
