@@ -60,6 +60,7 @@ class PipelineSettings:
     calibration_cameras: tuple[str, ...] | None = None
     image_fps: float | None = None
     overwrite: bool = False
+    time_offsets_s: tuple[float, ...] | None = None  # added to each video source's times
 
 
 @dataclass(frozen=True)
@@ -137,8 +138,10 @@ class Pipeline:
     def run(self) -> RunSummary:
         with contextlib.ExitStack() as stack:
             t0 = self.clock()
+            offsets = self.settings.time_offsets_s or (0.0,) * len(self.specs)
             for cam, spec in enumerate(self.specs):
-                src = open_source(spec, cam, clock=self.clock, fps=self.settings.image_fps)
+                src = open_source(spec, cam, clock=self.clock, fps=self.settings.image_fps,
+                                  time_offset_s=offsets[cam])
                 stack.enter_context(src)
                 src.set_clock_origin(t0)
                 self.sources.append(src)

@@ -103,7 +103,7 @@ class SessionRecorder:
                                                     csvio.pose2d_columns()))
                 if self.options.write_video:
                     vt = _VideoThread(VideoWriter(self.folder / video_name(cam), size, rate),
-                                      maxsize=3)
+                                      maxsize=2)
                     vt.start()
                     self._video.append(vt)
             self._pose3d = csvio.CsvWriter(self.folder / POSE3D_FILE,
@@ -116,6 +116,9 @@ class SessionRecorder:
                   stop: threading.Event | None = None) -> int:
         """Record one camera frame and its 2D landmarks; returns its row in ``camN.mp4``."""
         row = self._pose2d_rows[cam]
+        if row == 0:  # say at once where the video's time line starts (see SourceInfo)
+            self.info.sources[cam].video_start_s = float(time_s)
+            write_session_info(self.folder, self.info)
         self._pose2d[cam].write(csvio.pose2d_row(row, time_s, keypoints))
         self._pose2d_rows[cam] += 1
         if self._video:

@@ -130,12 +130,14 @@ class DeviceSource(FrameSource):
 
 
 class VideoFileSource(FrameSource):
-    """A video file; frames carry their media time (presentation timestamp)."""
+    """A video file; frames carry their media time (presentation timestamp) plus
+    ``time_offset_s`` (a session's ``video_start_s`` when re-reading its ``camN.mp4``)."""
 
     kind = "video"
 
-    def __init__(self, spec: str, camera: int, clock=time.monotonic):
+    def __init__(self, spec: str, camera: int, clock=time.monotonic, time_offset_s: float = 0.0):
         super().__init__(spec, camera, clock)
+        self.time_offset_s = time_offset_s
         self._cap: cv2.VideoCapture | None = None
 
     def open(self) -> None:
@@ -172,7 +174,9 @@ class VideoFileSource(FrameSource):
             )
         msec = self._cap.get(cv2.CAP_PROP_POS_MSEC)
         # OpenCV reports the time of the frame just decoded; 0 for frame > 0 means unknown.
-        return img, (msec / 1000.0 if msec > 0 or self._index == 0 else None)
+        if msec > 0 or self._index == 0:
+            return img, msec / 1000.0 + self.time_offset_s
+        return img, self._index / self.fps + self.time_offset_s
 
 
 class ImageFolderSource(FrameSource):
@@ -230,11 +234,13 @@ def source_kind(spec: str) -> str:
 
 def open_source(
     spec: str, camera: int, *, clock=time.monotonic, fps: float | None = None,
+    time_offset_s: float = 0.0,
 ) -> FrameSource:
-    """Create (not yet opened) the source for a ``--source`` value."""
+    """Create (not yet opened) the source for a ``--source`` value; ``time_offset_s`` is
+    added to a video file's media times."""
     kind = source_kind(spec)
     if kind == "device":
         return DeviceSource(spec, camera, clock, fps=fps)
     if kind == "images":
         return ImageFolderSource(spec, camera, clock, fps=fps or 30.0)
-    return VideoFileSource(spec, camera, clock)
+    return VideoFileSource(spec, camera, clock, time_offset_s)

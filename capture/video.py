@@ -1,7 +1,7 @@
 """Crash-safe H.264 video: PyAV (bundled FFmpeg + x264) writing fragmented MP4.
 
 ``frag_keyframe+empty_moov`` puts the index in each fragment instead of at the end; a
-keyframe every second and ``frag_duration`` close a fragment at least every half second, so a
+keyframe every second and ``frag_duration`` close a fragment at least every 0.25 s, so a
 file whose writer was killed (``kill -9``) still plays up to its last second. OpenCV's own
 mp4v writer leaves a file with no index (unreadable) in that case. Presentation times are
 the frames' session times (1/90000 s).
@@ -21,7 +21,7 @@ from iaso.errors import RecordingError
 log = logging.getLogger(__name__)
 CONTAINER_OPTIONS = {
     "movflags": "frag_keyframe+empty_moov+default_base_moof",
-    "frag_duration": "500000",  # also close a fragment every 0.5 s between keyframes
+    "frag_duration": "250000",  # also close a fragment every 0.25 s between keyframes
     "flush_packets": "1",
 }
 TIME_BASE = Fraction(1, 90000)  # the MPEG clock: exact for 30, 60, 25, 50 fps

@@ -46,6 +46,9 @@ class SourceInfo:
     frames: int = 0
     drops: int = 0
     unpaired: int = 0
+    #: Session time of the first frame of ``camN.mp4``: MP4 players start a video at 0, so
+    #: frame k of the file is at ``video_start_s + its time in the file``.
+    video_start_s: float = 0.0
 
 
 @dataclass

@@ -73,7 +73,12 @@ def test_kill_9_mid_take(demo, tmp_path):
             ok, _ = cap.read()
             if not ok:
                 break
-            times.append(cap.get(cv2.CAP_PROP_POS_MSEC) / 1000)
+            times.append(cap.get(cv2.CAP_PROP_POS_MSEC) / 1000 + info.sources[cam].video_start_s)
         assert times, f"cam{cam}.mp4 does not play after kill -9"
-        # Video plays up to within about a second of the last CSV row.
-        assert t2.time_s[-1] - times[-1] < 1.1
+        # Video frames are the CSV's rows, at the CSV's times; each of the two is at most
+        # about a second short of the other (CSV flushes twice a second, video fragments
+        # close four times a second).
+        n = min(len(times), len(t2))
+        assert abs(times[0] - t2.time_s[0]) < 1e-3
+        assert abs(times[n - 1] - t2.time_s[n - 1]) < 1e-3
+        assert abs(t2.time_s[-1] - times[-1]) < 1.0
