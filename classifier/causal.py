@@ -35,6 +35,7 @@ class CausalLabeller:
         self._stabilizer = CausalStabilizer(self.params)
         self._guard = PlausibilityGuard(self.params.plausibility)
         self._trigger = MovementTrigger(*class_levels(model), self.params.movement)
+        self._by_movement = False  # label switched by movement, the vote not yet agreeing
 
     def update(self, features: npt.ArrayLike, p_standing: float,
                class_distance: npt.ArrayLike, t_s: float) -> tuple[str, float]:
@@ -56,7 +57,9 @@ class CausalLabeller:
         label : str
             ``sitting``, ``standing`` or ``unknown``.
         confidence : float
-            Smoothed probability of that label (0.5 while held, 0 when unknown).
+            Smoothed probability of that label (0 when unknown); at least 0.5 while the
+            label is held (implausible pose) or was set by the movement and the shape vote
+            does not agree yet.
         """
         f = np.asarray(features, dtype=np.float64)
         d = np.asarray(class_distance, dtype=np.float64)
@@ -66,16 +69,18 @@ class CausalLabeller:
             self._trigger.forget()
             return self._stabilizer.update(np.nan, t_s, hold=True)
         label, conf = self._stabilizer.update(p_standing, t_s, (float(d[0]), float(d[1])))
-        if np.isnan(p_standing):
-            return label, conf
-        proposal = self._trigger.update(f, t_s, label, p_standing)
-        # a pose still typical of the current posture (turning, a leg lifted) is no switch
-        k = 1 if label == STANDING else 0
-        if proposal is not None and d[k] > self.params.typical_distance \
-                and self._stabilizer.switch(proposal, t_s):
-            label = proposal
-            conf = p_standing if label == STANDING else 1.0 - p_standing
-        return label, float(conf)
+        if label != current or conf >= 0.5:
+            self._by_movement = False
+        if not np.isnan(p_standing):
+            proposal = self._trigger.update(f, t_s, label, p_standing)
+            # a pose still typical of the current posture (turning, a leg lifted) is no switch
+            k = 1 if label == STANDING else 0
+            if proposal is not None and d[k] > self.params.typical_distance \
+                    and self._stabilizer.switch(proposal, t_s):
+                label, self._by_movement = proposal, True
+                conf = p_standing if label == STANDING else 1.0 - p_standing
+        # decided by the movement against the shape vote: undecided, not "no confidence"
+        return label, max(float(conf), 0.5) if self._by_movement else float(conf)
 
     def _typical(self, label: str, p: float, d: npt.NDArray[np.float64]) -> bool:
         """Whether the pose is voted, and typical of, ``label`` (always for unknown)."""

@@ -63,9 +63,11 @@ def test_a_tracking_glitch_holds_the_label():
 def test_live_switch_comes_with_the_movement():
     """A 1 s sit-down and stand-up: the live switch is within 0.2 s after the middle."""
     points, t, truth = sk.sequence([("standing", 2.0), ("sitting", 3.0), ("standing", 2.0)])
-    labels, _ = label_recording(points, t, "+z", default_model(), offline=False)
+    labels, conf = label_recording(points, t, "+z", default_model(), offline=False)
+    assert (conf[truth != "transition"] > 0.5).all()
     tr = np.flatnonzero(truth == "transition")
     middles = [tr[tr < 150].mean(), tr[tr > 150].mean()]
     switches = np.flatnonzero(labels[1:] != labels[:-1]) + 1
     assert len(switches) == 2
+    assert (conf[switches] >= 0.5).all()  # a switch the shape vote does not back yet: 0.5
     assert all(0 <= s - m <= 0.2 * 30 for s, m in zip(switches, middles, strict=True))
