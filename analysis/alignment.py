@@ -26,6 +26,7 @@ import numpy as np
 import numpy.typing as npt
 
 from analysis.errors import ModelFileError
+from analysis.events import Bout
 from analysis.features import TugSignals
 from analysis.signals import derivative
 
@@ -34,7 +35,14 @@ FloatArray = npt.NDArray[np.float64]
 #: Signals the templates are made of, in column order of `channels`.
 CHANNELS = ("height_rel", "height_rate", "trunk_pitch", "trunk_pitch_rate", "head_speed",
             "pelvis_speed", "forward_velocity", "shoulder_line_dev", "hip_line_dev",
-            "turn_rate", "head_height_rate", "head_forward_velocity", "head_height_rel")
+            "turn_rate", "head_height_rate", "head_forward_velocity", "head_height_rel",
+            "from_seat_m", "to_far_point_m")
+
+
+def bout_channels(sig: TugSignals, bout: Bout) -> FloatArray:
+    """`channels` with the seat and the turn point of one standing bout."""
+    far = float(sig.path_m[bout.turn]) if bout.turn >= 0 else None
+    return channels(sig, bout.chair_m, far)
 #: Shipped templates.
 TEMPLATES_PATH = Path(__file__).with_name("tug_templates.json")
 #: Variance floor, as a fraction of each channel's overall spread (keeps a channel that
@@ -66,8 +74,14 @@ class Template:
     fps: float = 30.0
 
 
-def channels(sig: TugSignals) -> FloatArray:
-    """The `CHANNELS` of a recording; shape (N, len(CHANNELS))."""
+def channels(sig: TugSignals, chair_m: float | None = None,
+             far_m: float | None = None) -> FloatArray:
+    """The `CHANNELS` of a recording; shape (N, len(CHANNELS)).
+
+    ``chair_m`` and ``far_m`` are the seat and the farthest point of the trial along the
+    walking axis (`analysis.events.Bout`); by default the median position of the frames
+    with the pelvis low and the farthest position of the recording.
+    """
     f = sig.fps
     stand_h = sig.height_m / np.where(sig.height_rel > 0, sig.height_rel, np.nan)
     stand_h = float(np.nanmedian(stand_h)) if np.isfinite(stand_h).any() else 1.0
@@ -75,9 +89,21 @@ def channels(sig: TugSignals) -> FloatArray:
             derivative(sig.trunk_pitch_deg, f), sig.head_speed, sig.speed,
             sig.forward_velocity, sig.line_dev_deg, sig.hip_line_dev_deg,
             np.abs(derivative(sig.body_heading_deg, f)), derivative(sig.head_height_m, f),
-            derivative(sig.head_path_m, f), sig.head_height_m / stand_h)
+            derivative(sig.head_path_m, f), sig.head_height_m / stand_h,
+            *_path_channels(sig, chair_m, far_m))
     x = np.stack(cols, axis=1)
     return np.where(np.isfinite(x), x, 0.0)
+
+
+def _path_channels(sig: TugSignals, chair_m: float | None, far_m: float | None
+                   ) -> tuple[FloatArray, FloatArray]:
+    """Pelvis distance along the walkway from the seat and to the farthest point."""
+    if chair_m is None:
+        low = sig.height_rel < 0.8
+        chair_m = float(np.median(sig.path_m[low])) if low.any() else float(sig.path_m[0])
+    if far_m is None:
+        far_m = float(np.max(sig.path_m))
+    return sig.path_m - chair_m, far_m - sig.path_m
 
 
 def window(x: FloatArray, frame: int, half_window: int) -> FloatArray:

@@ -29,7 +29,7 @@ import numpy as np
 import numpy.typing as npt
 from scipy.ndimage import binary_closing, binary_opening
 
-from analysis.alignment import Template, channels, refine, shipped_templates
+from analysis.alignment import Template, bout_channels, refine, shipped_templates
 from analysis.events import BOUNDARIES, DETECTORS, Bout, Thresholds, detect_events
 from analysis.features import TugSignals
 from analysis.voting import Voter, shipped_voters, vote_all
@@ -238,9 +238,10 @@ def segment(sig: TugSignals, params: Params | None = None) -> Segmentation:
     n = len(sig)
     codes = np.full(n, PHASE_CODE["sitting"], dtype=np.int64)
     trials = []
-    chans = channels(sig) if params.templates or params.voters else np.zeros((n, 0))
     for bout in find_bouts(sig, params):
         bounds = combine(detect_events(sig, bout, params.thresholds), params, sig.fps)
+        if params.voters or params.templates:
+            chans = bout_channels(sig, bout)
         if params.voters:
             bounds = vote_all(bounds, chans, params.voters, sig.fps)
         if params.templates:

@@ -6,9 +6,10 @@ and the boundary templates (`analysis.alignment`). Per boundary, whether its vot
 used and its template's weight are chosen by an inner k-fold cross-validation on the
 training trials only: offsets, voters and templates fitted on the other inner folds place
 the boundaries of each inner fold. The default is the voter without template; another
-choice (the rules alone, or a template weight in `WEIGHTS`, the aligned frame corrected by
-its median lag behind the labels, ``shift``) must beat it by ``min_gain_frames`` and by
-one standard error of the per-trial gains (a gain that is noise keeps the default).
+choice (the vote averaged with the rules, the rules alone, a template weight in
+`WEIGHTS`, the aligned frame corrected by its median lag behind the labels, ``shift``)
+must beat it by ``min_gain_frames`` and by one standard error of the per-trial gains (a
+gain that is noise keeps the default).
 Held-out scores come from calling `fit_params` on the training trials of an outer split
 (``scripts/evaluate_tug.py --kfold``).
 """
@@ -21,7 +22,7 @@ from dataclasses import replace
 import numpy as np
 import numpy.typing as npt
 
-from analysis.alignment import Template, align, channels, fit_template
+from analysis.alignment import Template, align, bout_channels, channels, fit_template
 from analysis.evaluation import boundary_frames, tune_params
 from analysis.events import BOUNDARIES, detect_events
 from analysis.features import TugSignals
@@ -31,6 +32,9 @@ from analysis.voting import Voter, fit_voter, vote, vote_all
 FloatArray = npt.NDArray[np.float64]
 #: Candidate template weights.
 WEIGHTS = (0.0, 0.25, 0.5, 0.75, 1.0)
+#: Candidate voter weights (share of the vote, the rest the rule estimate); the first is
+#: the default.
+VOTER_WEIGHTS = (1.0, 0.5, 0.0)
 #: Boundaries that may use a template. The others keep the rules: on the Kinect trials
 #: their inner-CV gains were small and unstable from split to split (a turn-end template
 #: picked on 17 trials cost 1.3 points of frame accuracy on the other 18), while the
@@ -50,6 +54,13 @@ def rule_boundaries(sig: TugSignals, params: Params,
     if params.voters and chans is not None:
         bounds = vote_all(bounds, chans, params.voters, sig.fps)
     return bounds
+
+
+def _trial_channels(sig: TugSignals, params: Params) -> FloatArray:
+    """`analysis.alignment.bout_channels` of the first bout (whole-recording defaults
+    when there is none)."""
+    bouts = find_bouts(sig, params)
+    return bout_channels(sig, bouts[0]) if bouts else channels(sig)
 
 
 def fit_voters(chans: Sequence[FloatArray], truths: Sequence[dict[str, int]],
@@ -106,19 +117,21 @@ def _inner_rows(signals: Sequence[TugSignals], labels: Sequence[npt.ArrayLike],
 
 
 def _choose(rows: FloatArray, templates: bool, min_gain_frames: float, se: float = 1.0
-            ) -> tuple[bool, float, int]:
-    """(use the voter, template weight, template shift) of one boundary from its
-    inner-fold rows. The default is the voter without template; another choice (no voter,
-    or a template weight > 0) must beat it by ``min_gain_frames`` and by one standard
-    error of the paired per-trial gains."""
+            ) -> tuple[float, float, int]:
+    """(voter weight, template weight, template shift) of one boundary from its inner-fold
+    rows. The default is the voter alone; another choice (the voter averaged with the
+    rules or the rules alone, then a template weight > 0) must beat it by
+    ``min_gain_frames`` and by ``se`` standard errors of the paired per-trial gains."""
     if len(rows) < 3:
-        return True, 0.0, 0
+        return 1.0, 0.0, 0
     rule, voted, al_rule, al_vote, truth = rows.T
     cands, errs = [], []
-    for use_vote, start, aligned in ((True, voted, al_vote), (False, rule, al_rule)):
+    for m in VOTER_WEIGHTS:
+        start = m * voted + (1 - m) * rule
+        aligned = al_vote if m > 0 else al_rule
         shift = round(float(np.median(truth - aligned)))
         for w in WEIGHTS if templates else (0.0,):
-            cands.append((use_vote, w, shift if w > 0 else 0))
+            cands.append((m, w, shift if w > 0 else 0))
             errs.append(np.abs(np.round(w * (aligned + shift) + (1 - w) * start) - truth))
     e = np.array(errs)
     best = int(np.argmin(e.mean(axis=1)))
@@ -151,7 +164,7 @@ def fit_params(signals: Sequence[TugSignals], labels: Sequence[npt.ArrayLike],
         raise ValueError(f"{len(signals)} trials for {len(labels)} labels; at least "
                          f"{2 * inner_folds} needed for {inner_folds} inner folds")
     base = base or Params()
-    chans = [channels(s) for s in signals]
+    chans = [_trial_channels(s, base) for s in signals]
     truths = [boundary_frames(lab) for lab in labels]
     rows = _inner_rows(signals, labels, chans, truths, inner_folds, base)
     chosen = {name: _choose(r, name in boundaries, min_gain_frames)
@@ -162,6 +175,7 @@ def fit_params(signals: Sequence[TugSignals], labels: Sequence[npt.ArrayLike],
         raise ValueError(f"trials at several frame rates: {sorted({s.fps for s in signals})}")
     voters = fit_voters(chans, truths, fps)
     temps = fit_templates(chans, truths, fps)
-    return replace(params, voters={k: v for k, v in voters.items() if chosen[k][0]},
+    return replace(params, voters={k: replace(v, weight=chosen[k][0])
+                                   for k, v in voters.items() if chosen[k][0] > 0},
                    templates={k: replace(t, weight=chosen[k][1], shift=chosen[k][2])
                               for k, t in temps.items() if chosen[k][1] > 0})

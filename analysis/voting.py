@@ -45,6 +45,7 @@ class Voter:
     radius : int, frames either side of the estimate that vote.
     fps : float, frame rate of the training trials (frames above are at this rate; other
         rates are scaled).
+    weight : float, 0-1, share of the vote in the boundary (the rest: the rule estimate).
     """
 
     mean: FloatArray
@@ -53,6 +54,7 @@ class Voter:
     intercept: float
     radius: int
     fps: float = 30.0
+    weight: float = 1.0
 
 
 def lagged(chans: FloatArray, frames: npt.NDArray[np.int64], rate: float = 1.0
@@ -136,7 +138,8 @@ def vote_all(bounds: dict[str, int | None], chans: FloatArray,
     last = -1
     for name, f in bounds.items():
         if f is not None and name in voters:
-            f = vote(voters[name], chans, f, fps)
+            v = voters[name]
+            f = round(v.weight * vote(v, chans, f, fps) + (1 - v.weight) * f)
         if f is not None:
             f = max(f, last + 1)
             last = f
@@ -144,13 +147,27 @@ def vote_all(bounds: dict[str, int | None], chans: FloatArray,
     return out
 
 
+def _voter_dict(v: Voter) -> dict[str, object]:
+    d: dict[str, object] = {
+        "radius": v.radius, "fps": v.fps, "weight": v.weight,
+        "intercept": round(v.intercept, 6), "mean": np.round(v.mean, 6).tolist(),
+        "scale": np.round(v.scale, 6).tolist(), "coef": np.round(v.coef, 6).tolist()}
+    return d
+
+
 def voters_to_json(voters: dict[str, Voter]) -> str:
     """JSON text of voters."""
     return json.dumps({"channels": list(CHANNELS), "lags": list(LAGS), "boundaries": {
-        name: {"radius": v.radius, "fps": v.fps, "intercept": round(v.intercept, 6),
-               "mean": np.round(v.mean, 6).tolist(), "scale": np.round(v.scale, 6).tolist(),
-               "coef": np.round(v.coef, 6).tolist()}
-        for name, v in voters.items()}}, indent=1)
+        name: _voter_dict(v) for name, v in voters.items()}}, indent=1)
+
+
+def _voter(d: dict, name: str, where: str) -> Voter:
+    size = len(CHANNELS) * len(LAGS)
+    arrs = [np.asarray(d[k], float) for k in ("mean", "scale", "coef")]
+    if any(a.shape != (size,) for a in arrs):
+        raise ModelFileError(f"{where}: {name}.mean/scale/coef must have {size} values each")
+    return Voter(*arrs, float(d["intercept"]), int(d["radius"]), float(d.get("fps", 30.0)),
+                 float(d.get("weight", 1.0)))
 
 
 def voters_from_json(text: str, where: str = "voters") -> dict[str, Voter]:
@@ -160,17 +177,8 @@ def voters_from_json(text: str, where: str = "voters") -> dict[str, Voter]:
         if data["channels"] != list(CHANNELS) or data["lags"] != list(LAGS):
             raise ModelFileError(f"{where}: channels/lags differ from {list(CHANNELS)} / "
                                  f"{list(LAGS)}")
-        out = {}
-        size = len(CHANNELS) * len(LAGS)
-        for name, d in data["boundaries"].items():
-            arrs = [np.asarray(d[k], float) for k in ("mean", "scale", "coef")]
-            if any(a.shape != (size,) for a in arrs):
-                raise ModelFileError(f"{where}: {name}.mean/scale/coef must have {size} "
-                                     "values each")
-            out[name] = Voter(*arrs, float(d["intercept"]), int(d["radius"]),
-                              float(d.get("fps", 30.0)))
-        return out
-    except (ValueError, KeyError, TypeError) as err:
+        return {name: _voter(d, name, where) for name, d in data["boundaries"].items()}
+    except (ValueError, KeyError, TypeError, AttributeError) as err:
         raise ModelFileError(f"{where}: not a TUG voter file ({err})") from err
 
 

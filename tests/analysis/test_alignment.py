@@ -81,7 +81,8 @@ def test_json_round_trip_and_malformed_files():
     with pytest.raises(ModelFileError, match=r"model\.json: not a TUG template file"):
         templates_from_json("{", "model.json")
     bad = text.replace('"half_window": 5', '"half_window": 6')
-    with pytest.raises(ModelFileError, match=r"model.json: start.mean/var must be \(13, 13\)"):
+    with pytest.raises(ModelFileError,
+                       match=r"model\.json: start\.mean/var must be \(13, 15\)"):
         templates_from_json(bad, "model.json")
     with pytest.raises(ModelFileError, match="channels"):
         templates_from_json('{"channels": ["a"], "boundaries": {}}', "model.json")

@@ -4,8 +4,8 @@
 Targets of issue 6: frame accuracy >= 95 % over the 6 labels, mean |transition error|
 <= 0.15 s, every trial segmented. The timing and segmentation targets are met, on held-out
 trials too (5-fold cross-validation by trial of everything learned: detector offsets,
-boundary voters, templates and their weights). Frame accuracy reaches 96.0 % in-sample
-(the shipped model, fitted on all 35 trials) but 94.5 % held out, short of 95 %: that
+boundary voters, templates and their weights). Frame accuracy reaches 96.1 % in-sample
+(the shipped model, fitted on all 35 trials) but 94.7 % held out, short of 95 %: that
 test is a strict expected failure.
 """
 
@@ -74,7 +74,7 @@ def test_targets_on_held_out_trials(cross_validated):
     assert min(s.phase_accuracy.values()) >= 0.91
 
 
-@pytest.mark.xfail(strict=True, reason="held-out frame accuracy is 94.5 %, the issue asks "
+@pytest.mark.xfail(strict=True, reason="held-out frame accuracy is 94.7 %, the issue asks "
                    "for 95 %")
 def test_frame_accuracy_target_of_95_percent(cross_validated):
     assert cross_validated.frame_accuracy >= 0.95

@@ -79,7 +79,8 @@ def test_json_round_trip_and_malformed_files():
     with pytest.raises(ModelFileError, match=r"v\.json: not a TUG voter file"):
         voters_from_json("[]", "v.json")
     bad = voters_to_json({"start": v}).replace('"coef": [', '"coef": [1.0, ', 1)
-    with pytest.raises(ModelFileError, match=r"start\.mean/scale/coef must have 117 values"):
+    size = C * len(LAGS)
+    with pytest.raises(ModelFileError, match=rf"start\.mean/scale/coef must have {size} values"):
         voters_from_json(bad, "v.json")
     with pytest.raises(ValueError, match="2 trials of signals for 3 boundary frames"):
         fit_voter([np.zeros((50, C))] * 2, [10, 20, 30])
