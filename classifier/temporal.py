@@ -10,7 +10,9 @@ pose is *typical* of it (its distance to that posture's training samples; see
   a pose unlike anything seen, e.g. a tracking glitch, never flips it);
 * with no usable pose for longer than ``lost_after_s`` the label becomes ``unknown``.
 
-Live (`CausalStabilizer`): causal moving average, switch reported when decided (small lag).
+Live (`CausalStabilizer`): causal moving average, switch reported when decided (small lag);
+`classifier.causal.CausalLabeller` adds to it a hold on implausible poses and an earlier
+switch from the body's vertical movement.
 Offline (`stabilize_offline`): centred moving average; excursions shorter than
 ``min_run_s`` between two runs of the same label are removed; then each switch is placed in
 the middle of the movement: between the last frame typical of the old posture and the first
