@@ -1,13 +1,16 @@
 """Cost of posture classification per frame (target: < 1 ms), live and offline.
 
 Poses: the Kinect TUG trials when ../shared/data is present, else a synthetic sit/stand
-sequence. Usage::
+sequence. Wall-clock figures per call suffer when the machine is loaded (other processes
+take the core mid-call); the CPU time of the whole loop over the frame count is the cost
+itself, so both are printed, with the load average. Usage::
 
     .venv/bin/python benchmarks/bench_classifier.py
 """
 
 from __future__ import annotations
 
+import os
 import sys
 import time
 from pathlib import Path
@@ -47,10 +50,12 @@ def main() -> None:
         clf.update(points[i], t_s[i])
     clf = LivePostureClassifier(model=model, up_axis=up)
     per = np.empty(n)
+    cpu0 = time.process_time()
     for i in range(n):
         a = time.perf_counter()
         clf.update(points[i], t_s[i])
         per[i] = time.perf_counter() - a
+    cpu_ms = (time.process_time() - cpu0) * 1e3 / n
     a = time.perf_counter()
     label_recording(points, t_s, up, model, offline=True)
     offline_ms = (time.perf_counter() - a) * 1e3
@@ -59,6 +64,8 @@ def main() -> None:
     print(f"live   LivePostureClassifier.update: mean {per.mean() * 1e3:.3f} ms/frame, "
           f"median {np.median(per) * 1e3:.3f}, p99 {np.percentile(per, 99) * 1e3:.3f}, "
           f"max {per.max() * 1e3:.3f}  (target < 1 ms)")
+    print(f"live   CPU time {cpu_ms:.3f} ms/frame (whole loop; load average "
+          f"{os.getloadavg()[0]:.1f} on {os.cpu_count()} cores)")
     print(f"offline label_recording: {offline_ms / n:.3f} ms/frame ({offline_ms:.0f} ms for "
           f"{n} frames)")
 
