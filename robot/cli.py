@@ -104,7 +104,8 @@ def _register_fuser(nsub) -> None:
     fus.add_argument("--no-classify", action="store_true", help="no posture")
     fus.add_argument("--no-publish", action="store_true", help="do not publish posture topics")
     fus.add_argument("--until-end", action="store_true",
-                     help="stop when every camera has ended or gone silent")
+                     help="stop when every camera has ended or gone silent (and at least "
+                     "one ended with an end-of-stream message)")
     add_dds_options(fus)
     add_distro_option(fus)
     fus.set_defaults(func=run_fuser)

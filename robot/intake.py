@@ -145,5 +145,7 @@ class Intake:
 
     @property
     def all_done(self) -> bool:
-        """Someone spoke and every camera has ended or gone silent."""
-        return self.first_rx_s is not None and all(c.ended or c.silent for c in self.cameras)
+        """Every camera has ended or gone silent, and at least one ended properly (when all
+        are merely silent, e.g. the network is down or the machine overloaded, wait on)."""
+        return (self.first_rx_s is not None and all(c.ended or c.silent for c in self.cameras)
+                and any(c.ended for c in self.cameras))

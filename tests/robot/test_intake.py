@@ -41,10 +41,12 @@ def test_silence_is_reported_once_and_a_camera_comes_back(intake, caplog):
     assert intake.newly_silent(1.2) == [1]  # cam1 never spoke
     assert intake.newly_silent(1.9) == []
     assert intake.newly_silent(2.1) == [0]  # then cam0 went quiet
-    assert intake.newly_silent(9.0) == [] and intake.all_done
+    assert intake.newly_silent(9.0) == [] and not intake.all_done  # silent is not the end
     assert [e.kind for e in intake.receive(_msg("cam1", 3), now_s=9.5)] == [Kind.BACK,
                                                                              Kind.FRAME]
-    assert not intake.all_done
+    eos = convert.end_of_stream_message("cam1", 1e9, msgs.TIME_MEDIA, 30.0, (1280, 720))
+    intake.receive(eos, now_s=9.6)
+    assert intake.all_done  # cam1 ended, cam0 silent
     text = caplog.text
     assert text.count("camera cam1 silent") == 1 and "camera cam1 is back" in text
 
