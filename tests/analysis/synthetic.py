@@ -201,9 +201,9 @@ def _knee(hip: np.ndarray, ankle: np.ndarray, fwd: np.ndarray) -> np.ndarray:
 
 
 def recording(sides: tuple[int, ...] = (1,), pause_s: float = 0.0, sit_after_s: float = 2.0,
-              seed: int = 0) -> tuple[np.ndarray, Track]:
+              seed: int = 0, fps: float = 30.0) -> tuple[np.ndarray, Track]:
     """A whole recording: one trial per entry of ``sides``, sitting at the end."""
-    track = Track()
+    track = Track(fps=fps)
     for k, side in enumerate(sides):
         add_trial(track, side=side, pause_s=pause_s if k == 0 else 0.0,
                   sit_before_s=2.0 if k == 0 else 3.0)

@@ -67,6 +67,20 @@ def test_two_trials_in_one_recording_are_each_found():
     assert (between == PHASE_CODE["sitting"]).all()
 
 
+def test_a_60_fps_recording_gets_the_same_boundaries_in_seconds():
+    """The learned voters and templates count frames at 30 fps; at 60 fps their lags,
+    windows and votes are scaled, so the boundaries agree in seconds."""
+    pts30, _ = syn.recording((1,))
+    pts60, track60 = syn.recording((1,), fps=60.0)
+    b30 = segment(compute_signals(pts30, "+z", 30.0)).trials[0].boundaries
+    trial = segment(compute_signals(pts60, "+z", 60.0)).trials[0]
+    assert trial.complete
+    for name in BOUNDARIES:
+        assert trial.boundaries[name] / 60.0 == pytest.approx(track60.boundaries[0][name],
+                                                              abs=TOL_S), name
+        assert trial.boundaries[name] / 60.0 == pytest.approx(b30[name] / 30.0, abs=0.1), name
+
+
 def test_y_up_data_in_another_orientation():
     pts, track = syn.recording((-1,))
     # x -> z (depth), z -> y (up), walking towards a camera like the Kinect
