@@ -3,7 +3,8 @@
 Every rejected sample is dropped and counted; the reason is logged once per camera and
 kind (a peer with the wrong frame size would otherwise log 60 lines a second). A camera
 that sends nothing for ``silence_s`` is reported silent and the fuser goes on with the
-others; when it speaks again it is reported back.
+others; when it speaks again it is reported back. A camera not heard from at all gets
+``startup_s`` from the first message of any camera (a camera node loading its model).
 """
 
 from __future__ import annotations
@@ -54,6 +55,7 @@ class Intake:
 
     rig: Rig
     silence_s: float = 5.0
+    startup_s: float = 30.0  # a camera never heard from gets this long (MediaPipe loading)
     cameras: list[CameraState] = field(init=False)
     time_base: int | None = None
     first_rx_s: float | None = None
@@ -131,8 +133,9 @@ class Intake:
             return []  # nobody has spoken yet: nothing to compare with
         out = []
         for cam, st in enumerate(self.cameras):
+            limit = self.silence_s if st.seen else max(self.silence_s, self.startup_s)
             if not (st.ended or st.silent) and now_s - max(st.last_rx_s,
-                                                           self.first_rx_s) > self.silence_s:
+                                                           self.first_rx_s) > limit:
                 st.silent = True
                 out.append(cam)
         alive = [c.name for c in self.cameras if not (c.silent or c.ended)]

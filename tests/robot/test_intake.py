@@ -21,7 +21,7 @@ def _msg(name: str, k: int, *, time_base=msgs.TIME_MEDIA, size=(1280, 720), time
 
 @pytest.fixture
 def intake():
-    return Intake(ring_rig(2), silence_s=1.0)
+    return Intake(ring_rig(2), silence_s=1.0, startup_s=1.0)
 
 
 def test_frames_and_end_of_stream(intake):
@@ -49,6 +49,17 @@ def test_silence_is_reported_once_and_a_camera_comes_back(intake, caplog):
     assert intake.all_done  # cam1 ended, cam0 silent
     text = caplog.text
     assert text.count("camera cam1 silent") == 1 and "camera cam1 is back" in text
+
+
+def test_a_camera_not_heard_from_gets_the_startup_time():
+    intake = Intake(ring_rig(2), silence_s=1.0)
+    intake.receive(_msg("cam0", 0), now_s=0.0)
+    for t in (1.0, 2.0, 3.0):
+        intake.receive(_msg("cam0", int(t)), now_s=t)
+    assert intake.newly_silent(3.5) == []
+    assert intake.newly_silent(4.5) == [0]  # heard from: the ordinary silence limit
+    assert intake.newly_silent(29.5) == []
+    assert intake.newly_silent(30.5) == [1]  # 30 s after the first message of anyone
 
 
 def test_a_camera_back_is_paired_again():
