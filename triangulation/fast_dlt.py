@@ -4,10 +4,11 @@
 right singular vector of the smallest singular value through ``numpy.linalg.svd``, which
 costs a few microseconds per point in call overhead alone. That vector is the eigenvector of
 the smallest eigenvalue of the 4x4 normal matrix ``M = A^T A``, which is the dominant
-eigenvector of ``adj(M)`` (eigenvalues ``prod(lambda) / lambda_i``). Here M and its adjugate
-are formed component-wise over all points at once (points on the last axis); the adjugate
-is squared a few times, so that power iterations converge at the rate
-``(lambda_1 / lambda_2) ** 16`` even for noisy points; points that have not
+eigenvector of ``adj(M)`` (eigenvalues ``prod(lambda) / lambda_i``). Here M comes from
+one small matrix product of per-view constants with ``w^2 (1, x, y, x^2 + y^2)`` (no DLT
+rows are stored) and its adjugate is formed component-wise over all points at once (points
+on the last axis); the adjugate is squared a few times, so that power iterations converge
+at the rate ``(lambda_1 / lambda_2) ** 16`` even for noisy points; points that have not
 converged to ``tol`` (nearly degenerate geometry) are re-solved with the SVD, so the result
 equals `triangulation.dlt.triangulate` to floating-point precision. Small batches (live
 frames) go straight to the SVD, which is faster there.
@@ -29,13 +30,50 @@ CHUNK = 4096
 SMALL = 128
 
 
-def _normal_matrix(rows: FloatArray) -> list[list[FloatArray]]:
-    """rows (K, 4, N) -> symmetric M as nested lists of (N,) arrays."""
+#: Index pairs (i, j), i <= j, of the 10 distinct entries of the symmetric 4x4 M.
+_UPPER = [(i, j) for i in range(4) for j in range(i, 4)]
+
+
+def _normal_coefficients(P: FloatArray) -> FloatArray:
+    """Constants K (10, 4C) with M = K @ S, S = per camera w^2 (1, x, y, x^2 + y^2).
+
+    The DLT rows of a view are w (x p3 - p1) and w (y p3 - p2) (p_r: row r of its
+    projection), so its share of M_ij = sum rows_i rows_j is
+    w^2 [(p1i p1j + p2i p2j) - x (p3i p1j + p1i p3j) - y (p3i p2j + p2i p3j)
+    + (x^2 + y^2) p3i p3j]: one small matrix product forms M for all points, without
+    the (2C, 4, n) rows.
+    """
+    C = P.shape[0]
+    K = np.empty((10, 4 * C))
+    for k, (i, j) in enumerate(_UPPER):
+        p1, p2, p3 = P[:, 0], P[:, 1], P[:, 2]
+        K[k, 0::4] = p1[:, i] * p1[:, j] + p2[:, i] * p2[:, j]
+        K[k, 1::4] = -(p3[:, i] * p1[:, j] + p1[:, i] * p3[:, j])
+        K[k, 2::4] = -(p3[:, i] * p2[:, j] + p2[:, i] * p3[:, j])
+        K[k, 3::4] = p3[:, i] * p3[:, j]
+    return K
+
+
+def _normal_matrix(K: FloatArray, px: FloatArray, py: FloatArray,
+                   w: FloatArray) -> list[list[FloatArray]]:
+    """Pixels px, py (C, n), weights w (C, n) -> symmetric M as nested lists of (n,)."""
+    C, n = w.shape
+    S = np.empty((C, 4, n))
+    w2 = np.multiply(w, w, out=S[:, 0])
+    np.multiply(w2, px, out=S[:, 1])
+    np.multiply(w2, py, out=S[:, 2])
+    S[:, 3] = S[:, 1] * px + S[:, 2] * py
+    M10 = K @ S.reshape(4 * C, n)
     M = [[None] * 4 for _ in range(4)]
-    for i in range(4):
-        for j in range(i, 4):
-            M[i][j] = M[j][i] = np.einsum("kn,kn->n", rows[:, i], rows[:, j])
+    for k, (i, j) in enumerate(_UPPER):
+        M[i][j] = M[j][i] = M10[k]
     return M
+
+
+def _rows(P: FloatArray, x: FloatArray, w: FloatArray) -> FloatArray:
+    """DLT rows (n, 2C, 4) of the points x (C, n, 2), w (C, n) (for the SVD fallback)."""
+    r = x.transpose(1, 0, 2)[..., None] * P[None, :, 2:3, :] - P[None, :, :2, :]
+    return (w.T[:, :, None, None] * r).reshape(x.shape[1], -1, 4)
 
 
 def _scaled(m: list[list[FloatArray]], factor: FloatArray) -> list[list[FloatArray]]:
@@ -77,19 +115,37 @@ def _adjugate(m: list[list[FloatArray]]) -> list[list[FloatArray]]:
 
 
 def _square(a: list[list[FloatArray]]) -> list[list[FloatArray]]:
-    """a @ a for symmetric 4x4 matrices given component-wise, scaled to unit trace."""
+    """a @ a for symmetric 4x4 matrices given component-wise.
+
+    Not rescaled: `_power` squares an adjugate of unit trace, positive semi-definite, so
+    its entries stay <= 1 and its largest eigenvalue >= 1/4 (no overflow, and the dominant
+    part cannot underflow in a few squarings); the eigenvector is normalised at the end.
+    """
     b = [[None] * 4 for _ in range(4)]
     for i in range(4):
         for j in range(i, 4):
-            b[i][j] = (a[i][0] * a[0][j] + a[i][1] * a[1][j] + a[i][2] * a[2][j]
-                       + a[i][3] * a[3][j])
-    with np.errstate(divide="ignore", invalid="ignore"):
-        inv = 1.0 / (b[0][0] + b[1][1] + b[2][2] + b[3][3])
-    for i in range(4):
-        for j in range(i, 4):
-            b[i][j] *= inv
-            b[j][i] = b[i][j]
+            t = a[i][0] * a[0][j]
+            t += a[i][1] * a[1][j]
+            t += a[i][2] * a[2][j]
+            t += a[i][3] * a[3][j]
+            b[i][j] = b[j][i] = t
     return b
+
+
+def _largest_diagonal_column(b: list[list[FloatArray]]) -> list[FloatArray]:
+    """Per point, the column of b with the largest diagonal entry (a start vector that
+    cannot be orthogonal to the dominant eigenvector of a positive semi-definite b)."""
+    d = [b[i][i] for i in range(4)]
+    take1, take3 = d[1] > d[0], d[3] > d[2]
+    take23 = np.maximum(d[2], d[3]) > np.maximum(d[0], d[1])
+    return [np.where(take23, np.where(take3, b[i][3], b[i][2]),
+                     np.where(take1, b[i][1], b[i][0])) for i in range(4)]
+
+
+def _normalised(v: list[FloatArray]) -> list[FloatArray]:
+    with np.errstate(invalid="ignore", divide="ignore"):
+        inv = 1.0 / np.sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2] + v[3] * v[3])
+    return [c * inv for c in v]
 
 
 def _power(adj: list[list[FloatArray]], squarings: int,
@@ -102,20 +158,15 @@ def _power(adj: list[list[FloatArray]], squarings: int,
     b = adj
     for _ in range(squarings):
         b = _square(b)
-    diag = np.abs(np.stack([b[i][i] for i in range(4)]))
-    start = np.argmax(diag, axis=0)
-    v = np.stack([np.choose(start, [b[i][k] for k in range(4)]) for i in range(4)])
-    with np.errstate(invalid="ignore", divide="ignore"):
-        v /= np.linalg.norm(v, axis=0)
-    change = np.full(v.shape[1], np.inf)
+    v = _normalised(_largest_diagonal_column(b))
+    change = np.full(v[0].shape, np.inf)
     for _ in range(iterations):  # b is positive semi-definite: b v keeps v's sign
-        new = np.stack([b[i][0] * v[0] + b[i][1] * v[1] + b[i][2] * v[2]
-                        + b[i][3] * v[3] for i in range(4)])
-        with np.errstate(invalid="ignore", divide="ignore"):
-            new /= np.sqrt(np.einsum("in,in->n", new, new))
-        change = np.abs(new - v).max(axis=0)
+        new = _normalised([b[i][0] * v[0] + b[i][1] * v[1] + b[i][2] * v[2]
+                           + b[i][3] * v[3] for i in range(4)])
+        change = np.maximum(np.maximum(np.abs(new[0] - v[0]), np.abs(new[1] - v[1])),
+                            np.maximum(np.abs(new[2] - v[2]), np.abs(new[3] - v[3])))
         v = new
-    return v, change
+    return np.stack(v), change
 
 
 def triangulate_fast(projections: FloatArray, points_2d: FloatArray,
@@ -149,44 +200,36 @@ def triangulate_fast(projections: FloatArray, points_2d: FloatArray,
     batch = x.shape[1:-1]
     if int(np.prod(batch)) < SMALL:
         return triangulate(P, x, w)
-    x = x.reshape(C, -1, 2)
+    # x and y planes (C, n) apart: each chunk then reads contiguous rows
+    xs = np.moveaxis(x.reshape(C, -1, 2), -1, 0).copy()
     w = w.reshape(C, -1)
-    usable = np.isfinite(x).all(axis=-1) & np.isfinite(w) & (w > 0)
-    w = np.where(usable, w, 0.0)
-    x = np.where(usable[..., None], x, 0.0)
-    ok = usable.sum(axis=0) >= 2
-    out = np.full((x.shape[1], 3), np.nan)
-    for lo in range(0, x.shape[1], CHUNK):  # chunks that stay in cache
+    out = np.empty((xs.shape[2], 3))
+    K = _normal_coefficients(P)
+    for lo in range(0, xs.shape[2], CHUNK):  # chunks that stay in cache
         sl = slice(lo, lo + CHUNK)
-        out[sl] = _solve_chunk(P, x[:, sl], w[:, sl], ok[sl], squarings, iterations, tol)
+        out[sl] = _solve_chunk(P, K, xs[:, :, sl], w[:, sl], squarings, iterations, tol)
     return out.reshape(*batch, 3)
 
 
-def _solve_chunk(P, x, w, ok, squarings, iterations, tol) -> FloatArray:
-    """DLT of the points of one chunk: x (C, n, 2), w (C, n) zeroed where unusable."""
-    C, n = w.shape
-    # DLT rows w * (x p3 - p1), w * (y p3 - p2) as (2C, 4, n): points last, contiguous
-    rows = np.empty((2 * C, 4, n))
-    for c in range(C):
-        for r in range(2):
-            xr = x[c, :, r]
-            for k in range(4):
-                rows[2 * c + r, k] = w[c] * (xr * P[c, 2, k] - P[c, r, k])
-    M = _normal_matrix(rows)
+def _solve_chunk(P, K, xs, w, squarings, iterations, tol) -> FloatArray:
+    """DLT of the points of one chunk: xs (2, C, n) pixel x and y planes, w (C, n)."""
+    usable = np.isfinite(xs[0]) & np.isfinite(xs[1]) & np.isfinite(w) & (w > 0)
+    ok = usable.sum(axis=0) >= 2
+    w = np.where(usable, w, 0.0)
+    px, py = np.where(usable, xs[0], 0.0), np.where(usable, xs[1], 0.0)
+    M = _normal_matrix(K, px, py, w)
     with np.errstate(divide="ignore", invalid="ignore"):  # unusable points: NaN, masked
         M = _scaled(M, 1.0 / (M[0][0] + M[1][1] + M[2][2] + M[3][3]))
         adj = _adjugate(M)
         adj = _scaled(adj, 1.0 / (adj[0][0] + adj[1][1] + adj[2][2] + adj[3][3]))
         v, change = _power(adj, squarings, iterations)
     redo = ok & ~(change <= tol)
-    out = np.full((n, 3), np.nan)
     with np.errstate(divide="ignore", invalid="ignore"):
-        X = (v[:3] / v[3]).T
-    good = ok & ~redo
-    out[good] = X[good]
+        X = (v[:3] * (1.0 / v[3])).T
+    out = np.where((ok & ~redo)[:, None], X, np.nan)
     if redo.any():
-        A = np.moveaxis(rows[:, :, redo], -1, 0)
-        _, _, vt = np.linalg.svd(A)
+        x = np.stack([px[:, redo], py[:, redo]], axis=-1)
+        _, _, vt = np.linalg.svd(_rows(P, x, w[:, redo]))
         with np.errstate(divide="ignore", invalid="ignore"):
             out[redo] = vt[:, -1, :3] / vt[:, -1, 3:4]
     return out
