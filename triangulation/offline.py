@@ -1,4 +1,5 @@
-"""Offline processing of a whole take (``iaso process``): robust triangulation, spikes
+"""Offline processing of a whole take (``iaso process``): robust triangulation, tied
+left/right decisions relabelled by the take's continuity (`triangulation.continuity`), spikes
 dropped (points far from their running median, joints that stretch a limb bone), a
 spatio-temporal refinement against the views kept (`triangulation.refine`: reprojection,
 smooth motion, steady limb lengths), short gaps filled, zero-phase Butterworth smoothing.
@@ -15,6 +16,7 @@ import numpy.typing as npt
 from calibration.rig import Rig
 from iaso.errors import UsageError
 from triangulation.bones import reject_bone_outliers
+from triangulation.continuity import relabel_by_continuity
 from triangulation.filters import butterworth_zero_phase
 from triangulation.gaps import fill_gaps, reject_spikes
 from triangulation.refine import RefineSettings, refine_points
@@ -36,6 +38,8 @@ class OfflineSettings:
     max_gap_s : longest gap to interpolate (seconds); longer gaps stay NaN.
     cutoff_hz : -3 dB frequency of the zero-phase Butterworth; None leaves points unsmoothed.
     order : order of each Butterworth pass.
+    relabel_window : running-median length (frames, odd) against which tied left/right
+        decisions are relabelled (`triangulation.continuity`); None keeps the per-frame ones.
     refine : settings of the spatio-temporal refinement (`triangulation.refine`) run on the
         kept points before gap filling; None skips it.
     """
@@ -47,11 +51,16 @@ class OfflineSettings:
     max_gap_s: float = 0.2
     cutoff_hz: float | None = 6.0
     order: int = 2
+    relabel_window: int | None = 21
     refine: RefineSettings | None = field(default_factory=RefineSettings)
 
     def __post_init__(self) -> None:
         if not self.max_gap_s >= 0:
             raise UsageError(f"max_gap_s must be >= 0, got {self.max_gap_s}")
+        if self.relabel_window is not None and (self.relabel_window < 3
+                                                 or self.relabel_window % 2 == 0):
+            raise UsageError(f"relabel_window must be an odd number >= 3, got "
+                             f"{self.relabel_window}")
         if self.cutoff_hz is not None and not self.cutoff_hz > 0:
             raise UsageError(f"cutoff_hz must be positive, got {self.cutoff_hz}")
 
@@ -61,7 +70,8 @@ class OfflineResult:
     """What `process_offline` returns.
 
     raw : RobustResult
-        Per-frame robust triangulation (points (F, 33, 3), err_px, ncams, ...).
+        Per-frame robust triangulation (points (F, 33, 3), err_px, ncams, ...), with tied
+        left/right decisions relabelled by continuity (same points, labels exchanged).
     points : ndarray of shape (F, 33, 3)
         Gap-filled and smoothed points (metres); NaN in long gaps.
     gap_filled : ndarray of shape (F, 33), bool
@@ -70,12 +80,15 @@ class OfflineResult:
         marked here: ``raw.single_view`` has them).
     spikes : ndarray of shape (F, 33), bool
         Raw landmarks dropped as spikes or as the cause of a stretched bone.
+    relabelled : ndarray of shape (G, F), bool, optional
+        Per `triangulation.swaps.SWAP_GROUPS` part and frame, labels mirrored by continuity.
     """
 
     raw: RobustResult
     points: FloatArray
     gap_filled: npt.NDArray[np.bool_]
     spikes: npt.NDArray[np.bool_]
+    relabelled: npt.NDArray[np.bool_] | None = None
 
 
 def reject_outliers(points: FloatArray, fps: float, settings: OfflineSettings | None = None,
@@ -172,12 +185,15 @@ def process_offline(rig: Rig, keypoints: FloatArray, world: FloatArray | None, f
         raise UsageError(f"fps must be positive, got {fps}")
     s = settings or OfflineSettings()
     raw = triangulate_robust(rig, keypoints, world, s.robust)
+    relabelled = None
+    if s.relabel_window is not None:
+        raw, relabelled = relabel_by_continuity(raw, s.relabel_window)
     kept, spikes = reject_outliers(raw.points, fps, s, raw.single_view)
     if s.refine is None:
         points, gap = fill_and_smooth(kept, fps, s)
-        return OfflineResult(raw, points, gap, spikes)
+        return OfflineResult(raw, points, gap, spikes, relabelled)
     filled = fill_gaps(kept, fps, s.max_gap_s)
     gap = ~np.isfinite(kept).all(-1) & np.isfinite(filled).all(-1)
     # after gap filling, so interpolated samples are pulled to the bone lengths too
     points = _smooth(refine_take(rig, keypoints, raw, filled, fps, s.refine), fps, s)
-    return OfflineResult(raw, points, gap, spikes)
+    return OfflineResult(raw, points, gap, spikes, relabelled)

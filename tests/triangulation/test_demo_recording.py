@@ -135,7 +135,7 @@ def test_refinement_keeps_the_views_kept(recording, name):
 
 
 def test_refinement_brings_two_cameras_no_farther_from_four(recording):
-    # measured processed p90 8.0 cm (all landmarks), 8.6 cm limb joints; 8.6 / 9.8 without
+    # measured processed p90 7.9 cm (all landmarks), 8.5 cm limb joints; 8.5 / 9.7 without
     _, _, _, offline, plain = recording
     d = {k: np.linalg.norm(v["all four"].points - v["cam01+cam02"].points, axis=-1)
          for k, v in (("refined", offline), ("plain", plain))}
@@ -159,8 +159,8 @@ def test_two_cameras_agree_with_four(recording):
 
 
 @pytest.mark.xfail(strict=False, reason="front-only views put limb joints ~2.5 cm forward "
-                   "of the 4-camera result (MediaPipe's view-dependent bias): raw p90 10.6 cm, "
-                   "processed 8.0 cm with the refinement")
+                   "of the 4-camera result (MediaPipe's view-dependent bias): raw p90 10.1 cm, "
+                   "processed 7.9 cm with the refinement")
 def test_two_cameras_agree_with_four_target(recording):
     median, p90 = _two_vs_four(recording[3])
     assert median <= 0.02 and p90 <= 0.06
