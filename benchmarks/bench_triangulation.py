@@ -1,5 +1,7 @@
-"""Triangulation speed: batched DLT vs the per-point loop, and the per-frame cost of the
-robust triangulation (live use) for 2 and 4 cameras.
+"""Triangulation speed: batched DLT vs the per-point loop, the per-frame cost of the
+robust triangulation (live use) for 2 and 4 cameras, and of the offline processing with
+and without the spatio-temporal refinement on takes of growing length (should scale
+linearly).
 
 Run: ``.venv/bin/python benchmarks/bench_triangulation.py [--frames 10000]``
 """
@@ -17,6 +19,7 @@ from iaso.skeleton import MIRROR_PERMUTATION, N_LANDMARKS
 from triangulation.dlt import triangulate, triangulate_loop
 from triangulation.fast_dlt import triangulate_fast
 from triangulation.live import LiveTriangulator
+from triangulation.offline import OfflineSettings, process_offline
 from triangulation.robust import triangulate_robust
 
 
@@ -99,6 +102,20 @@ def bench_robust(n_cameras: int, frames: int = 300) -> None:
           f"{1000 * whole / frames:.3f} ms per frame batched over {frames} frames")
 
 
+def bench_offline(frames_list=(300, 1200)) -> None:
+    rig = ring(4)
+    for frames in frames_list:
+        _, kp, world = scene(rig, frames, seed=2)
+        times = {}
+        for name, settings in (("without refinement", OfflineSettings(refine=None)),
+                               ("refined", OfflineSettings())):
+            t0 = time.perf_counter()
+            process_offline(rig, kp, world, 60.0, settings)
+            times[name] = time.perf_counter() - t0
+        print(f"process_offline, 4 cameras, {frames} frames: " + ", ".join(
+            f"{name} {1000 * t / frames:.2f} ms per frame" for name, t in times.items()))
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--frames", type=int, default=10_000)
@@ -106,6 +123,7 @@ def main() -> None:
     bench_dlt(args.frames)
     for n in (2, 4):
         bench_robust(n)
+    bench_offline()
 
 
 if __name__ == "__main__":

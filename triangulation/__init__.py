@@ -16,8 +16,14 @@ Modules (one job each):
   ``butterworth_zero_phase(points, fps, cutoff_hz=6.0)`` (offline).
 - `triangulation.gaps`: ``fill_gaps(points, fps, max_gap_s=0.2)``, ``reject_spikes``;
   `triangulation.bones`: ``reject_bone_outliers``.
+- `triangulation.continuity`: ``relabel_by_continuity(raw, window=21)`` (offline): tied
+  left/right decisions relabelled by the take's running median.
+- `triangulation.refine`: ``RefineSettings``, ``refine_points(projections, points, used,
+  points_2d, weights, fps)`` (offline): reprojection + smoothness + soft limb lengths,
+  robust sparse least squares in overlapping windows.
 - `triangulation.offline`: ``process_offline(rig, keypoints, world, fps, settings=None) ->
-  OfflineResult(raw, points, gap_filled, spikes)`` for ``iaso process``.
+  OfflineResult(raw, points, gap_filled, spikes, relabelled)`` for ``iaso process``
+  (``OfflineSettings(relabel_window=21, refine=RefineSettings())``; None skips either).
 - `triangulation.live`: ``LiveTriangulator(rig).update(t_s, keypoints (C,33,3), world)`` ->
   ``LiveFrame(raw, points)`` for ``iaso record`` (robust + One-Euro).
 - `triangulation.quality`: ``quality_summary(result, points_final=None) -> dict`` (JSON-ready,
