@@ -132,16 +132,6 @@ def _square(a: list[list[FloatArray]]) -> list[list[FloatArray]]:
     return b
 
 
-def _largest_diagonal_column(b: list[list[FloatArray]]) -> list[FloatArray]:
-    """Per point, the column of b with the largest diagonal entry (a start vector that
-    cannot be orthogonal to the dominant eigenvector of a positive semi-definite b)."""
-    d = [b[i][i] for i in range(4)]
-    take1, take3 = d[1] > d[0], d[3] > d[2]
-    take23 = np.maximum(d[2], d[3]) > np.maximum(d[0], d[1])
-    return [np.where(take23, np.where(take3, b[i][3], b[i][2]),
-                     np.where(take1, b[i][1], b[i][0])) for i in range(4)]
-
-
 def _normalised(v: list[FloatArray]) -> list[FloatArray]:
     with np.errstate(invalid="ignore", divide="ignore"):
         inv = 1.0 / np.sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2] + v[3] * v[3])
@@ -158,7 +148,9 @@ def _power(adj: list[list[FloatArray]], squarings: int,
     b = adj
     for _ in range(squarings):
         b = _square(b)
-    v = _normalised(_largest_diagonal_column(b))
+    # start from column 3, b e_3 ~ u u_3: the homogeneous coordinate u_3 of a finite
+    # point is never 0, so the start cannot be orthogonal to the eigenvector sought
+    v = _normalised([b[i][3] for i in range(4)])
     change = np.full(v[0].shape, np.inf)
     for _ in range(iterations):  # b is positive semi-definite: b v keeps v's sign
         new = _normalised([b[i][0] * v[0] + b[i][1] * v[1] + b[i][2] * v[2]
@@ -219,8 +211,7 @@ def _solve_chunk(P, K, xs, w, squarings, iterations, tol) -> FloatArray:
     px, py = np.where(usable, xs[0], 0.0), np.where(usable, xs[1], 0.0)
     M = _normal_matrix(K, px, py, w)
     with np.errstate(divide="ignore", invalid="ignore"):  # unusable points: NaN, masked
-        M = _scaled(M, 1.0 / (M[0][0] + M[1][1] + M[2][2] + M[3][3]))
-        adj = _adjugate(M)
+        adj = _adjugate(M)  # degree 3 in M: no overflow for any sensible pixels and weights
         adj = _scaled(adj, 1.0 / (adj[0][0] + adj[1][1] + adj[2][2] + adj[3][3]))
         v, change = _power(adj, squarings, iterations)
     redo = ok & ~(change <= tol)
