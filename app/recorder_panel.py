@@ -35,6 +35,7 @@ class RecorderPanel(ttk.LabelFrame):
         self.name_var = tk.StringVar(self, value=session_name())
         self.max_frames_var = tk.IntVar(self, value=0)
         self.realtime_var = tk.BooleanVar(self, value=False)
+        self.publish_var = tk.BooleanVar(self, value=False)
         ttk.Label(self, text="name").grid(row=0, column=0, sticky="w")
         ttk.Entry(self, textvariable=self.name_var, width=26).grid(row=0, column=1, columnspan=2,
                                                                    sticky="ew")
@@ -47,17 +48,20 @@ class RecorderPanel(ttk.LabelFrame):
                                                          sticky="w")
         ttk.Checkbutton(self, text="live 3D view", variable=preview.show_3d).grid(
             row=3, column=0, columnspan=3, sticky="w")
+        ttk.Checkbutton(self, text="publish to ROS 2 (DDS topics /iaso/...)",
+                        variable=self.publish_var).grid(row=4, column=0, columnspan=3,
+                                                        sticky="w")
         self.button = ttk.Button(self, text="Start recording", command=self.toggle)
-        self.button.grid(row=4, column=0, columnspan=3, sticky="ew", pady=6)
+        self.button.grid(row=5, column=0, columnspan=3, sticky="ew", pady=6)
         self.elapsed_var = tk.StringVar(self, value="")
         ttk.Label(self, textvariable=self.elapsed_var, font=("TkDefaultFont", 12, "bold")).grid(
-            row=5, column=0, columnspan=3, sticky="w")
+            row=6, column=0, columnspan=3, sticky="w")
         self.table = ttk.Treeview(self, columns=("frames", "fps", "drops"), height=4)
         for col, text, width in (("#0", "camera", 110), ("frames", "frames", 60),
                                  ("fps", "fps", 50), ("drops", "drops", 50)):
             self.table.heading(col, text=text)
             self.table.column(col, width=width, anchor=tk.E if col != "#0" else tk.W)
-        self.table.grid(row=6, column=0, columnspan=3, sticky="ew")
+        self.table.grid(row=7, column=0, columnspan=3, sticky="ew")
         self.job: RecordingJob | None = None
         self.slot: LatestInstant | None = None
         self.last_session: Path | None = None
@@ -96,7 +100,8 @@ class RecorderPanel(ttk.LabelFrame):
             self.slot = LatestInstant()
             self.job = RecordingJob(specs, calibration=self.sources.calibration(),
                                     folder=target, settings=self._settings(),
-                                    listeners=[self.slot])
+                                    listeners=[self.slot],
+                                    publish=bool(self.publish_var.get()))
         except IasoError as err:
             self.status_bar.error(str(err), title="Cannot start recording")
             return

@@ -21,8 +21,12 @@ class RecordingJob:
     """Runs ``Pipeline(specs, rig, settings, folder, listeners).run()`` on a thread."""
 
     def __init__(self, specs: list[str], *, calibration: Path | None, folder: Path,
-                 settings: PipelineSettings, listeners: list | None = None):
+                 settings: PipelineSettings, listeners: list | None = None,
+                 publish: bool = False):
+        """``publish``: also send posture, position and skeleton as ROS 2 topics over DDS
+        (`robot.publisher`, default domain and ``/iaso`` prefix)."""
         self.specs, self.calibration, self.folder = list(specs), calibration, Path(folder)
+        self.publish = publish
         self.settings = settings
         self.listeners = list(listeners or [])
         self.pipeline: Pipeline | None = None
@@ -42,11 +46,21 @@ class RecordingJob:
             from calibration.toml_io import load_rig
 
             rig = load_rig(self.calibration) if self.calibration else None
+            listeners = list(self.listeners)
+            if self.publish:
+                from robot.publisher import open_publisher
+
+                publisher = open_publisher(rig)
+                listeners.append(publisher.on_instant)
             self.pipeline = Pipeline(self.specs, rig=rig, settings=self.settings,
-                                     folder=self.folder, listeners=self.listeners)
+                                     folder=self.folder, listeners=listeners)
             if self._stop_requested.is_set():
                 self.pipeline.stop()
-            self.summary = self.pipeline.run()
+            try:
+                self.summary = self.pipeline.run()
+            finally:
+                if self.publish:
+                    publisher.close()
         except IasoError as err:
             self.error = err
         except Exception as err:  # the GUI must hear of any failure
