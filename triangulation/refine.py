@@ -12,7 +12,10 @@ that one loss scale fits all:
 (c) soft limb lengths: thigh, shank, upper arm, forearm (and the hip and shoulder widths)
     pulled to per-window lengths that are unknowns themselves (initialised by the median),
     ``bone_m`` metres counting as one pixel; left and right lengths tied softly
-    (``symmetry_m`` per pixel).
+    (``symmetry_m`` per pixel);
+(d) landmarks seen by fewer than two views (single-view fills, interpolated samples) held
+    to their initial position, ``prior_m`` metres per pixel: one ray and second
+    differences alone would let them drift along the ray at constant speed.
 
 Landmarks missing in the input stay missing (they are not variables). Long takes are
 solved in overlapping windows (``window_s``), so the cost grows linearly with the take;
@@ -62,6 +65,8 @@ class RefineSettings:
     accel_m : second difference (metres per frame^2) weighted like one pixel.
     bone_m : bone length deviation (metres) weighted like one pixel.
     symmetry_m : left/right length difference (metres) weighted like one pixel.
+    prior_m : distance (metres) from the initial position, weighted like one pixel, of
+        landmarks seen by fewer than two views.
     window_s : frames solved together (seconds); longer takes are split.
     overlap_s : frames on each side of a window's kept part, solved but not kept.
     max_iter : iteration cap of each window's solve.
@@ -71,12 +76,13 @@ class RefineSettings:
     accel_m: float = 0.002
     bone_m: float = 0.002
     symmetry_m: float = 0.02
+    prior_m: float = 0.01
     window_s: float = 2.0
     overlap_s: float = 0.25
     max_iter: int = 20
 
     def __post_init__(self) -> None:
-        for name in ("scale_px", "accel_m", "bone_m", "symmetry_m", "window_s"):
+        for name in ("scale_px", "accel_m", "bone_m", "symmetry_m", "prior_m", "window_s"):
             if not getattr(self, name) > 0:
                 raise UsageError(f"refine {name} must be positive, got {getattr(self, name)}")
         if not self.overlap_s >= 0:
@@ -98,6 +104,8 @@ class _Problem:
     bone_ab: npt.NDArray[np.int64]  # (n_bone, 2)
     bone_k: npt.NDArray[np.int64]  # (n_bone,) which bone
     pairs: npt.NDArray[np.int64]  # (n_pair, 2) symmetric bones
+    weak: npt.NDArray[np.int64]  # variables seen by < 2 views
+    weak_x0: FloatArray  # (n_weak, 3) their initial positions
     n_points: int
     n_bones: int
 
@@ -118,10 +126,11 @@ def _build(points: FloatArray, used: BoolArray, points_2d: FloatArray, weights: 
     both = have[:, a] & have[:, b]
     bf, bk = np.nonzero(both)
     pairs = np.array(_symmetric_pairs(bones) if sym else [], dtype=np.int64).reshape(-1, 2)
+    weak = have & (obs.sum(axis=0) < 2)
     return _Problem(var, cam, var[fr, lm], points_2d[cam, fr, lm],
                     np.sqrt(weights[cam, fr, lm]), acc,
                     np.stack([var[bf, a[bk]], var[bf, b[bk]]], axis=1), bk, pairs,
-                    int(have.sum()), len(bones))
+                    var[weak], points[weak], int(have.sum()), len(bones))
 
 
 def _residuals(z: FloatArray, pr: _Problem, P: FloatArray, s: RefineSettings):
@@ -167,7 +176,12 @@ def _residuals(z: FloatArray, pr: _Problem, P: FloatArray, s: RefineSettings):
         rows.append(r_s)
         cols.append(3 * pr.n_points + pr.pairs[:, end])
         vals.append(np.full(r_sym.size, sign / s.symmetry_m))
-    r = np.concatenate([r_obs, r_acc, r_bone, r_sym])
+    base += r_sym.size
+    r_prior = ((X[pr.weak] - pr.weak_x0) / s.prior_m).ravel()
+    rows.append(base + np.arange(r_prior.size))
+    cols.append((3 * pr.weak[:, None] + np.arange(3)).ravel())
+    vals.append(np.full(r_prior.size, 1.0 / s.prior_m))
+    r = np.concatenate([r_obs, r_acc, r_bone, r_sym, r_prior])
     J = coo_matrix((np.concatenate(vals), (np.concatenate(rows), np.concatenate(cols))),
                    shape=(r.size, z.size)).tocsr()
     return r, J

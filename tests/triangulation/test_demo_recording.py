@@ -105,8 +105,8 @@ def test_bone_lengths_vary_less_than_naive(recording):
 
 
 def test_bone_length_target_three_percent(recording):
-    # measured: thigh/shank 1.5/1.9 % (4 cams), 1.4/0.6 % (cam01+cam02); 3.9/4.5 % and
-    # 5.2/5.6 % without the refinement
+    # measured: thigh/shank 1.6/2.0 % (4 cams), 1.5/0.6 % (cam01+cam02); 3.9/4.5 % and
+    # 5.1/5.6 % without the refinement
     _, _, _, offline, plain = recording
     for name in SETS:
         final = bone_length_cv(offline[name].points)
@@ -125,7 +125,7 @@ def _processed_errors(rig, kp, off):
 
 @pytest.mark.parametrize("name", list(SETS))
 def test_refinement_keeps_the_views_kept(recording, name):
-    # measured median 4.7 vs 4.9 px (4 cams), 3.5 vs 3.7 px (cam01+cam02)
+    # measured median 4.6 vs 4.9 px (4 cams), 3.5 vs 3.7 px (cam01+cam02)
     rig, kp, _, offline, plain = recording
     sub = SETS[name]
     refined = _processed_errors(rig.subset(sub), kp[sub], offline[name])
@@ -135,7 +135,7 @@ def test_refinement_keeps_the_views_kept(recording, name):
 
 
 def test_refinement_brings_two_cameras_no_farther_from_four(recording):
-    # measured processed p90 7.9 cm (all landmarks), 8.5 cm limb joints; 8.5 / 9.7 without
+    # measured processed p90 8.0 cm (all landmarks), 8.9 cm limb joints; 8.5 / 9.7 without
     _, _, _, offline, plain = recording
     d = {k: np.linalg.norm(v["all four"].points - v["cam01+cam02"].points, axis=-1)
          for k, v in (("refined", offline), ("plain", plain))}
@@ -160,7 +160,7 @@ def test_two_cameras_agree_with_four(recording):
 
 @pytest.mark.xfail(strict=False, reason="front-only views put limb joints ~2.5 cm forward "
                    "of the 4-camera result (MediaPipe's view-dependent bias): raw p90 10.1 cm, "
-                   "processed 7.9 cm with the refinement")
+                   "processed 8.0 cm with the refinement")
 def test_two_cameras_agree_with_four_target(recording):
     median, p90 = _two_vs_four(recording[3])
     assert median <= 0.02 and p90 <= 0.06

@@ -101,3 +101,15 @@ def test_refine_refuses_bad_input(take):
         RefineSettings(bone_m=0.0)
     with pytest.raises(UsageError, match="refine max_iter"):
         RefineSettings(max_iter=0)
+
+
+def test_landmarks_seen_by_one_view_do_not_drift_along_the_ray():
+    # two opposite cameras: the face is seen from behind by one, so it is a single-view
+    # fill; without the prior it drifted 30 cm along that camera's ray over 30 frames
+    rig = ring_rig(2)
+    truth = moving_person(100, seed=2)
+    kp = observe(rig, truth)
+    out = process_offline(rig, kp, world_landmarks(rig, truth), FPS)
+    assert out.raw.single_view.any()
+    err = np.linalg.norm(out.points - truth, axis=-1)
+    assert np.nanmax(err) < 0.06 and np.nanmedian(err) < 0.02
