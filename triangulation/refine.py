@@ -133,55 +133,72 @@ def _build(points: FloatArray, used: BoolArray, points_2d: FloatArray, weights: 
                     var[weak], points[weak], int(have.sum()), len(bones))
 
 
-def _residuals(z: FloatArray, pr: _Problem, P: FloatArray, s: RefineSettings):
-    """Residual vector and sparse Jacobian (pixel units) at the parameters ``z``."""
-    X = z[:3 * pr.n_points].reshape(-1, 3)
-    lengths = z[3 * pr.n_points:]
+def _reprojection_terms(X, pr: _Problem, P):
+    """(a): residuals (2 n_obs,) and Jacobian triplets (rows, cols, values)."""
     Pc = P[pr.obs_cam]  # (n, 3, 4)
-    Xo = X[pr.obs_var]
-    h = np.einsum("nij,nj->ni", Pc[:, :, :3], Xo) + Pc[:, :, 3]
+    h = np.einsum("nij,nj->ni", Pc[:, :, :3], X[pr.obs_var]) + Pc[:, :, 3]
     uv = h[:, :2] / h[:, 2:3]
-    r_obs = (pr.obs_w[:, None] * (uv - pr.obs_xy)).ravel()
+    r = (pr.obs_w[:, None] * (uv - pr.obs_xy)).ravel()
     # d(uv)/dX = (P_r - uv_r P_2) / h_2, rows 0 and 1
-    d_obs = (Pc[:, :2, :3] - uv[:, :, None] * Pc[:, 2:3, :3]) / h[:, 2, None, None]
-    d_obs *= pr.obs_w[:, None, None]
-    n_obs = len(pr.obs_var)
-    rows = [np.repeat(np.arange(2 * n_obs), 3)]
-    cols = [(3 * pr.obs_var[:, None, None] + np.arange(3)[None, None]).repeat(2, 1).ravel()]
-    vals = [d_obs.ravel()]
-    r_acc = ((X[pr.acc[:, 0]] - 2 * X[pr.acc[:, 1]] + X[pr.acc[:, 2]]) / s.accel_m).ravel()
-    base = 2 * n_obs
-    r_idx = base + np.arange(r_acc.size).reshape(-1, 3)
+    d = (Pc[:, :2, :3] - uv[:, :, None] * Pc[:, 2:3, :3]) / h[:, 2, None, None]
+    d *= pr.obs_w[:, None, None]
+    n = len(pr.obs_var)
+    cols = (3 * pr.obs_var[:, None, None] + np.arange(3)[None, None]).repeat(2, 1).ravel()
+    return r, [np.repeat(np.arange(2 * n), 3)], [cols], [d.ravel()]
+
+
+def _smoothness_terms(X, pr: _Problem, s: RefineSettings):
+    """(b): second differences over metres per frame^2 per pixel."""
+    r = ((X[pr.acc[:, 0]] - 2 * X[pr.acc[:, 1]] + X[pr.acc[:, 2]]) / s.accel_m).ravel()
+    idx = np.arange(r.size)
+    rows, cols, vals = [], [], []
     for t, coef in enumerate((1.0, -2.0, 1.0)):
-        rows.append(r_idx.ravel())
+        rows.append(idx)
         cols.append((3 * pr.acc[:, t, None] + np.arange(3)).ravel())
-        vals.append(np.full(r_acc.size, coef / s.accel_m))
-    base += r_acc.size
+        vals.append(np.full(r.size, coef / s.accel_m))
+    return r, rows, cols, vals
+
+
+def _bone_terms(X, lengths, pr: _Problem, s: RefineSettings):
+    """(c): bone length minus its unknown length, then left minus right lengths."""
     d = X[pr.bone_ab[:, 0]] - X[pr.bone_ab[:, 1]]
     norm = np.linalg.norm(d, axis=-1)
     r_bone = (norm - lengths[pr.bone_k]) / s.bone_m
     unit = d / np.maximum(norm, 1e-9)[:, None] / s.bone_m
-    r_b = base + np.arange(r_bone.size)
-    for end, sign in ((0, 1.0), (1, -1.0)):
-        rows.append(np.repeat(r_b, 3))
-        cols.append((3 * pr.bone_ab[:, end, None] + np.arange(3)).ravel())
-        vals.append((sign * unit).ravel())
-    rows.append(r_b)
-    cols.append(3 * pr.n_points + pr.bone_k)
-    vals.append(np.full(r_bone.size, -1.0 / s.bone_m))
-    base += r_bone.size
+    idx = np.arange(r_bone.size)
+    rows = [np.repeat(idx, 3), np.repeat(idx, 3), idx]
+    cols = [(3 * pr.bone_ab[:, 0, None] + np.arange(3)).ravel(),
+            (3 * pr.bone_ab[:, 1, None] + np.arange(3)).ravel(), 3 * pr.n_points + pr.bone_k]
+    vals = [unit.ravel(), -unit.ravel(), np.full(r_bone.size, -1.0 / s.bone_m)]
     r_sym = (lengths[pr.pairs[:, 0]] - lengths[pr.pairs[:, 1]]) / s.symmetry_m
-    r_s = base + np.arange(r_sym.size)
-    for end, sign in ((0, 1.0), (1, -1.0)):
-        rows.append(r_s)
-        cols.append(3 * pr.n_points + pr.pairs[:, end])
-        vals.append(np.full(r_sym.size, sign / s.symmetry_m))
-    base += r_sym.size
-    r_prior = ((X[pr.weak] - pr.weak_x0) / s.prior_m).ravel()
-    rows.append(base + np.arange(r_prior.size))
-    cols.append((3 * pr.weak[:, None] + np.arange(3)).ravel())
-    vals.append(np.full(r_prior.size, 1.0 / s.prior_m))
-    r = np.concatenate([r_obs, r_acc, r_bone, r_sym, r_prior])
+    sym = r_bone.size + np.arange(r_sym.size)
+    rows += [sym, sym]
+    cols += [3 * pr.n_points + pr.pairs[:, 0], 3 * pr.n_points + pr.pairs[:, 1]]
+    vals += [np.full(r_sym.size, 1.0 / s.symmetry_m), np.full(r_sym.size, -1.0 / s.symmetry_m)]
+    return np.concatenate([r_bone, r_sym]), rows, cols, vals
+
+
+def _prior_terms(X, pr: _Problem, s: RefineSettings):
+    """(d): weakly seen landmarks from their start, metres per pixel."""
+    r = ((X[pr.weak] - pr.weak_x0) / s.prior_m).ravel()
+    return (r, [np.arange(r.size)], [(3 * pr.weak[:, None] + np.arange(3)).ravel()],
+            [np.full(r.size, 1.0 / s.prior_m)])
+
+
+def _residuals(z: FloatArray, pr: _Problem, P: FloatArray, s: RefineSettings):
+    """Residual vector and sparse Jacobian (pixel units) at the parameters ``z``."""
+    X = z[:3 * pr.n_points].reshape(-1, 3)
+    lengths = z[3 * pr.n_points:]
+    parts = [_reprojection_terms(X, pr, P), _smoothness_terms(X, pr, s),
+             _bone_terms(X, lengths, pr, s), _prior_terms(X, pr, s)]
+    rows, cols, vals = [], [], []
+    base = 0
+    for r, rr, cc, vv in parts:
+        rows += [base + x for x in rr]
+        cols += cc
+        vals += vv
+        base += r.size
+    r = np.concatenate([p[0] for p in parts])
     J = coo_matrix((np.concatenate(vals), (np.concatenate(rows), np.concatenate(cols))),
                    shape=(r.size, z.size)).tocsr()
     return r, J
