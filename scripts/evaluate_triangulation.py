@@ -122,22 +122,22 @@ def main() -> None:
         print(f"\n== {name}")
         print(f"naive DLT (visibility >= 0.5, unweighted): limb joints {base['limb']}; "
               f"all {base['all']}")
+        lines = []
         for variant, vs in variants.items():
             t0 = time.perf_counter()
             off = process_offline(r, k, w, FPS, vs)
             took = time.perf_counter() - t0
             results[name, variant] = off
             summary = quality_summary(off.raw, off.points)
-            if variant == "without refinement":
-                print(format_quality(summary))
-            else:
-                summaries[name] = summary
+            summaries[name] = summary  # the refined one (the default) is kept
             cv = summary["bone_length_cv_percent"]["final"]
             err = kept_view_errors(r, k, off.raw, off.points)
-            print(f"processed {variant:18s}: thigh {cv['thigh']:.1f} %, shank "
-                  f"{cv['shank']:.1f} %; reprojection of the processed points on the views "
-                  f"kept: limb joints {_stats(err[:, :, LIMB])}, all {_stats(err)}; "
-                  f"process_offline {took:.2f} s")
+            lines.append(f"processed {variant:18s}: thigh {cv['thigh']:.1f} %, shank "
+                         f"{cv['shank']:.1f} %; reprojection of the processed points on the "
+                         f"views kept: limb joints {_stats(err[:, :, LIMB])}, all "
+                         f"{_stats(err)}; process_offline {took:.2f} s")
+        print(format_quality(summaries[name]))  # default settings: refined
+        print("\n".join(lines))
     print("\n== cam01+cam02 vs all four (distance of the landmarks)")
     four, two = results["all four", "refined"], results["cam01+cam02", "refined"]
     print(f"{'raw':29s}: {_distance(four.raw.points, two.raw.points)}")
