@@ -1,10 +1,13 @@
 """Pipeline throughput vs pose estimation alone, on the two demo videos, in the same run.
 
-Pose alone: the decoded frames of cam01 and cam02 (held in memory) through one MediaPipe
-instance per camera in two threads. End to end: `Pipeline` on the two video files offline
-(decode, pose, pairing, robust triangulation, One-Euro, posture, CSV writing) without video
-encoding (what ``iaso process`` does), and with it (``iaso record``). Rounds are interleaved
-so both see the same machine load; the median round is reported.
+Pose alone: the decoded frames (held in memory) through one MediaPipe instance per camera in
+two threads. ``iaso record`` offline: `Pipeline` on the two video files (decode, pose,
+pairing, live robust triangulation, One-Euro, posture, CSV writing), without and with video
+encoding; steady-state rates (frames after the first ``WARMUP`` over the time they took).
+``iaso process``: a session recorded from the two videos re-processed end to end (decode,
+pose on every frame, then batch triangulation, refinement, smoothing, posture, CSVs), over
+its whole run, against pose alone over the whole run on the same session's decoded frames.
+Rounds are interleaved so all see the same machine load; the median round is reported.
 
 Run: ``GLOG_minloglevel=2 .venv/bin/python benchmarks/bench_pipeline.py [--rounds 3]``
 """
@@ -12,6 +15,7 @@ Run: ``GLOG_minloglevel=2 .venv/bin/python benchmarks/bench_pipeline.py [--round
 from __future__ import annotations
 
 import argparse
+import logging
 import os
 import statistics
 import sys
@@ -41,49 +45,89 @@ def decode(path: Path) -> list:
         frames.append(img)
 
 
+WARMUP = 10
+
+
+def _rate(done_at: list[float]) -> float:
+    """Steady-state frames per second from the completion times of frames 0..N-1."""
+    return (len(done_at) - 1 - WARMUP) / (done_at[-1] - done_at[WARMUP])
+
+
 def pose_alone(frames_per_cam: list[list]) -> float:
-    """Frame pairs per second of pose estimation alone (instances created in the timing)."""
-    def work(frames):
+    """Frame pairs per second of pose estimation alone."""
+    done = [[0.0] * len(f) for f in frames_per_cam]
+
+    def work(cam, frames):
         with PoseEstimator() as est:
             for k, img in enumerate(frames):
                 est.estimate(img, k / 60)
+                done[cam][k] = time.perf_counter()
 
-    threads = [threading.Thread(target=work, args=(f,)) for f in frames_per_cam]
-    t = time.perf_counter()
+    threads = [threading.Thread(target=work, args=(c, f)) for c, f in enumerate(frames_per_cam)]
     for th in threads:
         th.start()
     for th in threads:
         th.join()
-    return len(frames_per_cam[0]) / (time.perf_counter() - t)
+    return _rate([max(ts) for ts in zip(*done, strict=True)])  # a pair is done when both are
 
 
 def end_to_end(videos: list[Path], rig, write_video: bool) -> float:
+    done: list[float] = []
     with tempfile.TemporaryDirectory() as tmp:
         pipe = Pipeline([str(v) for v in videos], rig=rig, folder=Path(tmp) / "take",
-                        settings=PipelineSettings(write_video=write_video))
-        t = time.perf_counter()
-        summary = pipe.run()
-        return summary.frames_3d / (time.perf_counter() - t)
+                        settings=PipelineSettings(write_video=write_video),
+                        listeners=[lambda _inst: done.append(time.perf_counter())])
+        pipe.run()
+    return _rate(done)
+
+
+def process(session: Path) -> float:
+    """``iaso process`` on a recorded session: frames per second over its whole run (pose on
+    every frame, then the batch triangulation, refinement, smoothing, posture, CSVs)."""
+    from capture.process import process_session
+
+    t = time.perf_counter()
+    result = process_session(session)
+    return result.frames / (time.perf_counter() - t)
+
+
+def pose_alone_total(frames_per_cam: list[list]) -> float:
+    """Pose alone over all frames, estimator start-up included (to compare with `process`)."""
+    t = time.perf_counter()
+    pose_alone(frames_per_cam)
+    return len(frames_per_cam[0]) / (time.perf_counter() - t)
 
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--rounds", type=int, default=3)
+    ap.add_argument("--rounds", type=int, default=5)
     args = ap.parse_args()
+    logging.disable(logging.WARNING)  # the demo's 1080-vs-1088 crop warning, once per round
     demo = fetch_demo()
     videos = [demo / "videos" / "cam01.mp4", demo / "videos" / "cam02.mp4"]
     rig = import_qualisys(demo / "calibration" / "Calib.qca.txt")
     frames = [decode(v) for v in videos]
-    results: dict[str, list[float]] = {"pose alone": [], "end to end (process)": [],
-                                       "end to end + video (record)": []}
+    tmp = tempfile.TemporaryDirectory()
+    session = Path(tmp.name) / "take"
+    Pipeline([str(v) for v in videos], rig=rig, folder=session).run()
+    session_frames = [decode(session / f"cam{c}.mp4") for c in (0, 1)]
+    results: dict[str, list[float]] = {
+        "pose alone (steady state)": [], "record, no video (steady)": [],
+        "record with video (steady)": [], "pose alone, whole run": [],
+        "iaso process, whole run": []}
     for _ in range(args.rounds):
-        results["pose alone"].append(pose_alone(frames))
-        results["end to end (process)"].append(end_to_end(videos, rig, write_video=False))
-        results["end to end + video (record)"].append(end_to_end(videos, rig, write_video=True))
-    base = statistics.median(results["pose alone"])
-    print(f"demo cam01+cam02, {len(frames[0])} frame pairs of 1080x1920, {os.cpu_count()} cores, "
-          f"{args.rounds} interleaved rounds (median)")
+        results["pose alone (steady state)"].append(pose_alone(frames))
+        results["record, no video (steady)"].append(end_to_end(videos, rig, write_video=False))
+        results["record with video (steady)"].append(end_to_end(videos, rig, write_video=True))
+        results["pose alone, whole run"].append(pose_alone_total(session_frames))
+        results["iaso process, whole run"].append(process(session))
+    tmp.cleanup()
+    print(f"demo cam01+cam02, {len(frames[0])} frame pairs of 1080x1920 (steady state: first "
+          f"{WARMUP} not timed), {os.cpu_count()} cores, {args.rounds} interleaved rounds "
+          f"(median), load average before: {os.getloadavg()[0]:.1f}")
     for name, vals in results.items():
+        base = statistics.median(results["pose alone (steady state)" if "steady" in name
+                                         else "pose alone, whole run"])
         med = statistics.median(vals)
         print(f"  {name:30s} {med:6.1f} frame pairs/s   ratio to pose alone {med / base:5.2f}"
               f"   (rounds: {', '.join(f'{v:.1f}' for v in vals)})")

@@ -35,12 +35,15 @@ from capture.quality import take_quality
 from capture.recorder import RecorderOptions, SessionRecorder, prepare_folder
 from capture.sources import FrameSource, open_source
 from capture.sync import Synchronizer
-from capture.workers import EndOfStream, PoseWorker, Sample, SourceReader
+from capture.workers import EndOfStream, InlineFrames, PoseWorker, Sample, SourceReader
 from iaso.errors import IasoError
 from iaso.session import SessionInfo, SourceInfo
+from iaso.skeleton import N_LANDMARKS
 
 log = logging.getLogger(__name__)
 POSTURE_COLUMNS = ("posture", "posture_confidence")
+_NO_3D = Fused(np.full((N_LANDMARKS, 3), np.nan), np.full(N_LANDMARKS, np.nan),
+               np.zeros(N_LANDMARKS, dtype=np.int64))
 
 
 @dataclass(frozen=True)
@@ -61,6 +64,9 @@ class PipelineSettings:
     image_fps: float | None = None
     overwrite: bool = False
     time_offsets_s: tuple[float, ...] | None = None  # added to each video source's times
+    #: False: no 3D per instant (``iaso process`` triangulates the whole take in one batch
+    #: afterwards); listeners get all-NaN `Instant.pose3d` and no pose3d.csv is written.
+    fuse: bool = True
 
 
 @dataclass(frozen=True)
@@ -111,7 +117,7 @@ class Pipeline:
         self.listeners = list(listeners or [])
         self.clock = clock
         self.stop_event = threading.Event()
-        self._readers: list[SourceReader] = []
+        self._readers: list[SourceReader | InlineFrames] = []
         self._workers: list[PoseWorker] = []
         self._sync: Synchronizer | None = None
         self._fps_window: list[list[float]] = []
@@ -207,13 +213,17 @@ class Pipeline:
         fuser = Fuser(rig, n, min_visibility=st.min_visibility, smooth=st.smooth)
         results: queue.Queue = queue.Queue(maxsize=8 * n)
         for src in self.sources:
-            frames: queue.Queue = queue.Queue(maxsize=st.live_queue_size if live else 8)
-            limit = st.max_frames if not live else None
-            self._readers.append(SourceReader(src, frames, self.stop_event, drop_oldest=live,
-                                              realtime=st.realtime, max_frames=limit))
+            if live:
+                frames: queue.Queue | InlineFrames = queue.Queue(maxsize=st.live_queue_size)
+                self._readers.append(SourceReader(src, frames, self.stop_event, drop_oldest=True,
+                                                  realtime=st.realtime))
+            else:
+                frames = InlineFrames(src, st.max_frames)
+                self._readers.append(frames)
             self._workers.append(PoseWorker(src.camera, frames, results, self.stop_event,
                                             st.pose))
-        for t in (*self._readers, *self._workers):
+        threads = [t for t in (*self._readers, *self._workers) if isinstance(t, threading.Thread)]
+        for t in threads:
             t.start()
         loop = _Loop(self, fuser, classifier, recorder, results)
         wall0 = time.monotonic()
@@ -228,7 +238,7 @@ class Pipeline:
             raise
         finally:
             self.stop_event.set()
-            for t in (*self._readers, *self._workers):
+            for t in threads:
                 t.join(timeout=10)
             info.frames_3d = loop.frames
             info.duration_s = loop.last_time - loop.first_time if loop.frames else 0.0
@@ -292,20 +302,26 @@ class _Loop:
     def _instant(self, group) -> None:
         samples: dict[int, Sample] = group.members
         poses = {c: s.pose for c, s in samples.items()}
-        fused, raw = self.fuser.fuse(group.time_s, poses)
         first = samples[min(samples)]
+        if not self.pipe.settings.fuse:
+            self._emit(group, samples, _NO_3D, "unknown", float("nan"), first)
+            return
+        fused, raw = self.fuser.fuse(group.time_s, poses)
         label, conf = "unknown", float("nan")
         if self.classifier is not None:
             label, conf = self.classifier.update(fused.points, group.time_s)
-        if self.frames == 0:
-            self.first_time = group.time_s
-        self.last_time = group.time_s
         extra = (label, "" if conf != conf else f"{conf:.3f}") if self.classifier else ()
         if self.recorder is not None:
             self.recorder.add_pose3d(self.frames, group.time_s, first.frame.unix_time_s,
                                      fused.points, fused.err_px, fused.ncams, extra)
         self._points.append(raw.points)
         self._final.append(fused.points)
+        self._emit(group, samples, fused, label, conf, first)
+
+    def _emit(self, group, samples, fused: Fused, label: str, conf: float, first) -> None:
+        if self.frames == 0:
+            self.first_time = group.time_s
+        self.last_time = group.time_s
         inst = Instant(self.frames, group.time_s, first.frame.unix_time_s, samples, fused,
                        label, conf)
         self.frames += 1

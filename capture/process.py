@@ -111,7 +111,7 @@ def process_session(folder: str | os.PathLike[str], *, cutoff_hz: float | None =
     work = folder / ".process"
     shutil.rmtree(work, ignore_errors=True)
     collector = _Collector(len(specs))
-    settings = PipelineSettings(smooth=False, classify=False, write_video=False, overwrite=True,
+    settings = PipelineSettings(fuse=False, classify=False, write_video=False, overwrite=True,
                                 min_visibility=float(info.settings.get("min_visibility", 0.5)),
                                 time_offsets_s=tuple(s.video_start_s for s in info.sources))
     Pipeline([str(p) for p in specs], rig=rig, settings=settings, folder=work,

@@ -144,7 +144,9 @@ class VideoFileSource(FrameSource):
         path = Path(self.spec)
         if not path.is_file():
             raise InputFileError(f"{path}: video file not found")
-        cap = cv2.VideoCapture(str(path))
+        # One decoding thread per file: the cores are busy with pose estimation, and FFmpeg's
+        # frame threads would only compete with it (measured: less CPU per frame).
+        cap = cv2.VideoCapture(str(path), cv2.CAP_FFMPEG, [cv2.CAP_PROP_N_THREADS, 1])
         if not cap.isOpened():
             raise InputFileError(f"{path}: cannot be decoded as video")
         w, h = int(cap.get(cv2.CAP_PROP_FRAME_WIDTH)), int(cap.get(cv2.CAP_PROP_FRAME_HEIGHT))

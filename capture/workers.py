@@ -1,9 +1,11 @@
 """The threads at the edge of the pipeline: one reader and one pose worker per camera.
 
 Reader: source -> bounded queue. Live sources (and files read ``realtime``) drop the oldest
-queued frame when the queue is full, so latency stays bounded; the drops are counted. Files
-read offline block instead and never drop. Pose worker: queue -> MediaPipe -> results queue.
-Both stop on one shared stop event; the end of a stream (or its error) travels as a marker.
+queued frame when the queue is full, so latency stays bounded; the drops are counted. Pose
+worker: queue -> MediaPipe -> results queue. Files read offline need no reader thread: the
+pose worker reads them itself (`InlineFrames`), which never drops and saves a thread hand-off
+per frame. All stop on one shared stop event; the end of a stream (or its error) travels as a
+marker.
 """
 
 from __future__ import annotations
@@ -96,10 +98,33 @@ class SourceReader(threading.Thread):
                     pass
 
 
-class PoseWorker(threading.Thread):
-    """Runs one `PoseEstimator` over a camera's frames."""
+class InlineFrames:
+    """A queue-like view of an opened file source, read by the pose worker itself."""
 
-    def __init__(self, camera: int, frames: queue.Queue, results: queue.Queue,
+    def __init__(self, source: FrameSource, max_frames: int | None = None):
+        self.source, self.max_frames = source, max_frames
+        self.read_count = 0
+        self.drops = 0
+
+    def get(self, timeout: float | None = None) -> Frame | EndOfStream:
+        if self.max_frames is not None and self.read_count >= self.max_frames:
+            return EndOfStream(self.source.camera)
+        try:
+            frame = self.source.read()
+        except IasoError as err:
+            log.error("%s", err)
+            return EndOfStream(self.source.camera, err)
+        if frame is None:
+            return EndOfStream(self.source.camera)
+        self.read_count += 1
+        return frame
+
+
+class PoseWorker(threading.Thread):
+    """Runs one `PoseEstimator` over a camera's frames (a queue fed by a `SourceReader`, or
+    `InlineFrames`)."""
+
+    def __init__(self, camera: int, frames: queue.Queue | InlineFrames, results: queue.Queue,
                  stop: threading.Event, settings: PoseSettings):
         super().__init__(name=f"pose-{camera}", daemon=True)
         self.camera, self.frames, self.results, self.stop = camera, frames, results, stop
