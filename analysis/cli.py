@@ -22,8 +22,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         "clinical metrics and write tug.json, tug_phases.csv and report.html.")
     p.add_argument("input", help="session folder or pose3d.csv")
     p.add_argument("--up", choices=UP_AXES, metavar="AXIS",
-                   help="up axis, one of %(choices)s; write --up=-y for a negative one "
-                   "(default: from session.json)")
+                   help="up axis, one of %(choices)s (default: from session.json)")
     p.add_argument("--fps", type=float, help="frame rate (default: from the time_s column)")
     p.add_argument("--out", required=True, type=Path, help="output folder")
     p.add_argument("--pdf", action="store_true", help="also write report.pdf")
