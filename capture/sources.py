@@ -84,7 +84,20 @@ class FrameSource(ABC):
         self._t0 = t0
 
 
-class DeviceSource(FrameSource):
+class _CaptureSource(FrameSource):
+    """A source read through an OpenCV ``VideoCapture`` (devices and video files)."""
+
+    def __init__(self, spec: str, camera: int, clock=time.monotonic):
+        super().__init__(spec, camera, clock)
+        self._cap: cv2.VideoCapture | None = None
+
+    def close(self) -> None:
+        if self._cap is not None:
+            self._cap.release()
+            self._cap = None
+
+
+class DeviceSource(_CaptureSource):
     """A camera device (``/dev/videoN`` on Linux), read with OpenCV."""
 
     kind = "device"
@@ -94,7 +107,6 @@ class DeviceSource(FrameSource):
                  size: tuple[int, int] | None = None, fps: float | None = None):
         super().__init__(spec, camera, clock)
         self._want_size, self._want_fps = size, fps
-        self._cap: cv2.VideoCapture | None = None
 
     def open(self) -> None:
         cap = cv2.VideoCapture(int(self.spec))
@@ -114,11 +126,6 @@ class DeviceSource(FrameSource):
         self.fps = cap.get(cv2.CAP_PROP_FPS) or 30.0
         self._cap = cap
 
-    def close(self) -> None:
-        if self._cap is not None:
-            self._cap.release()
-            self._cap = None
-
     def _grab(self):
         if self._first is not None:
             img, self._first = self._first, None
@@ -129,7 +136,7 @@ class DeviceSource(FrameSource):
         return img, None
 
 
-class VideoFileSource(FrameSource):
+class VideoFileSource(_CaptureSource):
     """A video file; frames carry their media time (presentation timestamp) plus
     ``time_offset_s`` (a session's ``video_start_s`` when re-reading its ``camN.mp4``)."""
 
@@ -138,7 +145,6 @@ class VideoFileSource(FrameSource):
     def __init__(self, spec: str, camera: int, clock=time.monotonic, time_offset_s: float = 0.0):
         super().__init__(spec, camera, clock)
         self.time_offset_s = time_offset_s
-        self._cap: cv2.VideoCapture | None = None
 
     def open(self) -> None:
         path = Path(self.spec)
@@ -159,11 +165,6 @@ class VideoFileSource(FrameSource):
         n = int(cap.get(cv2.CAP_PROP_FRAME_COUNT))
         self.frame_count = n if n > 0 else None
         self._cap = cap
-
-    def close(self) -> None:
-        if self._cap is not None:
-            self._cap.release()
-            self._cap = None
 
     def _grab(self):
         ok, img = self._cap.read()
