@@ -22,6 +22,7 @@ import numpy as np
 
 from calibration.rig import Rig
 from calibration.toml_io import rig_to_dict
+from capture.frameset import FrameSetPicker
 from capture.fusion import (
     SINGLE_UP_AXIS,
     SINGLE_WORLD_FRAME,
@@ -138,8 +139,13 @@ class Pipeline:
                 stamps[-1] > stamps[0] else 0.0
             unpaired = self._sync.stats.unpaired[cam] if self._sync else 0
             out.append(CameraStatus(src.name, w.processed if w else 0, fps,
-                                    r.drops if r else 0, unpaired))
+                                    self._drops(cam) if r else 0, unpaired))
         return out
+
+    def _drops(self, cam: int) -> int:
+        """Frames camera ``cam`` delivered that were never estimated."""
+        picker = getattr(self, "_picker", None)
+        return self._readers[cam].drops + (picker.skipped[cam] if picker is not None else 0)
 
     def run(self) -> RunSummary:
         with contextlib.ExitStack() as stack:
@@ -212,18 +218,29 @@ class Pipeline:
         self._fps_window = [[] for _ in range(n)]
         fuser = Fuser(rig, n, min_visibility=st.min_visibility, smooth=st.smooth)
         results: queue.Queue = queue.Queue(maxsize=8 * n)
+        picked: list[queue.Queue] = []
         for src in self.sources:
             if live:
                 frames: queue.Queue | InlineFrames = queue.Queue(maxsize=st.live_queue_size)
                 self._readers.append(SourceReader(src, frames, self.stop_event, drop_oldest=True,
                                                   realtime=st.realtime))
+                if n > 1:  # the picker hands out frame sets (see capture.frameset)
+                    picked.append(queue.Queue(maxsize=1))
             else:
                 frames = InlineFrames(src, st.max_frames)
                 self._readers.append(frames)
-            self._workers.append(PoseWorker(src.camera, frames, results, self.stop_event,
-                                            st.pose))
-        threads = [t for t in (*self._readers, *self._workers) if isinstance(t, threading.Thread)]
+            self._workers.append(PoseWorker(src.camera, picked[-1] if picked else frames,
+                                            results, self.stop_event, st.pose))
+        self._picker = None
+        if picked:
+            self._picker = FrameSetPicker([r.frames for r in self._readers], picked,
+                                          self.stop_event)
+        threads = [t for t in (*self._workers, self._picker, *self._readers)
+                   if isinstance(t, threading.Thread)]
         for t in threads:
+            if isinstance(t, SourceReader):  # live sources start once the models are loaded
+                for w in self._workers:
+                    w.ready.wait(timeout=60)
             t.start()
         loop = _Loop(self, fuser, classifier, recorder, results)
         wall0 = time.monotonic()
@@ -243,7 +260,7 @@ class Pipeline:
             info.frames_3d = loop.frames
             info.duration_s = loop.last_time - loop.first_time if loop.frames else 0.0
             for cam, s in enumerate(info.sources):
-                s.drops = self._readers[cam].drops
+                s.drops = self._drops(cam)
                 s.unpaired = self._sync.stats.unpaired[cam]
                 s.frames = self._workers[cam].processed
             info.quality = loop.quality(fuser)

@@ -16,6 +16,8 @@ import threading
 import time
 from dataclasses import dataclass
 
+import numpy as np
+
 from capture.frames import Frame
 from capture.pose import PoseEstimator, PoseResult, PoseSettings
 from capture.sources import FrameSource
@@ -131,9 +133,13 @@ class PoseWorker(threading.Thread):
         self.settings = settings
         self.processed = 0
         self.busy_s = 0.0
+        #: Set once the model is loaded and has run once, so live sources can start then.
+        self.ready = threading.Event()
 
     def run(self) -> None:
         with PoseEstimator(self.settings) as estimator:
+            estimator.estimate(np.zeros((64, 64, 3), np.uint8))  # first run initialises
+            self.ready.set()
             while not self.stop.is_set():
                 try:
                     item = self.frames.get(timeout=0.1)
