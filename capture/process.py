@@ -12,6 +12,7 @@ from __future__ import annotations
 import logging
 import os
 import shutil
+import threading
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -111,6 +112,12 @@ def process_session(folder: str | os.PathLike[str], *, cutoff_hz: float | None =
     work = folder / ".process"
     shutil.rmtree(work, ignore_errors=True)
     collector = _Collector(len(specs))
+    # The posture model is built while the videos are decoded and estimated (it needs no
+    # frames), so the end of the run does not wait for it.
+    model: dict = {}
+    builder = threading.Thread(target=lambda: model.update(posture=_posture_model()),
+                               name="posture-model", daemon=True)
+    builder.start()
     settings = PipelineSettings(fuse=False, classify=False, write_video=False, overwrite=True,
                                 min_visibility=float(info.settings.get("min_visibility", 0.5)),
                                 time_offsets_s=tuple(s.video_start_s for s in info.sources))
@@ -128,7 +135,8 @@ def process_session(folder: str | os.PathLike[str], *, cutoff_hz: float | None =
                               tri.err_px, tri.ncams)
     csvio.write_pose3d(work / RAW_FILE, table)
     table.points = final
-    table.extra = _posture_columns(final, t, info.up_axis)
+    builder.join()
+    table.extra = _posture_columns(final, t, info.up_axis, model.get("posture"))
     csvio.write_pose3d(work / POSE3D_FILE, table)
     for name in [RAW_FILE, POSE3D_FILE, *(pose2d_name(s.index) for s in info.sources)]:
         os.replace(work / name, folder / name)
@@ -142,10 +150,17 @@ def process_session(folder: str | os.PathLike[str], *, cutoff_hz: float | None =
     return ProcessResult(folder, int(t.size), info.quality)
 
 
-def _posture_columns(points: np.ndarray, time_s: np.ndarray, up_axis: str) -> dict[str, list[str]]:
-    from classifier.labelling import label_recording
+def _posture_model():
     from classifier.model import default_model
 
-    labels, conf = label_recording(points, time_s, up_axis, default_model(), offline=True)
+    return default_model()
+
+
+def _posture_columns(points: np.ndarray, time_s: np.ndarray, up_axis: str,
+                     model=None) -> dict[str, list[str]]:
+    from classifier.labelling import label_recording
+
+    model = model if model is not None else _posture_model()
+    labels, conf = label_recording(points, time_s, up_axis, model, offline=True)
     return {"posture": list(labels),
             "posture_confidence": ["" if c != c else f"{c:.3f}" for c in conf]}
