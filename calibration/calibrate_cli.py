@@ -317,17 +317,25 @@ def _print_floor(floor) -> None:
         f"{c.name} {h:.2f} m" for c, h in zip(floor.rig.cameras, floor.heights_m, strict=True)))
 
 
-def run_floor(args: argparse.Namespace) -> int:
+def _rig_board_views(args: argparse.Namespace):
+    """The ``--calibration`` rig, the ``--board`` and each camera's detections by frame, with
+    one ``--source`` per camera of the rig."""
     from calibration.boards import parse_board
-    from calibration.floor import floor_from_detections
-    from calibration.toml_io import load_rig, save_rig
+    from calibration.toml_io import load_rig
 
     rig = load_rig(args.calibration)
     if len(args.source) != len(rig):
         raise UsageError(f"{args.calibration} has {len(rig)} cameras ({', '.join(rig.names)}); "
                          f"give one --source per camera, in that order ({len(args.source)} given)")
     board = parse_board(args.board)
-    views = [f.by_frame() for f in _all_views(board, args.source, args.step)]
+    return rig, board, [f.by_frame() for f in _all_views(board, args.source, args.step)]
+
+
+def run_floor(args: argparse.Namespace) -> int:
+    from calibration.floor import floor_from_detections
+    from calibration.toml_io import save_rig
+
+    rig, board, views = _rig_board_views(args)
     frames = sorted(set().union(*views))
     if args.frame is not None:
         if args.frame not in frames:
@@ -347,16 +355,9 @@ def run_floor(args: argparse.Namespace) -> int:
 
 
 def run_check(args: argparse.Namespace) -> int:
-    from calibration.boards import parse_board
     from calibration.check import check_calibration
-    from calibration.toml_io import load_rig
 
-    rig = load_rig(args.calibration)
-    if len(args.source) != len(rig):
-        raise UsageError(f"{args.calibration} has {len(rig)} cameras ({', '.join(rig.names)}); "
-                         f"give one --source per camera, in that order ({len(args.source)} given)")
-    board = parse_board(args.board)
-    views = [f.by_frame() for f in _all_views(board, args.source, args.step)]
+    rig, board, views = _rig_board_views(args)
     res = check_calibration(rig, board, views)
     for cam, rms, mm, n in zip(rig.cameras, res.rms_px, res.rms_mm, res.n_frames, strict=True):
         print(f"  {cam.name}: reprojection RMS {rms:.2f} px ({mm:.2f} mm at the board) over "
