@@ -112,10 +112,6 @@ class Fuser:
         if rig is not None:
             self._live = LiveTriangulator(rig, RobustSettings(min_visibility=min_visibility))
 
-    @property
-    def mode(self) -> str:
-        return "multi" if self.rig is not None else "single"
-
     def fuse(self, time_s: float, poses: dict[int, PoseResult]) -> tuple[Fused, Fused]:
         """(filtered, raw) 3D of one instant; the same object twice when not smoothing."""
         if self._live is None:
