@@ -34,7 +34,7 @@ SINGLE_UP_AXIS = "-y"
 SINGLE_WORLD_FRAME = "MediaPipe world landmarks of camera 0 (origin between the hips)"
 
 
-def match_rig(rig: Rig, names: list[str], specs: list[str],
+def match_rig(rig: Rig, names: list[str],
               calibration_cameras: list[str] | None = None) -> Rig:
     """The calibration's cameras in source order.
 

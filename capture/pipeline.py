@@ -121,6 +121,7 @@ class Pipeline:
         self._readers: list[SourceReader | InlineFrames] = []
         self._workers: list[PoseWorker] = []
         self._sync: Synchronizer | None = None
+        self._picker: FrameSetPicker | None = None
         self._fps_window: list[list[float]] = []
         self.sources: list[FrameSource] = []
 
@@ -144,8 +145,8 @@ class Pipeline:
 
     def _drops(self, cam: int) -> int:
         """Frames camera ``cam`` delivered that were never estimated."""
-        picker = getattr(self, "_picker", None)
-        return self._readers[cam].drops + (picker.skipped[cam] if picker is not None else 0)
+        picked = self._picker.skipped[cam] if self._picker is not None else 0
+        return self._readers[cam].drops + picked
 
     def run(self) -> RunSummary:
         with contextlib.ExitStack() as stack:
@@ -167,7 +168,7 @@ class Pipeline:
                             "world landmarks only", len(self.sources))
             return None
         cams = list(self.settings.calibration_cameras or []) or None
-        rig = match_rig(self.rig, [s.name for s in self.sources], self.specs, cams)
+        rig = match_rig(self.rig, [s.name for s in self.sources], cams)
         for cam, src in enumerate(self.sources):
             check_frame_size(src.spec, src.size, rig, cam)
         return rig
@@ -231,7 +232,6 @@ class Pipeline:
                 self._readers.append(frames)
             self._workers.append(PoseWorker(src.camera, picked[-1] if picked else frames,
                                             results, self.stop_event, st.pose))
-        self._picker = None
         if picked:
             self._picker = FrameSetPicker([r.frames for r in self._readers], picked,
                                           self.stop_event)

@@ -20,6 +20,7 @@ import numpy as np
 
 from calibration.toml_io import rig_from_dict
 from capture.pipeline import Instant, Pipeline, PipelineSettings
+from capture.quality import world_landmarks_result
 from iaso import csvio
 from iaso.errors import InputFileError
 from iaso.session import (
@@ -30,7 +31,6 @@ from iaso.session import (
     write_session_info,
 )
 from iaso.skeleton import N_LANDMARKS
-from triangulation.landmarks import Triangulated
 from triangulation.quality import quality_summary
 
 log = logging.getLogger(__name__)
@@ -89,11 +89,7 @@ def _offline_3d(rig, kp: np.ndarray, world: np.ndarray, fps: float, cutoff_hz: f
     settings = OfflineSettings(robust=RobustSettings(min_visibility=min_visibility),
                                max_gap_s=max_gap_s, cutoff_hz=cutoff_hz)
     if rig is None:  # single camera: MediaPipe world landmarks of camera 0
-        raw = world[0]
-        ncams = np.isfinite(raw).all(axis=-1).astype(np.int64)
-        tri = Triangulated(raw, np.full(ncams.shape, np.nan), ncams,
-                           np.full((1, *ncams.shape), np.nan), np.zeros((1, *ncams.shape), bool))
-        return tri, smooth_offline(raw, fps, settings)[0]
+        return world_landmarks_result(world[0]), smooth_offline(world[0], fps, settings)[0]
     result = process_offline(rig, kp, world, fps, settings)
     return result.raw, result.points
 

@@ -31,6 +31,14 @@ def stack_results(results: list[RobustResult]) -> RobustResult:
     )
 
 
+def world_landmarks_result(points: FloatArray) -> Triangulated:
+    """A single-camera take as a `Triangulated`: MediaPipe world landmarks, one view each,
+    nothing reprojected. points : ndarray of shape (F, 33, 3)."""
+    ncams = np.isfinite(points).all(axis=-1).astype(np.int64)
+    return Triangulated(points, np.full(ncams.shape, np.nan), ncams,
+                        np.full((1, *ncams.shape), np.nan), np.zeros((1, *ncams.shape), bool))
+
+
 def take_quality(results: list[RobustResult], raw: FloatArray, final: FloatArray) -> dict:
     """Quality of a take: calibrated (``results`` non-empty) or single-camera.
 
@@ -38,11 +46,7 @@ def take_quality(results: list[RobustResult], raw: FloatArray, final: FloatArray
     """
     if results:
         return {"mode": "multi", **quality_summary(stack_results(results), final)}
-    # Single camera: MediaPipe world landmarks, nothing is triangulated or reprojected.
-    ncams = np.isfinite(raw).all(axis=-1).astype(np.int64)
-    fake = Triangulated(raw, np.full(ncams.shape, np.nan), ncams,
-                        np.full((1, *ncams.shape), np.nan), np.zeros((1, *ncams.shape), bool))
-    out = quality_summary(fake, final)
+    out = quality_summary(world_landmarks_result(raw), final)
     out.pop("reprojection_px")
     out["bone_length_cv_percent"] = {"raw": bone_length_cv(raw), "final": bone_length_cv(final)}
     return {"mode": "single", **out}

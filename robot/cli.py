@@ -145,7 +145,7 @@ def run_fuser(args: argparse.Namespace) -> int:
     rig = load_rig(args.calibration)
     if args.cameras:
         names = [n.strip() for n in args.cameras.split(",") if n.strip()]
-        rig = match_rig(rig, names, names, names)
+        rig = match_rig(rig, names, names)
     if args.min_visibility < 0 or args.min_visibility > 1:
         raise UsageError(f"--min-visibility must be between 0 and 1, got {args.min_visibility}")
     settings = FuserSettings(
