@@ -33,8 +33,11 @@ def _positive_float(text: str) -> float:
 
 
 def _unit_float(text: str) -> float:
-    v = _positive_float(text) if text not in ("0", "0.0") else 0.0
-    if v > 1:
+    try:
+        v = float(text)
+    except ValueError as err:
+        raise argparse.ArgumentTypeError(f"expected a number, got {text!r}") from err
+    if not 0.0 <= v <= 1.0:
         raise argparse.ArgumentTypeError(f"must be between 0 and 1, got {v}")
     return v
 

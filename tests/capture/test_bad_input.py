@@ -42,6 +42,9 @@ def test_bad_flags(capsys, tmp_path):
     rc, line = _run(capsys, "record", "--source", "x.mp4", "--out", str(tmp_path),
                     "--min-visibility", "2")
     assert rc == 2 and "between 0 and 1" in line
+    rc, line = _run(capsys, "record", "--source", "x.mp4", "--out", str(tmp_path),
+                    "--min-visibility", "-0.1")
+    assert rc == 2 and "between 0 and 1, got -0.1" in line
 
 
 def test_missing_camera(capsys, tmp_path):
