@@ -223,7 +223,7 @@ class Pipeline:
         for src in self.sources:
             if live:
                 frames: queue.Queue | InlineFrames = queue.Queue(maxsize=st.live_queue_size)
-                self._readers.append(SourceReader(src, frames, self.stop_event, drop_oldest=True,
+                self._readers.append(SourceReader(src, frames, self.stop_event,
                                                   realtime=st.realtime))
                 if n > 1:  # the picker hands out frame sets (see capture.frameset)
                     picked.append(queue.Queue(maxsize=1))

@@ -53,13 +53,14 @@ def _put(q: queue.Queue, item, stop: threading.Event) -> bool:
 
 
 class SourceReader(threading.Thread):
-    """Reads frames from an opened source into ``frames`` until the end or ``stop``."""
+    """Reads a live source (or a file paced ``realtime``) into ``frames`` until the end or
+    ``stop``, dropping the oldest queued frame when the queue is full."""
 
     def __init__(self, source: FrameSource, frames: queue.Queue, stop: threading.Event, *,
-                 drop_oldest: bool, realtime: bool = False, max_frames: int | None = None):
+                 realtime: bool = False):
         super().__init__(name=f"reader-{source.camera}", daemon=True)
         self.source, self.frames, self.stop = source, frames, stop
-        self.drop_oldest, self.realtime, self.max_frames = drop_oldest, realtime, max_frames
+        self.realtime = realtime
         self.read_count = 0
         self.drops = 0
 
@@ -68,8 +69,6 @@ class SourceReader(threading.Thread):
         t_start = time.monotonic()
         try:
             while not self.stop.is_set():
-                if self.max_frames is not None and self.read_count >= self.max_frames:
-                    break
                 frame = self.source.read()
                 if frame is None:
                     break
@@ -85,9 +84,6 @@ class SourceReader(threading.Thread):
         _put(self.frames, EndOfStream(self.source.camera, error), self.stop)
 
     def _deliver(self, frame: Frame) -> None:
-        if not self.drop_oldest:
-            _put(self.frames, frame, self.stop)
-            return
         while True:
             try:
                 self.frames.put_nowait(frame)
