@@ -84,16 +84,6 @@ def pump(root, until: Callable[[], bool] = lambda: False, timeout_s: float = 1.0
 
 
 @pytest.fixture(scope="session")
-def demo_rig_toml(demo, tmp_path_factory):
-    from calibration.importers import import_qualisys
-    from calibration.toml_io import save_rig
-
-    path = tmp_path_factory.mktemp("cal") / "demo.toml"
-    save_rig(import_qualisys(demo / "calibration" / "Calib.qca.txt"), path)
-    return path
-
-
-@pytest.fixture(scope="session")
 def image_folder(demo, tmp_path_factory):
     """200 small JPEGs from demo cam01 (frames repeated): a 6.7 s source at 30 fps."""
     import cv2

@@ -74,10 +74,10 @@ def _record(app, root, demo, rig, folder_name):
     return seen
 
 
-def test_record_stop_replay_step_and_scrub(tk_root, xdisplay, demo, demo_rig_toml, tmp_path):
+def test_record_stop_replay_step_and_scrub(tk_root, xdisplay, demo, demo_rig_file, tmp_path):
     root = tk_root
     app = App(root, tmp_path)
-    seen = _record(app, root, demo, demo_rig_toml, "take")
+    seen = _record(app, root, demo, demo_rig_file, "take")
     folder = tmp_path / "take"
     # What was recorded: the frame count on disk, in the status table and the status bar.
     info = read_session_info(folder)

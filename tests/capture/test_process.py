@@ -7,8 +7,6 @@ import json
 import numpy as np
 import pytest
 
-from calibration.importers import import_qualisys
-from calibration.toml_io import save_rig
 from iaso import csvio
 from iaso.cli import main
 
@@ -16,12 +14,10 @@ pytestmark = pytest.mark.slow
 
 
 @pytest.fixture(scope="module")
-def processed(demo, tmp_path_factory):
-    tmp = tmp_path_factory.mktemp("proc")
-    save_rig(import_qualisys(demo / "calibration" / "Calib.qca.txt"), tmp / "demo.toml")
-    out = tmp / "take"
+def processed(demo, demo_rig_file, tmp_path_factory):
+    out = tmp_path_factory.mktemp("proc") / "take"
     assert main(["record", "--source", str(demo / "videos" / "cam01.mp4"), "--source",
-                 str(demo / "videos" / "cam02.mp4"), "--calibration", str(tmp / "demo.toml"),
+                 str(demo / "videos" / "cam02.mp4"), "--calibration", str(demo_rig_file),
                  "--out", str(out), "--max-frames", "60", "--no-classify"]) == 0
     before = csvio.read_pose3d(out / "pose3d.csv")
     assert main(["process", str(out)]) == 0

@@ -8,20 +8,11 @@ import cv2
 import numpy as np
 import pytest
 
-from calibration.importers import import_qualisys
-from calibration.toml_io import save_rig
 from iaso import csvio
 from iaso.cli import main
 from iaso.session import read_session_info
 
 pytestmark = pytest.mark.slow
-
-
-@pytest.fixture(scope="module")
-def demo_rig_file(demo, tmp_path_factory):
-    path = tmp_path_factory.mktemp("cal") / "demo.toml"
-    save_rig(import_qualisys(demo / "calibration" / "Calib.qca.txt"), path)
-    return path
 
 
 @pytest.fixture(scope="module")
