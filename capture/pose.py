@@ -150,3 +150,39 @@ class PoseEstimator:
         kp = np.array([(lm.x * w, lm.y * h, lm.visibility) for lm in out.pose_landmarks[0]])
         world = np.array([(lm.x, lm.y, lm.z) for lm in out.pose_world_landmarks[0]])
         return PoseResult(kp, world)
+
+
+@dataclass(frozen=True)
+class VideoPose:
+    """MediaPipe landmarks of every frame of a video file (see `estimate_video`).
+
+    keypoints, world : ndarray of shape (N, 33, 3), as `PoseResult` (NaN rows where no
+        person was found).
+    times_s : ndarray of shape (N,), frame times from the file's time stamps, from 0.
+    """
+
+    keypoints: FloatArray
+    world: FloatArray
+    times_s: FloatArray
+
+
+def estimate_video(path: str | Path, settings: PoseSettings | None = None) -> VideoPose:
+    """Run one `PoseEstimator` over every frame of a video file, decoded as the capture
+    pipeline decodes it (`capture.videofile.VideoFileSource`: PyAV, RGB), so scripts and
+    tests see the landmarks ``iaso record`` and ``iaso process`` would. A damaged tail ends
+    the video where its readable frames end, as in the pipeline; `InputFileError` when the
+    file is missing or not a video."""
+    from capture.videofile import VideoFileSource
+
+    kps, worlds, times = [], [], []
+    with VideoFileSource(str(path), 0) as src, PoseEstimator(settings) as est:
+        while (frame := src.read()) is not None:
+            res = est.estimate(frame.image, frame.time_s, channels=frame.channels)
+            kps.append(res.keypoints)
+            worlds.append(res.world)
+            times.append(frame.time_s)
+    shape = (-1, N_LANDMARKS, 3)
+    t = np.asarray(times, dtype=np.float64)
+    return VideoPose(np.asarray(kps, dtype=np.float64).reshape(shape),
+                     np.asarray(worlds, dtype=np.float64).reshape(shape),
+                     t - (t[0] if t.size else 0.0))

@@ -1,6 +1,7 @@
 """Evaluate the robust triangulation on the pose2sim Demo_SinglePerson recording.
 
-Runs MediaPipe on the four 60 fps videos (one estimator per camera, every frame), imports
+Runs MediaPipe on the four 60 fps videos (one estimator per camera, every frame, decoded as
+the capture pipeline decodes them: `capture.pose.estimate_video`), imports
 the Qualisys calibration and prints, for all four cameras and for cam01+cam02:
 reprojection errors of the naive DLT and of the robust triangulation, shares of landmarks,
 swaps corrected, bone-length variation raw and after offline processing with and without
@@ -51,27 +52,10 @@ def demo_keypoints(demo: Path, cache: Path | None = None) -> tuple[np.ndarray, n
     if cache is not None and cache.is_file():
         z = np.load(cache)
         return z["keypoints"], z["world"]
-    import cv2
+    from capture.pose import estimate_video
 
-    from capture.pose import PoseEstimator
-
-    kps, worlds = [], []
-    for c in range(1, 5):
-        cap = cv2.VideoCapture(str(demo / "videos" / f"cam{c:02d}.mp4"))
-        k, w = [], []
-        with PoseEstimator() as est:
-            f = 0
-            while True:
-                ok, img = cap.read()
-                if not ok:
-                    break
-                r = est.estimate(img, f / FPS)
-                k.append(r.keypoints)
-                w.append(r.world)
-                f += 1
-        cap.release()
-        kps.append(np.array(k))
-        worlds.append(np.array(w))
+    got = [estimate_video(demo / "videos" / f"cam{c:02d}.mp4") for c in range(1, 5)]
+    kps, worlds = [g.keypoints for g in got], [g.world for g in got]
     n = min(len(k) for k in kps)
     kp, wl = np.stack([k[:n] for k in kps]), np.stack([w[:n] for w in worlds])
     if cache is not None:

@@ -46,23 +46,10 @@ def demo_rig_file(demo, tmp_path_factory) -> Path:
 @pytest.fixture(scope="session")
 def demo_landmarks(demo):
     """MediaPipe landmarks of the four demo videos: (keypoints, world), each (4, 100, 33, 3)."""
-    import cv2
     import numpy as np
 
-    from capture.pose import PoseEstimator
+    from capture.pose import estimate_video
 
-    kps, worlds = [], []
-    for cam in ("cam01", "cam02", "cam03", "cam04"):
-        cap = cv2.VideoCapture(str(demo / "videos" / f"{cam}.mp4"))
-        k, w = [], []
-        with PoseEstimator() as est:
-            while True:
-                ok, img = cap.read()
-                if not ok:
-                    break
-                res = est.estimate(img)
-                k.append(res.keypoints)
-                w.append(res.world)
-        kps.append(np.array(k))
-        worlds.append(np.array(w))
-    return np.stack(kps), np.stack(worlds)
+    got = [estimate_video(demo / "videos" / f"{cam}.mp4")
+           for cam in ("cam01", "cam02", "cam03", "cam04")]
+    return np.stack([g.keypoints for g in got]), np.stack([g.world for g in got])

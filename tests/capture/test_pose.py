@@ -6,8 +6,11 @@ import cv2
 import numpy as np
 import pytest
 
-from capture.pose import PoseEstimator, PoseSettings
+from capture.pose import PoseEstimator, PoseSettings, estimate_video
+from iaso import csvio
+from iaso.cli import main
 from iaso.errors import InputFileError, UsageError
+from iaso.session import pose2d_name
 from iaso.skeleton import Landmark
 
 
@@ -47,3 +50,23 @@ def test_settings_errors(tmp_path):
     bad.write_text("junk")
     with pytest.raises(InputFileError, match=r"bad\.task: not a MediaPipe pose \.task model"):
         PoseEstimator(PoseSettings(task_model=bad)).open()
+
+
+@pytest.mark.slow
+def test_estimate_video_sees_what_a_recording_stores(demo, tmp_path):
+    """Scripts and tests read videos through `estimate_video`; their landmarks must be the
+    ones ``iaso record`` writes for the same file, frame for frame."""
+    video = demo / "videos" / "cam02.mp4"  # BT.709-tagged: OpenCV's decode differs here
+    got = estimate_video(video)
+    assert got.keypoints.shape == got.world.shape == (100, 33, 3)
+    np.testing.assert_allclose(got.times_s, np.arange(100) / 60.0, atol=1e-6)
+    assert main(["record", "--source", str(video), "--out", str(tmp_path / "take"),
+                 "--no-classify"]) == 0
+    rec = csvio.read_pose2d(tmp_path / "take" / pose2d_name(0))
+    assert list(rec.frame) == list(range(100))
+    np.testing.assert_allclose(rec.keypoints, got.keypoints, atol=1e-6, rtol=1e-7)
+
+
+def test_estimate_video_of_a_missing_file_is_refused(tmp_path):
+    with pytest.raises(InputFileError, match=r"none\.mp4: video file not found"):
+        estimate_video(tmp_path / "none.mp4")
