@@ -99,7 +99,14 @@ class DeviceSource(FrameSource):
         self._cap: cv2.VideoCapture | None = None
 
     def open(self) -> None:
-        cap = cv2.VideoCapture(int(self.spec))
+        # OpenCV logs its own warnings while probing a missing device (one per backend
+        # tried); the CameraError below is the one line the user needs.
+        level = cv2.getLogLevel()
+        cv2.setLogLevel(0)  # silent
+        try:
+            cap = cv2.VideoCapture(int(self.spec))
+        finally:
+            cv2.setLogLevel(level)
         if not cap.isOpened():
             raise CameraError(f"camera {self.spec}: cannot open (no such device, or busy)")
         if self._want_size:

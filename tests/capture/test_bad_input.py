@@ -53,6 +53,18 @@ def test_missing_camera(capsys, tmp_path):
     assert not (tmp_path / "s").exists()
 
 
+def test_missing_camera_prints_one_line_without_opencv_chatter(tmp_path):
+    # OpenCV's own warnings go to the process's stderr, which capsys does not see
+    import sys
+
+    proc = subprocess.run([sys.executable, "-m", "iaso.cli", "record", "--source", "63",
+                           "--out", str(tmp_path / "s")], capture_output=True, text=True,
+                          timeout=120, env={"PATH": "/usr/bin:/bin", "GLOG_minloglevel": "2"})
+    assert proc.returncode == 2
+    assert proc.stderr.splitlines() == ["iaso: error: camera 63: cannot open (no such "
+                                        "device, or busy)"]
+
+
 def test_unreadable_video(capsys, tmp_path):
     bad = tmp_path / "broken.mp4"
     bad.write_bytes(b"\x00" * 1000)
