@@ -8,7 +8,9 @@ swaps corrected, bone-length variation raw and after offline processing with and
 the spatio-temporal refinement (`triangulation.refine`) together with the reprojection error
 of the processed points on the views kept, the distance between the two-camera and
 four-camera landmarks at each stage, what that distance comes from (views the four-camera
-result left out, steady per-camera 2D offsets measured by `triangulation.view_offsets` and
+result left out, steady per-camera 2D offsets measured by `triangulation.view_offsets` (on
+the whole body, per body part and per half of the take; and whether shifting one camera in
+time, as if it were out of sync, makes the views agree better) and
 the depth shift they cause in the two-camera pair, the distance with them removed), the
 same figures with the calibration refined on the take's own landmarks (`calibration.refine`)
 measured honestly: refined on the first half of the frames, measured on the second (and the
@@ -36,7 +38,7 @@ from triangulation.landmarks import triangulate_landmarks
 from triangulation.live import LiveTriangulator
 from triangulation.offline import OfflineSettings, process_offline
 from triangulation.quality import bone_length_cv, format_quality, lag_frames, quality_summary
-from triangulation.robust import RobustSettings
+from triangulation.robust import RobustSettings, triangulate_robust
 from triangulation.swaps import apply_swaps
 from triangulation.view_offsets import epipolar_components, estimate_view_offsets, pair_shift
 
@@ -98,6 +100,40 @@ def _cm(d: np.ndarray) -> str:
             f"p90 {100 * np.percentile(d, 90):4.1f} cm")
 
 
+def _delayed(k: np.ndarray, frames: float) -> np.ndarray:
+    """Keypoints (F, 33, 3) of one camera read ``frames`` later (linear interpolation; NaN
+    past the ends)."""
+    t = np.arange(k.shape[0]) + frames
+    i = np.floor(t).astype(int)
+    a = (t - i)[:, None, None]
+    ok = (i >= 0) & (i + 1 < k.shape[0])
+    out = np.full_like(k, np.nan)
+    out[ok] = k[i[ok]] * (1 - a[ok]) + k[i[ok] + 1] * a[ok]
+    return out
+
+
+def time_offsets(rig, kp, shifts=(-4, -2, -1, 1, 2, 4)) -> None:
+    """Whether a camera out of sync explains the offsets: median reprojection error of the
+    body landmarks triangulated from every view (none dropped) with one camera's keypoints
+    shifted in time."""
+    margin = max(abs(s) for s in shifts)
+    every = RobustSettings(max_reprojection_px=1e9, fill_single_view=False)
+
+    def residual(k: np.ndarray) -> float:
+        tri = triangulate_robust(rig, k[:, margin:-margin], settings=every)
+        return float(np.nanmedian(tri.view_err_px[:, :, BODY]))
+
+    print(f"time sync: all-view median reprojection of the body {residual(kp):.1f} px as "
+          f"recorded; with one camera shifted by {list(shifts)} frames:")
+    for c, name in enumerate(rig.names):
+        errs = []
+        for s in shifts:
+            k = kp.copy()
+            k[c] = _delayed(kp[c], s)
+            errs.append(residual(k))
+        print(f"  {name}: " + " ".join(f"{e:.1f}" for e in errs) + " px")
+
+
 def explain_pair(rig, kp, wl, four, two, settings) -> None:
     """Print where the cam01+cam02 vs all-four distance comes from (see the module doc)."""
     d = np.linalg.norm(four.raw.points - two.raw.points, axis=-1)
@@ -111,6 +147,20 @@ def explain_pair(rig, kp, wl, four, two, settings) -> None:
     print("steady 2D offset of each camera from the others' consensus (px, x y): "
           + ", ".join(f"{n} {o[0]:+.1f} {o[1]:+.1f}" for n, o in zip(rig.names, vo.offsets_px,
                                                                          strict=True)))
+    print("the same offsets measured on parts of the body and of the take (px, x y):")
+    parts = {"shoulders": ("SHOULDER",), "hips": ("HIP",), "knees": ("KNEE",),
+             "ankles": ("ANKLE",), "wrists": ("WRIST",)}
+    for part, keys in parts.items():
+        lms = tuple(lm for lm in Landmark if lm.name.split("_", 1)[-1] in keys)
+        o = estimate_view_offsets(rig, kp, landmarks=lms).offsets_px
+        print(f"  {part:9s}: " + ", ".join(f"{n} {v[0]:+.1f} {v[1]:+.1f}"
+                                           for n, v in zip(rig.names, o, strict=True)))
+    half = kp.shape[1] // 2
+    for name, frames in (("frames 0-49", slice(0, half)), ("frames 50-99", slice(half, None))):
+        o = estimate_view_offsets(rig, kp[:, frames]).offsets_px
+        print(f"  {name}: " + ", ".join(f"{n} {v[0]:+.1f} {v[1]:+.1f}"
+                                        for n, v in zip(rig.names, o, strict=True)))
+    time_offsets(rig, kp)
     centre = np.nanmedian(four.points[:, BODY].reshape(-1, 3), axis=0)
     comp = epipolar_components(rig, vo.offsets_px, centre, (0, 1))
     shift, err = pair_shift(rig, vo.offsets_px, centre, (0, 1))
