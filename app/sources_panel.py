@@ -26,11 +26,11 @@ def device_indices() -> list[int]:
 
 def probe_cameras(indices: list[int] | None = None) -> list[int]:
     """The device indices that open with OpenCV and deliver a frame (slow: run off Tk)."""
-    import cv2
+    from capture.sources import open_device
 
     ok = []
     for i in device_indices() if indices is None else indices:
-        cap = cv2.VideoCapture(i)
+        cap = open_device(i)
         try:
             if cap.isOpened() and cap.read()[0]:
                 ok.append(i)

@@ -86,6 +86,17 @@ class FrameSource(ABC):
         self._t0 = t0
 
 
+def open_device(index: int) -> cv2.VideoCapture:
+    """``cv2.VideoCapture(index)`` without OpenCV's own log lines: probing a missing device
+    logs a warning per backend tried, and the caller's one-line error is what users need."""
+    level = cv2.getLogLevel()
+    cv2.setLogLevel(0)  # silent
+    try:
+        return cv2.VideoCapture(index)
+    finally:
+        cv2.setLogLevel(level)
+
+
 class DeviceSource(FrameSource):
     """A camera device (``/dev/videoN`` on Linux), read with OpenCV (BGR frames)."""
 
@@ -99,14 +110,7 @@ class DeviceSource(FrameSource):
         self._cap: cv2.VideoCapture | None = None
 
     def open(self) -> None:
-        # OpenCV logs its own warnings while probing a missing device (one per backend
-        # tried); the CameraError below is the one line the user needs.
-        level = cv2.getLogLevel()
-        cv2.setLogLevel(0)  # silent
-        try:
-            cap = cv2.VideoCapture(int(self.spec))
-        finally:
-            cv2.setLogLevel(level)
+        cap = open_device(int(self.spec))
         if not cap.isOpened():
             raise CameraError(f"camera {self.spec}: cannot open (no such device, or busy)")
         if self._want_size:
