@@ -1,6 +1,8 @@
 """``iaso process``: re-run pose and triangulation offline from a session's raw videos.
 
-Every frame of ``camN.mp4`` goes through MediaPipe again (nothing is dropped offline); the
+Every frame of ``camN.mp4`` goes through MediaPipe again (nothing is dropped offline); each
+camera's landmarks are interpolated to the instants' times from its frames' capture times
+(`triangulation.time_align`: unsynchronised cameras expose up to half a frame apart); the
 whole take is then triangulated in one batch with outlier views rejected and left/right swaps
 corrected, short gaps are interpolated and a zero-phase low-pass is applied. ``pose3d.csv``
 gets the processed values, ``pose3d_raw.csv`` the raw triangulation, and ``session.json`` the
@@ -34,6 +36,7 @@ from iaso.session import (
 )
 from iaso.skeleton import N_LANDMARKS
 from triangulation.quality import quality_summary
+from triangulation.time_align import align_to_instants
 
 log = logging.getLogger(__name__)
 RAW_FILE = "pose3d_raw.csv"
@@ -48,12 +51,16 @@ class _Collector:
         self.unix: list[float] = []
         self.kp: list[np.ndarray] = []
         self.world: list[np.ndarray] = []
+        self.captured_s: list[np.ndarray] = []  # per instant, each camera's frame time
 
     def __call__(self, inst: Instant) -> None:
         kp = np.full((self.n, N_LANDMARKS, 3), np.nan)
         world = np.full((self.n, N_LANDMARKS, 3), np.nan)
+        captured = np.full(self.n, np.nan)
         for cam, s in inst.samples.items():
             kp[cam], world[cam] = s.pose.keypoints, s.pose.world
+            captured[cam] = s.frame.time_s
+        self.captured_s.append(captured)
         self.time_s.append(inst.time_s)
         self.unix.append(inst.unix_time_s)
         self.kp.append(kp)
@@ -136,6 +143,15 @@ def process_session(folder: str | os.PathLike[str], *, cutoff_hz: float | None =
     fps = 1.0 / float(np.median(np.diff(t))) if t.size > 1 else info.sources[0].fps
     kp = np.stack(collector.kp, axis=1)
     world = np.stack(collector.world, axis=1)
+    timing = None
+    if rig is not None:
+        # unsynchronised cameras: each view moved to its instant's time
+        aligned = align_to_instants(np.stack(collector.captured_s, axis=1), kp, world, t,
+                                    max_gap_s=1.5 / fps)
+        kp, world = aligned.keypoints, aligned.world
+        timing = {"camera_offsets_ms": [None if o != o else round(1000 * o, 2)
+                                        for o in aligned.offsets_s],
+                  "views_moved_to_instant": [int(n) for n in aligned.interpolated]}
     min_vis = float(info.settings.get("min_visibility", 0.5))
     tri, final = _offline_3d(rig, kp, world, fps, cutoff_hz, max_gap_s, min_vis)
     table = csvio.Pose3DTable(np.arange(t.size), t, np.array(collector.unix), tri.points,
@@ -150,6 +166,8 @@ def process_session(folder: str | os.PathLike[str], *, cutoff_hz: float | None =
     shutil.rmtree(work, ignore_errors=True)
     info.quality = {"mode": info.mode, **quality_summary(tri, final),
                     "processed": {"cutoff_hz": cutoff_hz, "max_gap_s": max_gap_s}}
+    if timing is not None:
+        info.quality["processed"]["time_alignment"] = timing
     if rig is None:
         info.quality.pop("reprojection_px")
     info.frames_3d = int(t.size)

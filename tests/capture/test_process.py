@@ -95,3 +95,55 @@ def test_process_with_another_calibration_triangulates_with_it(processed, demo_r
     np.testing.assert_allclose(csvio.read_pose3d(take / "pose3d_raw.csv").points, raw.points)
     assert main(["process", str(take), "--calibration-cameras", "cam02,cam03"]) == 2
     assert "--calibration-cameras needs --calibration" in capsys.readouterr().err
+
+
+def _strided_video(src, dst, first: int, stride: int, n: int) -> None:
+    """Every ``stride``-th frame of ``src`` from ``first`` (n frames) as a video at
+    60 / stride fps: one camera of a slower rig."""
+    from capture.video import VideoWriter
+    from capture.videofile import VideoFileSource
+
+    fps = 60.0 / stride
+    with VideoFileSource(str(src), 0) as vs, VideoWriter(dst, vs.size, fps, crf=18) as vw:
+        k = 0
+        while (frame := vs.read()) is not None and k < n:
+            if frame.index >= first and (frame.index - first) % stride == 0:
+                vw.write(frame.image, k / fps, channels=frame.channels)
+                k += 1
+
+
+def test_process_aligns_unsynchronised_cameras_in_time(demo, demo_rig_file, tmp_path):
+    """Two 20 fps cameras exposing 1/60 s apart (cam01's frames 0, 3, 6... and cam02's
+    1, 4, 7... of the 60 fps demo), against the synchronised pair (both 0, 3, 6...)."""
+    videos = demo / "videos"
+    n = 30
+    _strided_video(videos / "cam01.mp4", tmp_path / "a.mp4", 0, 3, n)
+    _strided_video(videos / "cam02.mp4", tmp_path / "b_late.mp4", 1, 3, n)
+    _strided_video(videos / "cam02.mp4", tmp_path / "b_sync.mp4", 0, 3, n)
+
+    def session(name: str, second: str, late_s: float) -> np.ndarray:
+        out = tmp_path / name
+        assert main(["record", "--source", str(tmp_path / "a.mp4"), "--source",
+                     str(tmp_path / second), "--calibration", str(demo_rig_file),
+                     "--calibration-cameras", "cam01,cam02", "--out", str(out),
+                     "--no-classify", "--no-smooth"]) == 0
+        info = json.loads((out / "session.json").read_text())
+        info["sources"][1]["video_start_s"] += late_s  # what live capture times would say
+        (out / "session.json").write_text(json.dumps(info))
+        assert main(["process", str(out)]) == 0
+        q = json.loads((out / "session.json").read_text())["quality"]["processed"]
+        return csvio.read_pose3d(out / "pose3d.csv").points, q["time_alignment"]
+
+    ref, timing = session("sync", "b_sync.mp4", 0.0)
+    assert timing["views_moved_to_instant"] == [0, 0]  # synchronised: nothing moved
+    as_paired, _ = session("unaligned", "b_late.mp4", 0.0)  # times claim synchronised
+    aligned, timing = session("aligned", "b_late.mp4", 1 / 60)
+    assert timing["camera_offsets_ms"] == [0.0, pytest.approx(16.67, abs=0.01)]
+    body = slice(11, 33)
+    d = {k: np.linalg.norm(v - ref, axis=-1)[1:, body] for k, v in
+         (("as paired", as_paired), ("aligned", aligned))}
+    # measured, body landmarks from the synchronised pair: median 1.01 -> 0.71 cm, p90 4.2 ->
+    # 3.0 cm (raw triangulation: median 1.38 -> 0.82 cm); the demo's body moves at 0.8 m/s
+    # (median), 1.3 cm in 1/60 s. What is left is MediaPipe's own frame-to-frame jitter.
+    assert np.nanmedian(d["aligned"]) < 0.8 * np.nanmedian(d["as paired"])
+    assert np.nanpercentile(d["aligned"], 90) < 0.85 * np.nanpercentile(d["as paired"], 90)
