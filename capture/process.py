@@ -145,13 +145,8 @@ def process_session(folder: str | os.PathLike[str], *, cutoff_hz: float | None =
     world = np.stack(collector.world, axis=1)
     timing = None
     if rig is not None:
-        # unsynchronised cameras: each view moved to its instant's time
-        aligned = align_to_instants(np.stack(collector.captured_s, axis=1), kp, world, t,
-                                    max_gap_s=1.5 / fps)
-        kp, world = aligned.keypoints, aligned.world
-        timing = {"camera_offsets_ms": [None if o != o else round(1000 * o, 2)
-                                        for o in aligned.offsets_s],
-                  "views_moved_to_instant": [int(n) for n in aligned.interpolated]}
+        kp, world, timing = _align_in_time(np.stack(collector.captured_s, axis=1), kp, world,
+                                           t, fps)
     min_vis = float(info.settings.get("min_visibility", 0.5))
     tri, final = _offline_3d(rig, kp, world, fps, cutoff_hz, max_gap_s, min_vis)
     table = csvio.Pose3DTable(np.arange(t.size), t, np.array(collector.unix), tri.points,
@@ -173,6 +168,16 @@ def process_session(folder: str | os.PathLike[str], *, cutoff_hz: float | None =
     info.frames_3d = int(t.size)
     write_session_info(folder, info)
     return ProcessResult(folder, int(t.size), info.quality)
+
+
+def _align_in_time(captured_s, kp, world, t, fps):
+    """Unsynchronised cameras: each view moved to its instant's time
+    (`triangulation.time_align`); (keypoints, world, summary for ``session.json``)."""
+    aligned = align_to_instants(captured_s, kp, world, t, max_gap_s=1.5 / fps)
+    timing = {"camera_offsets_ms": [None if o != o else round(1000 * o, 2)
+                                    for o in aligned.offsets_s],
+              "views_moved_to_instant": [int(n) for n in aligned.interpolated]}
+    return aligned.keypoints, aligned.world, timing
 
 
 def _use_calibration(info, calibration: Rig, folder: Path,

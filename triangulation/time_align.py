@@ -88,38 +88,42 @@ def align_to_instants(times_s: npt.ArrayLike, keypoints: npt.ArrayLike, world: n
     moved = np.zeros(C, dtype=np.int64)
     for c in range(C):
         have = np.flatnonzero(np.isfinite(t[c]))
-        if not have.size:
-            continue
-        offsets[c] = float(np.median(t[c, have] - inst[have]))
-        tc, at, k = t[c, have], inst[have], np.arange(have.size)
-        # The other frame of the camera around each instant: the next one when this frame
-        # was captured before the instant, the previous one when after it.
-        late = tc > at
-        other = np.where(late, k - 1, k + 1)
-        exists = (other >= 0) & (other < have.size)
-        other = np.clip(other, 0, have.size - 1)
-        first, second = np.where(late, other, k), np.where(late, k, other)
-        t0, t1 = tc[first], tc[second]
-        span = t1 - t0
-        ok = exists & (tc != at) & (span > 0) & (span <= max_gap_s) & (t0 <= at) & (at <= t1)
-        w = np.where(ok, (at - t0) / np.where(span > 0, span, 1.0), 0.0)[:, None, None]
-        ka, kb = kp[c, have[first]], kp[c, have[second]]
-        wa, wb = wl[c, have[first]], wl[c, have[second]]
-        jump = np.linalg.norm(kb[..., :2] - ka[..., :2], axis=-1)
-        # a left/right swap between the two frames: the pair (landmark, mirror) moves less
-        # than half as far in total when exchanged (a common motion of both never looks
-        # crossed, and two landmarks nearly on top of each other, as the knees seen from the
-        # side, are not called swapped by their jitter; NaN comparisons are False)
-        cross = np.linalg.norm(kb[..., :2] - ka[:, MIRROR, :2], axis=-1)
-        crossed = cross + cross[:, MIRROR] < 0.5 * (jump + jump[:, MIRROR])
-        sel = ok[:, None] & (jump <= max_jump_px) & ~crossed
-        rows = out_kp[c, have]
-        rows[..., :2] = np.where(sel[..., None], ka[..., :2] * (1 - w) + kb[..., :2] * w,
-                                 rows[..., :2])
-        rows[..., 2] = np.where(sel, np.minimum(ka[..., 2], kb[..., 2]), rows[..., 2])
-        out_kp[c, have] = rows
-        wxyz = wa * (1 - w) + wb * w
-        wsel = sel & np.isfinite(wxyz).all(axis=-1)
-        out_wl[c, have] = np.where(wsel[..., None], wxyz, out_wl[c, have])
-        moved[c] = int(sel.sum())
+        if have.size:
+            offsets[c] = float(np.median(t[c, have] - inst[have]))
+            out_kp[c, have], out_wl[c, have], moved[c] = _align_camera(
+                t[c, have], kp[c, have], wl[c, have], inst[have], max_gap_s, max_jump_px)
     return TimeAligned(out_kp, out_wl, offsets, moved)
+
+
+def _align_camera(tc: FloatArray, kp: FloatArray, wl: FloatArray, at: FloatArray,
+                  max_gap_s: float, max_jump_px: float) -> tuple[FloatArray, FloatArray, int]:
+    """One camera's frames (M,), (M, 33, 3) x 2 moved to the times ``at`` (M,): aligned
+    keypoints, world landmarks and the number of landmark views moved."""
+    k = np.arange(tc.size)
+    # The other frame around each instant: the next one when this frame was captured
+    # before the instant, the previous one when after it.
+    late = tc > at
+    other = np.where(late, k - 1, k + 1)
+    exists = (other >= 0) & (other < tc.size)
+    other = np.clip(other, 0, tc.size - 1)
+    first, second = np.where(late, other, k), np.where(late, k, other)
+    t0, t1 = tc[first], tc[second]
+    span = t1 - t0
+    ok = exists & (tc != at) & (span > 0) & (span <= max_gap_s) & (t0 <= at) & (at <= t1)
+    w = np.where(ok, (at - t0) / np.where(span > 0, span, 1.0), 0.0)[:, None, None]
+    ka, kb = kp[first], kp[second]
+    jump = np.linalg.norm(kb[..., :2] - ka[..., :2], axis=-1)
+    # a left/right swap between the two frames: the pair (landmark, mirror) moves less than
+    # half as far in total when exchanged (a common motion of both never looks crossed, and
+    # two landmarks nearly on top of each other, as the knees seen from the side, are not
+    # called swapped by their jitter; NaN comparisons are False)
+    cross = np.linalg.norm(kb[..., :2] - ka[:, MIRROR, :2], axis=-1)
+    crossed = cross + cross[:, MIRROR] < 0.5 * (jump + jump[:, MIRROR])
+    sel = ok[:, None] & (jump <= max_jump_px) & ~crossed
+    out = kp.copy()
+    out[..., :2] = np.where(sel[..., None], ka[..., :2] * (1 - w) + kb[..., :2] * w,
+                            kp[..., :2])
+    out[..., 2] = np.where(sel, np.minimum(ka[..., 2], kb[..., 2]), kp[..., 2])
+    wxyz = wl[first] * (1 - w) + wl[second] * w
+    wsel = sel & np.isfinite(wxyz).all(axis=-1)
+    return out, np.where(wsel[..., None], wxyz, wl), int(sel.sum())
