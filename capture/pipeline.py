@@ -31,7 +31,7 @@ from capture.fusion import (
     check_frame_size,
     match_rig,
 )
-from capture.pose import PoseSettings
+from capture.pose import PoseResult, PoseSettings
 from capture.quality import take_quality
 from capture.recorder import RecorderOptions, SessionRecorder, prepare_folder
 from capture.sources import FrameSource, open_source
@@ -40,6 +40,7 @@ from capture.workers import EndOfStream, InlineFrames, PoseWorker, Sample, Sourc
 from iaso.errors import IasoError
 from iaso.session import SessionInfo, SourceInfo
 from iaso.skeleton import N_LANDMARKS
+from triangulation.time_align import LiveAligner
 
 log = logging.getLogger(__name__)
 POSTURE_COLUMNS = ("posture", "posture_confidence")
@@ -298,6 +299,8 @@ class _Loop:
         #: (live): each instant as soon as nothing else is waiting, those already late together
         self.fixed_batch = fixed_batch
         self._pending: list = []  # synchronised groups waiting for their batch
+        # unsynchronised cameras: views moved to their instant's time
+        self.aligner = LiveAligner(max_gap_s=1.5 / min(s.fps for s in pipe.sources))
         self.frames = 0
         self.first_time = 0.0
         self.last_time = 0.0
@@ -347,10 +350,14 @@ class _Loop:
                 self._instant(group, _NO_3D)
             return
         fused = self.fuser.fuse_batch([g.time_s for g in groups],
-                                      [{c: s.pose for c, s in g.members.items()}
-                                       for g in groups])
+                                      [self._aligned(g) for g in groups])
         for group, (final, raw) in zip(groups, fused, strict=True):
             self._instant(group, final, raw)
+
+    def _aligned(self, group) -> dict[int, PoseResult]:
+        views = {c: (s.frame.time_s, s.pose.keypoints, s.pose.world)
+                 for c, s in group.members.items()}
+        return {c: PoseResult(*v) for c, v in self.aligner.align(group.time_s, views).items()}
 
     def _take_sample(self, sample: Sample) -> None:
         cam = sample.frame.camera

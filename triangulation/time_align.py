@@ -107,11 +107,17 @@ def _align_camera(tc: FloatArray, kp: FloatArray, wl: FloatArray, at: FloatArray
     exists = (other >= 0) & (other < tc.size)
     other = np.clip(other, 0, tc.size - 1)
     first, second = np.where(late, other, k), np.where(late, k, other)
-    t0, t1 = tc[first], tc[second]
+    return _between(tc[first], tc[second], kp[first], kp[second], wl[first], wl[second],
+                    at, kp, wl, exists & (tc != at), max_gap_s, max_jump_px)
+
+
+def _between(t0, t1, ka, kb, wa, wb, at, kp, wl, ok, max_gap_s: float, max_jump_px: float):
+    """Landmarks at ``at`` (M,) from frames a (times ``t0``, landmarks ``ka``, ``wa``) and
+    b (``t1``, ``kb``, ``wb``) around it, where ``ok`` and the checks of the module doc
+    allow; elsewhere ``kp``, ``wl`` as captured. (keypoints, world, views moved)."""
     span = t1 - t0
-    ok = exists & (tc != at) & (span > 0) & (span <= max_gap_s) & (t0 <= at) & (at <= t1)
+    ok = ok & (span > 0) & (span <= max_gap_s) & (t0 <= at) & (at <= t1)
     w = np.where(ok, (at - t0) / np.where(span > 0, span, 1.0), 0.0)[:, None, None]
-    ka, kb = kp[first], kp[second]
     jump = np.linalg.norm(kb[..., :2] - ka[..., :2], axis=-1)
     # a left/right swap between the two frames: the pair (landmark, mirror) moves less than
     # half as far in total when exchanged (a common motion of both never looks crossed, and
@@ -124,6 +130,45 @@ def _align_camera(tc: FloatArray, kp: FloatArray, wl: FloatArray, at: FloatArray
     out[..., :2] = np.where(sel[..., None], ka[..., :2] * (1 - w) + kb[..., :2] * w,
                             kp[..., :2])
     out[..., 2] = np.where(sel, np.minimum(ka[..., 2], kb[..., 2]), kp[..., 2])
-    wxyz = wl[first] * (1 - w) + wl[second] * w
+    wxyz = wa * (1 - w) + wb * w
     wsel = sel & np.isfinite(wxyz).all(axis=-1)
     return out, np.where(wsel[..., None], wxyz, wl), int(sel.sum())
+
+
+class LiveAligner:
+    """`align_to_instants` as the instants come (live 3D), without waiting for frames.
+
+    An instant's time is its earliest frame's (`capture.sync`), so every other camera's
+    frame was captured after it: it is moved back from that camera's previous frame, which
+    has already arrived. Same checks as offline; the first frame of a camera, and one after
+    a gap longer than ``max_gap_s``, stay as captured.
+    """
+
+    def __init__(self, max_gap_s: float, max_jump_px: float = 150.0):
+        if not max_gap_s > 0 or not max_jump_px > 0:
+            raise ValueError(f"max_gap_s and max_jump_px must be > 0, got {max_gap_s}, "
+                             f"{max_jump_px}")
+        self.max_gap_s, self.max_jump_px = max_gap_s, max_jump_px
+        self._last: dict[int, tuple[float, FloatArray, FloatArray]] = {}
+        self.moved: dict[int, int] = {}
+
+    def align(self, time_s: float, views: dict[int, tuple[float, FloatArray, FloatArray]]
+              ) -> dict[int, tuple[FloatArray, FloatArray]]:
+        """Views ``{camera: (capture time, keypoints (33, 3), world (33, 3))}`` of one
+        instant, moved to ``time_s``: ``{camera: (keypoints, world)}``."""
+        out = {}
+        for cam, (t, kp, wl) in views.items():
+            kp, wl = np.asarray(kp, dtype=np.float64), np.asarray(wl, dtype=np.float64)
+            prev = self._last.get(cam)
+            self._last[cam] = (t, kp, wl)
+            if prev is None or t <= time_s:
+                out[cam] = (kp, wl)
+                continue
+            t0, ka, wa = prev
+            got_kp, got_wl, n = _between(np.array([t0]), np.array([t]), ka[None], kp[None],
+                                         wa[None], wl[None], np.array([time_s]), kp[None],
+                                         wl[None], np.array([True]), self.max_gap_s,
+                                         self.max_jump_px)
+            self.moved[cam] = self.moved.get(cam, 0) + n
+            out[cam] = (got_kp[0], got_wl[0])
+        return out

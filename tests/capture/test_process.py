@@ -112,19 +112,27 @@ def _strided_video(src, dst, first: int, stride: int, n: int) -> None:
                 k += 1
 
 
-def test_process_aligns_unsynchronised_cameras_in_time(demo, demo_rig_file, tmp_path):
+@pytest.fixture(scope="module")
+def unsynchronised(demo, tmp_path_factory):
     """Two 20 fps cameras exposing 1/60 s apart (cam01's frames 0, 3, 6... and cam02's
-    1, 4, 7... of the 60 fps demo), against the synchronised pair (both 0, 3, 6...)."""
+    1, 4, 7... of the 60 fps demo), and cam02's 0, 3, 6... for the synchronised pair."""
+    folder = tmp_path_factory.mktemp("unsync")
     videos = demo / "videos"
     n = 30
-    _strided_video(videos / "cam01.mp4", tmp_path / "a.mp4", 0, 3, n)
-    _strided_video(videos / "cam02.mp4", tmp_path / "b_late.mp4", 1, 3, n)
-    _strided_video(videos / "cam02.mp4", tmp_path / "b_sync.mp4", 0, 3, n)
+    _strided_video(videos / "cam01.mp4", folder / "a.mp4", 0, 3, n)
+    _strided_video(videos / "cam02.mp4", folder / "b_late.mp4", 1, 3, n)
+    _strided_video(videos / "cam02.mp4", folder / "b_sync.mp4", 0, 3, n)
+    return folder
+
+
+def test_process_aligns_unsynchronised_cameras_in_time(unsynchronised, demo_rig_file,
+                                                       tmp_path):
+    videos = unsynchronised
 
     def session(name: str, second: str, late_s: float) -> np.ndarray:
         out = tmp_path / name
-        assert main(["record", "--source", str(tmp_path / "a.mp4"), "--source",
-                     str(tmp_path / second), "--calibration", str(demo_rig_file),
+        assert main(["record", "--source", str(videos / "a.mp4"), "--source",
+                     str(videos / second), "--calibration", str(demo_rig_file),
                      "--calibration-cameras", "cam01,cam02", "--out", str(out),
                      "--no-classify", "--no-smooth"]) == 0
         info = json.loads((out / "session.json").read_text())
@@ -139,11 +147,39 @@ def test_process_aligns_unsynchronised_cameras_in_time(demo, demo_rig_file, tmp_
     as_paired, _ = session("unaligned", "b_late.mp4", 0.0)  # times claim synchronised
     aligned, timing = session("aligned", "b_late.mp4", 1 / 60)
     assert timing["camera_offsets_ms"] == [0.0, pytest.approx(16.67, abs=0.01)]
-    body = slice(11, 33)
-    d = {k: np.linalg.norm(v - ref, axis=-1)[1:, body] for k, v in
-         (("as paired", as_paired), ("aligned", aligned))}
+    d = {k: _body_distance(v, ref) for k, v in (("as paired", as_paired), ("aligned", aligned))}
     # measured, body landmarks from the synchronised pair: median 1.01 -> 0.71 cm, p90 4.2 ->
     # 3.0 cm (raw triangulation: median 1.38 -> 0.82 cm); the demo's body moves at 0.8 m/s
     # (median), 1.3 cm in 1/60 s. What is left is MediaPipe's own frame-to-frame jitter.
     assert np.nanmedian(d["aligned"]) < 0.8 * np.nanmedian(d["as paired"])
     assert np.nanpercentile(d["aligned"], 90) < 0.85 * np.nanpercentile(d["as paired"], 90)
+
+
+def _body_distance(a, b):
+    """Distance (F-1, 22) of the shoulders-to-feet landmarks, the first instant left out
+    (a late camera has no frame before it)."""
+    return np.linalg.norm(a - b, axis=-1)[1:, 11:33]
+
+
+def test_live_3d_aligns_unsynchronised_cameras_too(unsynchronised, demo_rig_file):
+    """`iaso record`'s per-instant 3D moves a late camera's view back from its previous
+    frame (no waiting), as ``iaso process`` does."""
+    from calibration.toml_io import load_rig
+    from capture.fusion import match_rig
+    from capture.pipeline import Pipeline, PipelineSettings
+
+    rig = match_rig(load_rig(demo_rig_file), ["a", "b"], ["cam01", "cam02"])
+    raw = {}
+    for name, second, late_s in (("sync", "b_sync.mp4", 0.0), ("as paired", "b_late.mp4", 0.0),
+                                 ("aligned", "b_late.mp4", 1 / 60)):
+        rows = []
+        settings = PipelineSettings(smooth=False, classify=False, write_video=False,
+                                    time_offsets_s=(0.0, late_s))
+        Pipeline([str(unsynchronised / "a.mp4"), str(unsynchronised / second)], rig=rig,
+                 settings=settings, listeners=[lambda inst, rows=rows: rows.append(
+                     inst.pose3d.points)]).run()
+        raw[name] = np.stack(rows)
+    d = {k: _body_distance(raw[k], raw["sync"]) for k in ("as paired", "aligned")}
+    # measured (per-instant triangulation, unsmoothed): median 1.41 -> 0.83 cm, p90 24.8 ->
+    # 20.5 cm (the p90 is the per-instant triangulation's own outliers, as in the first test)
+    assert np.nanmedian(d["aligned"]) < 0.75 * np.nanmedian(d["as paired"])

@@ -8,7 +8,7 @@ import pytest
 from tests.rigs import ring_rig
 from tests.triangulation.synthetic import observe, standing_person, world_landmarks
 from triangulation.dlt import triangulate
-from triangulation.time_align import align_to_instants
+from triangulation.time_align import LiveAligner, align_to_instants
 
 FPS = 30.0
 
@@ -101,6 +101,29 @@ def test_a_left_right_swap_between_the_frames_is_not_interpolated():
     _, want = _track(n, 0.0)
     np.testing.assert_allclose(kp[1, 0], want[1, 0], atol=1e-9)  # the rest is aligned
     assert np.abs(kp[1, left] - k1[1, left]).max() > 0.5  # frame 1: before the swap
+
+
+def test_live_alignment_equals_offline_for_late_cameras():
+    # camera 1 captures 12 ms after each instant (the earliest frame's time): live, its view
+    # is moved back from its previous frame, exactly as offline; frame 5 is dropped
+    n = 9
+    inst = np.arange(n) / FPS
+    t0, k0 = _track(n, 0.0)
+    t1, k1 = _track(n, 0.012)
+    t1[5], k1[5] = np.nan, np.nan
+    world = np.stack([k0, k1]) / 1000.0
+    offline = align_to_instants(np.stack([t0, t1]), np.stack([k0, k1]), world, inst,
+                                max_gap_s=1.5 / FPS)
+    live = LiveAligner(max_gap_s=1.5 / FPS)
+    for f in range(n):
+        views = {0: (t0[f], k0[f], world[0, f])}
+        if np.isfinite(t1[f]):
+            views[1] = (t1[f], k1[f], world[1, f])
+        got = live.align(inst[f], views)
+        for cam, (kp, wl) in got.items():
+            np.testing.assert_allclose(kp, offline.keypoints[cam, f], atol=1e-12)
+            np.testing.assert_allclose(wl, offline.world[cam, f], atol=1e-12)
+    assert live.moved == {1: int(offline.interpolated[1])} == {1: 33 * 6}  # not 0, 5, 6
 
 
 def test_shapes_and_settings_are_checked():
