@@ -1,9 +1,10 @@
 """``iaso node fuser``: pair the camera nodes' keypoints, triangulate, classify, publish, record.
 
 The same parts as the one-machine pipeline (`capture.sync.Synchronizer`,
-`capture.fusion.Fuser`, the live posture classifier, `capture.recorder.SessionRecorder`),
-fed from DDS instead of local pose workers. The session it records is a normal one
-(``pose2d_camN.csv``, ``pose3d.csv``, ``session.json``) without video: only keypoints travel.
+`triangulation.time_align.LiveAligner`, `capture.fusion.Fuser`, the live posture classifier,
+`capture.recorder.SessionRecorder`), fed from DDS instead of local pose workers. The session
+it records is a normal one (``pose2d_camN.csv``, ``pose3d.csv``, ``session.json``) without
+video: only keypoints travel.
 """
 
 from __future__ import annotations
@@ -31,6 +32,7 @@ from robot.convert import CameraSample
 from robot.dds import DdsLink
 from robot.intake import Intake, Kind
 from robot.receive import RawReader
+from triangulation.time_align import LiveAligner
 
 log = logging.getLogger(__name__)
 KEYPOINTS_TOPIC = "keypoints2d"
@@ -76,6 +78,7 @@ class FuserNode:
         self.fuser = Fuser(rig, len(rig), min_visibility=self.settings.min_visibility,
                            smooth=self.settings.smooth)
         self.sync: Synchronizer[CameraSample] | None = None
+        self.aligner: LiveAligner | None = None  # made with the pairing, at the first frame
         self.recorder: SessionRecorder | None = None
         self.frames = 0
         self.late = 0
@@ -168,6 +171,7 @@ class FuserNode:
         live = first.time_base == msgs.TIME_WALL
         sync: Synchronizer[CameraSample] = Synchronizer(len(self.rig), tol,
                                                         max_lag_s=1.0 if live else None)
+        self.aligner = LiveAligner(max_gap_s=1.5 / first.fps)
         for cam, c in enumerate(self.intake.cameras):
             if c.silent or c.ended:
                 sync.end(cam)
@@ -186,7 +190,9 @@ class FuserNode:
         self.sync.push(cam, sample.time_s, sample)
 
     def _instant(self, group: Group[CameraSample]) -> None:
-        poses = {c: PoseResult(s.keypoints, s.world) for c, s in group.members.items()}
+        # cameras on other machines are not synchronised: each view moved to the instant
+        views = {c: (s.time_s, s.keypoints, s.world) for c, s in group.members.items()}
+        poses = {c: PoseResult(*v) for c, v in self.aligner.align(group.time_s, views).items()}
         fused, raw = self.fuser.fuse(group.time_s, poses)
         first = group.members[min(group.members)]
         label, conf = "unknown", float("nan")

@@ -116,3 +116,42 @@ def test_a_silent_camera_is_reported_and_the_others_go_on(fused):
     assert sum("camera cam2 silent" in t and "going on with cam0, cam1" in t
                for t in text) == 1
     assert summary.info.settings["sync_tolerance_s"] == pytest.approx(0.5 / FPS)
+
+
+def test_cameras_out_of_sync_are_aligned_in_time(domain_id):
+    """cam1 exposes 12 ms after cam0 (two machines' free-running cameras): its view is moved
+    back to the instant from its previous frame, so the 3D is the truth at cam0's time."""
+    rig = ring_rig(2, distortion=False)
+    link = DdsLink(domain_id=domain_id, topic_prefix="/fuser_sync")
+    instants: list = []
+    node = FuserNode(rig, link, FuserSettings(silence_s=0.5, smooth=False, classify=False,
+                                              until_end=True), listeners=[instants.append])
+    out: dict = {}
+    thread = threading.Thread(target=lambda: out.setdefault("summary", node.run()))
+    thread.start()
+    peer = DdsLink(domain_id=domain_id, topic_prefix="/fuser_sync")
+    w = peer.writer(KEYPOINTS_TOPIC, msgs.Keypoints2D, depth=256)
+    wait_matched(w)
+    late = 0.012
+    for k in range(8):
+        for cam, dt in ((0, 0.0), (1, late)):
+            c = rig.cameras[cam]
+            t = k / FPS + dt
+            uv = c.project(_truth(t * FPS))
+            w.write(convert.keypoints_message(
+                c.name, k, t, msgs.TIME_MEDIA, UNIX0 + t, FPS, c.size,
+                np.column_stack([uv, np.ones(33)]), np.full((33, 3), np.nan)))
+        time.sleep(0.01)
+    for cam in (0, 1):
+        w.write(convert.end_of_stream_message(rig.names[cam], UNIX0, msgs.TIME_MEDIA, FPS,
+                                              rig.cameras[cam].size))
+    thread.join(timeout=20)
+    peer.close()
+    link.close()
+    assert not thread.is_alive()
+    p = np.stack([i.pose3d.points for i in instants])
+    truth = np.stack([_truth(k) for k in range(8)])
+    err = np.linalg.norm(p - truth, axis=-1)
+    assert len(instants) == 8
+    assert np.median(err[0]) > 1e-3  # the first instant: cam1 has no frame before it
+    assert err[1:].max() < 1e-4  # 3.6 mm of motion between the views, aligned away
