@@ -1,13 +1,15 @@
-"""Views of unsynchronised cameras brought to the same instant (offline, pure numpy).
+"""Views of unsynchronised cameras brought to the same instant (pure numpy).
 
 Cameras that are not hardware-triggered (the robot's two USB cameras) expose at their own
 moments: the frames paired into one instant (`capture.sync`) lie up to half a frame period
 apart, and a body part moving at 2 m/s moves 3 cm in 16 ms at 30 fps. Triangulating views
 of different moments puts the point somewhere between them, off each ray.
 
-Offline every frame's capture time is known, so each camera's 2D landmarks (and its world
+Every frame's capture time is known, so each camera's 2D landmarks (and its world
 landmarks, for the single-view fills) are interpolated linearly to the instant's time from
-the camera's two frames around it. A landmark is left as captured (the nearest frame) when
+the camera's two frames around it: offline (`align_to_instants`, ``iaso process``) from the
+frames before and after, live (`LiveAligner`, ``iaso record`` and the robot's fuser node)
+from the previous frame and the current one. A landmark is left as captured (the nearest frame) when
 its two frames are too far apart in time (a dropped frame), when the detector swapped left
 and right between them (the landmark and its mirror moved less than half as far in total
 if exchanged), or when it jumped more than ``max_jump_px`` (a glitch): interpolating would
