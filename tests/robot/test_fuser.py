@@ -47,42 +47,55 @@ class _Records(logging.Handler):
         self.messages.append(record.getMessage())
 
 
-@pytest.fixture(scope="module")
-def fused(domain_id):
-    """Run the scenario once; returns (instants, summary, warning messages)."""
-    records = _Records()
-    logging.getLogger("robot").addHandler(records)
-    rig = ring_rig(3)
-    link = DdsLink(domain_id=domain_id, topic_prefix="/fuser_test")
+def _run_fuser(domain_id: int, prefix: str, rig, publish) -> tuple[list, object]:
+    """A fuser node over DDS fed by ``publish(writer)``, then each of cam0 and cam1 ending:
+    (instants, run summary)."""
+    link = DdsLink(domain_id=domain_id, topic_prefix=prefix)
     instants: list = []
     node = FuserNode(rig, link, FuserSettings(silence_s=0.5, smooth=False, classify=False,
                                               until_end=True), listeners=[instants.append])
     out: dict = {}
     thread = threading.Thread(target=lambda: out.setdefault("summary", node.run()))
     thread.start()
-    peer = DdsLink(domain_id=domain_id, topic_prefix="/fuser_test")
+    peer = DdsLink(domain_id=domain_id, topic_prefix=prefix)
     w = peer.writer(KEYPOINTS_TOPIC, msgs.Keypoints2D, depth=256)
     wait_matched(w)
-    for k in range(N_FRAMES):
-        for cam in (0, 1, 2) if k < 10 else (0, 1):
-            w.write(_message(rig, cam, k))
-        if k == 3:
-            for _ in range(3):
-                w.write(_message(rig, 0, k, name="camX"))
-            w.write(_message(rig, 1, k, size=(640, 480)))
-            bad = _message(rig, 0, k)
-            bad.keypoints = bad.keypoints[:66]
-            w.write(bad)
-        time.sleep(0.1 if k >= 10 else 0.01)
+    publish(w)
     for cam in (0, 1):
         w.write(convert.end_of_stream_message(rig.names[cam], UNIX0, msgs.TIME_MEDIA, FPS,
                                               rig.cameras[cam].size))
     thread.join(timeout=20)
     peer.close()
     link.close()
-    logging.getLogger("robot").removeHandler(records)
     assert not thread.is_alive(), "the fuser did not stop after every camera ended"
-    return instants, out["summary"], records.messages
+    return instants, out["summary"]
+
+
+@pytest.fixture(scope="module")
+def fused(domain_id):
+    """Run the scenario once; returns (instants, summary, warning messages)."""
+    records = _Records()
+    logging.getLogger("robot").addHandler(records)
+    rig = ring_rig(3)
+
+    def publish(w) -> None:
+        for k in range(N_FRAMES):
+            for cam in (0, 1, 2) if k < 10 else (0, 1):
+                w.write(_message(rig, cam, k))
+            if k == 3:
+                for _ in range(3):
+                    w.write(_message(rig, 0, k, name="camX"))
+                w.write(_message(rig, 1, k, size=(640, 480)))
+                bad = _message(rig, 0, k)
+                bad.keypoints = bad.keypoints[:66]
+                w.write(bad)
+            time.sleep(0.1 if k >= 10 else 0.01)
+
+    try:
+        instants, summary = _run_fuser(domain_id, "/fuser_test", rig, publish)
+    finally:
+        logging.getLogger("robot").removeHandler(records)
+    return instants, summary, records.messages
 
 
 def test_fused_3d_has_the_known_answer(fused):
@@ -122,33 +135,19 @@ def test_cameras_out_of_sync_are_aligned_in_time(domain_id):
     """cam1 exposes 12 ms after cam0 (two machines' free-running cameras): its view is moved
     back to the instant from its previous frame, so the 3D is the truth at cam0's time."""
     rig = ring_rig(2, distortion=False)
-    link = DdsLink(domain_id=domain_id, topic_prefix="/fuser_sync")
-    instants: list = []
-    node = FuserNode(rig, link, FuserSettings(silence_s=0.5, smooth=False, classify=False,
-                                              until_end=True), listeners=[instants.append])
-    out: dict = {}
-    thread = threading.Thread(target=lambda: out.setdefault("summary", node.run()))
-    thread.start()
-    peer = DdsLink(domain_id=domain_id, topic_prefix="/fuser_sync")
-    w = peer.writer(KEYPOINTS_TOPIC, msgs.Keypoints2D, depth=256)
-    wait_matched(w)
-    late = 0.012
-    for k in range(8):
-        for cam, dt in ((0, 0.0), (1, late)):
-            c = rig.cameras[cam]
-            t = k / FPS + dt
-            uv = c.project(_truth(t * FPS))
-            w.write(convert.keypoints_message(
-                c.name, k, t, msgs.TIME_MEDIA, UNIX0 + t, FPS, c.size,
-                np.column_stack([uv, np.ones(33)]), np.full((33, 3), np.nan)))
-        time.sleep(0.01)
-    for cam in (0, 1):
-        w.write(convert.end_of_stream_message(rig.names[cam], UNIX0, msgs.TIME_MEDIA, FPS,
-                                              rig.cameras[cam].size))
-    thread.join(timeout=20)
-    peer.close()
-    link.close()
-    assert not thread.is_alive()
+
+    def publish(w) -> None:
+        for k in range(8):
+            for cam, late_s in ((0, 0.0), (1, 0.012)):
+                c = rig.cameras[cam]
+                t = k / FPS + late_s
+                uv = c.project(_truth(t * FPS))
+                w.write(convert.keypoints_message(
+                    c.name, k, t, msgs.TIME_MEDIA, UNIX0 + t, FPS, c.size,
+                    np.column_stack([uv, np.ones(33)]), np.full((33, 3), np.nan)))
+            time.sleep(0.01)
+
+    instants, _ = _run_fuser(domain_id, "/fuser_sync", rig, publish)
     p = np.stack([i.pose3d.points for i in instants])
     truth = np.stack([_truth(k) for k in range(8)])
     err = np.linalg.norm(p - truth, axis=-1)
