@@ -82,9 +82,7 @@ def align_to_instants(times_s: npt.ArrayLike, keypoints: npt.ArrayLike, world: n
     if kp.shape[:2] != (C, F) or wl.shape != kp.shape or inst.shape != (F,):
         raise ValueError(f"times {t.shape}, keypoints {kp.shape}, world {wl.shape} and "
                          f"instants {inst.shape} do not agree (C, F) / (C, F, 33, 3) / (F,)")
-    if not max_gap_s > 0 or not max_jump_px > 0:
-        raise ValueError(f"max_gap_s and max_jump_px must be > 0, got {max_gap_s}, "
-                         f"{max_jump_px}")
+    _check_limits(max_gap_s, max_jump_px)
     out_kp, out_wl = kp.copy(), wl.copy()
     offsets = np.full(C, np.nan)
     moved = np.zeros(C, dtype=np.int64)
@@ -95,6 +93,12 @@ def align_to_instants(times_s: npt.ArrayLike, keypoints: npt.ArrayLike, world: n
             out_kp[c, have], out_wl[c, have], moved[c] = _align_camera(
                 t[c, have], kp[c, have], wl[c, have], inst[have], max_gap_s, max_jump_px)
     return TimeAligned(out_kp, out_wl, offsets, moved)
+
+
+def _check_limits(max_gap_s: float, max_jump_px: float) -> None:
+    if not max_gap_s > 0 or not max_jump_px > 0:
+        raise ValueError(f"max_gap_s and max_jump_px must be > 0, got {max_gap_s}, "
+                         f"{max_jump_px}")
 
 
 def _align_camera(tc: FloatArray, kp: FloatArray, wl: FloatArray, at: FloatArray,
@@ -147,9 +151,7 @@ class LiveAligner:
     """
 
     def __init__(self, max_gap_s: float, max_jump_px: float = 150.0):
-        if not max_gap_s > 0 or not max_jump_px > 0:
-            raise ValueError(f"max_gap_s and max_jump_px must be > 0, got {max_gap_s}, "
-                             f"{max_jump_px}")
+        _check_limits(max_gap_s, max_jump_px)
         self.max_gap_s, self.max_jump_px = max_gap_s, max_jump_px
         self._last: dict[int, tuple[float, FloatArray, FloatArray]] = {}
         self.moved: dict[int, int] = {}
