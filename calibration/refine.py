@@ -39,7 +39,7 @@ import numpy as np
 import numpy.typing as npt
 
 from calibration.rig import Camera, Rig
-from iaso.errors import CalibrationError, UsageError
+from iaso.errors import CalibrationError, UsageError, require_positive
 from iaso.skeleton import N_LANDMARKS, Landmark
 from triangulation.robust import RobustSettings, triangulate_robust
 from triangulation.swaps import apply_swaps
@@ -91,10 +91,8 @@ class RigRefineSettings:
         if self.min_views < 3:
             raise UsageError(f"min_views must be >= 3 (two views cannot see an error along "
                              f"their epipolar lines), got {self.min_views}")
-        for name in ("loss_scale_px", "position_prior_m", "rotation_prior_deg",
-                     "principal_point_prior_px", "max_reprojection_px"):
-            if not getattr(self, name) > 0:
-                raise UsageError(f"{name} must be positive, got {getattr(self, name)}")
+        require_positive(self, ("loss_scale_px", "position_prior_m", "rotation_prior_deg",
+                                "principal_point_prior_px", "max_reprojection_px"))
         for name in ("rounds", "max_iter", "min_frames", "min_camera_views"):
             if getattr(self, name) < 1:
                 raise UsageError(f"{name} must be >= 1, got {getattr(self, name)}")

@@ -18,6 +18,15 @@ class UsageError(IasoError):
     """A command-line flag or argument is wrong."""
 
 
+def require_positive(settings: object, names: tuple[str, ...], prefix: str = "") -> None:
+    """`UsageError` naming the first of ``settings``' attributes ``names`` that is not > 0
+    (NaN included): ``{prefix}{name} must be positive, got {value}``."""
+    for name in names:
+        value = getattr(settings, name)
+        if not value > 0:
+            raise UsageError(f"{prefix}{name} must be positive, got {value}")
+
+
 class InputFileError(IasoError):
     """An input file (CSV, session folder, model, video) is missing, corrupt or malformed."""
 

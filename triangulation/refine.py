@@ -32,7 +32,7 @@ import numpy.typing as npt
 from scipy.sparse import coo_matrix, diags
 from scipy.sparse.linalg import splu
 
-from iaso.errors import UsageError
+from iaso.errors import UsageError, require_positive
 from iaso.skeleton import Landmark
 from triangulation.bones import LIMB_BONES
 
@@ -82,9 +82,8 @@ class RefineSettings:
     max_iter: int = 20
 
     def __post_init__(self) -> None:
-        for name in ("scale_px", "accel_m", "bone_m", "symmetry_m", "prior_m", "window_s"):
-            if not getattr(self, name) > 0:
-                raise UsageError(f"refine {name} must be positive, got {getattr(self, name)}")
+        require_positive(self, ("scale_px", "accel_m", "bone_m", "symmetry_m", "prior_m",
+                                "window_s"), prefix="refine ")
         if not self.overlap_s >= 0:
             raise UsageError(f"refine overlap_s must be >= 0, got {self.overlap_s}")
         if self.max_iter < 1:
