@@ -136,6 +136,16 @@ def fit_template(chans: Sequence[FloatArray], frames: Sequence[int], half_window
                     half_window, search, weight, fps=fps)
 
 
+def frames_around(anchor: int, reach: int, n: int, model_fps: float, fps: float | None
+                  ) -> tuple[float, int, npt.NDArray[np.int64]]:
+    """For a model learned at ``model_fps`` used on ``n`` frames at ``fps`` (default the
+    same): (frames of the recording per model frame, ``reach`` in recording frames (>= 1),
+    the recording's frames within that reach of ``anchor``)."""
+    rate = 1.0 if fps is None else fps / model_fps
+    reach = max(1, round(reach * rate))
+    return rate, reach, np.arange(max(0, anchor - reach), min(n, anchor + reach + 1))
+
+
 def align(t: Template, chans: FloatArray, anchor: int, fps: float | None = None) -> int:
     """Frame within ``t.search`` of ``anchor`` where the signals best match the template.
 
@@ -147,9 +157,7 @@ def align(t: Template, chans: FloatArray, anchor: int, fps: float | None = None)
     fps : float, optional
         Frame rate of ``chans`` (default: that of the template).
     """
-    rate = 1.0 if fps is None else fps / t.fps
-    search = max(1, round(t.search * rate))
-    cands = np.arange(max(0, anchor - search), min(len(chans), anchor + search + 1))
+    rate, _, cands = frames_around(anchor, t.search, len(chans), t.fps, fps)
     if not len(cands):
         return anchor
     offs = np.round(np.arange(-t.half_window, t.half_window + 1) * rate).astype(np.int64)

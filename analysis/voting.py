@@ -22,7 +22,7 @@ from pathlib import Path
 import numpy as np
 import numpy.typing as npt
 
-from analysis.alignment import CHANNELS
+from analysis.alignment import CHANNELS, frames_around
 from analysis.errors import ModelFileError
 
 FloatArray = npt.NDArray[np.float64]
@@ -119,9 +119,7 @@ def vote(v: Voter, chans: FloatArray, anchor: int, fps: float | None = None) -> 
     fps : float, optional
         Frame rate of ``chans`` (default: that of the voter).
     """
-    rate = 1.0 if fps is None else fps / v.fps
-    radius = max(1, round(v.radius * rate))
-    frames = np.arange(max(0, anchor - radius), min(len(chans), anchor + radius + 1))
+    rate, radius, frames = frames_around(anchor, v.radius, len(chans), v.fps, fps)
     if not len(frames):
         return anchor
     z = (lagged(chans, frames, rate) - v.mean) / v.scale
