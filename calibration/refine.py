@@ -41,6 +41,7 @@ import numpy.typing as npt
 from calibration.rig import Camera, Rig
 from iaso.errors import CalibrationError, UsageError, require_positive
 from iaso.skeleton import N_LANDMARKS, Landmark
+from triangulation.landmarks import check_keypoints
 from triangulation.robust import RobustSettings, triangulate_robust
 from triangulation.swaps import apply_swaps
 
@@ -360,14 +361,11 @@ def refine_rig(rig: Rig, keypoints: FloatArray,
         Fewer than 3 cameras, too few frames or too few views of a camera.
     """
     s = settings or RigRefineSettings()
-    kp = np.asarray(keypoints, dtype=np.float64)
     if len(rig) < 3:
         raise CalibrationError(f"refining a rig needs at least 3 cameras (with two, an error "
                                f"along their epipolar lines cannot be seen); got {len(rig)} "
                                f"({', '.join(rig.names)})")
-    if kp.ndim != 4 or kp.shape[0] != len(rig) or kp.shape[2:] != (N_LANDMARKS, 3):
-        raise ValueError(f"keypoints must have shape (C={len(rig)}, F, {N_LANDMARKS}, 3) "
-                         f"[x px, y px, visibility], got {kp.shape}")
+    kp = check_keypoints(rig, keypoints, N_LANDMARKS)
     current, before, iterations = rig, None, 0
     for _ in range(s.rounds):
         obs = _select(current, kp, s)

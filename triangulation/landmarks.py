@@ -40,13 +40,16 @@ class Triangulated:
     used: npt.NDArray[np.bool_]
 
 
-def _check_keypoints(rig: Rig, keypoints: FloatArray) -> FloatArray:
+def check_keypoints(rig: Rig, keypoints: npt.ArrayLike, n_landmarks: int | None = None
+                    ) -> FloatArray:
+    """``keypoints`` as float64 (C, F, L, 3) for ``rig``'s C cameras, L = ``n_landmarks``
+    when given; `ValueError` saying the expected shape otherwise."""
     kp = np.asarray(keypoints, dtype=np.float64)
-    if kp.ndim != 4 or kp.shape[0] != len(rig) or kp.shape[-1] != 3:
-        raise ValueError(
-            f"keypoints must have shape (C={len(rig)}, F, L, 3) [x px, y px, visibility], "
-            f"got {kp.shape}"
-        )
+    lms = "L" if n_landmarks is None else str(n_landmarks)
+    if kp.ndim != 4 or kp.shape[0] != len(rig) or kp.shape[-1] != 3 or (
+            n_landmarks is not None and kp.shape[2] != n_landmarks):
+        raise ValueError(f"keypoints must have shape (C={len(rig)}, F, {lms}, 3) "
+                         f"[x px, y px, visibility], got {kp.shape}")
     return kp
 
 
@@ -83,7 +86,7 @@ def triangulate_landmarks(
     weighted : bool
         Weight each view's DLT rows by its visibility (False: all used views weigh 1).
     """
-    kp = _check_keypoints(rig, keypoints)
+    kp = check_keypoints(rig, keypoints)
     use = usable_views(kp, min_visibility)
     weights = np.where(use, kp[..., 2] if weighted else 1.0, 0.0)
     points = rig.triangulate(np.where(use[..., None], kp[..., :2], np.nan), weights)

@@ -40,7 +40,7 @@ from iaso.errors import UsageError, require_positive
 from iaso.skeleton import N_LANDMARKS
 from triangulation.facing import FACE, facing_cosine
 from triangulation.fast_dlt import triangulate_fast as triangulate
-from triangulation.landmarks import Triangulated, summarise, usable_views
+from triangulation.landmarks import Triangulated, check_keypoints, summarise, usable_views
 from triangulation.single_view import fill_from_world
 from triangulation.swaps import SWAP_GROUPS, apply_swaps, detect_swaps, pinhole_errors
 
@@ -119,10 +119,7 @@ class RobustResult(Triangulated):
 
 
 def _check_inputs(rig: Rig, keypoints: FloatArray, world: FloatArray | None):
-    kp = np.asarray(keypoints, dtype=np.float64)
-    if kp.ndim != 4 or kp.shape[0] != len(rig) or kp.shape[2:] != (N_LANDMARKS, 3):
-        raise ValueError(f"keypoints must have shape (C={len(rig)}, F, {N_LANDMARKS}, 3) "
-                         f"[x px, y px, visibility], got {kp.shape}")
+    kp = check_keypoints(rig, keypoints, N_LANDMARKS)
     if len(rig) < 2:
         raise ValueError(f"robust triangulation needs at least 2 cameras, the rig has {len(rig)}")
     if world is None:

@@ -29,6 +29,7 @@ from calibration.rig import Rig
 from iaso.errors import UsageError
 from iaso.skeleton import N_LANDMARKS, Landmark
 from triangulation.fast_dlt import triangulate_fast as triangulate
+from triangulation.landmarks import check_keypoints
 from triangulation.robust import RobustSettings, triangulate_robust
 from triangulation.swaps import apply_swaps
 
@@ -127,13 +128,10 @@ def estimate_view_offsets(rig: Rig, keypoints: FloatArray, *,
     -------
     ViewOffsets
     """
-    kp = np.asarray(keypoints, dtype=np.float64)
     if len(rig) < 3:
         raise ValueError(f"view offsets need at least 3 cameras (with two, the part along "
                          f"the epipolar lines cannot be observed); the rig has {len(rig)}")
-    if kp.ndim != 4 or kp.shape[0] != len(rig) or kp.shape[2:] != (N_LANDMARKS, 3):
-        raise ValueError(f"keypoints must have shape (C={len(rig)}, F, {N_LANDMARKS}, 3) "
-                         f"[x px, y px, visibility], got {kp.shape}")
+    kp = check_keypoints(rig, keypoints, N_LANDMARKS)
     if min_views < 3 or min_views > len(rig):
         raise UsageError(f"min_views must be between 3 and the {len(rig)} cameras, "
                          f"got {min_views}")
