@@ -43,7 +43,6 @@ from iaso.errors import CalibrationError, UsageError, require_positive
 from iaso.skeleton import N_LANDMARKS, Landmark
 from triangulation.landmarks import check_keypoints
 from triangulation.robust import RobustSettings, triangulate_robust
-from triangulation.swaps import apply_swaps
 
 FloatArray = npt.NDArray[np.float64]
 IntArray = npt.NDArray[np.int64]
@@ -161,8 +160,7 @@ def _select(rig: Rig, kp: FloatArray, s: RigRefineSettings) -> _Observations:
     """Observations: views the robust triangulation kept for well-seen landmarks."""
     rs = RobustSettings(max_reprojection_px=s.max_reprojection_px, fill_single_view=False)
     tri = triangulate_robust(rig, kp, None, rs)
-    if tri.swapped_parts is not None and tri.swapped_parts.any():
-        kp = apply_swaps(kp, tri.swapped_parts)
+    kp = tri.unswapped(kp)
     cols = np.zeros(N_LANDMARKS, dtype=bool)
     cols[[int(lm) for lm in s.landmarks]] = True
     obs = tri.used & (np.nan_to_num(kp[..., 2]) >= s.min_visibility) & cols[None, None]

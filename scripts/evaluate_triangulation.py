@@ -39,7 +39,6 @@ from triangulation.live import LiveTriangulator
 from triangulation.offline import OfflineSettings, process_offline
 from triangulation.quality import bone_length_cv, format_quality, lag_frames, quality_summary
 from triangulation.robust import RobustSettings, triangulate_robust
-from triangulation.swaps import apply_swaps
 from triangulation.view_offsets import epipolar_components, estimate_view_offsets, pair_shift
 
 FPS = 60.0
@@ -80,8 +79,7 @@ def naive(rig, kp) -> dict[str, str]:
 def kept_view_errors(rig, kp, raw, points) -> np.ndarray:
     """Reprojection errors (px, full camera model) of ``points`` (F, 33, 3) on the views the
     robust triangulation kept for landmarks seen by >= 2 of them."""
-    if raw.swapped_parts is not None and raw.swapped_parts.any():
-        kp = apply_swaps(kp, raw.swapped_parts)
+    kp = raw.unswapped(kp)
     err = np.linalg.norm(rig.project(points) - kp[..., :2], axis=-1)
     return np.where(raw.used & (raw.ncams >= 2)[None], err, np.nan)
 

@@ -21,7 +21,6 @@ from triangulation.filters import butterworth_zero_phase
 from triangulation.gaps import fill_gaps, reject_spikes
 from triangulation.refine import RefineSettings, refine_points
 from triangulation.robust import RobustResult, RobustSettings, triangulate_robust
-from triangulation.swaps import apply_swaps
 
 FloatArray = npt.NDArray[np.float64]
 
@@ -153,9 +152,7 @@ def refine_take(rig: Rig, keypoints: FloatArray, raw: RobustResult, points: Floa
     ones are held by smoothness and bone lengths alone.
     """
     observed = (points == raw.points).all(-1)
-    kp = np.asarray(keypoints, dtype=np.float64)
-    if raw.swapped_parts is not None and raw.swapped_parts.any():
-        kp = apply_swaps(kp, raw.swapped_parts)
+    kp = raw.unswapped(np.asarray(keypoints, dtype=np.float64))
     und = rig.undistort(kp[..., :2])
     weights = np.nan_to_num(kp[..., 2])
     return refine_points(rig.projections(), points, raw.used & observed[None], und, weights,

@@ -111,6 +111,13 @@ class RobustResult(Triangulated):
     camera_names: tuple[str, ...] = ()
     swapped_parts: BoolArray | None = None
 
+    def unswapped(self, keypoints: npt.ArrayLike) -> FloatArray:
+        """``keypoints`` (C, F, 33, 3) as this result triangulated them: the left/right swaps
+        it found undone (the same array when there were none)."""
+        if self.swapped_parts is None or not self.swapped_parts.any():
+            return keypoints
+        return apply_swaps(keypoints, self.swapped_parts)
+
     @property
     def swaps_per_camera(self) -> dict[str, int]:
         """Number of frames corrected, per camera name."""

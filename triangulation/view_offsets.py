@@ -31,7 +31,6 @@ from iaso.skeleton import N_LANDMARKS, Landmark
 from triangulation.fast_dlt import triangulate_fast as triangulate
 from triangulation.landmarks import check_keypoints
 from triangulation.robust import RobustSettings, triangulate_robust
-from triangulation.swaps import apply_swaps
 
 FloatArray = npt.NDArray[np.float64]
 
@@ -69,9 +68,7 @@ def _residuals(rig: Rig, keypoints: FloatArray, settings: RobustSettings):
     """Residuals (C, F, 33, 2) of every keypoint from the robust points, ncams (F, 33) and
     the points (F, 33, 3)."""
     tri = triangulate_robust(rig, keypoints, None, settings)
-    kp = keypoints
-    if tri.swapped_parts is not None and tri.swapped_parts.any():
-        kp = apply_swaps(keypoints, tri.swapped_parts)
+    kp = tri.unswapped(keypoints)
     usable = np.nan_to_num(kp[..., 2]) >= settings.min_visibility
     res = kp[..., :2] - rig.project(tri.points)
     return np.where(usable[..., None], res, np.nan), tri.ncams, tri.points
