@@ -170,7 +170,8 @@ class Pipeline:
             settings={"realtime": st.realtime, "min_visibility": st.min_visibility,
                       "sync_tolerance_s": self._tolerance(), "smooth": st.smooth,
                       "min_detection_confidence": st.pose.min_detection_confidence,
-                      "min_tracking_confidence": st.pose.min_tracking_confidence},
+                      "min_tracking_confidence": st.pose.min_tracking_confidence,
+                      "pose_model": st.pose.name},
         )
 
     def _tolerance(self) -> float:

@@ -1,9 +1,10 @@
 """MediaPipe Pose, one instance per camera, turned into numpy arrays at once.
 
 The pinned wheels (mediapipe>=0.10.14,<0.10.22) carry the BlazePose detector and the *full*
-landmark model, so ``model_complexity=1`` runs offline; complexities 0 and 2 would download
-their models and are refused. A user-supplied ``.task`` file (e.g. the heavy model) runs
-through the Tasks API instead.
+landmark model, so ``model="full"`` (``model_complexity=1``) always runs offline. The
+*heavy* model (``model_complexity=2``) runs once `capture.pose_models.install_heavy` has put
+it in place, and is refused before that (MediaPipe would download it). A user-supplied
+``.task`` file runs through the Tasks API instead.
 """
 
 from __future__ import annotations
@@ -16,6 +17,7 @@ import cv2
 import numpy as np
 import numpy.typing as npt
 
+from capture.pose_models import DEFAULT_MODEL, MODELS, check_model, require_model
 from iaso.errors import InputFileError, UsageError
 from iaso.skeleton import N_LANDMARKS
 
@@ -29,15 +31,27 @@ class PoseSettings:
 
     min_detection_confidence: float = 0.5
     min_tracking_confidence: float = 0.5
-    task_model: Path | None = None  # a MediaPipe Tasks ``.task`` file (e.g. heavy model)
+    model: str = DEFAULT_MODEL  # landmark model, a key of `capture.pose_models.MODELS`
+    task_model: Path | None = None  # a MediaPipe Tasks ``.task`` file instead of ``model``
 
     def __post_init__(self) -> None:
         for name in ("min_detection_confidence", "min_tracking_confidence"):
             v = getattr(self, name)
             if not 0.0 <= v <= 1.0:
                 raise UsageError(f"{name} must be between 0 and 1, got {v}")
-        if self.task_model is not None and not Path(self.task_model).is_file():
-            raise InputFileError(f"{self.task_model}: pose model file not found")
+        check_model(self.model)
+        if self.task_model is not None:
+            if self.model != DEFAULT_MODEL:
+                raise UsageError(f"a .task model and the {self.model} model exclude each other")
+            if not Path(self.task_model).is_file():
+                raise InputFileError(f"{self.task_model}: pose model file not found")
+        else:
+            require_model(self.model)
+
+    @property
+    def name(self) -> str:
+        """The model as ``session.json`` records it: ``full``, ``heavy`` or the .task file."""
+        return self.model if self.task_model is None else Path(self.task_model).name
 
 
 @dataclass(frozen=True)
@@ -109,8 +123,10 @@ class PoseEstimator:
             return
         from mediapipe.python.solutions import pose as mp_pose
 
+        require_model(s.model)  # never let MediaPipe fetch a missing model
         self._solution = mp_pose.Pose(
-            static_image_mode=False, model_complexity=1, smooth_landmarks=True,
+            static_image_mode=False, model_complexity=MODELS[s.model],
+            smooth_landmarks=True,
             min_detection_confidence=s.min_detection_confidence,
             min_tracking_confidence=s.min_tracking_confidence,
         )

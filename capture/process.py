@@ -24,6 +24,8 @@ from calibration.rig import Rig
 from calibration.toml_io import rig_from_dict, rig_to_dict
 from capture.fusion import check_frame_size, match_rig
 from capture.pipeline import Instant, Pipeline, PipelineSettings
+from capture.pose import PoseSettings
+from capture.pose_models import DEFAULT_MODEL
 from capture.quality import world_landmarks_result
 from iaso import csvio
 from iaso.errors import InputFileError, UsageError
@@ -105,14 +107,17 @@ def _offline_3d(rig, kp: np.ndarray, world: np.ndarray, fps: float, cutoff_hz: f
 
 def process_session(folder: str | os.PathLike[str], *, cutoff_hz: float | None = 6.0,
                     max_gap_s: float = 0.2, calibration: Rig | None = None,
-                    calibration_cameras: list[str] | None = None) -> ProcessResult:
+                    calibration_cameras: list[str] | None = None,
+                    pose_model: str = DEFAULT_MODEL) -> ProcessResult:
     """Re-process a session folder in place; see the module docstring.
 
     ``calibration`` replaces the session's own (e.g. one refined with ``iaso calibration
     refine``): its cameras are matched to the session's sources by ``calibration_cameras``,
     else by name, else by position when the counts agree; the frame sizes are checked, and
-    ``session.json`` keeps the new one.
+    ``session.json`` keeps the new one. ``pose_model`` is the MediaPipe landmark model run
+    over the videos (`capture.pose_models.MODELS`; heavy is the more accurate offline).
     """
+    pose = PoseSettings(model=pose_model)
     folder = Path(folder)
     info = read_session_info(folder)
     specs = [folder / video_name(s.index) for s in info.sources]
@@ -134,6 +139,7 @@ def process_session(folder: str | os.PathLike[str], *, cutoff_hz: float | None =
     builder.start()
     settings = PipelineSettings(fuse=False, classify=False, write_video=False, overwrite=True,
                                 min_visibility=float(info.settings.get("min_visibility", 0.5)),
+                                pose=pose,
                                 time_offsets_s=tuple(s.video_start_s for s in info.sources))
     Pipeline([str(p) for p in specs], rig=rig, settings=settings, folder=work,
              listeners=[collector]).run()
@@ -160,7 +166,8 @@ def process_session(folder: str | os.PathLike[str], *, cutoff_hz: float | None =
         os.replace(work / name, folder / name)
     shutil.rmtree(work, ignore_errors=True)
     info.quality = {"mode": info.mode, **quality_summary(tri, final),
-                    "processed": {"cutoff_hz": cutoff_hz, "max_gap_s": max_gap_s}}
+                    "processed": {"cutoff_hz": cutoff_hz, "max_gap_s": max_gap_s,
+                                  "pose_model": pose.name}}
     if timing is not None:
         info.quality["processed"]["time_alignment"] = timing
     if rig is None:

@@ -7,6 +7,7 @@ import logging
 import signal
 from pathlib import Path
 
+from capture.pose_models import DEFAULT_MODEL, MODELS
 from iaso.argtypes import non_negative_int, positive_float, positive_int
 from iaso.errors import UsageError
 
@@ -60,6 +61,8 @@ def _register_camera(nsub) -> None:
     cam.add_argument("--fps", type=positive_float, help="frame rate of image-folder sources")
     cam.add_argument("--min-detection-confidence", type=float, default=0.5)
     cam.add_argument("--min-tracking-confidence", type=float, default=0.5)
+    cam.add_argument("--pose-model", choices=tuple(MODELS), default=DEFAULT_MODEL,
+                     help="MediaPipe landmark model (default full, see `iaso models`)")
     cam.add_argument("--task-model", type=Path, metavar="FILE")
     cam.add_argument("--wait-fuser", type=float, default=0.0, metavar="S",
                      help="wait up to S seconds for a fuser before starting (for files)")
@@ -109,7 +112,7 @@ def run_camera(args: argparse.Namespace) -> int:
         smooth=False, classify=False, write_video=False, image_fps=args.fps,
         pose=PoseSettings(min_detection_confidence=args.min_detection_confidence,
                           min_tracking_confidence=args.min_tracking_confidence,
-                          task_model=args.task_model))
+                          model=args.pose_model, task_model=args.task_model))
     with open_link(domain_id=args.domain_id, topic_prefix=args.topic_prefix) as link:
         summary, sender = run_camera_node(args.source, args.name, link, settings,
                                           wait_subscriber_s=args.wait_fuser)

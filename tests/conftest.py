@@ -53,3 +53,27 @@ def demo_landmarks(demo):
     got = [estimate_video(demo / "videos" / f"{cam}.mp4")
            for cam in ("cam01", "cam02", "cam03", "cam04")]
     return np.stack([g.keypoints for g in got]), np.stack([g.world for g in got])
+
+
+@pytest.fixture(scope="session")
+def heavy_model() -> str:
+    """``"heavy"`` when MediaPipe's heavy landmark model is installed (``make models``);
+    the test is skipped otherwise."""
+    from capture.pose_models import INSTALL_HINT, is_installed
+
+    if not is_installed("heavy"):
+        pytest.skip(f"heavy pose model not installed: {INSTALL_HINT}")
+    return "heavy"
+
+
+@pytest.fixture(scope="session")
+def demo_landmarks_heavy(demo, heavy_model):
+    """As `demo_landmarks`, by the heavy landmark model."""
+    import numpy as np
+
+    from capture.pose import PoseSettings, estimate_video
+
+    pose = PoseSettings(model=heavy_model)
+    got = [estimate_video(demo / "videos" / f"{cam}.mp4", pose)
+           for cam in ("cam01", "cam02", "cam03", "cam04")]
+    return np.stack([g.keypoints for g in got]), np.stack([g.world for g in got])

@@ -97,6 +97,30 @@ def test_process_with_another_calibration_triangulates_with_it(processed, demo_r
     assert "--calibration-cameras needs --calibration" in capsys.readouterr().err
 
 
+def test_process_with_the_heavy_pose_model(processed, heavy_model, tmp_path):
+    """``--pose-model heavy`` re-runs MediaPipe's heavy model: the session's 2D landmarks
+    are then the heavy model's of the session's own videos, and session.json says which
+    model made them."""
+    import shutil
+
+    from capture.pose import PoseSettings, estimate_video
+    from iaso.session import pose2d_name, video_name
+
+    out, _ = processed
+    take = tmp_path / "take"
+    shutil.copytree(out, take)
+    info = json.loads((take / "session.json").read_text())
+    assert info["settings"]["pose_model"] == "full"
+    full = csvio.read_pose2d(take / pose2d_name(0)).keypoints
+    assert main(["process", str(take), "--pose-model", heavy_model]) == 0
+    info = json.loads((take / "session.json").read_text())
+    assert info["quality"]["processed"]["pose_model"] == "heavy"
+    got = csvio.read_pose2d(take / pose2d_name(0)).keypoints
+    want = estimate_video(take / video_name(0), PoseSettings(model=heavy_model)).keypoints
+    np.testing.assert_allclose(got, want, atol=1e-4)
+    assert np.nanmedian(np.abs(got[..., :2] - full[..., :2])) > 0.1  # not the full model's
+
+
 def _strided_video(src, dst, first: int, stride: int, n: int) -> None:
     """Every ``stride``-th frame of ``src`` from ``first`` (n frames) as a video at
     60 / stride fps: one camera of a slower rig."""
