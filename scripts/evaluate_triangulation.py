@@ -17,8 +17,11 @@ measured honestly: refined on the first half of the frames, measured on the seco
 other way round, which together give a cross-validated whole take), and the lag of the live
 One-Euro output behind the offline result.
 
+``--pose-model heavy`` runs MediaPipe's heavy landmark model instead of the full one
+(`capture.pose_models`; ``make models`` installs it).
+
 Run: ``GLOG_minloglevel=2 .venv/bin/python scripts/evaluate_triangulation.py
-[--cache /tmp/iaso_demo_kp.npz] [--json out.json]``
+[--pose-model full|heavy] [--cache /tmp/iaso_demo_kp.npz] [--json out.json]``
 """
 
 from __future__ import annotations
@@ -48,14 +51,17 @@ BODY = list(range(int(Landmark.LEFT_SHOULDER), len(Landmark)))
 SETS = {"all four": [0, 1, 2, 3], "cam01+cam02": [0, 1]}
 
 
-def demo_keypoints(demo: Path, cache: Path | None = None) -> tuple[np.ndarray, np.ndarray]:
-    """MediaPipe keypoints (4, F, 33, 3) and world landmarks (4, F, 33, 3) of the demo."""
+def demo_keypoints(demo: Path, cache: Path | None = None,
+                   model: str = "full") -> tuple[np.ndarray, np.ndarray]:
+    """MediaPipe keypoints (4, F, 33, 3) and world landmarks (4, F, 33, 3) of the demo, by
+    the landmark model ``model`` (the cache must hold that model's output)."""
     if cache is not None and cache.is_file():
         z = np.load(cache)
         return z["keypoints"], z["world"]
-    from capture.pose import estimate_video
+    from capture.pose import PoseSettings, estimate_video
 
-    got = [estimate_video(demo / "videos" / f"cam{c:02d}.mp4") for c in range(1, 5)]
+    pose = PoseSettings(model=model)
+    got = [estimate_video(demo / "videos" / f"cam{c:02d}.mp4", pose) for c in range(1, 5)]
     kps, worlds = [g.keypoints for g in got], [g.world for g in got]
     n = min(len(k) for k in kps)
     kp, wl = np.stack([k[:n] for k in kps]), np.stack([w[:n] for w in worlds])
@@ -250,6 +256,8 @@ def refined_calibration(rig, kp, wl, settings) -> None:
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--pose-model", choices=("full", "heavy"), default="full",
+                        help="MediaPipe landmark model (default full)")
     parser.add_argument("--cache", type=Path, help="npz cache of the MediaPipe output")
     parser.add_argument("--json", type=Path, help="write the quality summaries here")
     parser.add_argument("--max-reprojection-px", type=float,
@@ -259,9 +267,9 @@ def main() -> None:
 
     demo = fetch_demo()
     rig = import_qualisys(demo / "calibration" / "Calib.qca.txt")
-    kp, wl = demo_keypoints(demo, args.cache)
+    kp, wl = demo_keypoints(demo, args.cache, args.pose_model)
     settings = OfflineSettings(robust=RobustSettings(max_reprojection_px=args.max_reprojection_px))
-    print(f"{kp.shape[1]} frames, cameras {rig.names}")
+    print(f"{kp.shape[1]} frames, cameras {rig.names}, {args.pose_model} pose model")
     variants = {"without refinement": dataclasses.replace(settings, refine=None),
                 "refined": settings}
     results, summaries = {}, {}

@@ -10,6 +10,8 @@ the cam01/cam02 epipolar lines, so that the pair cannot see them but triangulate
 in depth); it is met with the calibration refined on the take's own landmarks
 (`calibration.refine`), measured on frames the refinement did not see: each half with the
 rig refined on the other half. The second half alone keeps a non-strict xfail (see why).
+These are the figures of MediaPipe's full landmark model; with the heavy one both halves meet
+the target (`tests/triangulation/test_demo_heavy.py`).
 """
 
 from __future__ import annotations
