@@ -29,10 +29,12 @@ class ErrorDialog:
 
 
 class StatusBar(ttk.Label):
-    """One line at the bottom of the app; errors in red."""
+    """One line at the bottom of the app; errors in red. A long line is cut at the window's
+    edge rather than widening the window (``width=1``: the label asks for no width of its
+    own); errors also open a dialog with the whole text."""
 
     def __init__(self, master: tk.Misc):
-        super().__init__(master, anchor=tk.W, relief=tk.SUNKEN, padding=(6, 2))
+        super().__init__(master, anchor=tk.W, relief=tk.SUNKEN, padding=(6, 2), width=1)
         self.dialogs: list[ErrorDialog] = []
 
     def info(self, text: str) -> None:

@@ -49,7 +49,8 @@ class App:
         self.preview.pack(side=tk.LEFT, fill=tk.BOTH, expand=True, padx=(6, 0))
         sessions_tab = ttk.Frame(self.notebook)
         self.sessions = SessionsPanel(sessions_tab, Path(folder).expanduser(),
-                                      status=self.status, open_replay=self.open_replay)
+                                      status=self.status, open_replay=self.open_replay,
+                                      busy=self._recording_into)
         self.sessions.pack(fill=tk.BOTH, expand=True)
         self.recorder = RecorderPanel(left, self.sources, self.preview,
                                       folder=self.sessions.folder, status=self.status,
@@ -60,6 +61,10 @@ class App:
         self.closed = False
         root.protocol("WM_DELETE_WINDOW", self.close)
         self.status.info(f"recordings folder: {self.sessions.folder()}")
+
+    def _recording_into(self, folder: Path) -> bool:
+        job = self.recorder.job
+        return self.recorder.recording and job is not None and job.folder == Path(folder)
 
     def _recorded(self, folder: Path) -> None:
         self.sessions.select(folder)

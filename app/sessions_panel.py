@@ -1,4 +1,5 @@
-"""The recordings under a folder: open one in the replay, or run the TUG analysis on it."""
+"""The recordings under a folder: open one in the replay, re-process it offline (``iaso
+process``, with the full or the heavy pose model), or run the TUG analysis on it."""
 
 from __future__ import annotations
 
@@ -11,13 +12,14 @@ from collections.abc import Callable
 from pathlib import Path
 from tkinter import filedialog, ttk
 
+from capture.pose_models import MODELS, is_installed
 from iaso.errors import IasoError
 from iaso.session import SESSION_FILE, read_session_info
 
 log = logging.getLogger(__name__)
-COLUMNS = (("start", "started", 150), ("mode", "mode", 60), ("cams", "cameras", 60),
+COLUMNS = (("start", "started", 150), ("mode", "mode", 60), ("cams", "cameras", 65),
            ("frames", "frames", 60), ("duration", "duration", 70), ("status", "status", 140),
-           ("tug", "TUG", 50))
+           ("processed", "processed", 75), ("tug", "TUG", 45))
 
 
 def analysis_available() -> bool:
@@ -29,8 +31,10 @@ def analysis_available() -> bool:
 
 
 def list_sessions(folder: Path) -> list[tuple[Path, tuple[str, ...]]]:
-    """Session folders directly under ``folder`` (newest first) with their table row; a
-    folder whose ``session.json`` is unreadable is listed with the problem as its status."""
+    """Session folders directly under ``folder`` (newest first) with their table row (the
+    ``processed`` column: the pose model of the last ``iaso process``, empty when never
+    processed); a folder whose ``session.json`` is unreadable is listed with the problem as
+    its status."""
     rows = []
     if not folder.is_dir():
         return rows
@@ -41,21 +45,26 @@ def list_sessions(folder: Path) -> list[tuple[Path, tuple[str, ...]]]:
         try:
             info = read_session_info(sub)
         except IasoError as err:
-            rows.append((sub, ("", "", "", "", "", f"unreadable: {err}", tug)))
+            rows.append((sub, ("", "", "", "", "", f"unreadable: {err}", "", tug)))
             continue
+        processed = (info.quality or {}).get("processed")
+        model = str(processed.get("pose_model", "yes")) if isinstance(processed, dict) else ""
         rows.append((sub, (info.start_iso.replace("T", " ")[:19], info.mode,
                            str(len(info.sources)), str(info.frames_3d),
-                           f"{info.duration_s:.1f} s", info.status, tug)))
+                           f"{info.duration_s:.1f} s", info.status, model, tug)))
     return rows
 
 
 class SessionsPanel(ttk.Frame):
-    """Folder chooser, the table of sessions, and the Open replay / Analyse buttons."""
+    """Folder chooser, the table of sessions, and the Open replay / Process offline /
+    Analyse buttons. ``busy(path)`` tells whether a take is being recorded into ``path``
+    (that one is not re-processed)."""
 
     def __init__(self, master: tk.Misc, folder: Path, *, status,
-                 open_replay: Callable[[Path], None]):
+                 open_replay: Callable[[Path], None],
+                 busy: Callable[[Path], bool] = lambda _path: False):
         super().__init__(master, padding=6)
-        self.status_bar, self.open_replay = status, open_replay
+        self.status_bar, self.open_replay, self.busy = status, open_replay, busy
         self.folder_var = tk.StringVar(self, value=str(folder))
         top = ttk.Frame(self)
         top.pack(side=tk.TOP, fill=tk.X)
@@ -67,7 +76,7 @@ class SessionsPanel(ttk.Frame):
         self.table = ttk.Treeview(self, columns=[c for c, _, _ in COLUMNS], height=8,
                                   selectmode="browse")
         self.table.heading("#0", text="session")
-        self.table.column("#0", width=200)
+        self.table.column("#0", width=160)
         for col, text, width in COLUMNS:
             self.table.heading(col, text=text)
             self.table.column(col, width=width)
@@ -77,6 +86,14 @@ class SessionsPanel(ttk.Frame):
         bar.pack(side=tk.TOP, fill=tk.X)
         self.open_button = ttk.Button(bar, text="Open replay", command=self.open_selected)
         self.open_button.pack(side=tk.LEFT)
+        self.process_button = ttk.Button(bar, text="Process offline",
+                                         command=self.process_selected)
+        self.process_button.pack(side=tk.LEFT, padx=(12, 2))
+        self.model_var = tk.StringVar(self, value="heavy" if is_installed("heavy") else "full")
+        ttk.Label(bar, text="pose model").pack(side=tk.LEFT)
+        self.model_box = ttk.Combobox(bar, textvariable=self.model_var, values=tuple(MODELS),
+                                      width=6, state="readonly")
+        self.model_box.pack(side=tk.LEFT, padx=(2, 12))
         self.analyse_button = ttk.Button(bar, text="Analyse (TUG)", command=self.analyse_selected)
         self.analyse_button.pack(side=tk.LEFT, padx=4)
         self.analyse_note = ttk.Label(bar, foreground="#606060")
@@ -85,7 +102,6 @@ class SessionsPanel(ttk.Frame):
             self.analyse_button.configure(state=tk.DISABLED)
             self.analyse_note.configure(text="TUG analysis is not installed in this build")
         self._paths: dict[str, Path] = {}
-        self._analysis: dict[Path, IasoError | str | None] = {}
         self.refresh()
 
     def folder(self) -> Path:
@@ -122,38 +138,71 @@ class SessionsPanel(ttk.Frame):
             return
         self.open_replay(path)
 
+    def process_selected(self) -> None:
+        """Re-process the selected session offline (``iaso process SESSION --pose-model
+        MODEL``) on a thread: every frame of its videos through MediaPipe again, batch
+        triangulation, gap filling, smoothing; the table and the replay then show it."""
+        path = self.selected()
+        if path is None:
+            self.status_bar.error("select a recording first", dialog=False)
+            return
+        if self.busy(path):
+            self.status_bar.error(f"{path}: still being recorded; stop the take first",
+                                  title="Process offline")
+            return
+        model = self.model_var.get()
+
+        def job() -> str:
+            from capture.process import process_session
+
+            result = process_session(path, pose_model=model)
+            return f"{result} (pose model {model})"
+
+        self._in_background(path, self.process_button, f"processing with the {model} model",
+                            "Process offline", job)
+
     def analyse_selected(self) -> None:
         """Run the TUG analysis (``iaso tug SESSION --out SESSION``) on a thread."""
         path = self.selected()
         if path is None:
             self.status_bar.error("select a recording first", dialog=False)
             return
-        self._analysis[path] = "running"
-        self.analyse_button.configure(state=tk.DISABLED)
-        self.status_bar.info(f"analysing {path} …")
-        threading.Thread(target=self._analyse, args=(path,), name="tug", daemon=True).start()
-        self.after(100, self._analysis_poll, path)
 
-    def _analyse(self, path: Path) -> None:
-        from analysis.cli import run_tug
+        def job() -> str:
+            from analysis.cli import run_tug
 
-        try:
             run_tug(argparse.Namespace(input=str(path), up=None, fps=None, out=path, pdf=False))
-            self._analysis[path] = None
-        except IasoError as err:
-            self._analysis[path] = err
-        except Exception as err:  # report it, keep the app alive
-            log.exception("TUG analysis failed")
-            self._analysis[path] = IasoError(f"{path}: TUG analysis failed ({err!r})")
+            return f"TUG analysis written to {path} (tug.json, report.html)"
 
-    def _analysis_poll(self, path: Path) -> None:
-        result = self._analysis.get(path)
-        if result == "running":
-            self.after(100, self._analysis_poll, path)
+        self._in_background(path, self.analyse_button, "analysing", "TUG analysis", job)
+
+    def _in_background(self, path: Path, button: ttk.Button, doing: str, title: str,
+                       job: Callable[[], str]) -> None:
+        """Run ``job`` on a thread with ``button`` disabled; its message, or its error in a
+        dialog titled ``title``, goes to the status bar once it ends."""
+        button.configure(state=tk.DISABLED)
+        self.status_bar.info(f"{doing} {path} …")
+        outcome: dict[str, object] = {}
+
+        def work() -> None:
+            try:
+                outcome["done"] = job()
+            except IasoError as err:
+                outcome["error"] = err
+            except Exception as err:  # report it, keep the app alive
+                log.exception("%s failed", title)
+                outcome["error"] = IasoError(f"{path}: {title} failed ({err!r})")
+
+        threading.Thread(target=work, name=title, daemon=True).start()
+        self.after(100, self._poll, path, button, title, outcome)
+
+    def _poll(self, path: Path, button: ttk.Button, title: str, outcome: dict) -> None:
+        if not outcome:
+            self.after(100, self._poll, path, button, title, outcome)
             return
-        self.analyse_button.configure(state=tk.NORMAL)
-        if isinstance(result, IasoError):
-            self.status_bar.error(str(result), title="TUG analysis")
+        button.configure(state=tk.NORMAL)
+        if "error" in outcome:
+            self.status_bar.error(str(outcome["error"]), title=title)
         else:
-            self.status_bar.info(f"TUG analysis written to {path} (tug.json, report.html)")
+            self.status_bar.info(str(outcome["done"]))
         self.refresh(select=path)

@@ -209,3 +209,50 @@ def test_analyse_then_replay_shows_the_phases(tk_root, tmp_path, kinect_session,
 
     if os.environ.get("IASO_SCREENSHOTS"):
         shutil.copy(shot, os.environ["IASO_SCREENSHOTS"])
+
+
+@pytest.mark.slow
+def test_process_offline_from_the_recordings_tab(tk_root, tmp_path, demo, demo_rig_file):
+    """A two-camera take re-processed from the app: the pose model chosen is the one run
+    (session.json says so, and the 2D landmarks are that model's), the table shows the
+    session again, and a session without videos gets one clear message."""
+    import json
+    import shutil
+
+    from capture.pose import estimate_video
+    from iaso.cli import main
+    from iaso.session import pose2d_name, video_name
+
+    take = tmp_path / "take"
+    assert main(["record", "--source", str(demo / "videos" / "cam01.mp4"), "--source",
+                 str(demo / "videos" / "cam02.mp4"), "--calibration", str(demo_rig_file),
+                 "--out", str(take), "--max-frames", "20", "--no-classify"]) == 0
+    (take / "pose2d_cam0.csv").write_text("frame\n")  # spoilt, so the run must rewrite it
+    app = App(tk_root, tmp_path)
+    app.notebook.select(1)
+    app.sessions.select(take)
+    assert app.sessions.model_var.get() in ("full", "heavy")
+    app.sessions.model_var.set("full")
+    app.sessions.process_button.invoke()
+    assert app.sessions.process_button.instate(["disabled"])
+    assert pump(tk_root, lambda: app.sessions.process_button.instate(["!disabled"]),
+                timeout_s=120)
+    text = app.status.cget("text")
+    assert text.startswith(f"processed {take}: 20 frames") and text.endswith("(pose model full)")
+    info = json.loads((take / "session.json").read_text())
+    assert info["quality"]["processed"]["pose_model"] == "full"
+    got = csvio.read_pose2d(take / pose2d_name(0)).keypoints
+    np.testing.assert_allclose(got, estimate_video(take / video_name(0)).keypoints, atol=1e-4)
+    assert app.sessions.selected() == take
+    row = app.sessions.table.item(app.sessions.table.selection()[0], "values")
+    assert row[6] == "full"  # the processed column
+
+    bare = tmp_path / "bare"
+    bare.mkdir()
+    shutil.copy(take / "session.json", bare)
+    app.sessions.refresh(select=bare)
+    app.sessions.process_button.invoke()
+    assert pump(tk_root, lambda: app.sessions.process_button.instate(["!disabled"]),
+                timeout_s=60)
+    msg = f"{bare / 'cam0.mp4'}: raw video missing; cannot re-process this session"
+    assert app.status.cget("text") == msg and _dialog_texts(app) == [msg]
