@@ -45,7 +45,7 @@ class PoseSettings:
                 raise UsageError(f"a .task model and the {self.model} model exclude each other")
             if not Path(self.task_model).is_file():
                 raise InputFileError(f"{self.task_model}: pose model file not found")
-        else:
+        elif self.model != DEFAULT_MODEL:  # full ships in the wheel
             require_model(self.model)
 
     @property
@@ -123,7 +123,8 @@ class PoseEstimator:
             return
         from mediapipe.python.solutions import pose as mp_pose
 
-        require_model(s.model)  # never let MediaPipe fetch a missing model
+        if s.model != DEFAULT_MODEL:
+            require_model(s.model)  # never let MediaPipe fetch a missing model
         self._solution = mp_pose.Pose(
             static_image_mode=False, model_complexity=MODELS[s.model],
             smooth_landmarks=True,
