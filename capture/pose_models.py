@@ -97,12 +97,27 @@ def _npm_pack(cache_dir: Path) -> Path:
                              f"{NPM_PACKAGE}; install npm, or fetch it elsewhere and use "
                              "--from FILE")
     log.info("fetching %s (heavy pose model, ~30 MB) with npm", NPM_PACKAGE)
-    proc = subprocess.run([npm, "pack", "--silent", NPM_PACKAGE], cwd=cache_dir,
-                          capture_output=True, text=True, check=False)
+    try:  # bounded: an offline machine must not wait npm's default retries out
+        proc = subprocess.run([npm, "pack", "--loglevel=error", "--fetch-retries=1",
+                               "--fetch-timeout=60000", NPM_PACKAGE], cwd=cache_dir,
+                              capture_output=True, text=True, check=False, timeout=300)
+    except subprocess.TimeoutExpired:
+        raise InputFileError(f"npm pack {NPM_PACKAGE}: no answer from the registry in "
+                             "300 s") from None
     if proc.returncode != 0 or not got.is_file():
-        last = (proc.stderr.strip().splitlines() or ["no output"])[-1]
-        raise InputFileError(f"npm pack {NPM_PACKAGE} failed: {last}")
+        raise InputFileError(f"npm pack {NPM_PACKAGE} failed: {_npm_reason(proc.stderr)}")
     return got
+
+
+def _npm_reason(stderr: str) -> str:
+    """The line of npm's error output that says what went wrong (npm prints a stack and a
+    log path after it)."""
+    lines = [ln.removeprefix("npm error").strip() for ln in stderr.splitlines()]
+    lines = [ln for ln in lines if ln]
+    for ln in lines:
+        if ln.startswith(("FetchError", "404", "403", "network")) or "request to" in ln:
+            return ln
+    return lines[0] if lines else "no output"
 
 
 def _extract(source: Path, into: Path) -> Path:

@@ -100,6 +100,23 @@ def test_install_without_npm_says_so(target, tmp_path, monkeypatch):
         pose_models.install_heavy(cache_dir=tmp_path / "cache")
 
 
+def test_npm_failure_names_the_cause(target, tmp_path, monkeypatch):
+    """An unreachable registry (here a closed local port) fails at once, with npm's reason."""
+    import shutil
+
+    if shutil.which("npm") is None:
+        pytest.skip("npm is not installed")
+    monkeypatch.setenv("npm_config_registry", "http://127.0.0.1:9/")
+    with pytest.raises(InputFileError, match=r"npm pack @mediapipe/pose@0\.5\.1675469404 "
+                       r"failed: FetchError: request to http://127\.0\.0\.1:9/.* ECONNREFUSED"):
+        pose_models.install_heavy(cache_dir=tmp_path / "cache")
+    assert not target[0].exists()
+    npm_out = ("npm error code E404\nnpm error 404 Not Found - GET https://registry/x\n"
+               "npm error A complete log of this run can be found in: /root/.npm/x.log\n")
+    assert pose_models._npm_reason(npm_out) == "404 Not Found - GET https://registry/x"
+    assert pose_models._npm_reason("") == "no output"
+
+
 def test_installed_heavy_model_is_the_published_one(heavy_model):
     path = pose_models.model_path(heavy_model)
     digest = hashlib.sha256(path.read_bytes()).hexdigest()
