@@ -40,12 +40,14 @@ def kinect_recordings(shared_data: Path) -> list[Recording]:
     return out
 
 
-def office_recording(shared_data: Path, fps: float = 20.0) -> Recording:
-    """The office sit/stand video through MediaPipe world landmarks (runs MediaPipe)."""
+def office_recording(shared_data: Path, fps: float = 20.0,
+                     pose_model: str = "full") -> Recording:
+    """The office sit/stand video through MediaPipe world landmarks (runs MediaPipe, with
+    the landmark model ``pose_model``)."""
     from classifier.video import WORLD_UP_AXIS, world_landmarks
 
     folder = Path(shared_data) / OFFICE_DIR
-    points, t = world_landmarks(folder / "cam0.mp4")
+    points, t = world_landmarks(folder / "cam0.mp4", pose_model)
     ref = read_reference_labels(folder / "labels.csv")
     truth = np.array([ref.get(i, "") for i in range(len(points))], dtype="<U10")
     return Recording("office", points, t, truth, WORLD_UP_AXIS, fps)

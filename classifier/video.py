@@ -18,9 +18,10 @@ from iaso.errors import InputFileError
 WORLD_UP_AXIS = "-y"
 
 
-def world_landmarks(path: str | os.PathLike[str]) -> tuple[npt.NDArray[np.float64],
-                                                           npt.NDArray[np.float64]]:
-    """Run the pipeline's MediaPipe Pose on every frame of a video.
+def world_landmarks(path: str | os.PathLike[str], pose_model: str = "full",
+                    ) -> tuple[npt.NDArray[np.float64], npt.NDArray[np.float64]]:
+    """Run the pipeline's MediaPipe Pose (landmark model ``pose_model``) on every frame of a
+    video.
 
     Returns
     -------
@@ -30,10 +31,10 @@ def world_landmarks(path: str | os.PathLike[str]) -> tuple[npt.NDArray[np.float6
     t_s : ndarray of shape (N,)
         Frame times from the video's time stamps, starting at 0.
     """
-    from capture.pose import estimate_video
+    from capture.pose import PoseSettings, estimate_video
 
     path = Path(path)
     if not path.is_file():
         raise InputFileError(f"{path}: no such video")
-    got = estimate_video(path)
+    got = estimate_video(path, PoseSettings(model=pose_model))
     return got.world, got.times_s

@@ -11,9 +11,14 @@
 Each in offline and live mode. Delays are given twice: from the middle of the labelled
 transition (the issue's measure) and from the middle of the body's vertical movement inside
 it (the pelvis height's halfway crossing, `classifier.movement.pelvis_middles`), since the
-Kinect labels put their transitions earlier than the body's movement. Usage::
+Kinect labels put their transitions earlier than the body's movement.
+
+``--pose-model heavy`` gives the office video's landmarks by MediaPipe's heavy model; it is
+then scored by the Kinect-only model alone (the shipped office rows are the full model's).
+Usage::
 
     GLOG_minloglevel=2 .venv/bin/python scripts/evaluate_posture.py [--data ../shared/data]
+        [--pose-model full|heavy]
 """
 
 from __future__ import annotations
@@ -34,11 +39,11 @@ from classifier.model import default_samples
 ROOT = Path(__file__).resolve().parents[1]
 
 
-def run(data: Path) -> dict[str, tuple[Evaluation, Evaluation]]:
+def run(data: Path, pose_model: str = "full") -> dict[str, tuple[Evaluation, Evaluation]]:
     """(delays from the labelled middle, delays from the movement middle), keyed by a title."""
     samples = default_samples()
     kinect = kinect_recordings(data)
-    office = office_recording(data)
+    office = office_recording(data, pose_model=pose_model)
     kinect_rows = samples.subset(samples.recording != office.name)
     out = {}
     for mode, offline in (("offline", True), ("live", False)):
@@ -46,8 +51,11 @@ def run(data: Path) -> dict[str, tuple[Evaluation, Evaluation]]:
         out[f"Kinect TUG, 35 trials, leave-one-trial-out ({mode})"] = tuple(combine([
             evaluate(r.truth, lab, r.fps, body_middles(r) if b else None)
             for r, lab in zip(kinect, labels, strict=True)]) for b in (False, True))
-        out[f"office video, single camera, model from Kinect trials only ({mode})"] = tuple(
+        out[f"office video, single camera, {pose_model} pose model, model from Kinect trials "
+            f"only ({mode})"] = tuple(
             score(office, kinect_rows, offline=offline, body=b) for b in (False, True))
+        if pose_model != "full":
+            continue
         out[f"office video, single camera, leave-transition-out ({mode})"] = tuple(
             leave_transition_out(office, samples, offline=offline, body=b)
             for b in (False, True))
@@ -57,8 +65,11 @@ def run(data: Path) -> dict[str, tuple[Evaluation, Evaluation]]:
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--data", type=Path, default=ROOT.parent / "shared" / "data")
+    ap.add_argument("--pose-model", choices=("full", "heavy"), default="full",
+                    help="MediaPipe landmark model for the office video (default full)")
     args = ap.parse_args()
-    for title, (ev, body) in sorted(run(args.data).items(), key=lambda kv: "live" in kv[0]):
+    results = run(args.data, args.pose_model)
+    for title, (ev, body) in sorted(results.items(), key=lambda kv: "live" in kv[0]):
         print(format_report(ev, f"== {title} =="))
         rows = format_report(body).splitlines()[4:-1]
         print("delays from the middle of the pelvis movement inside each labelled transition:")
