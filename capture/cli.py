@@ -92,15 +92,21 @@ def register(sub: argparse._SubParsersAction) -> None:
     inst.set_defaults(func=run_models_install)
 
 
+def _calibration_cameras(args: argparse.Namespace) -> tuple[str, ...] | None:
+    """The ``--calibration-cameras`` names (record and process); `UsageError` without
+    ``--calibration``."""
+    if not args.calibration_cameras:
+        return None
+    if args.calibration is None:
+        raise UsageError("--calibration-cameras needs --calibration")
+    return tuple(n.strip() for n in args.calibration_cameras.split(",") if n.strip())
+
+
 def settings_from_args(args: argparse.Namespace):
     from capture.pipeline import PipelineSettings
     from capture.pose import PoseSettings
 
-    names = None
-    if args.calibration_cameras:
-        names = tuple(n.strip() for n in args.calibration_cameras.split(",") if n.strip())
-        if args.calibration is None:
-            raise UsageError("--calibration-cameras needs --calibration")
+    names = _calibration_cameras(args)
     return PipelineSettings(
         realtime=args.realtime, max_frames=args.max_frames, duration_s=args.duration,
         sync_tolerance_s=args.sync_tolerance_ms / 1000 if args.sync_tolerance_ms else None,
@@ -150,11 +156,7 @@ def run_record(args: argparse.Namespace) -> int:
 def run_process(args: argparse.Namespace) -> int:
     from capture.process import process_session
 
-    rig, names = None, None
-    if args.calibration_cameras:
-        if args.calibration is None:
-            raise UsageError("--calibration-cameras needs --calibration")
-        names = [n.strip() for n in args.calibration_cameras.split(",") if n.strip()]
+    rig, names = None, _calibration_cameras(args)
     if args.calibration is not None:
         from calibration.toml_io import load_rig
 

@@ -11,6 +11,7 @@ Also here: matching the calibration's cameras to the sources, and the frame-size
 from __future__ import annotations
 
 import logging
+from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -35,7 +36,7 @@ SINGLE_WORLD_FRAME = "MediaPipe world landmarks of camera 0 (origin between the 
 
 
 def match_rig(rig: Rig, names: list[str],
-              calibration_cameras: list[str] | None = None) -> Rig:
+              calibration_cameras: Sequence[str] | None = None) -> Rig:
     """The calibration's cameras in source order.
 
     By ``calibration_cameras`` when given, else by source name (``cam01.mp4`` -> ``cam01``)

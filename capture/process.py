@@ -15,6 +15,7 @@ import logging
 import os
 import shutil
 import threading
+from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -107,7 +108,7 @@ def _offline_3d(rig, kp: np.ndarray, world: np.ndarray, fps: float, cutoff_hz: f
 
 def process_session(folder: str | os.PathLike[str], *, cutoff_hz: float | None = 6.0,
                     max_gap_s: float = 0.2, calibration: Rig | None = None,
-                    calibration_cameras: list[str] | None = None,
+                    calibration_cameras: Sequence[str] | None = None,
                     pose_model: str = DEFAULT_MODEL) -> ProcessResult:
     """Re-process a session folder in place; see the module docstring.
 
@@ -188,7 +189,7 @@ def _align_in_time(captured_s, kp, world, t, fps):
 
 
 def _use_calibration(info, calibration: Rig, folder: Path,
-                     cameras: list[str] | None = None) -> None:
+                     cameras: Sequence[str] | None = None) -> None:
     """Put ``calibration``, matched to the session's sources, into ``info``."""
     if len(info.sources) < 2:
         raise UsageError(f"{folder}: a single-camera session cannot be triangulated with a "
