@@ -58,13 +58,9 @@ def demo_keypoints(demo: Path, cache: Path | None = None,
     if cache is not None and cache.is_file():
         z = np.load(cache)
         return z["keypoints"], z["world"]
-    from capture.pose import PoseSettings, estimate_video
+    from capture.samples import demo_landmarks
 
-    pose = PoseSettings(model=model)
-    got = [estimate_video(demo / "videos" / f"cam{c:02d}.mp4", pose) for c in range(1, 5)]
-    kps, worlds = [g.keypoints for g in got], [g.world for g in got]
-    n = min(len(k) for k in kps)
-    kp, wl = np.stack([k[:n] for k in kps]), np.stack([w[:n] for w in worlds])
+    kp, wl = demo_landmarks(demo, model)
     if cache is not None:
         np.savez(cache, keypoints=kp, world=wl)
     return kp, wl

@@ -46,13 +46,9 @@ def demo_rig_file(demo, tmp_path_factory) -> Path:
 @pytest.fixture(scope="session")
 def demo_landmarks(demo):
     """MediaPipe landmarks of the four demo videos: (keypoints, world), each (4, 100, 33, 3)."""
-    import numpy as np
+    from capture.samples import demo_landmarks
 
-    from capture.pose import estimate_video
-
-    got = [estimate_video(demo / "videos" / f"{cam}.mp4")
-           for cam in ("cam01", "cam02", "cam03", "cam04")]
-    return np.stack([g.keypoints for g in got]), np.stack([g.world for g in got])
+    return demo_landmarks(demo)
 
 
 @pytest.fixture(scope="session")
@@ -69,11 +65,6 @@ def heavy_model() -> str:
 @pytest.fixture(scope="session")
 def demo_landmarks_heavy(demo, heavy_model):
     """As `demo_landmarks`, by the heavy landmark model."""
-    import numpy as np
+    from capture.samples import demo_landmarks
 
-    from capture.pose import PoseSettings, estimate_video
-
-    pose = PoseSettings(model=heavy_model)
-    got = [estimate_video(demo / "videos" / f"{cam}.mp4", pose)
-           for cam in ("cam01", "cam02", "cam03", "cam04")]
-    return np.stack([g.keypoints for g in got]), np.stack([g.world for g in got])
+    return demo_landmarks(demo, heavy_model)
