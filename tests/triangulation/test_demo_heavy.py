@@ -15,14 +15,19 @@ import numpy as np
 import pytest
 
 from iaso.skeleton import LIMB_JOINTS
-from triangulation.live import LiveTriangulator
+from tests.triangulation.demo_take import (
+    FIRST,
+    FPS,
+    SECOND,
+    live_lags,
+    pair_distance,
+    refined_per_half,
+)
 from triangulation.offline import process_offline
-from triangulation.quality import bone_length_cv, lag_frames
+from triangulation.quality import bone_length_cv
 
 pytestmark = pytest.mark.slow
-FPS = 60.0
 LIMB = [int(j) for j in LIMB_JOINTS]
-FIRST, SECOND = slice(0, 50), slice(50, 100)
 
 
 @pytest.fixture(scope="module")
@@ -36,10 +41,6 @@ def heavy(demo, demo_landmarks_heavy):
     offline = {"four": process_offline(rig, kp, wl, FPS),
                "pair": process_offline(rig.subset([0, 1]), kp[:2], wl[:2], FPS)}
     return rig, kp, wl, offline
-
-
-def _distance(four, two, frames=slice(None)):
-    return np.linalg.norm(four.points[frames] - two.points[frames], axis=-1)
 
 
 def test_four_cameras_reproject_within_target(heavy):
@@ -63,10 +64,10 @@ def test_bone_lengths_within_target_and_raw_reported(heavy):
 def test_pair_with_the_qualisys_rig(demo_landmarks, heavy):
     # measured processed: median 1.6 cm, p90 7.1 cm (the full model: 2.5 / 8.3 cm)
     rig, _, _, offline = heavy
-    d = _distance(offline["four"], offline["pair"])
+    d = pair_distance(offline["four"], offline["pair"])
     assert np.nanmedian(d) <= 0.02 and np.nanpercentile(d, 90) <= 0.08
     kp, wl = demo_landmarks
-    full = _distance(process_offline(rig, kp, wl, FPS),
+    full = pair_distance(process_offline(rig, kp, wl, FPS),
                      process_offline(rig.subset([0, 1]), kp[:2], wl[:2], FPS))
     assert np.nanmedian(d) < np.nanmedian(full) - 0.005
     assert np.nanpercentile(d, 90) < np.nanpercentile(full, 90)
@@ -74,16 +75,9 @@ def test_pair_with_the_qualisys_rig(demo_landmarks, heavy):
 
 @pytest.fixture(scope="module")
 def refined(heavy):
-    """{half the rig was refined on: (four, pair) of the whole take processed with it}."""
-    from calibration.refine import refine_rig
-
+    """{half the rig was refined on: (rig, four, pair) of the whole take processed with it}."""
     rig, kp, wl, _ = heavy
-    out = {}
-    for half in (FIRST, SECOND):
-        r = refine_rig(rig, kp[:, half]).rig
-        out[half.start] = (process_offline(r, kp, wl, FPS),
-                           process_offline(r.subset([0, 1]), kp[:2], wl[:2], FPS))
-    return out
+    return refined_per_half(rig, kp, wl)
 
 
 @pytest.mark.parametrize(("refined_on", "measured_on"), [(0, SECOND), (50, FIRST)])
@@ -91,8 +85,8 @@ def test_pair_within_target_on_frames_the_refinement_did_not_see(refined, refine
                                                                 measured_on):
     # measured: refined on 0-49, scored on 50-99: median 0.9 cm, p90 3.0 cm; the other way
     # 1.1 / 3.4 cm (the full model: 1.7 / 8.5 and 1.1 / 4.1 cm)
-    four, two = refined[refined_on]
-    d = _distance(four, two, measured_on)
+    _, four, two = refined[refined_on]
+    d = pair_distance(four, two, measured_on)
     assert np.nanmedian(d) <= 0.02 and np.nanpercentile(d, 90) <= 0.06
     for result in (four, two):
         cv = bone_length_cv(result.points[measured_on])
@@ -102,8 +96,5 @@ def test_pair_within_target_on_frames_the_refinement_did_not_see(refined, refine
 def test_live_one_euro_lags_offline_by_at_most_one_frame(heavy):
     # measured mean 0.64 frames over 54 moving trajectories
     rig, kp, wl, offline = heavy
-    live = LiveTriangulator(rig)
-    pts = np.stack([live.update(f / FPS, kp[:, f], wl[:, f]).points
-                    for f in range(kp.shape[1])])
-    lags = lag_frames(pts, offline["four"].points)
+    lags = live_lags(rig, kp, wl, offline["four"].points)
     assert lags.size >= 20 and abs(lags.mean()) <= 1.0

@@ -20,18 +20,23 @@ import numpy as np
 import pytest
 
 from iaso.skeleton import LIMB_JOINTS, Landmark
+from tests.triangulation.demo_take import (
+    FIRST,
+    FPS,
+    SECOND,
+    live_lags,
+    pair_distance,
+    refined_per_half,
+)
 from triangulation.landmarks import triangulate_landmarks
-from triangulation.live import LiveTriangulator
 from triangulation.offline import OfflineSettings, process_offline
-from triangulation.quality import bone_length_cv, lag_frames, quality_summary
+from triangulation.quality import bone_length_cv, quality_summary
 from triangulation.swaps import apply_swaps
 from triangulation.view_offsets import epipolar_components, estimate_view_offsets, pair_shift
 
 pytestmark = pytest.mark.slow
-FPS = 60.0
 LIMB = [int(j) for j in LIMB_JOINTS]
 SETS = {"all four": [0, 1, 2, 3], "cam01+cam02": [0, 1]}
-FIRST, SECOND = slice(0, 50), slice(50, 100)  # the halves of the take
 
 
 @pytest.fixture(scope="module")
@@ -151,19 +156,8 @@ def test_two_cameras_agree_with_four(recording):
 def refined(recording):
     """The rig refined (`calibration.refine`) on each half of the frames, and the whole take
     processed with it: {half: (rig, all four, cam01+cam02)}."""
-    from calibration.refine import refine_rig
-
     rig, kp, wl, _, _ = recording
-    out = {}
-    for half in (FIRST, SECOND):
-        r = refine_rig(rig, kp[:, half]).rig
-        out[half.start] = (r, process_offline(r, kp, wl, FPS),
-                           process_offline(r.subset([0, 1]), kp[:2], wl[:2], FPS))
-    return out
-
-
-def _pair_distance(four, two, frames=slice(None)):
-    return np.linalg.norm(four.points[frames] - two.points[frames], axis=-1)
+    return refined_per_half(rig, kp, wl)
 
 
 def test_refined_calibration_improves_the_held_out_half(recording, refined):
@@ -175,8 +169,8 @@ def test_refined_calibration_improves_the_held_out_half(recording, refined):
     # (pair)
     _, _, _, offline, _ = recording
     _, four, two = refined[0]
-    d = _pair_distance(four, two, SECOND)
-    before = _pair_distance(offline["all four"], offline["cam01+cam02"], SECOND)
+    d = pair_distance(four, two, SECOND)
+    before = pair_distance(offline["all four"], offline["cam01+cam02"], SECOND)
     assert np.nanmedian(d) <= 0.02 and np.nanmedian(d) < 0.7 * np.nanmedian(before)
     assert np.nanpercentile(d, 90) <= np.nanpercentile(before, 90)
     kept = four.raw.used & (four.raw.ncams >= 2)[None]
@@ -195,8 +189,8 @@ def test_two_cameras_agree_with_four_target(refined):
     # The issue's target on the whole take, cross-validated: each half measured with the rig
     # refined on the other half. measured median 1.3 cm, p90 5.7 cm (Qualisys rig 2.5 / 8.3;
     # refined on the whole take and measured on it 1.4 / 5.5)
-    d = np.concatenate([_pair_distance(*refined[50][1:], FIRST),
-                        _pair_distance(*refined[0][1:], SECOND)])
+    d = np.concatenate([pair_distance(*refined[50][1:], FIRST),
+                        pair_distance(*refined[0][1:], SECOND)])
     assert np.nanmedian(d) <= 0.02 and np.nanpercentile(d, 90) <= 0.06
 
 
@@ -204,7 +198,7 @@ def test_two_cameras_agree_with_four_target(refined):
                    "on frames 0-49 (10.0 cm with the Qualisys rig); refined on frames 50-99 "
                    "and measured on 0-49 it is 4.1 cm")
 def test_two_cameras_agree_with_four_target_on_the_held_out_half(refined):
-    d = _pair_distance(*refined[0][1:], SECOND)
+    d = pair_distance(*refined[0][1:], SECOND)
     assert np.nanmedian(d) <= 0.02 and np.nanpercentile(d, 90) <= 0.06
 
 
@@ -257,9 +251,6 @@ def test_pair_depth_shift_explains_the_two_camera_distance(recording):
 
 def test_live_one_euro_lags_offline_by_at_most_one_frame(recording):
     rig, kp, wl, offline, _ = recording
-    live = LiveTriangulator(rig)
-    pts = np.stack([live.update(f / FPS, kp[:, f], wl[:, f]).points
-                    for f in range(kp.shape[1])])
-    lags = lag_frames(pts, offline["all four"].points)
+    lags = live_lags(rig, kp, wl, offline["all four"].points)
     assert lags.size >= 20
     assert abs(lags.mean()) <= 1.0
