@@ -39,7 +39,7 @@ import numpy as np
 import numpy.typing as npt
 
 from calibration.rig import Camera, Rig
-from iaso.errors import CalibrationError, UsageError, require_positive
+from iaso.errors import CalibrationError, UsageError, require_positive, require_unit
 from iaso.skeleton import N_LANDMARKS, Landmark
 from triangulation.landmarks import check_keypoints
 from triangulation.robust import RobustSettings, triangulate_robust
@@ -86,8 +86,7 @@ class RigRefineSettings:
     min_camera_views: int = 100
 
     def __post_init__(self) -> None:
-        if not 0.0 <= self.min_visibility <= 1.0:
-            raise UsageError(f"min_visibility must be between 0 and 1, got {self.min_visibility}")
+        require_unit(self, ("min_visibility",))
         if self.min_views < 3:
             raise UsageError(f"min_views must be >= 3 (two views cannot see an error along "
                              f"their epipolar lines), got {self.min_views}")

@@ -18,7 +18,7 @@ import numpy as np
 import numpy.typing as npt
 
 from capture.pose_models import DEFAULT_MODEL, MODELS, check_model, require_model
-from iaso.errors import InputFileError, UsageError
+from iaso.errors import InputFileError, UsageError, require_unit
 from iaso.skeleton import N_LANDMARKS
 
 log = logging.getLogger(__name__)
@@ -35,10 +35,7 @@ class PoseSettings:
     task_model: Path | None = None  # a MediaPipe Tasks ``.task`` file instead of ``model``
 
     def __post_init__(self) -> None:
-        for name in ("min_detection_confidence", "min_tracking_confidence"):
-            v = getattr(self, name)
-            if not 0.0 <= v <= 1.0:
-                raise UsageError(f"{name} must be between 0 and 1, got {v}")
+        require_unit(self, ("min_detection_confidence", "min_tracking_confidence"))
         check_model(self.model)
         if self.task_model is not None:
             if self.model != DEFAULT_MODEL:

@@ -27,6 +27,15 @@ def require_positive(settings: object, names: tuple[str, ...], prefix: str = "")
             raise UsageError(f"{prefix}{name} must be positive, got {value}")
 
 
+def require_unit(settings: object, names: tuple[str, ...]) -> None:
+    """`UsageError` naming the first of ``settings``' attributes ``names`` outside [0, 1]
+    (NaN included): ``{name} must be between 0 and 1, got {value}``."""
+    for name in names:
+        value = getattr(settings, name)
+        if not 0.0 <= value <= 1.0:
+            raise UsageError(f"{name} must be between 0 and 1, got {value}")
+
+
 class InputFileError(IasoError):
     """An input file (CSV, session folder, model, video) is missing, corrupt or malformed."""
 

@@ -36,7 +36,7 @@ import numpy as np
 import numpy.typing as npt
 
 from calibration.rig import Rig
-from iaso.errors import UsageError, require_positive
+from iaso.errors import UsageError, require_positive, require_unit
 from iaso.skeleton import N_LANDMARKS
 from triangulation.facing import FACE, facing_cosine
 from triangulation.fast_dlt import triangulate_fast as triangulate
@@ -82,8 +82,7 @@ class RobustSettings:
     single_view_max_rms_m: float = 0.12
 
     def __post_init__(self) -> None:
-        if not 0.0 <= self.min_visibility <= 1.0:
-            raise UsageError(f"min_visibility must be between 0 and 1, got {self.min_visibility}")
+        require_unit(self, ("min_visibility",))
         require_positive(self, ("max_reprojection_px", "swap_truncate_px",
                                 "single_view_max_rms_m"))
         if not 0.0 <= self.swap_margin < 1.0:
