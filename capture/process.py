@@ -39,7 +39,7 @@ from iaso.session import (
 )
 from iaso.skeleton import N_LANDMARKS
 from triangulation.quality import quality_summary
-from triangulation.time_align import align_to_instants
+from triangulation.time_align import align_to_instants, max_gap_for
 
 log = logging.getLogger(__name__)
 RAW_FILE = "pose3d_raw.csv"
@@ -181,7 +181,7 @@ def process_session(folder: str | os.PathLike[str], *, cutoff_hz: float | None =
 def _align_in_time(captured_s, kp, world, t, fps):
     """Unsynchronised cameras: each view moved to its instant's time
     (`triangulation.time_align`); (keypoints, world, summary for ``session.json``)."""
-    aligned = align_to_instants(captured_s, kp, world, t, max_gap_s=1.5 / fps)
+    aligned = align_to_instants(captured_s, kp, world, t, max_gap_s=max_gap_for(fps))
     timing = {"camera_offsets_ms": [None if o != o else round(1000 * o, 2)
                                     for o in aligned.offsets_s],
               "views_moved_to_instant": [int(n) for n in aligned.interpolated]}

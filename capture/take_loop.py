@@ -16,7 +16,7 @@ from capture.pose import PoseResult
 from capture.quality import take_quality
 from capture.workers import EndOfStream, Sample
 from iaso.skeleton import N_LANDMARKS
-from triangulation.time_align import LiveAligner
+from triangulation.time_align import LiveAligner, max_gap_for
 
 #: Instants fused together in a take read from files as fast as possible: nobody waits for
 #: each one, and one batched triangulation leaves the pose workers most of the interpreter.
@@ -52,7 +52,7 @@ class TakeLoop:
         self.fixed_batch = fixed_batch
         self._pending: list = []  # synchronised groups waiting for their batch
         # unsynchronised cameras: views moved to their instant's time
-        self.aligner = LiveAligner(max_gap_s=1.5 / min(s.fps for s in pipe.sources))
+        self.aligner = LiveAligner(max_gap_for(min(s.fps for s in pipe.sources)))
         self.frames = 0
         self.first_time = 0.0
         self.last_time = 0.0

@@ -32,7 +32,7 @@ from robot.convert import CameraSample
 from robot.dds import DdsLink
 from robot.intake import Intake, Kind
 from robot.receive import RawReader
-from triangulation.time_align import LiveAligner
+from triangulation.time_align import LiveAligner, max_gap_for
 
 log = logging.getLogger(__name__)
 KEYPOINTS_TOPIC = "keypoints2d"
@@ -171,7 +171,7 @@ class FuserNode:
         live = first.time_base == msgs.TIME_WALL
         sync: Synchronizer[CameraSample] = Synchronizer(len(self.rig), tol,
                                                         max_lag_s=1.0 if live else None)
-        self.aligner = LiveAligner(max_gap_s=1.5 / first.fps)
+        self.aligner = LiveAligner(max_gap_for(first.fps))
         for cam, c in enumerate(self.intake.cameras):
             if c.silent or c.ended:
                 sync.end(cam)

@@ -30,6 +30,12 @@ FloatArray = npt.NDArray[np.float64]
 MIRROR = np.asarray(MIRROR_PERMUTATION)
 
 
+def max_gap_for(fps: float) -> float:
+    """The ``max_gap_s`` the capture paths use at ``fps``: 1.5 frame periods, so that two
+    consecutive frames interpolate and a dropped frame between them does not."""
+    return 1.5 / fps
+
+
 @dataclass(frozen=True)
 class TimeAligned:
     """What `align_to_instants` returns.
