@@ -32,7 +32,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 from calibration.importers import import_qualisys
 from capture.pipeline import Pipeline, PipelineSettings
-from capture.pose import PoseEstimator
+from capture.pose import PoseEstimator, PoseSettings
 from capture.samples import fetch_demo
 from capture.videofile import frames_rgb as decode
 
@@ -44,12 +44,13 @@ def _rate(done_at: list[float]) -> float:
     return (len(done_at) - 1 - WARMUP) / (done_at[-1] - done_at[WARMUP])
 
 
-def pose_alone(frames_per_cam: list[list]) -> float:
-    """Frame pairs per second of pose estimation alone."""
+def pose_alone(frames_per_cam: list[list], settings: PoseSettings | None = None) -> float:
+    """Frame pairs (or frames, for one camera) per second of pose estimation alone, one
+    estimator (``settings``: its model) per camera in its own thread."""
     done = [[0.0] * len(f) for f in frames_per_cam]
 
     def work(cam, frames):
-        with PoseEstimator() as est:
+        with PoseEstimator(settings) as est:
             for k, img in enumerate(frames):
                 est.estimate(img, k / 60, channels="rgb")
                 done[cam][k] = time.perf_counter()

@@ -39,8 +39,8 @@ def register(sub: argparse._SubParsersAction) -> None:
     rec.add_argument("--sync-tolerance-ms", type=positive_float,
                      help="pairing tolerance (default half a frame period)")
     rec.add_argument("--pose-model", choices=tuple(MODELS), default=DEFAULT_MODEL,
-                     help="MediaPipe landmark model (default full; heavy is more accurate and "
-                     "about 2.5x slower, see `iaso models`)")
+                     help="MediaPipe landmark model (default full; heavy is more accurate, "
+                     "about 0.4x as fast, see `iaso models`)")
     rec.add_argument("--task-model", type=Path, metavar="FILE",
                      help="MediaPipe Tasks .task pose model instead of --pose-model")
     rec.add_argument("--no-video", action="store_true", help="do not write camN.mp4")
