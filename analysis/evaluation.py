@@ -10,7 +10,7 @@ out). ``unlabelled`` frames always count as wrong. Pure numpy.
 from __future__ import annotations
 
 from collections.abc import Sequence
-from dataclasses import dataclass, replace
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 import numpy.typing as npt
@@ -56,7 +56,8 @@ class Score:
     ``frame_accuracy`` over all frames; ``phase_accuracy`` per true phase name (fraction
     of its frames predicted right); ``transition_errors_s`` per boundary name, signed
     errors (prediction minus label) of the transitions found; ``missed`` counts labelled
-    transitions with no predicted counterpart.
+    transitions with no predicted counterpart; ``trial_frames`` and ``trial_correct`` are
+    the frames and the frames right of each trial, in the order scored.
     """
 
     frames: int
@@ -65,6 +66,8 @@ class Score:
     phase_correct: dict[str, int]
     transition_errors_s: dict[str, list[float]]
     missed: int
+    trial_frames: list[int] = field(default_factory=list)
+    trial_correct: list[int] = field(default_factory=list)
 
     @property
     def frame_accuracy(self) -> float:
@@ -73,6 +76,24 @@ class Score:
     @property
     def phase_accuracy(self) -> dict[str, float]:
         return {k: self.phase_correct[k] / v for k, v in self.phase_frames.items() if v}
+
+    def accuracy_interval(self, level: float = 0.95, draws: int = 4000, seed: int = 0
+                          ) -> tuple[float, float]:
+        """Bootstrap interval of `frame_accuracy` over trials: the trials are drawn with
+        replacement ``draws`` times and the pooled accuracy of each draw taken; the
+        interval holds the middle ``level`` of them. It says how far the accuracy could
+        move on another set of as many trials of the same kind (frames within a trial
+        are not independent, so trials, not frames, are resampled)."""
+        n = len(self.trial_frames)
+        if not n:
+            return float("nan"), float("nan")
+        frames = np.asarray(self.trial_frames, float)
+        correct = np.asarray(self.trial_correct, float)
+        pick = np.random.default_rng(seed).integers(0, n, size=(draws, n))
+        acc = correct[pick].sum(axis=1) / frames[pick].sum(axis=1)
+        tail = 50.0 * (1.0 - level)
+        lo, hi = np.percentile(acc, [tail, 100.0 - tail])
+        return float(lo), float(hi)
 
     def abs_errors(self) -> npt.NDArray[np.float64]:
         return np.abs(np.concatenate([np.asarray(v, float) for v in
@@ -105,6 +126,8 @@ def score(predicted: Sequence[npt.ArrayLike], labels: Sequence[npt.ArrayLike],
             raise ValueError(f"prediction of {len(p)} frames for a trial of {len(t)}")
         s.frames += len(t)
         s.correct += int((p == t).sum())
+        s.trial_frames.append(len(t))
+        s.trial_correct.append(int((p == t).sum()))
         for code in range(6):
             sel = t == code
             s.phase_frames[PHASES[code]] += int(sel.sum())

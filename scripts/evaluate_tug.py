@@ -11,8 +11,9 @@
 In every cross-validation, everything learned (detector offsets, boundary voters, templates
 and their weights, `analysis.training.fit_params`) is fitted on the training trials only.
 
-Prints frame accuracy (overall and per phase), per-transition timing error (mean |error|,
-max |error|, mean signed) and how many trials were segmented completely. A ``pause`` is
+Prints frame accuracy (overall, with a 95 % bootstrap interval over trials, and per phase),
+per-transition timing error (mean |error|, max |error|, mean signed) and how many trials
+were segmented completely. A ``pause`` is
 scored as the walk it interrupts (see `analysis.evaluation.map_for_scoring`).
 """
 
@@ -41,7 +42,9 @@ DEFAULT_DATA = ROOT.parent / "shared" / "data" / "tug_kinect_dev" / "tug_kinect_
 
 def report(title: str, s: Score, complete: int, total: int) -> None:
     print(f"== {title}: {total} trials, {s.frames} frames")
-    print(f"frame accuracy over the 6 labels: {100 * s.frame_accuracy:.2f} %")
+    lo, hi = s.accuracy_interval()
+    print(f"frame accuracy over the 6 labels: {100 * s.frame_accuracy:.2f} %  "
+          f"(95 % bootstrap interval over trials {100 * lo:.2f}-{100 * hi:.2f} %)")
     for name, acc in s.phase_accuracy.items():
         print(f"  {name:<13} {100 * acc:6.2f} %  ({s.phase_frames[name]} frames)")
     print("transition timing error (s):      mean|e|  max|e|  mean e   n")

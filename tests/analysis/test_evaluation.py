@@ -47,6 +47,22 @@ def test_score_reports_missed_transitions_and_rejects_mismatches():
         score([pred, pred], [truth], 30.0)
 
 
+def test_accuracy_interval_resamples_trials():
+    truth = np.repeat([0, 1, 2, 3, 4, 5, 0], 10)
+    right, half_wrong = truth.copy(), truth.copy()
+    half_wrong[:35] = 9  # 35 of 70 frames wrong
+    s = score([right, half_wrong], [truth, truth], 30.0)
+    assert s.trial_frames == [70, 70] and s.trial_correct == [70, 35]
+    assert s.frame_accuracy == pytest.approx(0.75)
+    # two trials: the draws are (right, right), (right, half), (half, half), so the pooled
+    # accuracy is 1, 0.75 or 0.5 and the middle 95 % of draws reach both ends
+    assert s.accuracy_interval() == (pytest.approx(0.5), pytest.approx(1.0))
+    # the middle 40 % of draws (2000 of every 4000) lie on 0.75, the half-and-half draws
+    assert s.accuracy_interval(level=0.4) == (pytest.approx(0.75), pytest.approx(0.75))
+    same = score([half_wrong] * 5, [truth] * 5, 30.0)
+    assert same.accuracy_interval() == (pytest.approx(0.5), pytest.approx(0.5))
+
+
 def test_tune_offsets_is_the_median_lag():
     truth = np.repeat([0, 1, 2, 3, 4, 5, 0], 10)  # start at frame 10
     events = [{"a": 8.0}, {"a": 7.0}, {"a": 12.0}]

@@ -7,7 +7,8 @@ trials too (5-fold cross-validation by trial of everything learned: detector off
 boundary voters, templates and their weights). Frame accuracy reaches 96.2 % in-sample
 (the shipped model, fitted on all 35 trials) but 94.9 % held out (5-fold; 94.98 % leaving
 one trial out, ``scripts/evaluate_tug.py --kfold 35``), short of 95 %: that test is a
-strict expected failure.
+strict expected failure. On 35 trials the held-out accuracy is only known to about +-0.6
+points (bootstrap over trials), and 95 % lies inside that interval.
 """
 
 from __future__ import annotations
@@ -79,6 +80,12 @@ def test_targets_on_held_out_trials(cross_validated):
                    "asks for 95 %")
 def test_frame_accuracy_target_of_95_percent(cross_validated):
     assert cross_validated.frame_accuracy >= 0.95
+
+
+def test_35_trials_cannot_tell_the_held_out_accuracy_from_95_percent(cross_validated):
+    lo, hi = cross_validated.accuracy_interval()
+    assert lo < 0.95 < hi
+    assert hi - lo > 0.01  # over a point wide: the 0.1-point gap is well inside it
 
 
 def test_cli_on_a_kinect_trial_written_as_pose3d_csv(kinect, tmp_path, capsys):
