@@ -54,15 +54,20 @@ SETS = {"all four": [0, 1, 2, 3], "cam01+cam02": [0, 1]}
 def demo_keypoints(demo: Path, cache: Path | None = None,
                    model: str = "full") -> tuple[np.ndarray, np.ndarray]:
     """MediaPipe keypoints (4, F, 33, 3) and world landmarks (4, F, 33, 3) of the demo, by
-    the landmark model ``model`` (the cache must hold that model's output)."""
+    the landmark model ``model``. A ``cache`` file is used when it holds that model's output,
+    else (another model's, or one written before the model was recorded) made again."""
     if cache is not None and cache.is_file():
         z = np.load(cache)
-        return z["keypoints"], z["world"]
+        held = str(z["model"]) if "model" in z.files else None
+        if held == model:
+            return z["keypoints"], z["world"]
+        which = f"the {held} pose model's" if held else "an unnamed pose model's"
+        print(f"{cache}: holds {which} output, not the {model} model's: running MediaPipe again")
     from capture.samples import demo_landmarks
 
     kp, wl = demo_landmarks(demo, model)
     if cache is not None:
-        np.savez(cache, keypoints=kp, world=wl)
+        np.savez(cache, keypoints=kp, world=wl, model=np.array(model))
     return kp, wl
 
 
