@@ -12,8 +12,6 @@ from pathlib import Path
 import numpy as np
 import numpy.typing as npt
 
-from iaso.errors import InputFileError
-
 #: Up axis of MediaPipe world landmarks (y points down in the image).
 WORLD_UP_AXIS = "-y"
 
@@ -33,8 +31,5 @@ def world_landmarks(path: str | os.PathLike[str], pose_model: str = "full",
     """
     from capture.pose import PoseSettings, estimate_video
 
-    path = Path(path)
-    if not path.is_file():
-        raise InputFileError(f"{path}: no such video")
-    got = estimate_video(path, PoseSettings(model=pose_model))
+    got = estimate_video(Path(path), PoseSettings(model=pose_model))
     return got.world, got.times_s
