@@ -7,6 +7,7 @@ import importlib
 import logging
 from pathlib import Path
 
+from iaso.argtypes import unit_float
 from iaso.errors import InputFileError, UsageError
 
 log = logging.getLogger(__name__)
@@ -78,7 +79,7 @@ def _refine_parser(csub) -> None:
     p.add_argument("--out", type=Path, required=True, help="refined rig TOML")
     p.add_argument("--principal-point", action="store_true",
                    help="refine the principal points too")
-    p.add_argument("--min-visibility", type=float, default=0.8,
+    p.add_argument("--min-visibility", type=unit_float, default=0.8,
                    help="views below this MediaPipe visibility are not used (default 0.8)")
     p.add_argument("--frames", metavar="A:B",
                    help="use only synchronised frames A to B-1 of each take (like a slice)")

@@ -8,8 +8,7 @@ import signal
 from pathlib import Path
 
 from capture.pose_models import DEFAULT_MODEL, MODELS
-from iaso.argtypes import non_negative_int, positive_float, positive_int
-from iaso.errors import UsageError
+from iaso.argtypes import non_negative_int, positive_float, positive_int, unit_float
 
 log = logging.getLogger(__name__)
 
@@ -59,8 +58,8 @@ def _register_camera(nsub) -> None:
     cam.add_argument("--max-frames", type=positive_int, metavar="N")
     cam.add_argument("--duration", type=positive_float, metavar="S")
     cam.add_argument("--fps", type=positive_float, help="frame rate of image-folder sources")
-    cam.add_argument("--min-detection-confidence", type=float, default=0.5)
-    cam.add_argument("--min-tracking-confidence", type=float, default=0.5)
+    cam.add_argument("--min-detection-confidence", type=unit_float, default=0.5)
+    cam.add_argument("--min-tracking-confidence", type=unit_float, default=0.5)
     cam.add_argument("--pose-model", choices=tuple(MODELS), default=DEFAULT_MODEL,
                      help="MediaPipe landmark model (default full, see `iaso models`)")
     cam.add_argument("--task-model", type=Path, metavar="FILE")
@@ -84,7 +83,7 @@ def _register_fuser(nsub) -> None:
                      help="pairing threshold (default half the cameras' frame period)")
     fus.add_argument("--silence", type=positive_float, default=5.0, metavar="S",
                      help="report a camera silent after S seconds without data (default 5)")
-    fus.add_argument("--min-visibility", type=float, default=0.5)
+    fus.add_argument("--min-visibility", type=unit_float, default=0.5)
     fus.add_argument("--max-frames", type=positive_int, metavar="N")
     fus.add_argument("--no-smooth", action="store_true", help="no live One-Euro filter")
     fus.add_argument("--no-classify", action="store_true", help="no posture")
@@ -132,8 +131,6 @@ def run_fuser(args: argparse.Namespace) -> int:
     if args.cameras:
         names = [n.strip() for n in args.cameras.split(",") if n.strip()]
         rig = match_rig(rig, names, names)
-    if args.min_visibility < 0 or args.min_visibility > 1:
-        raise UsageError(f"--min-visibility must be between 0 and 1, got {args.min_visibility}")
     settings = FuserSettings(
         max_delay_s=args.max_delay_ms / 1000 if args.max_delay_ms else None,
         silence_s=args.silence, min_visibility=args.min_visibility, smooth=not args.no_smooth,

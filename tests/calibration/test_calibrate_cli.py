@@ -171,3 +171,13 @@ def test_extrinsics_with_origin_frame_on_rendered_views(tmp_path, capsys):
     d_true = np.linalg.norm(truth.cameras[0].position - truth.cameras[2].position)
     assert np.linalg.norm(rig.cameras[0].position - rig.cameras[2].position) == pytest.approx(
         d_true, abs=0.01)
+
+
+def test_refine_min_visibility_must_be_a_unit_number(tmp_path, capsys):
+    with pytest.raises(SystemExit) as exit_:
+        main(["calibration", "refine", str(tmp_path), "--out", str(tmp_path / "r.toml"),
+              "--min-visibility", "1.2"])
+    err = capsys.readouterr().err
+    assert exit_.value.code == 2 and err.count("\n") == 1
+    assert "argument --min-visibility: must be between 0 and 1, got 1.2" in err
+    assert not (tmp_path / "r.toml").exists()

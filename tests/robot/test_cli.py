@@ -28,6 +28,19 @@ def test_bad_dds_options(demo_rig_file, capsys, args, message):
     assert message in capsys.readouterr().err
 
 
+@pytest.mark.parametrize("args", [
+    ["fuser", "--calibration", "rig.toml", "--min-visibility", "2"],
+    ["camera", "--min-detection-confidence", "1.5"],
+    ["camera", "--min-tracking-confidence", "-0.2"],
+])
+def test_unit_range_flags(capsys, args):
+    with pytest.raises(SystemExit) as exit_:
+        main(["node", *args])
+    err = capsys.readouterr().err
+    assert exit_.value.code == 2 and err.count("\n") == 1
+    assert f"argument {args[-2]}: must be between 0 and 1, got {float(args[-1])}" in err
+
+
 def test_record_publish_checks_its_options_before_capturing(demo, tmp_path, capsys):
     rc = main(["record", "--source", str(demo / "videos" / "cam01.mp4"), "--out",
                str(tmp_path / "take"), "--publish", "--topic-prefix", "/9"])
