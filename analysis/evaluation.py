@@ -53,21 +53,28 @@ def transitions(codes: IntArray) -> list[tuple[int, int, int]]:
 class Score:
     """Pooled scores over trials.
 
-    ``frame_accuracy`` over all frames; ``phase_accuracy`` per true phase name (fraction
-    of its frames predicted right); ``transition_errors_s`` per boundary name, signed
-    errors (prediction minus label) of the transitions found; ``missed`` counts labelled
-    transitions with no predicted counterpart; ``trial_frames`` and ``trial_correct`` are
-    the frames and the frames right of each trial, in the order scored.
+    ``trial_frames`` and ``trial_correct`` are the frames and the frames right of each
+    trial, in the order scored (``frames`` and ``correct`` their sums); ``frame_accuracy``
+    over all frames; ``phase_accuracy`` per true phase name (fraction of its frames
+    predicted right); ``transition_errors_s`` per boundary name, signed errors (prediction
+    minus label) of the transitions found; ``missed`` counts labelled transitions with no
+    predicted counterpart.
     """
 
-    frames: int
-    correct: int
     phase_frames: dict[str, int]
     phase_correct: dict[str, int]
     transition_errors_s: dict[str, list[float]]
-    missed: int
+    missed: int = 0
     trial_frames: list[int] = field(default_factory=list)
     trial_correct: list[int] = field(default_factory=list)
+
+    @property
+    def frames(self) -> int:
+        return sum(self.trial_frames)
+
+    @property
+    def correct(self) -> int:
+        return sum(self.trial_correct)
 
     @property
     def frame_accuracy(self) -> float:
@@ -118,14 +125,12 @@ def score(predicted: Sequence[npt.ArrayLike], labels: Sequence[npt.ArrayLike],
     """
     if len(predicted) != len(labels):
         raise ValueError(f"{len(predicted)} predictions for {len(labels)} labelled trials")
-    s = Score(0, 0, {p: 0 for p in PHASES[:6]}, {p: 0 for p in PHASES[:6]},
-              {b: [] for b in BOUNDARIES}, 0)
+    s = Score({p: 0 for p in PHASES[:6]}, {p: 0 for p in PHASES[:6]},
+              {b: [] for b in BOUNDARIES})
     for pred, lab in zip(predicted, labels, strict=True):
         p, t = map_for_scoring(pred), np.asarray(lab, dtype=np.int64)
         if p.shape != t.shape:
             raise ValueError(f"prediction of {len(p)} frames for a trial of {len(t)}")
-        s.frames += len(t)
-        s.correct += int((p == t).sum())
         s.trial_frames.append(len(t))
         s.trial_correct.append(int((p == t).sum()))
         for code in range(6):

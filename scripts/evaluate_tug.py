@@ -13,8 +13,8 @@ and their weights, `analysis.training.fit_params`) is fitted on the training tri
 
 Prints frame accuracy (overall, with a 95 % bootstrap interval over trials, and per phase),
 per-transition timing error (mean |error|, max |error|, mean signed) and how many trials
-were segmented completely. A ``pause`` is
-scored as the walk it interrupts (see `analysis.evaluation.map_for_scoring`).
+were segmented completely. A ``pause`` is scored as the walk it interrupts (see
+`analysis.evaluation.map_for_scoring`).
 """
 
 from __future__ import annotations
