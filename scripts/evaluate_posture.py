@@ -26,6 +26,7 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
+from capture.pose_models import DEFAULT_MODEL, MODELS
 from classifier.crossval import (
     body_middles,
     leave_one_recording_out_labels,
@@ -39,7 +40,7 @@ from classifier.model import default_samples
 ROOT = Path(__file__).resolve().parents[1]
 
 
-def run(data: Path, pose_model: str = "full") -> dict[str, tuple[Evaluation, Evaluation]]:
+def run(data: Path, pose_model: str = DEFAULT_MODEL) -> dict[str, tuple[Evaluation, Evaluation]]:
     """(delays from the labelled middle, delays from the movement middle), keyed by a title."""
     samples = default_samples()
     kinect = kinect_recordings(data)
@@ -54,7 +55,7 @@ def run(data: Path, pose_model: str = "full") -> dict[str, tuple[Evaluation, Eva
         out[f"office video, single camera, {pose_model} pose model, model from Kinect trials "
             f"only ({mode})"] = tuple(
             score(office, kinect_rows, offline=offline, body=b) for b in (False, True))
-        if pose_model != "full":
+        if pose_model != DEFAULT_MODEL:
             continue
         out[f"office video, single camera, leave-transition-out ({mode})"] = tuple(
             leave_transition_out(office, samples, offline=offline, body=b)
@@ -65,7 +66,7 @@ def run(data: Path, pose_model: str = "full") -> dict[str, tuple[Evaluation, Eva
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--data", type=Path, default=ROOT.parent / "shared" / "data")
-    ap.add_argument("--pose-model", choices=("full", "heavy"), default="full",
+    ap.add_argument("--pose-model", choices=tuple(MODELS), default=DEFAULT_MODEL,
                     help="MediaPipe landmark model for the office video (default full)")
     args = ap.parse_args()
     results = run(args.data, args.pose_model)

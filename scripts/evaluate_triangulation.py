@@ -36,6 +36,7 @@ import numpy as np
 
 from calibration.importers import import_qualisys
 from calibration.refine import RigRefineSettings, refine_rig
+from capture.pose_models import DEFAULT_MODEL, MODELS
 from iaso.skeleton import LIMB_JOINTS, Landmark
 from triangulation.landmarks import triangulate_landmarks
 from triangulation.live import LiveTriangulator
@@ -52,7 +53,7 @@ SETS = {"all four": [0, 1, 2, 3], "cam01+cam02": [0, 1]}
 
 
 def demo_keypoints(demo: Path, cache: Path | None = None,
-                   model: str = "full") -> tuple[np.ndarray, np.ndarray]:
+                   model: str = DEFAULT_MODEL) -> tuple[np.ndarray, np.ndarray]:
     """MediaPipe keypoints (4, F, 33, 3) and world landmarks (4, F, 33, 3) of the demo, by
     the landmark model ``model``. A ``cache`` file is used when it holds that model's output,
     else (another model's, or one written before the model was recorded) made again."""
@@ -139,6 +140,12 @@ def time_offsets(rig, kp, shifts=(-4, -2, -1, 1, 2, 4)) -> None:
         print(f"  {name}: " + " ".join(f"{e:.1f}" for e in errs) + " px")
 
 
+def _offsets(names, offsets_px) -> str:
+    """``cam01 +1.0 -2.0, ...``: each camera's 2D offset (px, x y)."""
+    return ", ".join(f"{n} {o[0]:+.1f} {o[1]:+.1f}" for n, o in zip(names, offsets_px,
+                                                                     strict=True))
+
+
 def explain_pair(rig, kp, wl, four, two, settings) -> None:
     """Print where the cam01+cam02 vs all-four distance comes from (see the module doc)."""
     d = np.linalg.norm(four.raw.points - two.raw.points, axis=-1)
@@ -150,21 +157,18 @@ def explain_pair(rig, kp, wl, four, two, settings) -> None:
           f"(> {settings.robust.max_reprojection_px:g} px from the others): {_cm(d[~same])}")
     vo = estimate_view_offsets(rig, kp)
     print("steady 2D offset of each camera from the others' consensus (px, x y): "
-          + ", ".join(f"{n} {o[0]:+.1f} {o[1]:+.1f}" for n, o in zip(rig.names, vo.offsets_px,
-                                                                         strict=True)))
+          + _offsets(rig.names, vo.offsets_px))
     print("the same offsets measured on parts of the body and of the take (px, x y):")
     parts = {"shoulders": ("SHOULDER",), "hips": ("HIP",), "knees": ("KNEE",),
              "ankles": ("ANKLE",), "wrists": ("WRIST",)}
     for part, keys in parts.items():
         lms = tuple(lm for lm in Landmark if lm.name.split("_", 1)[-1] in keys)
         o = estimate_view_offsets(rig, kp, landmarks=lms).offsets_px
-        print(f"  {part:9s}: " + ", ".join(f"{n} {v[0]:+.1f} {v[1]:+.1f}"
-                                           for n, v in zip(rig.names, o, strict=True)))
+        print(f"  {part:9s}: " + _offsets(rig.names, o))
     half = kp.shape[1] // 2
     for name, frames in (("frames 0-49", slice(0, half)), ("frames 50-99", slice(half, None))):
         o = estimate_view_offsets(rig, kp[:, frames]).offsets_px
-        print(f"  {name}: " + ", ".join(f"{n} {v[0]:+.1f} {v[1]:+.1f}"
-                                        for n, v in zip(rig.names, o, strict=True)))
+        print(f"  {name}: " + _offsets(rig.names, o))
     time_offsets(rig, kp)
     centre = np.nanmedian(four.points[:, BODY].reshape(-1, 3), axis=0)
     comp = epipolar_components(rig, vo.offsets_px, centre, (0, 1))
@@ -257,7 +261,7 @@ def refined_calibration(rig, kp, wl, settings) -> None:
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--pose-model", choices=("full", "heavy"), default="full",
+    parser.add_argument("--pose-model", choices=tuple(MODELS), default=DEFAULT_MODEL,
                         help="MediaPipe landmark model (default full)")
     parser.add_argument("--cache", type=Path, help="npz cache of the MediaPipe output")
     parser.add_argument("--json", type=Path, help="write the quality summaries here")
