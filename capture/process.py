@@ -129,6 +129,7 @@ def process_session(folder: str | os.PathLike[str], *, cutoff_hz: float | None =
         _use_calibration(info, calibration, folder, calibration_cameras)
     rig = rig_from_dict(info.calibration, f"{folder}/session.json calibration") \
         if info.mode == "multi" and info.calibration else None
+    min_vis = float(info.settings.get("min_visibility", 0.5))  # the take's own
     work = folder / ".process"
     shutil.rmtree(work, ignore_errors=True)
     collector = _Collector(len(specs))
@@ -139,8 +140,7 @@ def process_session(folder: str | os.PathLike[str], *, cutoff_hz: float | None =
                                name="posture-model", daemon=True)
     builder.start()
     settings = PipelineSettings(fuse=False, classify=False, write_video=False, overwrite=True,
-                                min_visibility=float(info.settings.get("min_visibility", 0.5)),
-                                pose=pose,
+                                min_visibility=min_vis, pose=pose,
                                 time_offsets_s=tuple(s.video_start_s for s in info.sources))
     Pipeline([str(p) for p in specs], rig=rig, settings=settings, folder=work,
              listeners=[collector]).run()
@@ -154,7 +154,6 @@ def process_session(folder: str | os.PathLike[str], *, cutoff_hz: float | None =
     if rig is not None:
         kp, world, timing = _align_in_time(np.stack(collector.captured_s, axis=1), kp, world,
                                            t, fps)
-    min_vis = float(info.settings.get("min_visibility", 0.5))
     tri, final = _offline_3d(rig, kp, world, fps, cutoff_hz, max_gap_s, min_vis)
     table = csvio.Pose3DTable(np.arange(t.size), t, np.array(collector.unix), tri.points,
                               tri.err_px, tri.ncams)
