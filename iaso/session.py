@@ -13,6 +13,7 @@ from __future__ import annotations
 import json
 import os
 from dataclasses import asdict, dataclass, field
+from enum import Enum
 from pathlib import Path
 from typing import Any
 
@@ -22,6 +23,25 @@ from iaso.errors import InputFileError, RecordingError
 SESSION_FILE = "session.json"
 POSE3D_FILE = "pose3d.csv"
 UP_AXES = ("+x", "-x", "+y", "-y", "+z", "-z")
+
+
+class SessionStatus(str, Enum):
+    """The one place a session's ``status`` values are named (``session.json``).
+
+    ``recording`` while a take writes; ``complete`` when its sources ended; ``stopped`` when
+    the user or a limit ended it (Ctrl-C, ``--max-frames``, ``--duration``); ``failed`` when
+    an error ended it (the reason is recorded beside it); ``interrupted`` when a session was
+    found still ``recording`` with no live writer (killed, power lost).
+    """
+
+    RECORDING = "recording"
+    COMPLETE = "complete"
+    STOPPED = "stopped"
+    FAILED = "failed"
+    INTERRUPTED = "interrupted"
+
+    def __str__(self) -> str:
+        return self.value
 
 
 def video_name(cam: int) -> str:
@@ -70,7 +90,7 @@ class SessionInfo:
     )
     calibration: dict[str, Any] | None = None
     calibration_file: str | None = None
-    status: str = "recording"  # "recording" | "complete" | "interrupted"
+    status: str = SessionStatus.RECORDING.value  # a `SessionStatus` value
     frames_3d: int = 0
     duration_s: float = 0.0
     settings: dict[str, Any] = field(default_factory=dict)
