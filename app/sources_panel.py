@@ -26,7 +26,7 @@ def device_indices() -> list[int]:
 
 def probe_cameras(indices: list[int] | None = None) -> list[int]:
     """The device indices that open with OpenCV and deliver a frame (slow: run off Tk)."""
-    from capture.sources import open_device
+    from iaso.sources import open_device
 
     ok = []
     for i in device_indices() if indices is None else indices:

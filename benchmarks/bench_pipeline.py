@@ -34,7 +34,7 @@ from calibration.importers import import_qualisys
 from capture.pipeline import Pipeline, PipelineSettings
 from capture.pose import PoseEstimator, PoseSettings
 from capture.samples import fetch_demo
-from capture.videofile import frames_rgb as decode
+from iaso.videofile import frames_rgb as decode
 
 WARMUP = 10
 

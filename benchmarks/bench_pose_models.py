@@ -27,7 +27,7 @@ from bench_pipeline import pose_alone
 from capture.pose import PoseSettings
 from capture.pose_models import INSTALL_HINT, MODELS, is_installed
 from capture.samples import fetch_demo
-from capture.videofile import frames_rgb as decode
+from iaso.videofile import frames_rgb as decode
 
 
 def main() -> int:

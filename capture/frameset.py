@@ -15,8 +15,8 @@ import threading
 import time
 from collections import deque
 
-from capture.frames import Frame
 from capture.workers import EndOfStream
+from iaso.frames import Frame
 
 
 class FrameSetPicker(threading.Thread):

@@ -30,12 +30,12 @@ from capture.fusion import (
 )
 from capture.pose import PoseSettings
 from capture.recorder import RecorderOptions, SessionRecorder, prepare_folder
-from capture.sources import FrameSource, open_source
 from capture.sync import Synchronizer
 from capture.take_loop import Instant, TakeLoop
 from capture.workers import InlineFrames, PoseWorker, SourceReader
 from iaso.errors import IasoError
 from iaso.session import SessionInfo, SourceInfo
+from iaso.sources import FrameSource, open_source
 
 log = logging.getLogger(__name__)
 POSTURE_COLUMNS = ("posture", "posture_confidence")

@@ -182,11 +182,11 @@ class VideoPose:
 
 def estimate_video(path: str | Path, settings: PoseSettings | None = None) -> VideoPose:
     """Run one `PoseEstimator` over every frame of a video file, decoded as the capture
-    pipeline decodes it (`capture.videofile.VideoFileSource`: PyAV, RGB), so scripts and
+    pipeline decodes it (`iaso.videofile.VideoFileSource`: PyAV, RGB), so scripts and
     tests see the landmarks ``iaso record`` and ``iaso process`` would. A damaged tail ends
     the video where its readable frames end, as in the pipeline; `InputFileError` when the
     file is missing or not a video."""
-    from capture.videofile import VideoFileSource
+    from iaso.videofile import VideoFileSource
 
     kps, worlds, times = [], [], []
     with VideoFileSource(str(path), 0) as src, PoseEstimator(settings) as est:

@@ -18,10 +18,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from capture.frames import Frame
 from capture.pose import PoseEstimator, PoseResult, PoseSettings
-from capture.sources import FrameSource
 from iaso.errors import IasoError
+from iaso.frames import Frame
+from iaso.sources import FrameSource
 
 log = logging.getLogger(__name__)
 

@@ -14,7 +14,7 @@ import time
 from functools import partial
 
 from capture.pipeline import Instant, Pipeline, PipelineSettings, RunSummary
-from capture.sources import source_kind
+from iaso.sources import source_kind
 from robot import convert, msgs
 from robot.dds import DdsLink
 from robot.fuser_node import KEYPOINTS_DEPTH, KEYPOINTS_TOPIC

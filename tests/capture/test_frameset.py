@@ -8,9 +8,9 @@ import time
 
 import numpy as np
 
-from capture.frames import Frame
 from capture.frameset import FrameSetPicker
 from capture.workers import EndOfStream
+from iaso.frames import Frame
 
 
 def _frame(cam: int, k: int, t: float) -> Frame:

@@ -125,7 +125,7 @@ def _strided_video(src, dst, first: int, stride: int, n: int) -> None:
     """Every ``stride``-th frame of ``src`` from ``first`` (n frames) as a video at
     60 / stride fps: one camera of a slower rig."""
     from capture.video import VideoWriter
-    from capture.videofile import VideoFileSource
+    from iaso.videofile import VideoFileSource
 
     fps = 60.0 / stride
     with VideoFileSource(str(src), 0) as vs, VideoWriter(dst, vs.size, fps, crf=18) as vw:

@@ -36,9 +36,9 @@ def test_a_copied_video_keeps_the_frames_that_were_dropped_before_estimation(tmp
 
     from capture.recorder import RecorderOptions, SessionRecorder
     from capture.video import VideoWriter
-    from capture.videofile import VideoFileSource
     from iaso.session import SessionInfo, SourceInfo
     from iaso.skeleton import N_LANDMARKS
+    from iaso.videofile import VideoFileSource
     from replay.videos import VideoFrames
 
     size, fps = (64, 48), 20.0

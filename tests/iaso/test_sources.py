@@ -6,9 +6,9 @@ import cv2
 import numpy as np
 import pytest
 
-from capture.sources import ImageFolderSource, open_source, source_kind
 from capture.video import VideoWriter
 from iaso.errors import CameraError, InputFileError
+from iaso.sources import ImageFolderSource, open_source, source_kind
 
 
 def _video(path, times, size=(160, 120)):

@@ -24,8 +24,8 @@ from pathlib import Path
 
 import numpy as np
 
-from capture.sources import FrameSource
 from iaso.errors import InputFileError
+from iaso.sources import FrameSource
 
 log = logging.getLogger(__name__)
 

@@ -18,8 +18,8 @@ from pathlib import Path
 import cv2
 import numpy as np
 
-from capture.frames import Frame
 from iaso.errors import CameraError, InputFileError
+from iaso.frames import Frame
 
 log = logging.getLogger(__name__)
 IMAGE_SUFFIXES = (".png", ".jpg", ".jpeg", ".bmp", ".tif", ".tiff")
@@ -206,6 +206,6 @@ def open_source(
         return DeviceSource(spec, camera, clock, fps=fps)
     if kind == "images":
         return ImageFolderSource(spec, camera, clock, fps=fps or 30.0)
-    from capture.videofile import VideoFileSource
+    from iaso.videofile import VideoFileSource
 
     return VideoFileSource(spec, camera, clock, time_offset_s)
