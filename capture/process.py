@@ -5,8 +5,9 @@ camera's landmarks are interpolated to the instants' times from its frames' capt
 (`triangulation.time_align`: unsynchronised cameras expose up to half a frame apart); the
 whole take is then triangulated in one batch with outlier views rejected and left/right swaps
 corrected, short gaps are interpolated and a zero-phase low-pass is applied. ``pose3d.csv``
-gets the processed values, ``pose3d_raw.csv`` the raw triangulation, and ``session.json`` the
-new quality figures. The old files are replaced only once the new ones are complete.
+gets the processed values, ``pose3d_raw.csv`` the raw triangulation, ``angles.csv`` the joint
+angles of the processed values (`kinematics`), and ``session.json`` the new quality figures.
+The old files are replaced only once the new ones are complete.
 """
 
 from __future__ import annotations
@@ -38,6 +39,7 @@ from iaso.session import (
     write_session_info,
 )
 from iaso.skeleton import N_LANDMARKS
+from kinematics.table import ANGLES_FILE
 from triangulation.quality import quality_summary
 from triangulation.time_align import align_to_instants, max_gap_for
 
@@ -162,7 +164,9 @@ def process_session(folder: str | os.PathLike[str], *, cutoff_hz: float | None =
     builder.join()
     table.extra = _posture_columns(final, t, info.up_axis, model.get("posture"))
     csvio.write_pose3d(work / POSE3D_FILE, table)
-    for name in [RAW_FILE, POSE3D_FILE, *(pose2d_name(s.index) for s in info.sources)]:
+    _write_angles(work, table, info.up_axis, kp if rig is None else None)
+    for name in [RAW_FILE, POSE3D_FILE, ANGLES_FILE,
+                 *(pose2d_name(s.index) for s in info.sources)]:
         os.replace(work / name, folder / name)
     shutil.rmtree(work, ignore_errors=True)
     info.quality = {"mode": info.mode, **quality_summary(tri, final),
@@ -175,6 +179,18 @@ def process_session(folder: str | os.PathLike[str], *, cutoff_hz: float | None =
     info.frames_3d = int(t.size)
     write_session_info(folder, info)
     return ProcessResult(folder, int(t.size), info.quality)
+
+
+def _write_angles(work: Path, table: csvio.Pose3DTable, up_axis: str,
+                  single_kp: np.ndarray | None) -> None:
+    """``angles.csv`` of the processed points; a one-camera take's confidence from camera
+    0's visibility (``single_kp`` (C, F, 33, 3)), a calibrated one's from its views."""
+    from kinematics.confidence import visibility_confidence
+    from kinematics.session import angles_of_table
+    from kinematics.table import write_angles
+
+    conf = None if single_kp is None else visibility_confidence(single_kp[0, ..., 2])
+    write_angles(work / ANGLES_FILE, angles_of_table(table, up_axis, conf))
 
 
 def _align_in_time(captured_s, kp, world, t, fps):

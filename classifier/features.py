@@ -5,6 +5,12 @@ length ratio along the up axis, so rotating the whole pose about the up axis, mo
 expressing it in another frame (with that frame's up axis) leaves the features unchanged.
 Per-side features are averaged over the sides that are present, so one hidden leg still
 gives a full feature vector; a feature whose landmarks are missing on both sides is NaN.
+
+The knee flexion is the size of `kinematics.angles`' knee flexion (docs/angles.md) and the
+trunk inclination its ``trunk_inclination_deg`` where all four trunk landmarks are there.
+The hip flexion is not the shared (pelvis-frame, signed) one: it is the 3D angle between
+the thigh and the same side's hip-to-shoulder line, the feature the shipped samples and
+the evaluation were made with.
 """
 
 from __future__ import annotations
@@ -12,9 +18,8 @@ from __future__ import annotations
 import numpy as np
 import numpy.typing as npt
 
-from iaso.errors import UsageError
-from iaso.session import UP_AXES
 from iaso.skeleton import Landmark
+from kinematics.angles import angle_between_deg, up_vector
 
 FloatArray = npt.NDArray[np.float64]
 
@@ -28,29 +33,6 @@ FEATURE_NAMES: tuple[str, ...] = (
     "pelvis_height",          # hip above ankle along up, over thigh + shank length
 )
 N_FEATURES = len(FEATURE_NAMES)
-
-
-def up_vector(up_axis: str) -> FloatArray:
-    """Unit vector of an up axis such as ``"+z"`` or ``"-y"``.
-
-    Raises
-    ------
-    UsageError
-        When ``up_axis`` is not one of `iaso.session.UP_AXES`.
-    """
-    if up_axis not in UP_AXES:
-        raise UsageError(f"up axis must be one of {', '.join(UP_AXES)}, got {up_axis!r}")
-    v = np.zeros(3)
-    v["xyz".index(up_axis[1])] = 1.0 if up_axis[0] == "+" else -1.0
-    return v
-
-
-def _angle_deg(a: FloatArray, b: FloatArray) -> FloatArray:
-    """Angle between vectors of shape (..., 3), NaN where either is missing or zero."""
-    with np.errstate(invalid="ignore", divide="ignore"):
-        c = np.einsum("...i,...i->...", a, b) / np.sqrt(
-            np.einsum("...i,...i->...", a, a) * np.einsum("...i,...i->...", b, b))
-    return np.degrees(np.arccos(np.clip(c, -1.0, 1.0)))
 
 
 def _side_mean(values: FloatArray) -> FloatArray:
@@ -77,7 +59,7 @@ def _features(p: FloatArray, up: FloatArray) -> FloatArray:
     down = np.broadcast_to(-up, thigh.shape)
     first = np.stack([thigh, trunk, thigh, shank, trunk], axis=1)  # (N, 5, 2, 3)
     second = np.stack([shank, -thigh, down, down, -down], axis=1)
-    angles = _angle_deg(first, second)  # knee, hip, thigh, shank, trunk per side
+    angles = angle_between_deg(first, second)  # knee, hip, thigh, shank, trunk per side
     leg_m = np.sqrt(np.einsum("nsi,nsi->ns", thigh, thigh)) + np.sqrt(
         np.einsum("nsi,nsi->ns", shank, shank))
     with np.errstate(invalid="ignore", divide="ignore"):
@@ -85,7 +67,7 @@ def _features(p: FloatArray, up: FloatArray) -> FloatArray:
     per_side = _side_mean(np.concatenate([angles, pelvis[:, None]], axis=1))  # (N, 6)
     # The trunk from the hip and shoulder midpoints when all four are there (the side
     # segments are parallel to the midline only in an upright trunk).
-    mid = _angle_deg(shoulder.mean(axis=1) - hip.mean(axis=1), up)
+    mid = angle_between_deg(shoulder.mean(axis=1) - hip.mean(axis=1), up)
     per_side[:, 4] = np.where(np.isnan(mid), per_side[:, 4], mid)
     return per_side
 

@@ -24,6 +24,7 @@ COMMAND_MODULES = (
     "calibration.cli",
     "classifier.cli",
     "analysis.cli",
+    "kinematics.cli",
     "replay.cli",
     "app.cli",
     "robot.cli",

@@ -6,6 +6,7 @@ Layout (N = 0, 1, ... in the order of the ``--source`` flags)::
     camN.mp4            raw frames, H.264 in fragmented MP4 (playable after a crash)
     pose2d_camN.csv     2D landmarks per frame of camN.mp4
     pose3d.csv          3D landmarks per synchronised frame
+    angles.csv          joint angles per pose3d.csv row (`kinematics`, docs/angles.md)
 """
 
 from __future__ import annotations

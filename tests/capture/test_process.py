@@ -46,6 +46,15 @@ def test_process_rewrites_the_session(processed):
     assert info["quality"]["processed"]["cutoff_hz"] == 6.0
     assert info["quality"]["reprojection_px"]["limb"]["median"] < 6
     assert not (out / ".process").exists()
+    from kinematics.angles import ANGLE_NAMES, joint_angles
+    from kinematics.table import read_angles
+
+    angles = read_angles(out / "angles.csv")
+    np.testing.assert_allclose(angles.degrees, joint_angles(final.points, "+z"), atol=0.01)
+    knee = angles.column("left_knee_flexion_deg")
+    assert np.isfinite(knee).all()
+    conf = angles.confidence[:, ANGLE_NAMES.index("left_knee_flexion_deg")]
+    assert np.median(conf) == 1.0  # two views
 
 
 def test_process_without_videos_is_refused(processed, tmp_path, capsys):

@@ -90,3 +90,15 @@ def test_up_vector_and_bad_axes():
 def test_bad_shape():
     with pytest.raises(ValueError, match=r"\(N, 33, 3\)"):
         posture_features(np.zeros((5, 25, 3)), "+z")
+
+
+def test_knee_and_trunk_features_are_the_shared_joint_angle_definitions():
+    from kinematics.angles import ANGLE_NAMES, joint_angles
+
+    poses = np.stack([sk.pose(t, s, k) for t, s, k in [(0, 0, 0), (88, 8, 8), (45, -10, 30)]])
+    f = posture_features(poses, "+z")
+    a = joint_angles(poses, "+z")
+    knees = np.abs(a[:, [ANGLE_NAMES.index(f"{s}_knee_flexion_deg") for s in ("left", "right")]])
+    np.testing.assert_allclose(f[:, IDX["knee_flexion_deg"]], knees.mean(axis=1), atol=1e-9)
+    np.testing.assert_allclose(f[:, IDX["trunk_inclination_deg"]],
+                               a[:, ANGLE_NAMES.index("trunk_inclination_deg")], atol=1e-9)
