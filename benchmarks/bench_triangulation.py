@@ -14,10 +14,10 @@ import time
 import cv2
 import numpy as np
 
-from calibration.rig import Camera, Rig
+from iaso.dlt import triangulate, triangulate_loop
+from iaso.fast_dlt import triangulate_fast
+from iaso.rig import Camera, Rig
 from iaso.skeleton import MIRROR_PERMUTATION, N_LANDMARKS
-from triangulation.dlt import triangulate, triangulate_loop
-from triangulation.fast_dlt import triangulate_fast
 from triangulation.live import LiveTriangulator
 from triangulation.offline import OfflineSettings, process_offline
 from triangulation.robust import triangulate_robust
@@ -67,9 +67,9 @@ def bench_dlt(frames: int) -> None:
     t_loop = time.perf_counter() - t0
     print(f"DLT of {frames} frames x {N_LANDMARKS} landmarks, 4 cameras "
           f"(5 % outlier views, visibility weights):")
-    print(f"  per-point loop  triangulation.dlt.triangulate_loop   {t_loop:8.3f} s")
-    for name, func in (("triangulation.dlt.triangulate (SVD)", triangulate),
-                       ("triangulation.fast_dlt.triangulate_fast", triangulate_fast)):
+    print(f"  per-point loop  iaso.dlt.triangulate_loop   {t_loop:8.3f} s")
+    for name, func in (("iaso.dlt.triangulate (SVD)", triangulate),
+                       ("iaso.fast_dlt.triangulate_fast", triangulate_fast)):
         best = np.inf
         for _ in range(3):
             t0 = time.perf_counter()

@@ -1,1 +1,2 @@
-"""Camera models, calibration files and board calibration."""
+"""Calibration files (canonical TOML, other tools' formats), board calibration and rig refinement;
+the camera model itself is `iaso.rig`."""

@@ -168,8 +168,8 @@ def run_intrinsics(args: argparse.Namespace) -> int:
     from calibration.boards import parse_board
     from calibration.frames import source_kind
     from calibration.intrinsics import calibrate_intrinsics, check_rms, coverage_image
-    from calibration.rig import Rig
     from calibration.toml_io import load_rig, save_rig
+    from iaso.rig import Rig
 
     if len(args.source) != 1:
         raise UsageError("intrinsics calibrate one camera: give exactly one --source")

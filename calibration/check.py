@@ -18,8 +18,8 @@ import numpy.typing as npt
 from calibration.boards import Board
 from calibration.detection import Detection
 from calibration.poses import fit_rigid
-from calibration.rig import Rig
 from iaso.errors import CalibrationError
+from iaso.rig import Rig
 
 FloatArray = npt.NDArray[np.float64]
 

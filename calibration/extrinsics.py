@@ -24,8 +24,8 @@ from scipy.sparse import csr_matrix
 from calibration.boards import Board
 from calibration.detection import Detection
 from calibration.poses import angle_deg, average_rotation, compose, invert, rodrigues, rotvec
-from calibration.rig import Camera, Rig
 from iaso.errors import CalibrationError
+from iaso.rig import Camera, Rig
 
 log = logging.getLogger(__name__)
 

@@ -21,8 +21,8 @@ import numpy.typing as npt
 from calibration.boards import Board
 from calibration.detection import Detection
 from calibration.poses import fit_rigid, invert, rotvec
-from calibration.rig import Camera, Rig
 from iaso.errors import CalibrationError
+from iaso.rig import Camera, Rig
 
 log = logging.getLogger(__name__)
 

@@ -30,9 +30,9 @@ import cv2
 import numpy as np
 
 from calibration.importers import _block, _read_blocks, estimate_up_axis
-from calibration.rig import Camera, Rig
 from calibration.toml_io import camera_from_dict
 from iaso.errors import CalibrationError, RecordingError
+from iaso.rig import Camera, Rig
 
 if sys.version_info >= (3, 11):
     import tomllib

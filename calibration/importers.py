@@ -27,8 +27,8 @@ from pathlib import Path
 import cv2
 import numpy as np
 
-from calibration.rig import Camera, Rig
 from iaso.errors import CalibrationError
+from iaso.rig import Camera, Rig
 
 log = logging.getLogger(__name__)
 

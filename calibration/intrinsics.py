@@ -24,8 +24,8 @@ import numpy.typing as npt
 
 from calibration.boards import Board
 from calibration.detection import Detection
-from calibration.rig import Camera
 from iaso.errors import CalibrationError
+from iaso.rig import Camera
 
 log = logging.getLogger(__name__)
 

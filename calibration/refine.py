@@ -38,8 +38,8 @@ import cv2
 import numpy as np
 import numpy.typing as npt
 
-from calibration.rig import Camera, Rig
 from iaso.errors import CalibrationError, UsageError, require_positive, require_unit
+from iaso.rig import Camera, Rig
 from iaso.skeleton import N_LANDMARKS, Landmark
 from triangulation.landmarks import check_keypoints
 from triangulation.robust import RobustSettings, triangulate_robust

@@ -27,8 +27,8 @@ from typing import Any
 
 import numpy as np
 
-from calibration.rig import Camera, Rig
 from iaso.errors import CalibrationError, RecordingError
+from iaso.rig import Camera, Rig
 from iaso.session import UP_AXES
 
 if sys.version_info >= (3, 11):

@@ -17,9 +17,9 @@ from dataclasses import dataclass
 import numpy as np
 import numpy.typing as npt
 
-from calibration.rig import Rig
 from capture.pose import PoseResult
 from iaso.errors import CalibrationError, UsageError
+from iaso.rig import Rig
 from iaso.skeleton import N_LANDMARKS
 from triangulation.filters import OneEuroFilter
 from triangulation.live import LiveTriangulator

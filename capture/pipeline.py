@@ -18,7 +18,6 @@ from dataclasses import dataclass, field
 from datetime import datetime, timezone
 from pathlib import Path
 
-from calibration.rig import Rig
 from calibration.toml_io import rig_to_dict
 from capture.frameset import FrameSetPicker
 from capture.fusion import (
@@ -34,6 +33,7 @@ from capture.sync import Synchronizer
 from capture.take_loop import Instant, TakeLoop
 from capture.workers import InlineFrames, PoseWorker, SourceReader
 from iaso.errors import IasoError
+from iaso.rig import Rig
 from iaso.session import SessionInfo, SourceInfo
 from iaso.sources import FrameSource, open_source
 

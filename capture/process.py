@@ -22,7 +22,6 @@ from pathlib import Path
 
 import numpy as np
 
-from calibration.rig import Rig
 from calibration.toml_io import rig_from_dict, rig_to_dict
 from capture.fusion import check_frame_size, match_rig
 from capture.pipeline import Instant, Pipeline, PipelineSettings
@@ -31,6 +30,7 @@ from capture.pose_models import DEFAULT_MODEL
 from capture.quality import world_landmarks_result
 from iaso import csvio
 from iaso.errors import InputFileError, UsageError
+from iaso.rig import Rig
 from iaso.session import (
     POSE3D_FILE,
     pose2d_name,

@@ -19,13 +19,13 @@ from pathlib import Path
 
 import numpy as np
 
-from calibration.rig import Rig
 from calibration.toml_io import rig_to_dict
 from capture.fusion import Fuser
 from capture.pipeline import POSTURE_COLUMNS, Instant
 from capture.pose import PoseResult
 from capture.recorder import RecorderOptions, SessionRecorder, prepare_folder
 from capture.sync import Group, Synchronizer
+from iaso.rig import Rig
 from iaso.session import SessionInfo, SourceInfo
 from robot import msgs
 from robot.convert import CameraSample

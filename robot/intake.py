@@ -13,9 +13,9 @@ import logging
 from dataclasses import dataclass, field
 from enum import Enum
 
-from calibration.rig import Rig
 from capture.fusion import check_frame_size
 from iaso.errors import CalibrationError
+from iaso.rig import Rig
 from robot import msgs
 from robot.convert import CameraSample, SampleError, parse_keypoints
 

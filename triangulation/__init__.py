@@ -1,10 +1,10 @@
 """Turning 2D landmarks from calibrated cameras into 3D: DLT and its refinements.
 
+The camera model (`iaso.rig`) and the linear DLT (`iaso.dlt`) are in the shared core, below
+this package and calibration.
+
 Modules (one job each):
 
-- `triangulation.dlt`: N-view weighted DLT, batched (``triangulate``) and per point
-  (``triangulate_loop``, the reference); `triangulation.fast_dlt.triangulate_fast` solves
-  the same DLT in component-wise numpy (same answer to ~1e-13 m, for large batches).
 - `triangulation.landmarks`: visibility-weighted DLT of MediaPipe arrays, ``Triangulated``.
 - `triangulation.robust`: ``RobustSettings``, ``triangulate_robust(rig, keypoints (C,F,33,3),
   world=None, settings=None, *, previous=None) -> RobustResult`` (``Triangulated`` fields plus

@@ -12,7 +12,7 @@ from __future__ import annotations
 import numpy as np
 import numpy.typing as npt
 
-from calibration.rig import Rig
+from iaso.rig import Rig
 from iaso.skeleton import Landmark
 
 FloatArray = npt.NDArray[np.float64]

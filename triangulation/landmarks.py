@@ -12,7 +12,7 @@ from dataclasses import dataclass
 import numpy as np
 import numpy.typing as npt
 
-from calibration.rig import Rig
+from iaso.rig import Rig
 
 FloatArray = npt.NDArray[np.float64]
 

@@ -10,7 +10,7 @@ from dataclasses import dataclass
 import numpy as np
 import numpy.typing as npt
 
-from calibration.rig import Rig
+from iaso.rig import Rig
 from triangulation.filters import OneEuroFilter
 from triangulation.robust import RobustResult, RobustSettings, triangulate_robust
 

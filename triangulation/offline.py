@@ -13,8 +13,8 @@ from dataclasses import dataclass, field
 import numpy as np
 import numpy.typing as npt
 
-from calibration.rig import Rig
 from iaso.errors import UsageError
+from iaso.rig import Rig
 from triangulation.bones import reject_bone_outliers
 from triangulation.continuity import relabel_by_continuity
 from triangulation.filters import butterworth_zero_phase

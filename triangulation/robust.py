@@ -35,11 +35,11 @@ from itertools import combinations
 import numpy as np
 import numpy.typing as npt
 
-from calibration.rig import Rig
 from iaso.errors import UsageError, require_positive, require_unit
+from iaso.fast_dlt import triangulate_fast as triangulate
+from iaso.rig import Rig
 from iaso.skeleton import N_LANDMARKS
 from triangulation.facing import FACE, facing_cosine
-from triangulation.fast_dlt import triangulate_fast as triangulate
 from triangulation.landmarks import Triangulated, check_keypoints, summarise, usable_views
 from triangulation.single_view import fill_from_world
 from triangulation.swaps import SWAP_GROUPS, apply_swaps, detect_swaps, pinhole_errors

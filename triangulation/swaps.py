@@ -24,8 +24,8 @@ from __future__ import annotations
 import numpy as np
 import numpy.typing as npt
 
+from iaso.fast_dlt import triangulate_fast as triangulate
 from iaso.skeleton import MIRROR_PERMUTATION, Landmark
-from triangulation.fast_dlt import triangulate_fast as triangulate
 
 FloatArray = npt.NDArray[np.float64]
 BoolArray = npt.NDArray[np.bool_]

@@ -25,10 +25,10 @@ from dataclasses import dataclass
 import numpy as np
 import numpy.typing as npt
 
-from calibration.rig import Rig
 from iaso.errors import UsageError
+from iaso.fast_dlt import triangulate_fast as triangulate
+from iaso.rig import Rig
 from iaso.skeleton import N_LANDMARKS, Landmark
-from triangulation.fast_dlt import triangulate_fast as triangulate
 from triangulation.landmarks import check_keypoints
 from triangulation.robust import RobustSettings, triangulate_robust
 

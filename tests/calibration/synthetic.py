@@ -7,7 +7,7 @@ import numpy as np
 
 from calibration.boards import Board
 from calibration.detection import Detection
-from calibration.rig import Camera, Rig
+from iaso.rig import Camera, Rig
 from tests.rigs import look_at
 
 CHESS = Board("chessboard", 9, 6, 0.05)

@@ -143,7 +143,7 @@ def test_floor_command_on_rendered_views(tmp_path, capsys):
 def test_extrinsics_with_origin_frame_on_rendered_views(tmp_path, capsys):
     """Three cameras film a board waved in front of them, then lying on the floor (last
     frame): the rig comes back in the floor frame with the true camera heights."""
-    from calibration.rig import Camera, Rig
+    from iaso.rig import Camera, Rig
     from tests.calibration.synthetic import facing_pose
 
     truth = floor_rig(3, distortion=False)

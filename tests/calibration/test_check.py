@@ -8,8 +8,8 @@ import pytest
 from calibration.check import check_calibration
 from calibration.extrinsics import calibrate_extrinsics
 from calibration.intrinsics import calibrate_intrinsics
-from calibration.rig import Camera, Rig
 from iaso.errors import CalibrationError
+from iaso.rig import Camera, Rig
 from tests.calibration.synthetic import CHESS, facing_pose, floor_rig, observe
 
 

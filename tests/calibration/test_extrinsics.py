@@ -14,8 +14,8 @@ from calibration.formats import import_caliscope, import_temugeb
 from calibration.frames import FrameSource
 from calibration.intrinsics import calibrate_intrinsics
 from calibration.poses import fit_rigid
-from calibration.rig import Camera
 from iaso.errors import CalibrationError
+from iaso.rig import Camera
 from tests.calibration.synthetic import CHARUCO, CHESS, facing_pose, floor_rig, observe
 
 

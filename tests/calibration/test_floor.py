@@ -16,8 +16,8 @@ from calibration.floor import (
     level_rig,
     transform_rig,
 )
-from calibration.rig import Rig
 from iaso.errors import CalibrationError
+from iaso.rig import Rig
 from tests.calibration.synthetic import CHARUCO, CHESS, floor_pose, floor_rig, observe
 
 

@@ -11,11 +11,11 @@ import numpy as np
 import pytest
 
 from calibration.refine import RigRefineSettings, refine_rig
-from calibration.rig import Camera, Rig
 from calibration.toml_io import load_rig, save_rig
 from iaso import csvio
 from iaso.cli import main
 from iaso.errors import CalibrationError, UsageError
+from iaso.rig import Camera, Rig
 from iaso.session import SessionInfo, SourceInfo, pose2d_name, write_session_info
 from tests.rigs import ring_rig
 from tests.triangulation.synthetic import moving_person, observe

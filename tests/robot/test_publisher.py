@@ -7,10 +7,10 @@ import time
 import numpy as np
 import pytest
 
-from calibration.rig import Rig
 from capture.fusion import Fused
 from capture.pipeline import Instant
 from iaso.errors import UsageError
+from iaso.rig import Rig
 from iaso.skeleton import BONES, Landmark
 from robot import convert, msgs
 from robot.dds import DdsLink, check_topic_prefix, dds_topic_name, resolve_domain_id

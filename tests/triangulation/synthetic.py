@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from calibration.rig import Rig
+from iaso.rig import Rig
 from iaso.skeleton import Landmark
 
 #: Right-side (person's right = +x when facing +y, z up) template, metres; left mirrors x.

@@ -5,9 +5,9 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from iaso.dlt import triangulate
 from tests.rigs import ring_rig
 from tests.triangulation.synthetic import observe, standing_person, world_landmarks
-from triangulation.dlt import triangulate
 from triangulation.time_align import LiveAligner, align_to_instants
 
 FPS = 30.0

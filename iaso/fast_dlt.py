@@ -1,6 +1,6 @@
-"""The DLT of `triangulation.dlt` solved without one LAPACK call per point.
+"""The DLT of `iaso.dlt` solved without one LAPACK call per point.
 
-`triangulation.dlt.triangulate` stacks each point's DLT rows into A (2C x 4) and takes the
+`iaso.dlt.triangulate` stacks each point's DLT rows into A (2C x 4) and takes the
 right singular vector of the smallest singular value through ``numpy.linalg.svd``, which
 costs a few microseconds per point in call overhead alone. That vector is the eigenvector of
 the smallest eigenvalue of the 4x4 normal matrix ``M = A^T A``, which is the dominant
@@ -10,7 +10,7 @@ rows are stored) and its adjugate is formed component-wise over all points at on
 on the last axis); the adjugate is squared a few times, so that power iterations converge
 at the rate ``(lambda_1 / lambda_2) ** 16`` even for noisy points; points that have not
 converged to ``tol`` (nearly degenerate geometry) are re-solved with the SVD, so the result
-equals `triangulation.dlt.triangulate` to floating-point precision. Small batches (live
+equals `iaso.dlt.triangulate` to floating-point precision. Small batches (live
 frames) go straight to the SVD, which is faster there.
 """
 
@@ -19,7 +19,7 @@ from __future__ import annotations
 import numpy as np
 import numpy.typing as npt
 
-from triangulation.dlt import _check, triangulate
+from iaso.dlt import _check, triangulate
 
 FloatArray = npt.NDArray[np.float64]
 
@@ -164,7 +164,7 @@ def _power(adj: list[list[FloatArray]], squarings: int,
 def triangulate_fast(projections: FloatArray, points_2d: FloatArray,
                      weights: FloatArray | None = None, *, squarings: int = 4,
                      iterations: int = 2, tol: float = 1e-12) -> FloatArray:
-    """Same inputs, outputs and solution as `triangulation.dlt.triangulate`, batched in
+    """Same inputs, outputs and solution as `iaso.dlt.triangulate`, batched in
     numpy arithmetic instead of per-point SVD calls.
 
     Parameters

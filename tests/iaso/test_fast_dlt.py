@@ -5,9 +5,9 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from iaso.dlt import triangulate
+from iaso.fast_dlt import triangulate_fast
 from tests.rigs import random_points, ring_rig
-from triangulation.dlt import triangulate
-from triangulation.fast_dlt import triangulate_fast
 
 
 def test_recovers_known_points_exactly_without_noise():

@@ -12,7 +12,7 @@ import cv2
 import numpy as np
 import numpy.typing as npt
 
-from triangulation.fast_dlt import triangulate_fast as dlt_triangulate
+from iaso.fast_dlt import triangulate_fast as dlt_triangulate
 
 FloatArray = npt.NDArray[np.float64]
 

@@ -6,8 +6,8 @@ import cv2
 import numpy as np
 import pytest
 
+from iaso.dlt import triangulate, triangulate_loop
 from tests.rigs import random_points, ring_rig
-from triangulation.dlt import triangulate, triangulate_loop
 from triangulation.landmarks import triangulate_landmarks
 
 
