@@ -30,7 +30,7 @@ from pathlib import Path
 os.environ.setdefault("GLOG_minloglevel", "2")
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-from calibration.importers import import_qualisys
+from calibration.importers import qualisys
 from capture.pipeline import Pipeline, PipelineSettings
 from capture.pose import PoseEstimator, PoseSettings
 from capture.samples import fetch_demo
@@ -101,7 +101,7 @@ def main() -> None:
     logging.disable(logging.WARNING)  # the demo's 1080-vs-1088 crop warning, once per round
     demo = fetch_demo()
     videos = [demo / "videos" / "cam01.mp4", demo / "videos" / "cam02.mp4"]
-    rig = import_qualisys(demo / "calibration" / "Calib.qca.txt")
+    rig = qualisys.read(demo / "calibration" / "Calib.qca.txt")
     frames = [decode(v) for v in videos]
     tmp = tempfile.TemporaryDirectory()
     session = Path(tmp.name) / "take"

@@ -86,11 +86,11 @@ def main() -> int:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--repeats", type=int, default=3, help="runs of each kind (alternating)")
     args = p.parse_args()
-    from calibration.importers import import_qualisys
+    from calibration.importers import qualisys
     from capture.samples import fetch_demo
 
     demo = fetch_demo()
-    rig = import_qualisys(demo / "calibration" / "Calib.qca.txt")
+    rig = qualisys.read(demo / "calibration" / "Calib.qca.txt")
     specs = [str(demo / "videos" / f"cam0{i}.mp4") for i in (1, 2)]
     one_run(specs, rig, False)  # warm-up: model files, caches
     runs: dict[bool, list[tuple[float, float]]] = {False: [], True: []}

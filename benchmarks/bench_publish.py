@@ -89,11 +89,11 @@ def main() -> int:
     if args.subscriber:
         subscriber()
         return 0
-    from calibration.importers import import_qualisys
+    from calibration.importers import qualisys
     from capture.samples import fetch_demo
 
     demo = fetch_demo()
-    rig = import_qualisys(demo / "calibration" / "Calib.qca.txt")
+    rig = qualisys.read(demo / "calibration" / "Calib.qca.txt")
     videos = [str(demo / "videos" / f"cam0{i}.mp4") for i in (1, 2)]
     sub = subprocess.Popen([sys.executable, __file__, "--subscriber"],
                            stdout=subprocess.PIPE, text=True)

@@ -49,12 +49,12 @@ def display():
 
 
 def record_demo(folder: Path) -> Path:
-    from calibration.importers import import_qualisys
+    from calibration.importers import qualisys
     from capture.pipeline import Pipeline, PipelineSettings
     from capture.samples import fetch_demo
 
     demo = fetch_demo()
-    rig = import_qualisys(demo / "calibration" / "Calib.qca.txt")
+    rig = qualisys.read(demo / "calibration" / "Calib.qca.txt")
     specs = [str(demo / "videos" / f"cam0{i}.mp4") for i in (1, 2)]
     Pipeline(specs, rig=rig, settings=PipelineSettings(), folder=folder / "take").run()
     return folder / "take"

@@ -379,10 +379,10 @@ def run_check(args: argparse.Namespace) -> int:
 
 
 def run_export(args: argparse.Namespace) -> int:
-    from calibration.formats import save_opencv_yaml
+    from calibration.importers import opencv_yaml
     from calibration.toml_io import load_rig
 
     rig = load_rig(args.calibration)
-    out = save_opencv_yaml(rig, args.out or args.calibration.with_suffix(".yml"))
+    out = opencv_yaml.write(rig, args.out or args.calibration.with_suffix(".yml"))
     print(f"wrote {out} ({len(rig)} cameras, OpenCV FileStorage YAML)")
     return 0

@@ -7,15 +7,12 @@ import importlib
 import logging
 from pathlib import Path
 
+from calibration.importers import FORMATS
 from iaso.argtypes import unit_float
 from iaso.errors import InputFileError, UsageError
 
 log = logging.getLogger(__name__)
 DEFAULT_DIR = Path("calibration_data")
-#: Keys of `calibration.importers.IMPORTERS` (listed here so ``--help`` needs no OpenCV).
-IMPORT_FORMATS = ("qualisys", "bodypose3d", "caliscope", "temugeb", "opencv-yaml")
-#: Formats whose files do not record their length unit (``--unit-m`` required).
-UNITLESS_FORMATS = ("bodypose3d", "temugeb")
 EXPORT_FORMATS = ("toml", "opencv-yaml")
 
 
@@ -37,13 +34,10 @@ def register(sub: argparse._SubParsersAction) -> None:
     csub.required = True
     imp = csub.add_parser(
         "import", help="convert another tool's calibration to the canonical TOML",
-        description="Formats: qualisys (.qca.txt), bodypose3d (folder of cN.dat + "
-        "rot_trans_cN.dat; needs --unit-m), caliscope (camera_array.toml), temugeb (folder "
-        "of cameraN_intrinsics.dat + cameraN_rot_trans.dat; needs --unit-m, 0.01 for cm), "
-        "opencv-yaml (cv::FileStorage .yml/.xml). Output: aniposelib TOML, or OpenCV YAML "
-        "with --to opencv-yaml.",
+        description="Formats: " + ", ".join(f"{f.name} ({f.what})" for f in FORMATS.values())
+        + ". Output: aniposelib TOML, or OpenCV YAML with --to opencv-yaml.",
     )
-    imp.add_argument("--from", dest="fmt", required=True, choices=IMPORT_FORMATS,
+    imp.add_argument("--from", dest="fmt", required=True, choices=list(FORMATS),
                      help="source format")
     imp.add_argument("file", type=Path, help="calibration file or folder to import")
     imp.add_argument("--out", type=Path, help="output TOML (default calibration_data/<name>.toml)")
@@ -171,28 +165,17 @@ def run_refine(args: argparse.Namespace) -> int:
 
 
 def run_import(args: argparse.Namespace) -> int:
-    from calibration.importers import IMPORTERS
+    from calibration import importers
     from calibration.toml_io import save_rig
 
-    kwargs = {}
-    if args.fmt in UNITLESS_FORMATS:
-        if args.unit_m is None:
-            raise UsageError(f"--unit-m is required for {args.fmt}: its files do not record "
-                             "their length unit (0.01 if the board was measured in cm)")
-        kwargs["unit_m"] = args.unit_m
-        if args.size:
-            kwargs["size"] = args.size
-    elif args.fmt == "opencv-yaml":
-        kwargs = {k: v for k, v in (("unit_m", args.unit_m), ("size", args.size)) if v}
-    elif args.unit_m is not None or args.size is not None:
-        raise UsageError(f"--unit-m and --size do not apply to {args.fmt}")
-    rig = IMPORTERS[args.fmt](args.file, **kwargs)
+    options = {k: v for k, v in (("unit_m", args.unit_m), ("size", args.size)) if v is not None}
+    rig = importers.read(args.fmt, args.file, **options)
     suffix = ".yml" if args.to == "opencv-yaml" else ".toml"
     out = args.out or DEFAULT_DIR / f"{Path(args.file).name.split('.')[0]}{suffix}"
     if args.to == "opencv-yaml":
-        from calibration.formats import save_opencv_yaml
+        from calibration.importers import opencv_yaml
 
-        save_opencv_yaml(rig, out)
+        opencv_yaml.write(rig, out)
     else:
         save_rig(rig, out)
     for cam in rig.cameras:

@@ -174,3 +174,11 @@ class Rig:
             raise ValueError(
                 f"points_2d must have shape (C={len(self.cameras)}, ..., 2), got {pts.shape}"
             )
+
+
+def estimate_up_axis(cameras: list[Camera]) -> str:
+    """The world axis (``"+z"``, ``"-y"``, ...) closest to the cameras' mean "up" (-y of each
+    camera), for files that do not say which way is up."""
+    up = np.mean([-c.rotation_matrix[1] for c in cameras], axis=0)
+    axis = int(np.argmax(np.abs(up)))
+    return ("+" if up[axis] > 0 else "-") + "xyz"[axis]

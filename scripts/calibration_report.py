@@ -19,9 +19,12 @@ sys.path.insert(0, str(ROOT))
 from calibration.boards import parse_board  # noqa: E402
 from calibration.detection import detect_frames  # noqa: E402
 from calibration.extrinsics import calibrate_extrinsics  # noqa: E402
-from calibration.formats import import_caliscope, import_temugeb  # noqa: E402
 from calibration.frames import FrameSource  # noqa: E402
-from calibration.importers import import_qualisys  # noqa: E402
+from calibration.importers import (  # noqa: E402
+    caliscope,
+    qualisys,
+    temugeb,
+)
 from calibration.intrinsics import calibrate_intrinsics  # noqa: E402
 from calibration.poses import fit_rigid  # noqa: E402
 
@@ -83,7 +86,7 @@ def stereo_chessboard() -> None:
     print("== stereo_chessboard (4x7, 31.9 mm, 1280x720)")
     folder = DATA / "stereo_chessboard"
     board = parse_board("chessboard:4x7:31.9")
-    ref = import_temugeb(folder / "reference_result", unit_m=0.01)
+    ref = temugeb.read(folder / "reference_result", unit_m=0.01)
     cams, views = [], []
     for k in (0, 1):
         f = detections(board, str(folder / f"frames*/camera{k}_*.png"))
@@ -107,8 +110,8 @@ def pose2sim_demo() -> None:
     demo = fetch_demo()
     print("== pose2sim Demo_SinglePerson intrinsics (4x7, 60 mm, 1088x1920)")
     board = parse_board("chessboard:4x7:60")
-    qualisys = import_qualisys(demo / "calibration" / "Calib.qca.txt")
-    for cam in qualisys.cameras:
+    reference = qualisys.read(demo / "calibration" / "Calib.qca.txt")
+    for cam in reference.cameras:
         f = detections(board, str(demo / "calibration" / "intrinsics" / f"int_{cam.name}_img"))
         Q = cam.matrix
         for label, pp in (("ours (centre fixed)", "auto"), ("ours, free centre", "free")):
@@ -131,7 +134,7 @@ def charuco_4cam() -> None:
     print("== charuco_4cam (ChArUco 4x5, 54 mm, DICT_4X4_1000, inverted; 4 x 111 frames)")
     folder = DATA / "charuco_4cam"
     board = parse_board(str(folder / "charuco.toml"))
-    ref = import_caliscope(folder / "camera_array.toml")
+    ref = caliscope.read(folder / "camera_array.toml")
     found = [detections(board, str(folder / "calibration" / "extrinsic" / f"cam_{k}.mp4"))
              for k in range(4)]
     cams = []

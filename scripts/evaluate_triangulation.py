@@ -34,7 +34,7 @@ from pathlib import Path
 
 import numpy as np
 
-from calibration.importers import import_qualisys
+from calibration.importers import qualisys
 from calibration.refine import RigRefineSettings, refine_rig
 from capture.pose_models import DEFAULT_MODEL, MODELS
 from iaso.skeleton import LIMB_JOINTS, Landmark
@@ -271,7 +271,7 @@ def main() -> None:
     from capture.samples import fetch_demo
 
     demo = fetch_demo()
-    rig = import_qualisys(demo / "calibration" / "Calib.qca.txt")
+    rig = qualisys.read(demo / "calibration" / "Calib.qca.txt")
     kp, wl = demo_keypoints(demo, args.cache, args.pose_model)
     settings = OfflineSettings(robust=RobustSettings(max_reprojection_px=args.max_reprojection_px))
     print(f"{kp.shape[1]} frames, cameras {rig.names}, {args.pose_model} pose model")

@@ -35,11 +35,11 @@ def demo() -> Path:
 @pytest.fixture(scope="session")
 def demo_rig_file(demo, tmp_path_factory) -> Path:
     """The demo's Qualisys calibration as the project's TOML (all four cameras)."""
-    from calibration.importers import import_qualisys
+    from calibration.importers import qualisys
     from calibration.toml_io import save_rig
 
     path = tmp_path_factory.mktemp("cal") / "demo.toml"
-    save_rig(import_qualisys(demo / "calibration" / "Calib.qca.txt"), path)
+    save_rig(qualisys.read(demo / "calibration" / "Calib.qca.txt"), path)
     return path
 
 

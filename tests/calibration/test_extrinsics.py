@@ -10,8 +10,8 @@ import pytest
 from calibration.boards import parse_board
 from calibration.detection import detect_frames
 from calibration.extrinsics import calibrate_extrinsics, check_synchronised
-from calibration.formats import import_caliscope, import_temugeb
 from calibration.frames import FrameSource
+from calibration.importers import caliscope, temugeb
 from calibration.intrinsics import calibrate_intrinsics
 from calibration.poses import fit_rigid
 from iaso.errors import CalibrationError
@@ -108,7 +108,7 @@ def test_opencv_stereo_sample_against_opencv(opencv_stereo):
 def test_stereo_chessboard_against_reference(shared_data):
     folder = shared_data / "stereo_chessboard"
     board = parse_board("chessboard:4x7:31.9")
-    ref = import_temugeb(folder / "reference_result", unit_m=0.01)
+    ref = temugeb.read(folder / "reference_result", unit_m=0.01)
     cams, views = [], []
     for k in (0, 1):
         with FrameSource(str(folder / f"frames*/camera{k}_*.png")) as src:
@@ -128,7 +128,7 @@ def test_stereo_chessboard_against_reference(shared_data):
 
 def test_charuco_4cam_against_caliscope(charuco_4cam, shared_data):
     board, found = charuco_4cam
-    ref = import_caliscope(shared_data / "charuco_4cam" / "camera_array.toml")
+    ref = caliscope.read(shared_data / "charuco_4cam" / "camera_array.toml")
     cams = [calibrate_intrinsics(board, f.detections, name=f"cam_{k}").camera
             for k, f in enumerate(found)]
     for ours, theirs in zip(cams, ref.cameras, strict=True):

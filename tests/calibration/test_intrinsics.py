@@ -10,9 +10,8 @@ import pytest
 
 from calibration.boards import parse_board
 from calibration.detection import Detection, detect_frames
-from calibration.formats import import_temugeb
 from calibration.frames import FrameSource
-from calibration.importers import import_qualisys
+from calibration.importers import qualisys, temugeb
 from calibration.intrinsics import (
     LiveViewSelector,
     calibrate_intrinsics,
@@ -52,7 +51,7 @@ def test_opencv_stereo_sample_against_opencv(opencv_stereo):
 def test_stereo_chessboard_focal_lengths(shared_data):
     folder = shared_data / "stereo_chessboard"
     board = parse_board("chessboard:4x7:31.9")
-    ref = import_temugeb(folder / "reference_result", unit_m=0.01)
+    ref = temugeb.read(folder / "reference_result", unit_m=0.01)
     for k in (0, 1):
         spec = str(folder / f"frames*/camera{k}_*.png")
         with FrameSource(spec) as src:
@@ -65,9 +64,9 @@ def test_stereo_chessboard_focal_lengths(shared_data):
 def test_pose2sim_demo_against_qualisys(demo):
     """Six usable views per camera: the principal point is fixed at the image centre
     (see calibration.intrinsics); focal lengths within 2 %, centre within 40 px."""
-    qualisys = import_qualisys(demo / "calibration" / "Calib.qca.txt")
+    reference = qualisys.read(demo / "calibration" / "Calib.qca.txt")
     board = parse_board("chessboard:4x7:60")
-    for cam in qualisys.cameras:
+    for cam in reference.cameras:
         spec = str(demo / "calibration" / "intrinsics" / f"int_{cam.name}_img")
         with FrameSource(spec) as src:
             found = detect_frames(board, src, spec)

@@ -10,7 +10,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from calibration.importers import import_qualisys
+from calibration.importers import qualisys
 from calibration.toml_io import save_rig
 from iaso import csvio
 from iaso.cli import main
@@ -90,7 +90,7 @@ def test_calibration_with_missing_or_malformed_field(capsys, tmp_path, demo_vide
 
 
 def test_frame_size_that_does_not_fit_the_calibration(capsys, tmp_path, demo, demo_video):
-    rig = import_qualisys(demo / "calibration" / "Calib.qca.txt").subset([0])
+    rig = qualisys.read(demo / "calibration" / "Calib.qca.txt").subset([0])
     rig.cameras[0].size = (1920, 1080)
     save_rig(rig, tmp_path / "rig.toml")
     rc, line = _run(capsys, "record", "--source", demo_video, "--calibration",
@@ -102,7 +102,7 @@ def test_frame_size_that_does_not_fit_the_calibration(capsys, tmp_path, demo, de
 def test_encoder_crop_is_accepted_with_a_warning(caplog, demo, demo_video):
     from capture.fusion import check_frame_size
 
-    rig = import_qualisys(demo / "calibration" / "Calib.qca.txt")
+    rig = qualisys.read(demo / "calibration" / "Calib.qca.txt")
     check_frame_size(demo_video, (1080, 1920), rig, 0)
     assert "assuming the encoder cropped" in caplog.text
 

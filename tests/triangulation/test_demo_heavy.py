@@ -33,9 +33,9 @@ LIMB = [int(j) for j in LIMB_JOINTS]
 @pytest.fixture(scope="module")
 def heavy(demo, demo_landmarks_heavy):
     """(rig, keypoints, world, {set: processed with the Qualisys rig})."""
-    from calibration.importers import import_qualisys
+    from calibration.importers import qualisys
 
-    rig = import_qualisys(demo / "calibration" / "Calib.qca.txt")
+    rig = qualisys.read(demo / "calibration" / "Calib.qca.txt")
     kp, wl = demo_landmarks_heavy
     assert kp.shape[:2] == (4, 100) and np.isfinite(kp[..., 0]).mean() > 0.99
     offline = {"four": process_offline(rig, kp, wl, FPS),

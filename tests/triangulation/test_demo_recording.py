@@ -41,9 +41,9 @@ SETS = {"all four": [0, 1, 2, 3], "cam01+cam02": [0, 1]}
 
 @pytest.fixture(scope="module")
 def recording(demo, demo_landmarks):
-    from calibration.importers import import_qualisys
+    from calibration.importers import qualisys
 
-    rig = import_qualisys(demo / "calibration" / "Calib.qca.txt")
+    rig = qualisys.read(demo / "calibration" / "Calib.qca.txt")
     kp, wl = demo_landmarks  # the cameras in the rig's order, cam01..cam04
     assert rig.names == ["cam01", "cam02", "cam03", "cam04"] and kp.shape[1] == 100
     offline = {name: process_offline(rig.subset(sub), kp[sub], wl[sub], FPS)
