@@ -23,10 +23,11 @@ sys.path.insert(0, str(ROOT))
 from classifier.labelling import label_recording  # noqa: E402
 from classifier.live import LivePostureClassifier  # noqa: E402
 from classifier.model import default_model  # noqa: E402
+from iaso.paths import SHARED_DATA  # noqa: E402
 
 
 def poses() -> tuple[np.ndarray, str, str]:
-    npz = ROOT.parent / "shared" / "data" / "tug_kinect_dev" / "tug_kinect_dev.npz"
+    npz = SHARED_DATA / "tug_kinect_dev" / "tug_kinect_dev.npz"
     if npz.is_file():
         from iaso.kinect import load_kinect_trials
 

@@ -12,9 +12,9 @@ import time
 from pathlib import Path
 
 from iaso.errors import UsageError
+from iaso.paths import CALIBRATION_DIR
 
 log = logging.getLogger(__name__)
-DEFAULT_DIR = Path("calibration_data")
 SRC_HELP = "camera index, video file, image folder or quoted glob"
 BOARD_HELP = ("chessboard:COLSxROWS:SQUARE_MM (inner corners), "
               "charuco:COLSxROWS:SQUARE_MM:MARKER_MM:DICT_4X4_1000[:inverted] (squares), "
@@ -185,7 +185,7 @@ def run_intrinsics(args: argparse.Namespace) -> int:
                                   select=kind != "device")
     _print_intrinsics(result, found)
     check_rms(result.rms_px, f"{name} intrinsics", max_rms_px=args.max_rms, accept=args.accept)
-    out = args.out or DEFAULT_DIR / f"intrinsics_{name}.toml"
+    out = args.out or CALIBRATION_DIR / f"intrinsics_{name}.toml"
     cams = [result.camera]
     meta: dict[str, object] = {"board": board.spec(), "rms_px": round(result.rms_px, 4)}
     if args.append and out.is_file():  # replace a camera of that name in place, else add
@@ -305,7 +305,7 @@ def run_extrinsics(args: argparse.Namespace) -> int:
         rig = floor.rig
     rig.metadata.update({"board": board.spec(),
                          "rms_px": float(round(float(np.nanmax(result.rms_px)), 4))})
-    out = save_rig(rig, args.out or DEFAULT_DIR / "rig.toml")
+    out = save_rig(rig, args.out or CALIBRATION_DIR / "rig.toml")
     print(f"wrote {out} ({len(rig)} cameras, world frame '{rig.world_frame}', up {rig.up_axis})")
     return 0
 

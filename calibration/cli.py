@@ -10,9 +10,9 @@ from pathlib import Path
 from calibration.importers import FORMATS
 from iaso.argtypes import unit_float
 from iaso.errors import InputFileError, UsageError
+from iaso.paths import CALIBRATION_DIR
 
 log = logging.getLogger(__name__)
-DEFAULT_DIR = Path("calibration_data")
 EXPORT_FORMATS = ("toml", "opencv-yaml")
 
 
@@ -171,7 +171,7 @@ def run_import(args: argparse.Namespace) -> int:
     options = {k: v for k, v in (("unit_m", args.unit_m), ("size", args.size)) if v is not None}
     rig = importers.read(args.fmt, args.file, **options)
     suffix = ".yml" if args.to == "opencv-yaml" else ".toml"
-    out = args.out or DEFAULT_DIR / f"{Path(args.file).name.split('.')[0]}{suffix}"
+    out = args.out or CALIBRATION_DIR / f"{Path(args.file).name.split('.')[0]}{suffix}"
     if args.to == "opencv-yaml":
         from calibration.importers import opencv_yaml
 

@@ -8,12 +8,12 @@ Qualisys calibration (``calibration/Calib.qca.txt``) and checkerboard images.
 from __future__ import annotations
 
 import logging
-import os
 import subprocess
 import sys
 import zipfile
 from pathlib import Path
 
+from iaso import paths
 from iaso.errors import IasoError
 
 log = logging.getLogger(__name__)
@@ -27,17 +27,9 @@ class SampleError(IasoError):
     """The demo data could not be fetched or unpacked."""
 
 
-def default_cache_dir() -> Path:
-    """``$IASO_CACHE_DIR`` or ``~/.cache/iaso-mocap``."""
-    env = os.environ.get("IASO_CACHE_DIR")
-    if env:
-        return Path(env)
-    return Path(os.environ.get("XDG_CACHE_HOME", Path.home() / ".cache")) / "iaso-mocap"
-
-
 def demo_dir(cache_dir: Path | None = None) -> Path:
     """Where the demo lives once fetched (it may not exist yet)."""
-    return (cache_dir or default_cache_dir()) / f"pose2sim-{POSE2SIM_VERSION}" / "Demo_SinglePerson"
+    return (cache_dir or paths.cache_dir()) / f"pose2sim-{POSE2SIM_VERSION}" / "Demo_SinglePerson"
 
 
 def fetch_demo(cache_dir: Path | None = None) -> Path:
@@ -45,7 +37,7 @@ def fetch_demo(cache_dir: Path | None = None) -> Path:
 
     Raises `SampleError` with pip's last line when the registry cannot be reached.
     """
-    cache = cache_dir or default_cache_dir()
+    cache = cache_dir or paths.cache_dir()
     target = demo_dir(cache)
     if (target / "videos" / "cam04.mp4").is_file() and (target / "calibration").is_dir():
         return target

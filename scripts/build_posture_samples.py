@@ -18,6 +18,7 @@ import numpy as np
 from classifier.datasets import Recording, kinect_recordings, office_recording
 from classifier.features import posture_features
 from classifier.model import DEFAULT_SAMPLES, SampleTable, write_samples
+from iaso.paths import SHARED_DATA
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -40,7 +41,7 @@ def concat(tables: list[SampleTable]) -> SampleTable:
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--data", type=Path, default=ROOT.parent / "shared" / "data")
+    ap.add_argument("--data", type=Path, default=SHARED_DATA)
     ap.add_argument("--out", type=Path, default=ROOT / "classifier" / "data" / DEFAULT_SAMPLES)
     ap.add_argument("--kinect-step", type=int, default=3)
     args = ap.parse_args()

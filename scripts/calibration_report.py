@@ -27,8 +27,7 @@ from calibration.importers import (  # noqa: E402
 )
 from calibration.intrinsics import calibrate_intrinsics  # noqa: E402
 from calibration.poses import fit_rigid  # noqa: E402
-
-DATA = ROOT.parent / "shared" / "data"
+from iaso.paths import SHARED_DATA as DATA  # noqa: E402
 
 
 def detections(board, spec):

@@ -36,8 +36,7 @@ from classifier.crossval import (
 from classifier.datasets import kinect_recordings, office_recording
 from classifier.evaluation import Evaluation, combine, evaluate, format_report
 from classifier.model import default_samples
-
-ROOT = Path(__file__).resolve().parents[1]
+from iaso.paths import SHARED_DATA
 
 
 def run(data: Path, pose_model: str = DEFAULT_MODEL) -> dict[str, tuple[Evaluation, Evaluation]]:
@@ -65,7 +64,7 @@ def run(data: Path, pose_model: str = DEFAULT_MODEL) -> dict[str, tuple[Evaluati
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--data", type=Path, default=ROOT.parent / "shared" / "data")
+    ap.add_argument("--data", type=Path, default=SHARED_DATA)
     ap.add_argument("--pose-model", choices=tuple(MODELS), default=DEFAULT_MODEL,
                     help="MediaPipe landmark model for the office video (default full)")
     args = ap.parse_args()
