@@ -10,6 +10,7 @@ it in place, and is refused before that (MediaPipe would download it). A user-su
 from __future__ import annotations
 
 import logging
+from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -200,3 +201,17 @@ def estimate_video(path: str | Path, settings: PoseSettings | None = None) -> Vi
     return VideoPose(np.asarray(kps, dtype=np.float64).reshape(shape),
                      np.asarray(worlds, dtype=np.float64).reshape(shape),
                      t - (t[0] if t.size else 0.0))
+
+
+def estimate_videos(paths: Sequence[str | Path], settings: PoseSettings | None = None,
+                    ) -> tuple[FloatArray, FloatArray]:
+    """`estimate_video` over synchronised videos of one take, cut to the shortest.
+
+    Returns
+    -------
+    keypoints, world : ndarray of shape (C, F, 33, 3)
+        One row per video in ``paths`` order, F the shortest video's frame count.
+    """
+    got = [estimate_video(p, settings) for p in paths]
+    n = min(len(g.keypoints) for g in got)
+    return (np.stack([g.keypoints[:n] for g in got]), np.stack([g.world[:n] for g in got]))

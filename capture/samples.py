@@ -80,16 +80,6 @@ def fetch_demo(cache_dir: Path | None = None) -> Path:
 DEMO_CAMERAS = ("cam01", "cam02", "cam03", "cam04")  # the Qualisys calibration's order
 
 
-def demo_landmarks(demo: Path, model: str = "full"):
-    """MediaPipe (landmark model ``model``) over the demo's four videos, as the pipeline
-    decodes them: (keypoints, world), each of shape (4, F, 33, 3) in `DEMO_CAMERAS` order,
-    F the shortest video's frame count."""
-    import numpy as np
-
-    from capture.pose import PoseSettings, estimate_video
-
-    pose = PoseSettings(model=model)
-    got = [estimate_video(demo / "videos" / f"{cam}.mp4", pose) for cam in DEMO_CAMERAS]
-    n = min(len(g.keypoints) for g in got)
-    return (np.stack([g.keypoints[:n] for g in got]),
-            np.stack([g.world[:n] for g in got]))
+def demo_videos(demo: Path) -> list[Path]:
+    """The demo's four videos in `DEMO_CAMERAS` order (its Qualisys calibration's)."""
+    return [demo / "videos" / f"{cam}.mp4" for cam in DEMO_CAMERAS]

@@ -64,9 +64,10 @@ def demo_keypoints(demo: Path, cache: Path | None = None,
             return z["keypoints"], z["world"]
         which = f"the {held} pose model's" if held else "an unnamed pose model's"
         print(f"{cache}: holds {which} output, not the {model} model's: running MediaPipe again")
-    from capture.samples import demo_landmarks
+    from capture.pose import PoseSettings, estimate_videos
+    from capture.samples import demo_videos
 
-    kp, wl = demo_landmarks(demo, model)
+    kp, wl = estimate_videos(demo_videos(demo), PoseSettings(model=model))
     if cache is not None:
         np.savez(cache, keypoints=kp, world=wl, model=np.array(model))
     return kp, wl

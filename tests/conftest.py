@@ -45,9 +45,7 @@ def demo_rig_file(demo, tmp_path_factory) -> Path:
 @pytest.fixture(scope="session")
 def demo_landmarks(demo):
     """MediaPipe landmarks of the four demo videos: (keypoints, world), each (4, 100, 33, 3)."""
-    from capture.samples import demo_landmarks
-
-    return demo_landmarks(demo)
+    return _demo_landmarks(demo, "full")
 
 
 @pytest.fixture(scope="session")
@@ -64,6 +62,11 @@ def heavy_model() -> str:
 @pytest.fixture(scope="session")
 def demo_landmarks_heavy(demo, heavy_model):
     """As `demo_landmarks`, by the heavy landmark model."""
-    from capture.samples import demo_landmarks
+    return _demo_landmarks(demo, heavy_model)
 
-    return demo_landmarks(demo, heavy_model)
+
+def _demo_landmarks(demo: Path, model: str):
+    from capture.pose import PoseSettings, estimate_videos
+    from capture.samples import demo_videos
+
+    return estimate_videos(demo_videos(demo), PoseSettings(model=model))
