@@ -24,6 +24,9 @@ from iaso.errors import InputFileError, RecordingError
 SESSION_FILE = "session.json"
 POSE3D_FILE = "pose3d.csv"
 UP_AXES = ("+x", "-x", "+y", "-y", "+z", "-z")
+#: Up axis of MediaPipe world landmarks (y points down in the image): the world frame of a
+#: single-camera take.
+WORLD_LANDMARKS_UP_AXIS = "-y"
 
 
 class SessionStatus(str, Enum):

@@ -15,7 +15,8 @@ from pathlib import Path
 
 import numpy as np
 
-from classifier.datasets import Recording, kinect_recordings, office_recording
+from capture.pose import estimate_video
+from classifier.datasets import Recording, kinect_recordings, office_recording, office_video
 from classifier.features import posture_features
 from classifier.model import DEFAULT_SAMPLES, SampleTable, write_samples
 from iaso.paths import SHARED_DATA
@@ -45,7 +46,7 @@ def main() -> None:
     ap.add_argument("--out", type=Path, default=ROOT / "classifier" / "data" / DEFAULT_SAMPLES)
     ap.add_argument("--kinect-step", type=int, default=3)
     args = ap.parse_args()
-    tables = [samples_of(office_recording(args.data))]
+    tables = [samples_of(office_recording(args.data, estimate_video(office_video(args.data))))]
     tables += [samples_of(r, args.kinect_step) for r in kinect_recordings(args.data)]
     table = concat(tables)
     write_samples(args.out, table)

@@ -26,6 +26,7 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
+from capture.pose import PoseSettings, estimate_video
 from capture.pose_models import DEFAULT_MODEL, MODELS
 from classifier.crossval import (
     body_middles,
@@ -33,7 +34,7 @@ from classifier.crossval import (
     leave_transition_out,
     score,
 )
-from classifier.datasets import kinect_recordings, office_recording
+from classifier.datasets import kinect_recordings, office_recording, office_video
 from classifier.evaluation import Evaluation, combine, evaluate, format_report
 from classifier.model import default_samples
 from iaso.paths import SHARED_DATA
@@ -43,7 +44,8 @@ def run(data: Path, pose_model: str = DEFAULT_MODEL) -> dict[str, tuple[Evaluati
     """(delays from the labelled middle, delays from the movement middle), keyed by a title."""
     samples = default_samples()
     kinect = kinect_recordings(data)
-    office = office_recording(data, pose_model=pose_model)
+    office = office_recording(data, estimate_video(office_video(data),
+                                                   PoseSettings(model=pose_model)))
     kinect_rows = samples.subset(samples.recording != office.name)
     out = {}
     for mode, offline in (("offline", True), ("live", False)):

@@ -14,8 +14,9 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from capture.pose import estimate_video
 from classifier.crossval import body_middles, leave_one_recording_out_labels, score
-from classifier.datasets import kinect_recordings, office_recording
+from classifier.datasets import kinect_recordings, office_recording, office_video
 from classifier.evaluation import (
     DIRECTIONS,
     SIT_TO_STAND,
@@ -56,7 +57,7 @@ def kinect_live(kinect) -> tuple[Evaluation, Evaluation]:
 
 @pytest.fixture(scope="module")
 def office(shared_data):
-    return office_recording(shared_data)
+    return office_recording(shared_data, estimate_video(office_video(shared_data)))
 
 
 def _office(office, offline: bool, body: bool = False) -> Evaluation:

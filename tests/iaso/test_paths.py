@@ -20,4 +20,4 @@ def test_cache_dir_follows_iaso_then_xdg_then_home(monkeypatch, tmp_path):
 
 def test_shared_data_is_beside_the_checkout():
     root = Path(__file__).resolve().parents[2]
-    assert paths.SHARED_DATA == root.parent / "shared" / "data"
+    assert root.parent / "shared" / "data" == paths.SHARED_DATA
