@@ -1,10 +1,18 @@
-"""``iaso record``, ``iaso process`` and ``iaso samples``."""
+"""``iaso record``, ``iaso process`` and ``iaso samples``.
+
+Packages above capture extend ``iaso record`` from their own ``register`` (called after this
+one): they add options to the ``record`` parser and append to its ``record_listeners``
+default a factory ``(args, rig) -> listener or None``, where a listener has
+``on_instant(instant)`` and ``close()``; the take feeds it every instant and closes it at the
+end (the robot package's ``--publish``). This package imports none of them.
+"""
 
 from __future__ import annotations
 
 import argparse
 import logging
 import signal
+from contextlib import ExitStack
 from pathlib import Path
 
 from capture.pose_models import DEFAULT_MODEL, MODELS, NPM_PACKAGE
@@ -46,15 +54,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     rec.add_argument("--no-video", action="store_true", help="do not write camN.mp4")
     rec.add_argument("--no-smooth", action="store_true", help="no live One-Euro filter")
     rec.add_argument("--no-classify", action="store_true", help="no live posture column")
-    rec.add_argument("--publish", action="store_true",
-                     help="publish posture, position and skeleton as ROS 2 topics over DDS")
-    rec.add_argument("--domain-id", type=int, metavar="N",
-                     help="DDS domain for --publish (default: $ROS_DOMAIN_ID, else 0)")
-    rec.add_argument("--topic-prefix", default="/iaso", metavar="PREFIX",
-                     help="ROS 2 namespace of the --publish topics (default /iaso)")
-    rec.add_argument("--ros-distro", choices=("galactic", "humble"), default="galactic",
-                     help="--publish: visualization_msgs layout of the subscribers")
-    rec.set_defaults(func=run_record)
+    rec.set_defaults(func=run_record, record_listeners=[])
 
     proc = sub.add_parser("process", help="re-run pose and 3D offline from a session's videos")
     proc.add_argument("session", type=Path, help="session folder")
@@ -127,28 +127,24 @@ def run_record(args: argparse.Namespace) -> int:
 
     settings = settings_from_args(args)
     rig = load_rig(args.calibration) if args.calibration else None
-    listeners = []
-    publisher = None
-    if args.publish:
-        from robot.publisher import open_publisher
-
-        publisher = open_publisher(rig, domain_id=args.domain_id,
-                                   topic_prefix=args.topic_prefix, distro=args.ros_distro)
-        listeners.append(publisher.on_instant)
-    pipe = Pipeline(args.source, rig=rig, settings=settings, folder=args.out,
-                    listeners=listeners)
-    previous = {s: signal.signal(s, lambda *_: pipe.stop()) for s in (signal.SIGINT,
-                                                                      signal.SIGTERM)}
-    status = StatusLine(pipe)
-    status.start()
-    try:
-        summary = pipe.run()
-    finally:
-        status.finish()
-        for s, h in previous.items():
-            signal.signal(s, h)
-        if publisher is not None:
-            publisher.close()
+    with ExitStack() as stack:
+        extras = []
+        for make in args.record_listeners:
+            if (extra := make(args, rig)) is not None:
+                stack.callback(extra.close)
+                extras.append(extra)
+        pipe = Pipeline(args.source, rig=rig, settings=settings, folder=args.out,
+                        listeners=[x.on_instant for x in extras])
+        previous = {s: signal.signal(s, lambda *_: pipe.stop()) for s in (signal.SIGINT,
+                                                                          signal.SIGTERM)}
+        status = StatusLine(pipe)
+        status.start()
+        try:
+            summary = pipe.run()
+        finally:
+            status.finish()
+            for s, h in previous.items():
+                signal.signal(s, h)
     print_summary(summary)
     return 0
 

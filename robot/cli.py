@@ -14,7 +14,7 @@ log = logging.getLogger(__name__)
 
 
 def add_dds_options(p: argparse.ArgumentParser) -> None:
-    """``--domain-id`` and ``--topic-prefix`` (shared with ``iaso record --publish``)."""
+    """``--domain-id`` and ``--topic-prefix`` (also ``iaso record --publish``'s)."""
     p.add_argument("--domain-id", type=non_negative_int, metavar="N",
                    help="DDS domain (default: $ROS_DOMAIN_ID, else 0)")
     p.add_argument("--topic-prefix", default="/iaso", metavar="PREFIX",
@@ -44,6 +44,30 @@ def register(sub: argparse._SubParsersAction) -> None:
     bag.add_argument("--storage", choices=("sqlite3", "mcap"), default="sqlite3")
     add_distro_option(bag)
     bag.set_defaults(func=run_export_rosbag)
+    _extend_record(sub)
+
+
+def _extend_record(sub: argparse._SubParsersAction) -> None:
+    """``iaso record --publish`` (capture's command, extended here: see `capture.cli`)."""
+    rec = sub.choices.get("record")
+    if rec is None:  # capture not in this build
+        return
+    ros = rec.add_argument_group("ROS 2 topics")
+    ros.add_argument("--publish", action="store_true",
+                     help="publish posture, position and skeleton as ROS 2 topics over DDS")
+    add_dds_options(ros)
+    add_distro_option(ros)
+    rec.set_defaults(record_listeners=[*rec.get_default("record_listeners"), _record_publisher])
+
+
+def _record_publisher(args: argparse.Namespace, rig):
+    """The `robot.publisher.Publisher` of ``iaso record --publish``, else None."""
+    if not args.publish:
+        return None
+    from robot.publisher import open_publisher
+
+    return open_publisher(rig, domain_id=args.domain_id, topic_prefix=args.topic_prefix,
+                          distro=args.ros_distro)
 
 
 def _register_camera(nsub) -> None:
