@@ -9,15 +9,19 @@ Run: ``.venv/bin/python benchmarks/bench_triangulation.py [--frames 10000]``
 from __future__ import annotations
 
 import argparse
+import sys
 import time
+from pathlib import Path
 
 import cv2
 import numpy as np
 
-from iaso.dlt import triangulate, triangulate_loop
-from iaso.fast_dlt import triangulate_fast
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+
+from iaso.dlt import triangulate
 from iaso.rig import Camera, Rig
 from iaso.skeleton import MIRROR_PERMUTATION, N_LANDMARKS
+from tests.iaso.dlt_loop import triangulate_loop
 from triangulation.live import LiveTriangulator
 from triangulation.offline import OfflineSettings, process_offline
 from triangulation.robust import triangulate_robust
@@ -67,13 +71,13 @@ def bench_dlt(frames: int) -> None:
     t_loop = time.perf_counter() - t0
     print(f"DLT of {frames} frames x {N_LANDMARKS} landmarks, 4 cameras "
           f"(5 % outlier views, visibility weights):")
-    print(f"  per-point loop  iaso.dlt.triangulate_loop   {t_loop:8.3f} s")
-    for name, func in (("iaso.dlt.triangulate (SVD)", triangulate),
-                       ("iaso.fast_dlt.triangulate_fast", triangulate_fast)):
+    print(f"  per-point loop  tests.iaso.dlt_loop.triangulate_loop   {t_loop:8.3f} s")
+    for method in ("svd", "adjugate", "auto"):
+        name = f"iaso.dlt.triangulate(method={method!r})"
         best = np.inf
         for _ in range(3):
             t0 = time.perf_counter()
-            batched = func(P, x, w)
+            batched = triangulate(P, x, w, method=method)
             best = min(best, time.perf_counter() - t0)
         diff = float(np.nanmax(np.abs(batched - looped)))
         same_nan = bool((np.isnan(batched) == np.isnan(looped)).all())

@@ -12,7 +12,7 @@ import cv2
 import numpy as np
 import numpy.typing as npt
 
-from iaso.fast_dlt import triangulate_fast as dlt_triangulate
+from iaso import dlt
 
 FloatArray = npt.NDArray[np.float64]
 
@@ -156,7 +156,7 @@ class Rig:
         weights : ndarray of shape (C, ...), optional.
         Returns ndarray of shape (..., 3).
         """
-        return dlt_triangulate(self.projections(), self.undistort(points_2d), weights)
+        return dlt.triangulate(self.projections(), self.undistort(points_2d), weights)
 
     def reprojection_error(self, points_3d: FloatArray, points_2d: FloatArray) -> FloatArray:
         """Pixel distance between projected 3D points and observations.

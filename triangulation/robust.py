@@ -35,8 +35,8 @@ from itertools import combinations
 import numpy as np
 import numpy.typing as npt
 
+from iaso.dlt import triangulate
 from iaso.errors import UsageError, require_positive, require_unit
-from iaso.fast_dlt import triangulate_fast as triangulate
 from iaso.rig import Rig
 from iaso.skeleton import N_LANDMARKS
 from triangulation.facing import FACE, facing_cosine

@@ -24,7 +24,7 @@ from __future__ import annotations
 import numpy as np
 import numpy.typing as npt
 
-from iaso.fast_dlt import triangulate_fast as triangulate
+from iaso.dlt import triangulate
 from iaso.skeleton import MIRROR_PERMUTATION, Landmark
 
 FloatArray = npt.NDArray[np.float64]

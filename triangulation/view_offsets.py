@@ -25,8 +25,8 @@ from dataclasses import dataclass
 import numpy as np
 import numpy.typing as npt
 
+from iaso.dlt import triangulate
 from iaso.errors import UsageError
-from iaso.fast_dlt import triangulate_fast as triangulate
 from iaso.rig import Rig
 from iaso.skeleton import N_LANDMARKS, Landmark
 from triangulation.landmarks import check_keypoints

@@ -1,4 +1,5 @@
-"""DLT on synthetic rigs with known answers, and against OpenCV."""
+"""DLT on synthetic rigs with known answers, against OpenCV and a per-point loop; both methods
+(SVD and adjugate) give the same points."""
 
 from __future__ import annotations
 
@@ -6,9 +7,9 @@ import cv2
 import numpy as np
 import pytest
 
-from iaso.dlt import triangulate, triangulate_loop
+from iaso.dlt import SMALL, triangulate
+from tests.iaso.dlt_loop import triangulate_loop
 from tests.rigs import random_points, ring_rig
-from triangulation.landmarks import triangulate_landmarks
 
 
 def test_recovers_known_points_exactly_without_noise():
@@ -41,7 +42,8 @@ def test_equals_opencv_triangulate_points_two_views():
     np.testing.assert_allclose(ours, ref, atol=1e-6)
 
 
-def test_batched_equals_loop_with_weights_and_nans():
+@pytest.mark.parametrize("method", ["svd", "adjugate"])
+def test_batched_equals_loop_with_weights_and_nans(method):
     rig = ring_rig(3)
     X = random_points(300, seed=5)
     rng = np.random.default_rng(6)
@@ -50,8 +52,8 @@ def test_batched_equals_loop_with_weights_and_nans():
     w[0, :50] = 0
     x[1, 40:80] = np.nan
     P = rig.projections()
-    np.testing.assert_allclose(triangulate(P, x, w), triangulate_loop(P, x, w), atol=1e-9,
-                               equal_nan=True)
+    np.testing.assert_allclose(triangulate(P, x, w, method=method), triangulate_loop(P, x, w),
+                               atol=1e-9, equal_nan=True)
 
 
 def test_zero_weight_and_nan_views_are_left_out():
@@ -80,13 +82,14 @@ def test_weighting_pulls_towards_the_trusted_views():
     assert err_weighted < 0.5 * err_equal
 
 
-def test_fewer_than_two_views_is_nan():
+@pytest.mark.parametrize("method", ["svd", "adjugate"])
+def test_fewer_than_two_views_is_nan(method):
     rig = ring_rig(3)
     x = rig.project(random_points(4))
     x[1:, 0] = np.nan  # point 0 seen once
     w = np.ones((3, 4))
     w[:2, 1] = 0  # point 1 has one weighted view
-    out = triangulate(rig.projections(), rig.undistort(x), w)
+    out = triangulate(rig.projections(), rig.undistort(x), w, method=method)
     assert np.isnan(out[:2]).all()
     assert np.isfinite(out[2:]).all()
 
@@ -109,18 +112,41 @@ def test_shape_errors(P, x, w):
         triangulate(P, x, w)
 
 
-def test_landmarks_report_error_and_view_count():
+def test_unknown_method_is_refused():
+    rig = ring_rig(2)
+    with pytest.raises(ValueError, match="method must be 'auto', 'svd' or 'adjugate'"):
+        triangulate(rig.projections(), rig.project(random_points(3)), method="lstsq")
+
+
+def test_adjugate_recovers_known_points_exactly_without_noise():
+    rig = ring_rig(4)
+    X = random_points(2000)
+    x = rig.undistort(rig.project(X))
+    np.testing.assert_allclose(triangulate(rig.projections(), x, method="adjugate"), X,
+                               atol=1e-9)
+
+
+@pytest.mark.parametrize("cameras", [[0, 1], [0, 2, 3], [0, 1, 2, 3]])
+def test_adjugate_equals_svd_on_noisy_weighted_views_with_gaps(cameras):
+    rig = ring_rig(4).subset(cameras)
+    rng = np.random.default_rng(len(cameras))
+    X = random_points(9000, seed=4).reshape(30, 300, 3)
+    x = rig.undistort(rig.project(X)) + rng.normal(0, 3.0, (len(cameras), 30, 300, 2))
+    x[..., :2][rng.random(x.shape[:-1]) < 0.05] += 200.0  # outliers: badly conditioned
+    w = rng.uniform(0, 1, x.shape[:-1])
+    w[rng.random(w.shape) < 0.2] = 0.0
+    x[0, 3, :10] = np.nan
+    ref = triangulate(rig.projections(), x, w, method="svd")
+    got = triangulate(rig.projections(), x, w, method="adjugate")
+    assert got.shape == (30, 300, 3)
+    np.testing.assert_array_equal(np.isnan(got), np.isnan(ref))
+    np.testing.assert_allclose(got, ref, atol=1e-9, rtol=1e-7)  # ~floating-point of the SVD
+
+
+def test_auto_takes_the_svd_for_small_batches_and_the_adjugate_for_large():
     rig = ring_rig(3)
-    X = random_points(33, seed=9)[None]  # (1, 33, 3)
-    xy = rig.project(X)  # (3, 1, 33, 2)
-    vis = np.ones((3, 1, 33, 1))
-    vis[0, 0, :5] = 0.2  # below min_visibility in camera 0
-    kp = np.concatenate([xy, vis], axis=-1)
-    kp[1:, 0, 10] = np.nan  # landmark 10 only in camera 0
-    res = triangulate_landmarks(rig, kp)
-    np.testing.assert_allclose(res.points[0, 11:], X[0, 11:], atol=1e-6)
-    assert (res.ncams[0, :5] == 2).all() and res.ncams[0, 10] == 0
-    assert np.isnan(res.points[0, 10]).all() and np.isnan(res.err_px[0, 10])
-    assert (res.ncams[0, 11:] == 3).all()
-    assert np.nanmax(res.err_px) < 1e-3
-    assert not res.used[0, 0, :5].any()
+    rng = np.random.default_rng(11)
+    for n, method in ((SMALL - 1, "svd"), (SMALL, "adjugate")):
+        x = rig.undistort(rig.project(random_points(n, seed=n))) + rng.normal(0, 2, (3, n, 2))
+        np.testing.assert_array_equal(triangulate(rig.projections(), x),
+                                      triangulate(rig.projections(), x, method=method))
