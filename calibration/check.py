@@ -14,6 +14,7 @@ from dataclasses import dataclass
 import cv2
 import numpy as np
 import numpy.typing as npt
+from scipy.spatial.transform import Rotation
 
 from calibration.boards import Board
 from calibration.detection import Detection
@@ -132,7 +133,7 @@ def _check_single(rig: Rig, board: Board, view: dict[int, Detection]) -> CheckRe
             continue
         proj, _ = cv2.projectPoints(obj[d.ids], rv, tv, cam.matrix, cam.distortions)
         e2 = np.sum((proj.reshape(-1, 2) - d.corners_px) ** 2, axis=1)
-        depth = (obj[d.ids] @ cv2.Rodrigues(rv)[0].T + tv.ravel())[:, 2]
+        depth = (obj[d.ids] @ Rotation.from_rotvec(rv.ravel()).as_matrix().T + tv.ravel())[:, 2]
         f = cam.matrix[[0, 1], [0, 1]].mean()
         sq += float(e2.sum())
         mm_sq += float((e2 * (depth / f * 1000) ** 2).sum())

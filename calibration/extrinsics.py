@@ -20,10 +20,11 @@ import cv2
 import numpy as np
 import numpy.typing as npt
 from scipy.sparse import csr_matrix
+from scipy.spatial.transform import Rotation
 
 from calibration.boards import Board
 from calibration.detection import Detection
-from calibration.poses import angle_deg, average_rotation, compose, invert, rodrigues, rotvec
+from calibration.poses import angle_deg, average_rotation, compose, invert
 from iaso.errors import CalibrationError
 from iaso.rig import Camera, Rig
 
@@ -78,7 +79,7 @@ def _pnp(board: Board, det: Detection, cam: Camera) -> tuple[FloatArray, FloatAr
     rv, tv = cv2.solvePnPRefineLM(obj, det.corners_px, cam.matrix, cam.distortions, rv, tv)
     proj, _ = cv2.projectPoints(obj, rv, tv, cam.matrix, cam.distortions)
     err = float(np.sqrt(np.mean(np.sum((proj.reshape(-1, 2) - det.corners_px) ** 2, axis=1))))
-    return cv2.Rodrigues(rv)[0], tv.ravel(), err
+    return Rotation.from_rotvec(rv.ravel()).as_matrix(), tv.ravel(), err
 
 
 def calibrate_extrinsics(board: Board, views: Views, cameras: list[Camera], *,
@@ -144,8 +145,9 @@ def _stereo(board: Board, views: Views, cams: list[Camera]) -> ExtrinsicsResult:
     n = np.array([p[1].size for p in pairs], float)
     rms = np.sqrt((per_view**2 * n[:, None]).sum(axis=0) / n.sum())
     placed = [Camera(c0.name, c0.size, c0.matrix, c0.distortions),
-              Camera(c1.name, c1.size, c1.matrix, c1.distortions, rotvec(R), T.ravel())]
-    poses = {p[0]: (cv2.Rodrigues(rv)[0], tv.ravel())
+              Camera(c1.name, c1.size, c1.matrix, c1.distortions,
+                     Rotation.from_matrix(R).as_rotvec(), T.ravel())]
+    poses = {p[0]: (Rotation.from_rotvec(rv.ravel()).as_matrix(), tv.ravel())
              for p, rv, tv in zip(pairs, rvecs, tvecs, strict=True)}
     rig = Rig(placed, world_frame=f"camera {c0.name}", up_axis="-y",
               metadata={"method": "stereo"})
@@ -213,7 +215,7 @@ def _observations(board: Board, views: Views, cams: list[Camera], frames: list[i
 def _residuals(x: FloatArray, C: int, ci, fi, obj, xy, focal) -> FloatArray:
     cam = np.vstack([np.zeros((1, 6)), x[:6 * (C - 1)].reshape(C - 1, 6)])
     brd = x[6 * (C - 1):].reshape(-1, 6)
-    Rb, Rc = rodrigues(brd[:, :3]), rodrigues(cam[:, :3])
+    Rb, Rc = (Rotation.from_rotvec(v[:, :3]).as_matrix() for v in (brd, cam))
     X = np.einsum("nij,nj->ni", Rb[fi], obj) + brd[fi, 3:]
     Y = np.einsum("nij,nj->ni", Rc[ci], X) + cam[ci, 3:]
     proj = Y[:, :2] / Y[:, 2:3]
@@ -294,8 +296,8 @@ def _bundle(board: Board, views: Views, cams: list[Camera]) -> ExtrinsicsResult:
         c = min((k for k in range(C) if f in pnp[k]), key=lambda k: pnp[k][f][2])
         boards0.append(compose(*invert(*cam_poses[c]), *pnp[c][f][:2]))
     focal = np.array([c.matrix[[0, 1], [0, 1]].mean() for c in cams])
-    x0 = np.concatenate([np.r_[rotvec(R), t] for R, t in cam_poses[1:]]
-                        + [np.r_[rotvec(R), t] for R, t in boards0])
+    x0 = np.concatenate([np.r_[Rotation.from_matrix(R).as_rotvec(), t]
+                         for R, t in [*cam_poses[1:], *boards0]])
     obs = _observations(board, views, cams, frames)
     for rnd in range(2):  # refine, drop (camera, frame) outliers once, refine again
         ci, fi = obs[0], obs[1]
@@ -321,7 +323,8 @@ def _bundle(board: Board, views: Views, cams: list[Camera]) -> ExtrinsicsResult:
     brd = x[6 * (C - 1):].reshape(-1, 6)
     placed = [Camera(c.name, c.size, c.matrix, c.distortions, cam[k, :3], cam[k, 3:])
               for k, c in enumerate(cams)]
-    poses = {f: (rodrigues(brd[k, :3]), brd[k, 3:]) for k, f in enumerate(frames)}
+    Rb = Rotation.from_rotvec(brd[:, :3]).as_matrix()
+    poses = {f: (Rb[k], brd[k, 3:]) for k, f in enumerate(frames)}
     rms, counts = reprojection_rms(board, views, placed, poses)
     rig = Rig(placed, world_frame=f"camera {cams[0].name}", up_axis="-y",
               metadata={"method": "bundle adjustment"})

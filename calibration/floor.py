@@ -17,10 +17,11 @@ from dataclasses import dataclass, field
 import cv2
 import numpy as np
 import numpy.typing as npt
+from scipy.spatial.transform import Rotation
 
 from calibration.boards import Board
 from calibration.detection import Detection
-from calibration.poses import fit_rigid, invert, rotvec
+from calibration.poses import fit_rigid, invert
 from iaso.errors import CalibrationError
 from iaso.rig import Camera, Rig
 
@@ -93,7 +94,7 @@ def board_candidates(rig: Rig, board: Board,
     out = []
     Rc, tc = cam.rotation_matrix, cam.translation
     for n, (rv, tv) in enumerate(zip(rvecs, tvecs, strict=True)):
-        Rcb = cv2.Rodrigues(rv)[0]
+        Rcb = Rotation.from_rotvec(rv.ravel()).as_matrix()
         Rinv, tinv = invert(Rc, tc)  # camera -> rig
         out.append(Candidate(Rinv @ Rcb, Rinv @ tv.ravel() + tinv,
                              f"{cam.name} PnP solution {n + 1}", float(np.ravel(errs)[n])))
@@ -147,7 +148,8 @@ def transform_rig(rig: Rig, A: FloatArray, b: FloatArray, world_frame: str) -> R
     for c in rig.cameras:
         R = c.rotation_matrix @ A.T
         t = c.translation - R @ b
-        cams.append(Camera(c.name, c.size, c.matrix, c.distortions, rotvec(R), t))
+        cams.append(Camera(c.name, c.size, c.matrix, c.distortions,
+                           Rotation.from_matrix(R).as_rotvec(), t))
     meta = dict(rig.metadata)
     meta["previous_world_frame"] = rig.world_frame
     return Rig(cams, world_frame=world_frame, up_axis="+z", metadata=meta)

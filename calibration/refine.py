@@ -37,6 +37,7 @@ from dataclasses import dataclass, replace
 import cv2
 import numpy as np
 import numpy.typing as npt
+from scipy.spatial.transform import Rotation
 
 from iaso.errors import CalibrationError, UsageError, require_positive, require_unit
 from iaso.rig import Camera, Rig
@@ -213,15 +214,16 @@ def _linearise(cams: list[Camera], params: FloatArray, X: FloatArray, obs: _Obse
         r[m] = uv.reshape(-1, 2) - obs.xy[m]
         Jc[m, :, :6] = J[..., :6]
         Jc[m, :, 6:] = J[..., 8:10]
-        Jp[m] = J[..., 3:6] @ cv2.Rodrigues(p[:3])[0]  # d/dX = d/dt R (x_cam = R X + t)
+        # d/dX = d/dt R (x_cam = R X + t)
+        Jp[m] = J[..., 3:6] @ Rotation.from_rotvec(p[:3]).as_matrix()
     return r, Jc, Jp
 
 
 def _prior_residual(p: FloatArray, p0: FloatArray, R0: FloatArray, c0: FloatArray,
                     s: RigRefineSettings) -> FloatArray:
     """One camera's prior residuals (8,): centre (3), rotation (3), principal point (2)."""
-    R = cv2.Rodrigues(p[:3])[0]
-    turn = cv2.Rodrigues(R @ R0.T)[0].ravel()
+    turn = (Rotation.from_rotvec(p[:3]) * Rotation.from_matrix(R0).inv()).as_rotvec()
+    R = Rotation.from_rotvec(p[:3]).as_matrix()
     return np.concatenate([(-R.T @ p[3:6] - c0) / s.position_prior_m,
                            np.degrees(turn) / s.rotation_prior_deg,
                            (p[6:8] - p0[6:8]) / s.principal_point_prior_px])
@@ -234,7 +236,7 @@ def _priors(params: FloatArray, start: FloatArray, s: RigRefineSettings):
     r, J = np.zeros((C, 8)), np.zeros((C, 8, 8))
     h = 1e-7
     for c in range(C):
-        R0 = cv2.Rodrigues(start[c, :3])[0]
+        R0 = Rotation.from_rotvec(start[c, :3]).as_matrix()
         c0 = -R0.T @ start[c, 3:6]
         r[c] = _prior_residual(params[c], start[c], R0, c0, s)
         for k in range(8):
@@ -389,8 +391,8 @@ def _errors(rig: Rig, obs: _Observations, X: FloatArray) -> FloatArray:
 
 def _result(rig: Rig, refined: Rig, before, after, obs: _Observations,
             iterations: int) -> RigRefinement:
-    turn = np.array([np.degrees(np.linalg.norm(cv2.Rodrigues(
-        b.rotation_matrix @ a.rotation_matrix.T)[0])) for a, b in
+    turn = np.array([np.degrees(Rotation.from_matrix(
+        b.rotation_matrix @ a.rotation_matrix.T).magnitude()) for a, b in
         zip(rig.cameras, refined.cameras, strict=True)])
     moved = np.array([np.linalg.norm(b.position - a.position) for a, b in
                       zip(rig.cameras, refined.cameras, strict=True)])

@@ -26,6 +26,7 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+from scipy.spatial.transform import Rotation
 
 from iaso.errors import CalibrationError, RecordingError
 from iaso.rig import Camera, Rig
@@ -71,9 +72,7 @@ def camera_from_dict(data: dict[str, Any], where: str) -> Camera:
         )
     rot = np.asarray(data.get("rotation", [0.0, 0.0, 0.0]), dtype=np.float64)
     if rot.shape == (3, 3):  # some tools write the matrix instead of the Rodrigues vector
-        import cv2
-
-        rot = cv2.Rodrigues(rot)[0].reshape(3)
+        rot = Rotation.from_matrix(rot).as_rotvec()
     rot = _matrix(f"{where}.rotation", rot, 3, 0)
     trans = _matrix(f"{where}.translation", data.get("translation", [0.0, 0.0, 0.0]), 3, 0)
     name = str(data.get("name", where.split("[")[-1].rstrip("]")))

@@ -11,6 +11,7 @@ from dataclasses import dataclass, field
 import cv2
 import numpy as np
 import numpy.typing as npt
+from scipy.spatial.transform import Rotation
 
 from iaso import dlt
 
@@ -52,7 +53,7 @@ class Camera:
     @property
     def rotation_matrix(self) -> FloatArray:
         """R of shape (3, 3), world to camera."""
-        return cv2.Rodrigues(self.rotation)[0]
+        return Rotation.from_rotvec(self.rotation).as_matrix()
 
     @property
     def extrinsic(self) -> FloatArray:

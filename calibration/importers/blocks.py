@@ -7,8 +7,8 @@ from __future__ import annotations
 import re
 from pathlib import Path
 
-import cv2
 import numpy as np
+from scipy.spatial.transform import Rotation
 
 from iaso.errors import CalibrationError
 from iaso.rig import Camera
@@ -65,7 +65,7 @@ def camera_from_blocks(name: str, size: tuple[int, int], intrinsics: Path, extri
     if not np.allclose(R @ R.T, np.eye(3), atol=1e-4):
         raise CalibrationError(f"{extrinsics}: R is not a rotation matrix")
     T = block(extr, "t", (3,), extrinsics) * unit_m
-    return Camera(name, size, K, dist, cv2.Rodrigues(R)[0].ravel(), T)
+    return Camera(name, size, K, dist, Rotation.from_matrix(R).as_rotvec(), T)
 
 
 def check_unit(unit_m: float) -> None:

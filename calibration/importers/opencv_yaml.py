@@ -16,6 +16,7 @@ from typing import Any
 
 import cv2
 import numpy as np
+from scipy.spatial.transform import Rotation
 
 from calibration.toml_io import camera_from_dict
 from iaso.errors import CalibrationError, RecordingError
@@ -126,6 +127,7 @@ def _stereo_calib(fs: Any, path: Path, unit_m: float | None,
     cams = [Camera("cam_0", size, _mat(fs.getNode("M1"), f"{path}: M1"),
                    _mat(fs.getNode("D1"), f"{path}: D1").ravel()),
             Camera("cam_1", size, _mat(fs.getNode("M2"), f"{path}: M2"),
-                   _mat(fs.getNode("D2"), f"{path}: D2").ravel(), cv2.Rodrigues(R)[0].ravel(), T)]
+                   _mat(fs.getNode("D2"), f"{path}: D2").ravel(),
+                   Rotation.from_matrix(R).as_rotvec(), T)]
     return Rig(cams, world_frame="camera cam_0", up_axis="-y",
                metadata={"source": f"opencv-stereo_calib:{path.name}"})

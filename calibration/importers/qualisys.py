@@ -17,8 +17,8 @@ import os
 import xml.etree.ElementTree as ET
 from pathlib import Path
 
-import cv2
 import numpy as np
+from scipy.spatial.transform import Rotation
 
 from iaso.errors import CalibrationError
 from iaso.rig import Camera, Rig
@@ -66,7 +66,7 @@ def _qualisys_camera(cam: ET.Element, where: str) -> Camera:
     position_m = np.array([_attr(tr, k, where) for k in "xyz"]) / 1000.0
     R = _QUALISYS_TO_OPENCV @ rows
     t = -R @ position_m
-    return Camera(name, (width, height), K, dist, cv2.Rodrigues(R)[0].ravel(), t)
+    return Camera(name, (width, height), K, dist, Rotation.from_matrix(R).as_rotvec(), t)
 
 
 def read(path: str | os.PathLike[str]) -> Rig:

@@ -99,3 +99,20 @@ def test_single_camera_floor_uses_both_ippe_solutions():
 def test_floor_needs_the_board():
     with pytest.raises(CalibrationError, match="no camera sees the board"):
         board_candidates(floor_rig(2), CHESS, [None, None])
+
+
+@pytest.mark.parametrize("axis", [(1.0, 2.0, 3.0), (0.0, 1.0, 0.0), (-0.3, 0.1, 0.9)])
+@pytest.mark.parametrize("short_of_half_turn_rad", [0.0, 1e-9, 1e-7, 9e-7])
+def test_a_world_turned_by_nearly_a_half_turn_keeps_every_pixel(axis, short_of_half_turn_rad):
+    """A hand-written matrix-to-vector conversion (before scipy's Rotation) was up to 39 deg
+    wrong within 1e-6 rad of a half turn, which moved the cameras of a transformed rig."""
+    from scipy.spatial.transform import Rotation
+
+    rig = floor_rig()
+    k = np.asarray(axis) / np.linalg.norm(axis)
+    A = Rotation.from_rotvec((np.pi - short_of_half_turn_rad) * k).as_matrix()
+    A = A @ rig.cameras[0].rotation_matrix  # camera 0's new rotation R0 A^T: the near half turn
+    b = np.array([0.3, -0.2, 0.1])
+    moved = transform_rig(rig, A, b, "turned")
+    X = np.random.default_rng(0).uniform(-0.5, 0.5, (50, 3)) + (0.0, 0.0, 1.0)
+    np.testing.assert_allclose(moved.project(X @ A.T + b), rig.project(X), atol=1e-6)
