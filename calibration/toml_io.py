@@ -26,6 +26,7 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+import tomli_w
 from scipy.spatial.transform import Rotation
 
 from iaso.errors import CalibrationError, RecordingError
@@ -137,36 +138,13 @@ def rig_to_dict(rig: Rig) -> dict[str, Any]:
     return doc
 
 
-def _value(v: Any) -> str:
-    if isinstance(v, bool):
-        return "true" if v else "false"
-    if isinstance(v, (int, float)):
-        return repr(float(v)) if isinstance(v, float) else str(v)
-    if isinstance(v, str):
-        return '"' + v.replace("\\", "\\\\").replace('"', '\\"') + '"'
-    if isinstance(v, (list, tuple)):
-        return "[" + ", ".join(_value(x) for x in v) + "]"
-    raise TypeError(f"cannot write {type(v).__name__} to TOML")
-
-
-def dumps(doc: dict[str, Any]) -> str:
-    """TOML text of a calibration document, one ``key = value`` per line like aniposelib's
-    files (tables of scalars, strings and nested number lists only)."""
-    out = []
-    for table, body in doc.items():
-        out.append(f"[{table}]")
-        out += [f"{k} = {_value(v)}" for k, v in body.items()]
-        out.append("")
-    return "\n".join(out)
-
-
 def save_rig(rig: Rig, path: str | os.PathLike[str]) -> Path:
     """Write a rig as TOML (temporary file + rename). Returns the path written."""
     path = Path(path)
     try:
         path.parent.mkdir(parents=True, exist_ok=True)
         tmp = path.with_name(path.name + ".tmp")
-        tmp.write_text(dumps(rig_to_dict(rig)), encoding="utf-8")
+        tmp.write_text(tomli_w.dumps(rig_to_dict(rig)), encoding="utf-8")
         os.replace(tmp, path)
     except OSError as err:
         raise RecordingError(f"{path}: cannot write calibration ({err.strerror})") from err

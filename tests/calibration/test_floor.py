@@ -114,5 +114,5 @@ def test_a_world_turned_by_nearly_a_half_turn_keeps_every_pixel(axis, short_of_h
     A = A @ rig.cameras[0].rotation_matrix  # camera 0's new rotation R0 A^T: the near half turn
     b = np.array([0.3, -0.2, 0.1])
     moved = transform_rig(rig, A, b, "turned")
-    X = np.random.default_rng(0).uniform(-0.5, 0.5, (50, 3)) + (0.0, 0.0, 1.0)
+    X = np.random.default_rng(0).uniform(-0.5, 0.5, (50, 3)) + np.array([0.0, 0.0, 1.0])
     np.testing.assert_allclose(moved.project(X @ A.T + b), rig.project(X), atol=1e-6)

@@ -21,6 +21,24 @@ def test_round_trip(tmp_path):
             np.testing.assert_allclose(getattr(a, f), getattr(b, f))
 
 
+@pytest.mark.parametrize(("name", "metadata"), [
+    ("cam\n2", {}),                             # a camera name with a newline
+    ('front "left" \\ cam', {}),                # quotes and a backslash
+    ("cam0", {"recorded by": "lab 2"}),          # a metadata key with a space
+    ("cam0", {"a.b": "kept flat", "ok": 1.5}),   # a dotted key is one key, not a table
+    ("cam0", {"note": "line 1\nline 2\ttab é"}),
+])
+def test_names_and_metadata_any_text_round_trip(tmp_path, name, metadata):
+    """The hand-written TOML writer (before tomli-w) made the first four unreadable or
+    turned 'a.b' into a nested table."""
+    rig = ring_rig(2)
+    rig.cameras[1].name = name
+    rig.metadata.update(metadata)
+    back = load_rig(save_rig(rig, tmp_path / "rig.toml"))
+    assert back.names == ["cam0", name]
+    assert {k: back.metadata[k] for k in metadata} == metadata
+
+
 def test_reads_an_aniposelib_file_with_matrix_rotation_and_no_metadata(tmp_path):
     p = tmp_path / "anipose.toml"
     p.write_text(
