@@ -3,9 +3,9 @@
 Two cameras: OpenCV's ``stereoCalibrate`` with the intrinsics fixed. More: every camera's
 board pose by PnP, relative poses averaged over shared frames, a spanning tree from camera 0
 for a first guess, then a joint refinement of all camera and board poses (bundle adjustment,
-intrinsics fixed, Huber loss; Levenberg-Marquardt on the normal equations: scipy's
-``least_squares`` needed 100+ evaluations here, its sparse solver converging slowly and its
-dense one paying an SVD per step) so that every camera lands
+intrinsics fixed, Huber loss; Levenberg-Marquardt on the normal equations,
+`iaso.least_squares`; scipy's ``least_squares`` needed 100+ evaluations here, its sparse
+solver converging slowly and its dense one paying an SVD per step) so that every camera lands
 in one frame: camera 0's. Residuals are measured on undistorted normalised coordinates scaled
 by the focal length (pixels, near enough), which makes the model pure numpy; the reported
 RMS is recomputed in raw pixels through the full distortion model.
@@ -26,6 +26,7 @@ from calibration.boards import Board
 from calibration.detection import Detection
 from calibration.poses import angle_deg, average_rotation, compose, invert
 from iaso.errors import CalibrationError
+from iaso.least_squares import levenberg_marquardt
 from iaso.rig import Camera, Rig
 
 log = logging.getLogger(__name__)
@@ -255,36 +256,39 @@ def _huber_cost(r: FloatArray, k: float) -> float:
     return float(np.where(e <= k, 0.5 * e**2, k * (e - 0.5 * k)).sum())
 
 
-def levenberg_marquardt(x: FloatArray, args: tuple, *, huber_px: float = 1.0,
-                        max_iter: int = 60) -> tuple[FloatArray, FloatArray]:
+@dataclass
+class _Linearised:
+    """Residuals at a point and, once a step is proposed from it, the Huber-reweighted
+    normal equations (kept: a rejected step proposes again from the same point)."""
+
+    r: FloatArray
+    normal: tuple[FloatArray, FloatArray] | None = None
+
+
+def _minimise(x: FloatArray, args: tuple, *, huber_px: float = 1.0,
+              max_iter: int = 100) -> tuple[FloatArray, FloatArray]:
     """Minimise the Huber cost of `_residuals` (per 2-D residual) from ``x``.
 
-    Damped Gauss-Newton on the dense normal equations (a few hundred parameters) with
-    iteratively reweighted residuals for the Huber loss (Triggs et al., Bundle adjustment:
-    a modern synthesis, 2000, section 6). Returns (x, residuals).
+    Damped Gauss-Newton (`iaso.least_squares`) on the dense normal equations (a few hundred
+    parameters) with iteratively reweighted residuals for the Huber loss (Triggs et al.,
+    Bundle adjustment: a modern synthesis, 2000, section 6). Returns (x, residuals).
     """
-    r = _residuals(x, *args)
-    cost, lam = _huber_cost(r, huber_px), 1e-3
-    for _ in range(max_iter):
-        J = _jacobian(x, *args)
-        e = np.linalg.norm(r.reshape(-1, 2), axis=1)
-        w = np.repeat(np.where(e <= huber_px, 1.0, huber_px / np.maximum(e, 1e-12)), 2)
-        H = (J.T @ J.multiply(w[:, None]).tocsr()).toarray()
-        g = J.T @ (w * r)
-        while True:
-            step = np.linalg.solve(H + lam * np.diag(np.diag(H) + 1e-12), -g)
-            r_new = _residuals(x + step, *args)
-            cost_new = _huber_cost(r_new, huber_px)
-            if cost_new < cost:
-                break
-            lam *= 10
-            if lam > 1e8:
-                return x, r
-        done = cost - cost_new < 1e-10 * cost or np.abs(step).max() < 1e-10
-        x, r, cost, lam = x + step, r_new, cost_new, max(lam / 10, 1e-9)
-        if done:
-            break
-    return x, r
+    def evaluate(x):
+        r = _residuals(x, *args)
+        return _huber_cost(r, huber_px), _Linearised(r)
+
+    def propose(x, at: _Linearised, lam):
+        if at.normal is None:
+            J = _jacobian(x, *args)
+            e = np.linalg.norm(at.r.reshape(-1, 2), axis=1)
+            w = np.repeat(np.where(e <= huber_px, 1.0, huber_px / np.maximum(e, 1e-12)), 2)
+            at.normal = ((J.T @ J.multiply(w[:, None]).tocsr()).toarray(), J.T @ (w * at.r))
+        H, g = at.normal
+        return x + np.linalg.solve(H + lam * np.diag(np.diag(H) + 1e-12), -g)
+
+    got = levenberg_marquardt(evaluate, propose, x, max_iter=max_iter, rtol=1e-10,
+                              lam_up=10.0, lam_down=10.0)
+    return got.x, got.state.r
 
 
 def _bundle(board: Board, views: Views, cams: list[Camera]) -> ExtrinsicsResult:
@@ -301,7 +305,7 @@ def _bundle(board: Board, views: Views, cams: list[Camera]) -> ExtrinsicsResult:
     obs = _observations(board, views, cams, frames)
     for rnd in range(2):  # refine, drop (camera, frame) outliers once, refine again
         ci, fi = obs[0], obs[1]
-        x0, fun = levenberg_marquardt(x0, (C, *obs, focal))
+        x0, fun = _minimise(x0, (C, *obs, focal))
         if rnd == 1:
             break
         res = fun.reshape(-1, 2)

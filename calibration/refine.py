@@ -40,6 +40,7 @@ import numpy.typing as npt
 from scipy.spatial.transform import Rotation
 
 from iaso.errors import CalibrationError, UsageError, require_positive, require_unit
+from iaso.least_squares import levenberg_marquardt
 from iaso.rig import Camera, Rig
 from iaso.skeleton import N_LANDMARKS, Landmark
 from triangulation.landmarks import check_keypoints
@@ -300,32 +301,22 @@ def _adjust(cams: list[Camera], anchor: list[Camera], obs: _Observations,
     start = np.stack([_params(c) for c in anchor])
     free = np.ones((C, 8), dtype=bool)
     free[:, 6:] = s.principal_point
-    params, X = np.stack([_params(c) for c in cams]), obs.points.copy()
 
-    def evaluate(p, pts):
+    def evaluate(x):
+        p, pts = x
         r, Jc, Jp = _linearise(cams, p, pts, obs)
         prior, Jpr = _priors(p, start, s)
-        return r, Jc, Jp, prior, Jpr, _cost(r, prior, s.loss_scale_px)
+        return (_cost(r, prior, s.loss_scale_px),
+                _normal_equations(r, Jc, Jp, prior, Jpr, obs, C, s.loss_scale_px))
 
-    r, Jc, Jp, prior, Jpr, cost = evaluate(params, X)
-    lam, it = 1e-3, 0
-    while it < s.max_iter:
-        it += 1
-        blocks = _normal_equations(r, Jc, Jp, prior, Jpr, obs, C, s.loss_scale_px)
+    def propose(x, blocks, lam):
         dc, dX = _damped_step(*blocks, obs, free, lam)
-        trial = evaluate(params + dc, X + dX)
-        if trial[-1] < cost:
-            improvement = cost - trial[-1]
-            params, X = params + dc, X + dX
-            r, Jc, Jp, prior, Jpr, cost = trial
-            lam = max(lam / 3.0, 1e-9)
-            if improvement <= 1e-7 * cost:
-                break
-        else:
-            lam *= 4.0
-            if lam > 1e8:
-                break
-    return params, X, it
+        return x[0] + dc, x[1] + dX
+
+    got = levenberg_marquardt(evaluate, propose,
+                              (np.stack([_params(c) for c in cams]), obs.points.copy()),
+                              max_iter=s.max_iter, rtol=1e-7)
+    return got.x[0], got.x[1], got.iterations
 
 
 def _camera_errors(err: FloatArray, cam: IntArray, C: int) -> FloatArray:

@@ -33,6 +33,7 @@ from scipy.sparse import coo_matrix, diags
 from scipy.sparse.linalg import splu
 
 from iaso.errors import UsageError, require_positive
+from iaso.least_squares import levenberg_marquardt
 from iaso.skeleton import Landmark
 from triangulation.bones import LIMB_BONES
 
@@ -207,41 +208,31 @@ def _soft_l1_cost(r: FloatArray, scale: float) -> float:
     return float(scale ** 2 * np.sum(np.sqrt(1.0 + (r / scale) ** 2) - 1.0))
 
 
-def _levenberg_marquardt(fun_jac, z0: FloatArray, scale: float, max_iter: int,
-                         rtol: float = 1e-4) -> FloatArray:
+def _minimise(fun_jac, z0: FloatArray, scale: float, max_iter: int,
+              rtol: float = 1e-4) -> FloatArray:
     """Minimise the soft-L1 cost of ``fun_jac(z) -> (r, sparse J)`` from ``z0``.
 
     Iteratively reweighted Gauss-Newton (weights ``1 / sqrt(1 + (r / scale)^2)``, the
-    soft-L1 influence) with Levenberg-Marquardt damping; each step is one sparse direct
-    solve of the (banded: neighbouring frames only) normal equations, which converges in
-    far fewer iterations than an iterative (LSMR) trust-region step.
+    soft-L1 influence) with Levenberg-Marquardt damping (`iaso.least_squares`); each step is
+    one sparse direct solve of the (banded: neighbouring frames only) normal equations,
+    which converges in far fewer iterations than an iterative (LSMR) trust-region step.
     """
-    z = z0
-    r, J = fun_jac(z)
-    cost = _soft_l1_cost(r, scale)
-    lam = 1e-3
-    for _ in range(max_iter):
+    def evaluate(z):
+        r, J = fun_jac(z)
         w = 1.0 / np.sqrt(1.0 + (r / scale) ** 2)
         JtW = J.T.multiply(w[None, :]).tocsr()
-        A = (JtW @ J).tocsc()
-        g = JtW @ r
-        d = A.diagonal() + 1e-12
+        return _soft_l1_cost(r, scale), ((JtW @ J).tocsc(), JtW @ r)
+
+    def propose(z, normal, lam):
+        A, g = normal
         # symmetric mode with a minimum-degree ordering of A + A^T: ~10x faster than the
         # default column ordering on these arrow-banded normal equations
-        step = splu((A + diags(lam * d)).tocsc(), permc_spec="MMD_AT_PLUS_A",
-                    options={"SymmetricMode": True}).solve(-g)
-        r_new, J_new = fun_jac(z + step)
-        new_cost = _soft_l1_cost(r_new, scale)
-        if new_cost < cost:
-            z, r, J = z + step, r_new, J_new
-            converged = cost - new_cost <= rtol * cost
-            cost = new_cost
-            lam = max(lam / 3.0, 1e-7)
-            if converged:
-                break
-        else:
-            lam *= 4.0
-    return z
+        step = splu((A + diags(lam * (A.diagonal() + 1e-12))).tocsc(),
+                    permc_spec="MMD_AT_PLUS_A", options={"SymmetricMode": True}).solve(-g)
+        return z + step
+
+    return levenberg_marquardt(evaluate, propose, z0, max_iter=max_iter, rtol=rtol,
+                               lam_min=1e-7, lam_max=np.inf).x
 
 
 def _solve_window(P, points, used, points_2d, weights, s: RefineSettings, bones, sym):
@@ -255,8 +246,8 @@ def _solve_window(P, points, used, points_2d, weights, s: RefineSettings, bones,
         b = [int(y) for _, y in bones]
         med = np.nanmedian(np.linalg.norm(points[:, a] - points[:, b], axis=-1), axis=0)
     med = np.where(np.isfinite(med), med, 0.3)
-    z = _levenberg_marquardt(lambda z: _residuals(z, pr, P, s),
-                             np.concatenate([X0.ravel(), med]), s.scale_px, s.max_iter)
+    z = _minimise(lambda z: _residuals(z, pr, P, s), np.concatenate([X0.ravel(), med]),
+                  s.scale_px, s.max_iter)
     out = np.full_like(points, np.nan)
     out[pr.var >= 0] = z[:3 * pr.n_points].reshape(-1, 3)
     return out

@@ -1,0 +1,77 @@
+"""Levenberg-Marquardt damping, once, for the robust solvers that build their own steps.
+
+The bundle adjustments and the take refinement each know how to form and solve their
+normal equations fastest (dense, sparse LU on a banded matrix, Schur complement of the
+points); what they share is the damping loop: propose a step with damping ``lam``, keep it
+if the cost went down (then trust the model more, ``lam / lam_down``), otherwise damp harder
+(``lam * lam_up``) and try again from the same point (Nocedal & Wright, *Numerical
+Optimization*, 2nd ed., section 10.3; Triggs et al., *Bundle adjustment: a modern
+synthesis*, 2000, section 6 for the robust reweighting the callers do).
+
+``scipy.optimize.least_squares`` does the same with a trust region, but its steps either go
+through LSMR (slow to converge on these problems) or a dense SVD (a few hundred to tens of
+thousands of parameters): `benchmarks/bench_least_squares.py` measures both against this.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass
+from typing import Generic, TypeVar
+
+X = TypeVar("X")
+S = TypeVar("S")
+
+
+@dataclass(frozen=True)
+class Solution(Generic[X, S]):
+    """Where the loop stopped: ``x``, the caller's ``state`` there, its ``cost`` and the
+    number of steps tried (accepted or not)."""
+
+    x: X
+    state: S
+    cost: float
+    iterations: int
+
+
+def levenberg_marquardt(
+    evaluate: Callable[[X], tuple[float, S]],
+    propose: Callable[[X, S, float], X],
+    x0: X, *, max_iter: int, rtol: float, lam: float = 1e-3, lam_up: float = 4.0,
+    lam_down: float = 3.0, lam_min: float = 1e-9, lam_max: float = 1e8,
+) -> Solution[X, S]:
+    """Minimise a cost from ``x0`` by damped steps.
+
+    Parameters
+    ----------
+    evaluate : x -> (cost, state)
+        The cost at ``x`` and whatever ``propose`` needs there (residuals, Jacobian); the
+        state may cache the normal equations, since rejected steps propose again from it.
+    propose : (x, state, lam) -> x_trial
+        The damped Gauss-Newton step's destination.
+    max_iter : int
+        Steps tried, accepted or rejected.
+    rtol : float
+        Stop when an accepted step lowers the cost by no more than ``rtol * cost``.
+    lam, lam_up, lam_down, lam_min, lam_max : float
+        Initial damping, its factors after a rejected and an accepted step, its floor, and
+        the ceiling at which the loop gives up (the cost cannot be lowered from ``x``).
+    """
+    x = x0
+    cost, state = evaluate(x)
+    it = 0
+    while it < max_iter:
+        it += 1
+        trial = propose(x, state, lam)
+        new_cost, new_state = evaluate(trial)
+        if new_cost < cost:
+            converged = cost - new_cost <= rtol * cost
+            x, cost, state = trial, new_cost, new_state
+            lam = max(lam / lam_down, lam_min)
+            if converged:
+                break
+        else:
+            lam *= lam_up
+            if lam > lam_max:
+                break
+    return Solution(x, state, cost, it)
