@@ -25,6 +25,7 @@ COMMAND_MODULES = (
     "classifier.cli",
     "analysis.cli",
     "kinematics.cli",
+    "exports.cli",
     "replay.cli",
     "app.cli",
     "robot.cli",

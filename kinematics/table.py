@@ -17,8 +17,7 @@ from pathlib import Path
 import numpy as np
 import numpy.typing as npt
 
-from iaso import csvio
-from iaso.errors import InputFileError
+from iaso.errors import InputFileError, RecordingError
 from kinematics.angles import ANGLE_NAMES, N_ANGLES
 
 FloatArray = npt.NDArray[np.float64]
@@ -62,21 +61,23 @@ class AnglesTable:
         return self.degrees[:, ANGLE_NAMES.index(name)]
 
 
-def _cell(value: float, fmt: str) -> str:
-    return "" if value != value else format(value, fmt)
-
-
 def write_angles(path: str | os.PathLike[str], table: AnglesTable) -> None:
     """Write ``table`` to ``path`` (temporary file + rename); `RecordingError` if it cannot."""
     path = Path(path)
     tmp = path.with_name(path.name + ".tmp")
+    k = table.degrees.shape[1]
+    line = ",".join(["%d", "%.6f", *["%.2f"] * (2 * k)]) + "\n"
+    rows = np.column_stack([table.frame, table.time_s, table.degrees, table.confidence])
     try:
-        with csvio.CsvWriter(tmp, angles_columns()) as w:
-            for i in range(len(table)):
-                w.write([str(int(table.frame[i])), _cell(table.time_s[i], ".6f"),
-                         *(_cell(v, ".2f") for v in table.degrees[i]),
-                         *(_cell(v, ".2f") for v in table.confidence[i])])
+        with open(tmp, "w", encoding="utf-8", newline="") as fh:
+            fh.write(",".join(angles_columns()) + "\n")
+            # "%.2f" writes NaN as "nan"; the file's missing value is an empty cell
+            fh.writelines((line % tuple(r)).replace("nan", "") for r in rows)
+            fh.flush()
+            os.fsync(fh.fileno())
         os.replace(tmp, path)
+    except OSError as err:
+        raise RecordingError(f"{path}: cannot write ({err.strerror})") from err
     finally:
         tmp.unlink(missing_ok=True)
 

@@ -1,4 +1,5 @@
-"""``iaso node camera``, ``iaso node fuser`` and ``iaso export rosbag``."""
+"""``iaso node camera``, ``iaso node fuser`` and ``iaso export rosbag`` (added to the
+``iaso export`` family of `exports.cli`)."""
 
 from __future__ import annotations
 
@@ -33,9 +34,17 @@ def register(sub: argparse._SubParsersAction) -> None:
     nsub.required = True
     _register_camera(nsub)
     _register_fuser(nsub)
-    exp = sub.add_parser("export", help="write a session in another format")
-    esub = exp.add_subparsers(dest="format", metavar="FORMAT", parser_class=type(exp))
-    esub.required = True
+    _extend_record(sub)
+    _extend_export(sub)
+
+
+def _extend_export(sub: argparse._SubParsersAction) -> None:
+    """``iaso export rosbag`` (the ``iaso export`` family is `exports.cli`'s)."""
+    from exports.cli import export_formats
+
+    esub = export_formats(sub)
+    if esub is None:  # exports not in this build
+        return
     bag = esub.add_parser("rosbag", help="write a session's topics as a ROS 2 bag")
     bag.add_argument("session", type=Path, help="session folder")
     bag.add_argument("--out", type=Path, required=True, metavar="DIR",
@@ -44,7 +53,6 @@ def register(sub: argparse._SubParsersAction) -> None:
     bag.add_argument("--storage", choices=("sqlite3", "mcap"), default="sqlite3")
     add_distro_option(bag)
     bag.set_defaults(func=run_export_rosbag)
-    _extend_record(sub)
 
 
 def _extend_record(sub: argparse._SubParsersAction) -> None:

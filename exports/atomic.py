@@ -1,0 +1,37 @@
+"""Write a file aside and rename it into place only when it is complete."""
+
+from __future__ import annotations
+
+import os
+from collections.abc import Iterator
+from contextlib import contextmanager
+from pathlib import Path
+
+from iaso.errors import RecordingError
+
+
+@contextmanager
+def atomic_path(path: str | os.PathLike[str]) -> Iterator[Path]:
+    """Yield a temporary path beside ``path``; rename it to ``path`` if the block ends
+    normally, delete it otherwise.
+
+    Raises
+    ------
+    RecordingError
+        When the folder does not exist, ``path`` is a folder, or the file cannot be
+        written or renamed (the message names the file and the reason).
+    """
+    path = Path(path)
+    if path.is_dir():
+        raise RecordingError(f"{path}: is a folder, expected a file name")
+    if not path.parent.is_dir():
+        raise RecordingError(f"{path}: folder {path.parent} does not exist")
+    tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
+    try:
+        try:
+            yield tmp
+            os.replace(tmp, path)
+        except OSError as err:
+            raise RecordingError(f"{path}: cannot write ({err.strerror})") from err
+    finally:
+        tmp.unlink(missing_ok=True)
