@@ -34,9 +34,12 @@ Method = Literal["auto", "svd", "adjugate"]
 #: Points solved together by the adjugate: small enough for its ~60 work arrays to stay in
 #: cache.
 CHUNK = 4096
-#: Below this many points the per-point SVD is faster than the adjugate's ~700 small array
-#: operations (measured crossover ~130 points for 4 cameras).
-SMALL = 128
+#: Below this many points "auto" takes the per-point SVD. It is faster than the adjugate's
+#: ~700 small array operations up to ~130 points (4 cameras), and the limit is higher on
+#: purpose: a live take fuses at most 16 instants (16 x 33 = 528 points) per call
+#: (`capture.consumer`), and with the SVD for all of them fusing instants together or one
+#: by one gives the same bits, so the robot's fuser and ``iaso record`` write identical 3D.
+SMALL = 1024
 
 
 def triangulate(
