@@ -99,8 +99,8 @@ class PreviewFrame:
 
 def render_instant(instant: Instant, up_axis: str, box: tuple[int, int]) -> PreviewFrame:
     """All preview pictures (one per camera) and the Z-up 3D points of ``instant``."""
-    pictures = {cam: camera_preview(s.frame.image, s.pose.keypoints, box, s.frame.channels)
-                for cam, s in instant.samples.items()}
+    pictures = {cam: camera_preview(s.frame.image, s.keypoints, box, s.frame.channels)
+                for cam, s in instant.samples.items() if s.frame is not None}
     return PreviewFrame(instant.frame, instant.time_s, pictures,
                         to_z_up(instant.pose3d.points, up_axis), instant.posture,
                         instant.posture_confidence)

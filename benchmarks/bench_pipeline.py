@@ -18,6 +18,7 @@ Run: ``GLOG_minloglevel=2 .venv/bin/python benchmarks/bench_pipeline.py [--round
 from __future__ import annotations
 
 import argparse
+import contextlib
 import logging
 import os
 import statistics
@@ -63,17 +64,34 @@ def pose_alone(frames_per_cam: list[list], settings: PoseSettings | None = None)
     return _rate([max(ts) for ts in zip(*done, strict=True)])  # a pair is done when both are
 
 
-def end_to_end(videos: list[Path], rig, write_video: bool, *, bare: bool = False) -> float:
-    """Steady-state pairs per second of `Pipeline` on the files; ``bare``: decode, pose and
-    pairing only (no 3D, posture or files): what decoding alone leaves of pose alone."""
+def end_to_end(videos: list[Path], rig, write_video: bool) -> float:
+    """Steady-state pairs per second of `Pipeline` on the files."""
     done: list[float] = []
-    settings = PipelineSettings(fuse=False, classify=False) if bare else \
-        PipelineSettings(write_video=write_video)
     with tempfile.TemporaryDirectory() as tmp:
-        pipe = Pipeline([str(v) for v in videos], rig=rig,
-                        folder=None if bare else Path(tmp) / "take", settings=settings,
+        pipe = Pipeline([str(v) for v in videos], rig=rig, folder=Path(tmp) / "take",
+                        settings=PipelineSettings(write_video=write_video),
                         listeners=[lambda _inst: done.append(time.perf_counter())])
         pipe.run()
+    return _rate(done)
+
+
+def decode_and_pose(videos: list[Path]) -> float:
+    """Steady-state pairs per second of the local producer into a consumer that pairs only
+    (no 3D, posture or files): what decoding alone leaves of pose alone."""
+    from capture.consumer import Pairing, TakeConsumer
+    from capture.producer import LocalProducer, ProducerSettings
+    from iaso.session import SessionInfo, SourceInfo
+    from iaso.sources import open_source
+
+    done: list[float] = []
+    with contextlib.ExitStack() as stack:
+        sources = [stack.enter_context(open_source(str(v), c)) for c, v in enumerate(videos)]
+        info = SessionInfo([SourceInfo(c, s.name, s.kind, s.spec, s.fps, *s.size)
+                            for c, s in enumerate(sources)], "multi", "", "+z", 0.0, "")
+        consumer = TakeConsumer(info, fuser=None,
+                                listeners=[lambda _inst: done.append(time.perf_counter())])
+        consumer.start(Pairing(0.5 / 60, 60.0, live=False))
+        LocalProducer(sources, ProducerSettings(), threading.Event()).take(consumer)
     return _rate(done)
 
 
@@ -114,7 +132,7 @@ def main() -> None:
         "iaso process, whole run": []}
     for _ in range(args.rounds):
         results["pose alone (steady state)"].append(pose_alone(frames))
-        results["decode + pose only (steady)"].append(end_to_end(videos, rig, False, bare=True))
+        results["decode + pose only (steady)"].append(decode_and_pose(videos))
         results["record, no video (steady)"].append(end_to_end(videos, rig, write_video=False))
         results["record with video (steady)"].append(end_to_end(videos, rig, write_video=True))
         results["pose alone, whole run"].append(pose_alone_total(session_frames))

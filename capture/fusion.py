@@ -95,56 +95,62 @@ class Fused:
     ncams: npt.NDArray[np.int64]
 
 
-class Fuser:
-    """Per-instant 3D for the live pipeline (stateful: the filter and the previous frame).
+@dataclass(frozen=True)
+class FusedBatch:
+    """What `Fuser.fuse_batch` returns for F consecutive instants.
 
-    ``fuse`` returns (filtered, raw) 3D and keeps each raw instant's full triangulation
-    (`RobustResult` with F = 1; F instants for `fuse_batch`) in `results` for the take's
-    quality summary.
+    final : the 3D recorded and published (One-Euro filtered when smoothing), F entries.
+    raw : the 3D before smoothing, F entries (the same objects when not smoothing).
+    result : the full triangulation of the F instants (views used, errors, swaps) for the
+        take's quality; None for a single-camera take.
     """
+
+    final: list[Fused]
+    raw: list[Fused]
+    result: RobustResult | None
+
+
+class Fuser:
+    """Per-instant 3D for a live take (stateful: the filter and the previous frame); keeps
+    no history."""
 
     def __init__(self, rig: Rig | None, n_cameras: int, *, min_visibility: float = 0.5,
                  smooth: bool = True):
         self.rig = rig
         self.n = n_cameras
         self.smooth = smooth
-        self.results: list[RobustResult] = []
         self._filter = OneEuroFilter()
         self._live = None
         if rig is not None:
             self._live = LiveTriangulator(rig, RobustSettings(min_visibility=min_visibility))
 
-    def fuse(self, time_s: float, poses: dict[int, PoseResult]) -> tuple[Fused, Fused]:
-        """(filtered, raw) 3D of one instant; the same object twice when not smoothing."""
-        return self.fuse_batch([time_s], [poses])[0]
-
-    def fuse_batch(self, times_s: list[float], poses: list[dict[int, PoseResult]],
-                   ) -> list[tuple[Fused, Fused]]:
-        """`fuse` of consecutive instants in one batched triangulation (offline takes: the
-        answers are the same, the per-instant Python work, which competes with the pose
-        workers for the interpreter, is a fraction)."""
+    def fuse_batch(self, times_s: list[float], poses: list[dict[int, PoseResult]]) -> FusedBatch:
+        """3D of consecutive instants ``poses[f] = {camera: PoseResult}`` at ``times_s``, in
+        one batched triangulation (a take read from files fuses several at once: the answers
+        are the same as one by one, the per-instant Python work, which competes with the
+        pose workers for the interpreter, is a fraction)."""
         if self._live is None:
-            return [self._fuse_world(t, p) for t, p in zip(times_s, poses, strict=True)]
+            raw = [self._world(p) for p in poses]
+            final = [Fused(self._filter(t, r.points), r.err_px, r.ncams) for t, r in
+                     zip(times_s, raw, strict=True)] if self.smooth else raw
+            return FusedBatch(final, raw, None)
         F = len(poses)
         kp = np.full((self.n, F, N_LANDMARKS, 3), np.nan)
         world = np.full((self.n, F, N_LANDMARKS, 3), np.nan)
         for f, instant in enumerate(poses):
             for cam, pose in instant.items():
                 kp[cam, f], world[cam, f] = pose.keypoints, pose.world
-        raw, smoothed = self._live.update_batch(np.asarray(times_s, dtype=np.float64), kp,
-                                                world)
-        self.results.append(raw)
-        out = []
-        for f in range(F):
-            r = Fused(raw.points[f], raw.err_px[f], raw.ncams[f])
-            out.append((Fused(smoothed[f], r.err_px, r.ncams), r) if self.smooth else (r, r))
-        return out
+        result, smoothed = self._live.update_batch(np.asarray(times_s, dtype=np.float64), kp,
+                                                   world)
+        raw = [Fused(result.points[f], result.err_px[f], result.ncams[f]) for f in range(F)]
+        final = [Fused(smoothed[f], r.err_px, r.ncams) for f, r in enumerate(raw)] \
+            if self.smooth else raw
+        return FusedBatch(final, raw, result)
 
-    def _fuse_world(self, time_s: float, poses: dict[int, PoseResult]) -> tuple[Fused, Fused]:
+    @staticmethod
+    def _world(poses: dict[int, PoseResult]) -> Fused:
+        """Uncalibrated: camera 0's MediaPipe world landmarks."""
         p = poses.get(0)
         pts = p.world.copy() if p is not None else np.full((N_LANDMARKS, 3), np.nan)
         ncams = np.isfinite(pts).all(axis=1).astype(np.int64)
-        raw = Fused(pts, np.full(N_LANDMARKS, np.nan), ncams)
-        if not self.smooth:
-            return raw, raw
-        return Fused(self._filter(time_s, pts), raw.err_px, raw.ncams), raw
+        return Fused(pts, np.full(N_LANDMARKS, np.nan), ncams)

@@ -1,16 +1,16 @@
 """The capture pipeline: sources -> pose (one thread per camera) -> sync -> 3D -> recording.
 
-Threads live only here and in `capture.workers`: one reader and one pose worker per camera,
-joined by bounded queues and one stop event; pairing, triangulation, classification and
-writing run on the thread that calls `Pipeline.run`. Listeners (status line, GUI preview,
-robot link) are called with each `Instant` and must return quickly.
+`Pipeline` opens a take's sources, matches the calibration, describes the session and wires
+the two sides of the take: `capture.producer.LocalProducer` (readers and pose workers, the
+threads) feeding `capture.consumer.TakeConsumer` (pairing, 3D, posture, rows, listeners,
+quality and status) on the thread that calls `Pipeline.run`. Listeners (status line, GUI
+preview, robot link) are called with each `Instant` and must return quickly.
 """
 
 from __future__ import annotations
 
 import contextlib
 import logging
-import queue
 import threading
 import time
 from collections.abc import Callable
@@ -19,7 +19,7 @@ from datetime import datetime, timezone
 from pathlib import Path
 
 from calibration.toml_io import rig_to_dict
-from capture.frameset import FrameSetPicker
+from capture.consumer import POSTURE_COLUMNS, Instant, Limits, Pairing, TakeConsumer
 from capture.fusion import (
     SINGLE_UP_AXIS,
     SINGLE_WORLD_FRAME,
@@ -27,18 +27,17 @@ from capture.fusion import (
     check_frame_size,
     match_rig,
 )
+from capture.latency import LatencyMeter
 from capture.pose import PoseSettings
+from capture.producer import LocalProducer, ProducerSettings
 from capture.recorder import RecorderOptions, SessionRecorder, prepare_folder
-from capture.sync import Synchronizer
-from capture.take_loop import Instant, TakeLoop
-from capture.workers import InlineFrames, PoseWorker, SourceReader
-from iaso.errors import IasoError
 from iaso.rig import Rig
 from iaso.session import SessionInfo, SourceInfo
 from iaso.sources import FrameSource, open_source
 
+__all__ = ["POSTURE_COLUMNS", "CameraStatus", "Instant", "Pipeline", "PipelineSettings",
+           "RunSummary"]
 log = logging.getLogger(__name__)
-POSTURE_COLUMNS = ("posture", "posture_confidence")
 
 
 @dataclass(frozen=True)
@@ -59,9 +58,6 @@ class PipelineSettings:
     image_fps: float | None = None
     overwrite: bool = False
     time_offsets_s: tuple[float, ...] | None = None  # added to each video source's times
-    #: False: no 3D per instant (``iaso process`` triangulates the whole take in one batch
-    #: afterwards); listeners get all-NaN `Instant.pose3d` and no pose3d.csv is written.
-    fuse: bool = True
 
 
 @dataclass
@@ -89,6 +85,7 @@ class Pipeline:
     def __init__(self, specs: list[str], *, rig: Rig | None = None,
                  settings: PipelineSettings | None = None, folder: Path | None = None,
                  listeners: list[Callable[[Instant], None]] | None = None,
+                 latency: LatencyMeter | None = None,
                  clock: Callable[[], float] = time.monotonic):
         if not specs:
             raise ValueError("at least one source is required")
@@ -99,14 +96,11 @@ class Pipeline:
         self.listeners = list(listeners or [])
         self.clock = clock
         self.stop_event = threading.Event()
-        self._readers: list[SourceReader | InlineFrames] = []
-        self._workers: list[PoseWorker] = []
-        #: the pairing of this take, and each camera's recent pose-result clock times (for
-        #: its fps); both fed by `capture.take_loop.TakeLoop`
-        self.sync: Synchronizer | None = None
-        self.fps_window: list[list[float]] = []
-        self._picker: FrameSetPicker | None = None
+        #: where the take's stages' latencies go (`capture.latency`); a publisher adds its own
+        self.latency = latency if latency is not None else LatencyMeter()
         self.sources: list[FrameSource] = []
+        self.producer: LocalProducer | None = None
+        self.consumer: TakeConsumer | None = None
 
     def stop(self) -> None:
         """Ask the take to end (from any thread); `run` then closes every file."""
@@ -114,22 +108,12 @@ class Pipeline:
 
     def status(self) -> list[CameraStatus]:
         """Per-camera processed frames, recent fps, drops and unpaired frames."""
-        out = []
-        for cam, src in enumerate(self.sources):
-            w = self._workers[cam] if cam < len(self._workers) else None
-            r = self._readers[cam] if cam < len(self._readers) else None
-            stamps = self.fps_window[cam] if cam < len(self.fps_window) else []
-            fps = (len(stamps) - 1) / (stamps[-1] - stamps[0]) if len(stamps) > 1 and \
-                stamps[-1] > stamps[0] else 0.0
-            unpaired = self.sync.stats.unpaired[cam] if self.sync else 0
-            out.append(CameraStatus(src.name, w.processed if w else 0, fps,
-                                    self._drops(cam) if r else 0, unpaired))
-        return out
-
-    def _drops(self, cam: int) -> int:
-        """Frames camera ``cam`` delivered that were never estimated."""
-        picked = self._picker.skipped[cam] if self._picker is not None else 0
-        return self._readers[cam].drops + picked
+        prod, cons = self.producer, self.consumer
+        sync = cons.sync if cons is not None else None
+        return [CameraStatus(src.name, prod.processed(cam) if prod else 0,
+                             prod.fps(cam) if prod else 0.0, prod.drops(cam) if prod else 0,
+                             sync.stats.unpaired[cam] if sync else 0)
+                for cam, src in enumerate(self.sources)]
 
     def run(self) -> RunSummary:
         with contextlib.ExitStack() as stack:
@@ -199,10 +183,8 @@ class Pipeline:
 
     def _run_opened(self, rig: Rig | None) -> RunSummary:
         st = self.settings
-        n = len(self.sources)
         info = self._session_info(rig)
         classifier = self._posture(info.up_axis)
-        live = any(s.live for s in self.sources) or st.realtime
         recorder = None
         if self.folder is not None:
             prepare_folder(self.folder, overwrite=st.overwrite)
@@ -211,56 +193,19 @@ class Pipeline:
                 self.folder, info, [s.size for s in self.sources], [s.fps for s in self.sources],
                 RecorderOptions(write_video=st.write_video, extra_columns=extra,
                                 copy_sources=self._copy_sources()))
-        self.sync = Synchronizer(n, self._tolerance(), max_lag_s=1.0 if live else None)
-        self.fps_window = [[] for _ in range(n)]
-        fuser = Fuser(rig, n, min_visibility=st.min_visibility, smooth=st.smooth)
-        results: queue.Queue = queue.Queue(maxsize=8 * n)
-        picked: list[queue.Queue] = []
-        for src in self.sources:
-            if live:
-                frames: queue.Queue | InlineFrames = queue.Queue(maxsize=st.live_queue_size)
-                self._readers.append(SourceReader(src, frames, self.stop_event,
-                                                  realtime=st.realtime))
-                if n > 1:  # the picker hands out frame sets (see capture.frameset)
-                    picked.append(queue.Queue(maxsize=1))
-            else:
-                frames = InlineFrames(src, st.max_frames)
-                self._readers.append(frames)
-            self._workers.append(PoseWorker(src.camera, picked[-1] if picked else frames,
-                                            results, self.stop_event, st.pose))
-        if picked:
-            self._picker = FrameSetPicker([r.frames for r in self._readers], picked,
-                                          self.stop_event)
-        threads = [t for t in (*self._workers, self._picker, *self._readers)
-                   if isinstance(t, threading.Thread)]
-        for t in threads:
-            if isinstance(t, SourceReader):  # live sources start once the models are loaded
-                for w in self._workers:
-                    w.ready.wait(timeout=60)
-            t.start()
-        loop = TakeLoop(self, fuser, classifier, recorder, results, fixed_batch=not live)
+        self.producer = LocalProducer(
+            self.sources, ProducerSettings(realtime=st.realtime, max_frames=st.max_frames,
+                                           live_queue_size=st.live_queue_size, pose=st.pose),
+            self.stop_event)
+        live = self.producer.live
+        self.consumer = TakeConsumer(
+            info, fuser=Fuser(rig, len(self.sources), min_visibility=st.min_visibility,
+                              smooth=st.smooth),
+            classifier=classifier, recorder=recorder, listeners=self.listeners,
+            limits=Limits(st.max_frames, st.duration_s), eager=live,
+            latency=self.latency if live else None, stop=self.stop_event, clock=self.clock)
+        self.consumer.start(Pairing(self._tolerance(), max(s.fps for s in self.sources), live))
         wall0 = time.monotonic()
-        status = "complete"
-        try:
-            loop.run()
-            status = loop.end_status
-        except KeyboardInterrupt:
-            status = "complete (stopped by user)"
-        except IasoError:
-            status = "failed"
-            raise
-        finally:
-            self.stop_event.set()
-            for t in threads:
-                t.join(timeout=10)
-            info.frames_3d = loop.frames
-            info.duration_s = loop.last_time - loop.first_time if loop.frames else 0.0
-            for cam, s in enumerate(info.sources):
-                s.drops = self._drops(cam)
-                s.unpaired = self.sync.stats.unpaired[cam]
-                s.frames = self._workers[cam].processed
-            info.quality = loop.quality(fuser)
-            if recorder is not None:
-                recorder.close(status)
-        return RunSummary(self.folder, loop.frames, time.monotonic() - wall0, status,
-                          self.status(), info)
+        status = self.producer.take(self.consumer)
+        return RunSummary(self.folder, self.consumer.frames, time.monotonic() - wall0,
+                          str(status), self.status(), info)

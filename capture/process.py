@@ -12,6 +12,8 @@ The old files are replaced only once the new ones are complete.
 
 from __future__ import annotations
 
+import contextlib
+import copy
 import logging
 import os
 import shutil
@@ -23,22 +25,27 @@ from pathlib import Path
 import numpy as np
 
 from calibration.toml_io import rig_from_dict, rig_to_dict
+from capture.consumer import Instant, Pairing, TakeConsumer
 from capture.fusion import check_frame_size, match_rig
-from capture.pipeline import Instant, Pipeline, PipelineSettings
 from capture.pose import PoseSettings
 from capture.pose_models import DEFAULT_MODEL
+from capture.producer import LocalProducer, ProducerSettings
 from capture.quality import world_landmarks_result
+from capture.recorder import RecorderOptions, SessionRecorder, prepare_folder
 from iaso import csvio
 from iaso.errors import InputFileError, UsageError
 from iaso.rig import Rig
 from iaso.session import (
     POSE3D_FILE,
+    SessionInfo,
+    SessionStatus,
     pose2d_name,
     read_session_info,
     video_name,
     write_session_info,
 )
 from iaso.skeleton import N_LANDMARKS
+from iaso.sources import open_source
 from kinematics.table import ANGLES_FILE
 from triangulation.quality import quality_summary
 from triangulation.time_align import align_to_instants, max_gap_for
@@ -63,8 +70,8 @@ class _Collector:
         world = np.full((self.n, N_LANDMARKS, 3), np.nan)
         captured = np.full(self.n, np.nan)
         for cam, s in inst.samples.items():
-            kp[cam], world[cam] = s.pose.keypoints, s.pose.world
-            captured[cam] = s.frame.time_s
+            kp[cam], world[cam] = s.keypoints, s.world
+            captured[cam] = s.time_s
         self.captured_s.append(captured)
         self.time_s.append(inst.time_s)
         self.unix.append(inst.unix_time_s)
@@ -141,11 +148,7 @@ def process_session(folder: str | os.PathLike[str], *, cutoff_hz: float | None =
     builder = threading.Thread(target=lambda: model.update(posture=_posture_model()),
                                name="posture-model", daemon=True)
     builder.start()
-    settings = PipelineSettings(fuse=False, classify=False, write_video=False, overwrite=True,
-                                min_visibility=min_vis, pose=pose,
-                                time_offsets_s=tuple(s.video_start_s for s in info.sources))
-    Pipeline([str(p) for p in specs], rig=rig, settings=settings, folder=work,
-             listeners=[collector]).run()
+    _estimate(specs, info, rig, work, pose, collector)
     if not collector.time_s:
         raise InputFileError(f"{folder}: videos hold no frames")
     t = np.array(collector.time_s)
@@ -191,6 +194,31 @@ def _write_angles(work: Path, table: csvio.Pose3DTable, up_axis: str,
 
     conf = None if single_kp is None else visibility_confidence(single_kp[0, ..., 2])
     write_angles(work / ANGLES_FILE, angles_of_table(table, up_axis, conf))
+
+
+def _estimate(specs: list[Path], info: SessionInfo, rig: Rig | None, work: Path,
+              pose: PoseSettings, collector: _Collector) -> None:
+    """Every frame of the session's videos through MediaPipe, paired into instants (a
+    `TakeConsumer` without a fuser: the 3D is made in one batch afterwards) for
+    ``collector``; the 2D rows are written into ``work``."""
+    work_info = copy.deepcopy(info)  # the work folder's own description, dropped after
+    with contextlib.ExitStack() as stack:
+        sources = [stack.enter_context(open_source(str(p), cam, time_offset_s=s.video_start_s))
+                   for cam, (p, s) in enumerate(zip(specs, info.sources, strict=True))]
+        if rig is not None:  # the session's calibration is in source order
+            for cam, src in enumerate(sources):
+                check_frame_size(src.spec, src.size, rig, cam)
+        prepare_folder(work, overwrite=True)
+        recorder = SessionRecorder(work, work_info, [s.size for s in sources],
+                                   [s.fps for s in sources], RecorderOptions(write_video=False))
+        consumer = TakeConsumer(work_info, fuser=None, recorder=recorder,
+                                listeners=[collector])
+        fps = max(s.fps for s in sources)
+        consumer.start(Pairing(0.5 / fps, fps, live=False))
+        status = LocalProducer(sources, ProducerSettings(pose=pose),
+                               threading.Event()).take(consumer)
+    if status is SessionStatus.STOPPED:  # Ctrl-C: the session's files stay as they were
+        raise KeyboardInterrupt
 
 
 def _align_in_time(captured_s, kp, world, t, fps):

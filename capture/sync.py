@@ -4,6 +4,8 @@ Frames arrive per camera in time order. The earliest waiting frame defines the i
 other camera contributes its frame within ``tolerance_s`` of it, or is missing from that
 instant (its frame, if later, waits for a later instant). A camera with nothing waiting holds
 the decision back until it delivers or ends, so no pairing is lost to thread timing.
+A frame no later than an instant already decided without it (a camera that came back, or
+was given up as behind) is counted late and dropped: instants only move forward in time.
 """
 
 from __future__ import annotations
@@ -29,6 +31,7 @@ class SyncStats:
     complete: int = 0
     unpaired: list[int] = field(default_factory=list)  # per camera: frames with no partner
     missing: list[int] = field(default_factory=list)  # per camera: groups it is absent from
+    late: list[int] = field(default_factory=list)  # per camera: frames after their instant
 
 
 class Synchronizer(Generic[T]):
@@ -47,10 +50,18 @@ class Synchronizer(Generic[T]):
         self.max_lag_s = max_lag_s
         self._queues: list[deque[tuple[float, T]]] = [deque() for _ in range(n_cameras)]
         self._ended = [False] * n_cameras
-        self.stats = SyncStats(unpaired=[0] * n_cameras, missing=[0] * n_cameras)
+        self.stats = SyncStats(unpaired=[0] * n_cameras, missing=[0] * n_cameras,
+                               late=[0] * n_cameras)
+        self._decided_s = float("-inf")  # time of the last instant decided
 
-    def push(self, camera: int, time_s: float, item: T) -> None:
+    def push(self, camera: int, time_s: float, item: T) -> bool:
+        """Queue camera ``camera``'s item; False (counted late) when an instant at or after
+        ``time_s`` was already decided."""
+        if time_s <= self._decided_s:
+            self.stats.late[camera] += 1
+            return False
         self._queues[camera].append((time_s, item))
+        return True
 
     def end(self, camera: int) -> None:
         """Camera ``camera`` will deliver nothing more."""
@@ -88,6 +99,7 @@ class Synchronizer(Generic[T]):
             for c in waiting if heads[c] <= t0 + self.tolerance_s  # type: ignore[operator]
         }
         self.stats.groups += 1
+        self._decided_s = t0
         if len(members) == self.n:
             self.stats.complete += 1
         else:

@@ -18,7 +18,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from capture.pose import PoseEstimator, PoseResult, PoseSettings
+from capture.consumer import Sample
+from capture.pose import PoseEstimator, PoseSettings
 from iaso.errors import IasoError
 from iaso.frames import Frame
 from iaso.sources import FrameSource
@@ -32,14 +33,6 @@ class EndOfStream:
 
     camera: int
     error: IasoError | None = None
-
-
-@dataclass(frozen=True)
-class Sample:
-    """A frame with its landmarks, as it leaves the pose worker."""
-
-    frame: Frame
-    pose: PoseResult
 
 
 def _put(q: queue.Queue, item, stop: threading.Event) -> bool:
@@ -148,5 +141,8 @@ class PoseWorker(threading.Thread):
                 pose = estimator.estimate(item.image, item.time_s, channels=item.channels)
                 self.busy_s += time.perf_counter() - t
                 self.processed += 1
-                if not _put(self.results, Sample(item, pose), self.stop):
+                sample = Sample(item.camera, item.index, item.time_s, item.unix_time_s,
+                                pose.keypoints, pose.world, item.size, item.t_capture_s,
+                                time.monotonic(), item)
+                if not _put(self.results, sample, self.stop):
                     return

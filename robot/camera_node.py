@@ -51,13 +51,12 @@ class KeypointsSender:
         sample = inst.samples.get(0)
         if sample is None:
             return
-        f = sample.frame
         if not self.fps and self.pipeline is not None and self.pipeline.sources:
             self.fps = float(self.pipeline.sources[0].fps)
-        self.size = f.size
-        t = f.unix_time_s if self.time_base == msgs.TIME_WALL else f.time_s
-        self.thread.submit(partial(self._send, f.index, t, f.unix_time_s, f.size,
-                                   sample.pose.keypoints, sample.pose.world))
+        self.size = sample.size
+        t = sample.unix_time_s if self.time_base == msgs.TIME_WALL else sample.time_s
+        self.thread.submit(partial(self._send, sample.index, t, sample.unix_time_s,
+                                   sample.size, sample.keypoints, sample.world))
 
     def _send(self, index, time_s, unix_time_s, size, keypoints, world) -> None:
         self.writer.write(convert.keypoints_message(

@@ -81,7 +81,7 @@ def test_record_stop_replay_step_and_scrub(tk_root, xdisplay, demo, demo_rig_fil
     folder = tmp_path / "take"
     # What was recorded: the frame count on disk, in the status table and the status bar.
     info = read_session_info(folder)
-    assert info.status == "complete" and info.frames_3d == FRAMES
+    assert info.status == "stopped" and info.frames_3d == FRAMES  # the frame limit
     assert len(csvio.read_pose3d(folder / "pose3d.csv")) == FRAMES
     assert [s.frames for s in info.sources] == [FRAMES, FRAMES]
     assert int(app.recorder.table.item("cam0", "values")[0]) == FRAMES

@@ -123,7 +123,7 @@ def test_stop_button_ends_the_take(tk_root, tmp_path, image_folder):
                 timeout_s=30)
     info = read_session_info(tmp_path / "take")
     n = len(csvio.read_pose3d(tmp_path / "take" / "pose3d.csv"))
-    assert info.status == "complete (stopped)" and 0 < n == info.frames_3d < 200
+    assert info.status == "stopped" and 0 < n == info.frames_3d < 200
     assert app.status.cget("text").startswith(f"saved {tmp_path / 'take'}: {n} frames in ")
     assert app.preview.posture_var.get().startswith("posture: ")
 
@@ -141,7 +141,7 @@ def test_closing_the_window_mid_take_stops_and_saves(tk_root, tmp_path, image_fo
     assert pump(tk_root, lambda: app.closed, timeout_s=30)
     assert time.monotonic() - t_close < 30
     info = read_session_info(tmp_path / "take")
-    assert info.status == "complete (stopped)"
+    assert info.status == "stopped"
     table = csvio.read_pose3d(tmp_path / "take" / "pose3d.csv")
     assert 0 < len(table) == info.frames_3d < 200
     assert info.sources[0].frames >= len(table)

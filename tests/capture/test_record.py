@@ -27,7 +27,7 @@ def two_cam_session(demo, demo_rig_file, tmp_path_factory):
 
 def test_session_description(two_cam_session):
     info = read_session_info(two_cam_session)
-    assert info.status == "complete"
+    assert info.status == "stopped"  # --max-frames ended it
     assert info.mode == "multi" and info.up_axis == "+z"
     assert info.frames_3d == 40
     assert [s.name for s in info.sources] == ["cam01", "cam02"]

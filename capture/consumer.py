@@ -1,0 +1,346 @@
+"""The consuming side of every take, whoever produces its views.
+
+One camera frame's landmarks (a `Sample`) go through the same stages in
+``iaso record``, the app, ``iaso node camera``, ``iaso node fuser`` and ``iaso process``::
+
+    add(sample) -> 2D row recorded -> pairing (`capture.sync`) -> instant
+    instant -> views moved to its time (`triangulation.time_align.LiveAligner`)
+            -> 3D (`capture.fusion.Fuser`) -> posture (`classifier.live`)
+            -> 3D row recorded -> listeners -> `Instant`
+    finish(status) -> quality (``session.json``) -> recorder closed with the status
+
+Producers: `capture.pipeline.Pipeline` (local pose workers, one per camera) and
+`robot.fuser_node.FuserNode` (the DDS intake); ``iaso process`` pairs and records the 2D
+rows only (no fuser: it triangulates the whole take in one batch afterwards). A producer
+calls `add`, `end` and `resume` as views and ends arrive, then `step` to decide and emit
+what can be decided; the consumer never blocks and holds no thread of its own.
+
+Hook points, for code that extends a take:
+
+- ``fuser``: the 3D stage, `capture.fusion.Fuser` or any object with its ``rig`` and
+  ``fuse_batch(times_s, poses) -> FusedBatch`` (a live single-camera fit goes here).
+- ``listeners``: called with each `Instant` on the producer's thread; they must return at
+  once (queue the work, as `robot.publisher.Publisher` does).
+- `finish` is the one way a take ends, also when it fails: pending instants are emitted,
+  the quality is computed and the recorder closed with the given `iaso.session.SessionStatus`
+  (``failed`` when finishing itself fails). A producer that catches an error in any of its
+  threads calls ``finish(SessionStatus.FAILED)`` and re-raises.
+
+Nothing grows with the take's length: the quality and the latencies are accumulated
+(`capture.quality`, `capture.latency`), and a listener that needs every instant
+(``iaso process``) keeps them itself.
+"""
+
+from __future__ import annotations
+
+import logging
+import math
+import threading
+import time
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+
+import numpy as np
+
+from capture.fusion import Fused, Fuser
+from capture.latency import LatencyMeter
+from capture.pose import PoseResult
+from capture.quality import TakeQuality
+from capture.recorder import SessionRecorder
+from capture.sync import Group, Synchronizer
+from iaso.frames import Frame
+from iaso.session import SessionInfo, SessionStatus
+from iaso.skeleton import N_LANDMARKS
+from triangulation.time_align import LiveAligner, max_gap_for
+
+log = logging.getLogger(__name__)
+
+#: Most instants fused in one call: a take read from files as fast as possible fuses this
+#: many at once (one batched triangulation leaves the pose workers most of the interpreter);
+#: a live take fuses each instant as soon as it is decided, and those already late together.
+BATCH = 16
+POSTURE_COLUMNS = ("posture", "posture_confidence")
+_NO_3D = Fused(np.full((N_LANDMARKS, 3), np.nan), np.full(N_LANDMARKS, np.nan),
+               np.zeros(N_LANDMARKS, dtype=np.int64))
+
+
+@dataclass(frozen=True)
+class Sample:
+    """One camera frame's landmarks, as a producer (the local pose workers, the DDS intake)
+    hands them to `TakeConsumer`.
+
+    camera, index, time_s, unix_time_s : as `iaso.frames.Frame`.
+    keypoints : ndarray of shape (33, 3)
+        Pixel x, pixel y, visibility; NaN when no person.
+    world : ndarray of shape (33, 3)
+        MediaPipe world landmarks in metres; NaN when no person.
+    size : (width, height) of the frame in pixels.
+    t_capture_s : ``time.monotonic()`` of this machine when the frame was captured (for a
+        frame captured on another machine: its unix capture time on this clock).
+    t_pose_s : ``time.monotonic()`` when it left pose estimation (or arrived here).
+    frame : the `iaso.frames.Frame` itself (its image) for local cameras; None from the DDS
+        intake.
+    """
+
+    camera: int
+    index: int
+    time_s: float
+    unix_time_s: float
+    keypoints: np.ndarray
+    world: np.ndarray
+    size: tuple[int, int]
+    t_capture_s: float
+    t_pose_s: float
+    frame: Frame | None = None
+
+
+@dataclass(frozen=True)
+class Instant:
+    """One synchronised instant as listeners see it.
+
+    samples : the views paired into it, by camera (empty dict when a producer sends none).
+    pose3d : its 3D (all NaN in a take without a fuser).
+    t_capture_s, t_paired_s, t_fused_s : ``time.monotonic()`` of the capture of the frame
+        whose stamp (``unix_time_s``) it carries, of its pairing, and of its 3D, posture and
+        rows being done (`capture.latency`); NaN when unknown.
+    """
+
+    frame: int
+    time_s: float
+    unix_time_s: float
+    samples: dict[int, Sample]
+    pose3d: Fused
+    posture: str
+    posture_confidence: float
+    t_capture_s: float = math.nan
+    t_paired_s: float = math.nan
+    t_fused_s: float = math.nan
+
+
+@dataclass(frozen=True)
+class Pairing:
+    """How a take's views are paired: within ``tolerance_s`` of each other; ``fps`` the
+    cameras' (highest) frame rate; ``live``: cameras that do not wait (a silent one is given
+    up once the others are `LIVE_MAX_LAG_S` ahead), else files (wait for every view)."""
+
+    tolerance_s: float
+    fps: float
+    live: bool
+
+
+LIVE_MAX_LAG_S = 1.0
+
+
+@dataclass(frozen=True)
+class Limits:
+    """Where a take stops by itself: after ``max_frames`` instants or ``duration_s``."""
+
+    max_frames: int | None = None
+    duration_s: float | None = None
+
+
+class TakeConsumer:
+    """align -> fuse -> classify -> record -> listeners -> `Instant`, then `finish`.
+
+    Parameters
+    ----------
+    info : SessionInfo
+        The take's description; `finish` completes it (counts, quality, status).
+    fuser : Fuser or None
+        The 3D stage; None for a take without per-instant 3D (``iaso process``).
+    classifier : live posture classifier or None (``update(points, t_s) -> (label, conf)``).
+    recorder : SessionRecorder or None
+        Writes the rows; closed by `finish`.
+    listeners : callables taking an `Instant`.
+    limits : Limits
+    eager : bool
+        True (live): fuse as soon as the producer is caught up; False (files): `BATCH` at a
+        time.
+    latency : LatencyMeter or None
+        Where the stages' latencies go (a live take's ``quality.latency_ms``).
+    stop : threading.Event or None
+        The take's stop event: a recorder waiting for its video encoder gives up when set.
+    """
+
+    def __init__(self, info: SessionInfo, *, fuser: Fuser | None, classifier=None,
+                 recorder: SessionRecorder | None = None,
+                 listeners: Sequence[Callable[[Instant], None]] = (), limits: Limits = Limits(),
+                 eager: bool = False, latency: LatencyMeter | None = None,
+                 stop: threading.Event | None = None,
+                 clock: Callable[[], float] = time.monotonic):
+        self.info = info
+        self.n = len(info.sources)
+        self.fuser, self.classifier, self.recorder = fuser, classifier, recorder
+        self.listeners = list(listeners)
+        self.limits, self.eager = limits, eager
+        self.latency = latency
+        self.stop = stop
+        self.clock = clock
+        self.sync: Synchronizer[Sample] | None = None
+        self.pairing: Pairing | None = None
+        self.aligner: LiveAligner | None = None
+        calibrated = fuser is not None and fuser.rig is not None
+        self.quality = TakeQuality(tuple(fuser.rig.names) if calibrated else None) \
+            if fuser is not None else None
+        self.frames = 0
+        self.first_time_s = math.nan
+        self.last_time_s = math.nan
+        self.received = [0] * self.n
+        self._pending: list[tuple[Group[Sample], float]] = []  # with when it was paired
+        self._ended = [False] * self.n
+
+    # -- producer side ------------------------------------------------------------------
+
+    def start(self, pairing: Pairing) -> None:
+        """Set the pairing (local takes at once; the DDS intake at the first view, whose
+        message says the frame rate and time base)."""
+        self.pairing = pairing
+        self.sync = Synchronizer(self.n, pairing.tolerance_s,
+                                 max_lag_s=LIVE_MAX_LAG_S if pairing.live else None)
+        for cam, ended in enumerate(self._ended):
+            if ended:
+                self.sync.end(cam)
+        self.aligner = LiveAligner(max_gap_for(pairing.fps))
+        self.info.settings["sync_tolerance_s"] = pairing.tolerance_s
+
+    def add(self, sample: Sample) -> None:
+        """One camera's view: its 2D row is recorded, then it waits for its instant (a view
+        older than an instant already decided without it is counted late, not paired)."""
+        if self.sync is None:
+            raise RuntimeError("TakeConsumer.start(pairing) must come before the first view")
+        cam = sample.camera
+        self.received[cam] += 1
+        if self.latency is not None:
+            self.latency.record("pose", sample.t_capture_s, sample.t_pose_s)
+        if self.recorder is not None:
+            frame = sample.frame
+            self.recorder.add_frame(cam, frame.image if frame is not None else None,
+                                    sample.time_s, sample.keypoints, self.stop,
+                                    channels=frame.channels if frame is not None else "bgr",
+                                    index=sample.index)
+        self.sync.push(cam, sample.time_s, sample)
+
+    def end(self, camera: int) -> None:
+        """Camera ``camera`` sends nothing more (ended, or given up as silent)."""
+        self._ended[camera] = True
+        if self.sync is not None:
+            self.sync.end(camera)
+
+    def resume(self, camera: int) -> None:
+        """Camera ``camera`` sends again after `end` (a remote camera that came back)."""
+        self._ended[camera] = False
+        if self.sync is not None:
+            self.sync.resume(camera)
+
+    @property
+    def finished(self) -> bool:
+        """Every camera ended and every view was paired."""
+        return self.sync.finished if self.sync is not None else all(self._ended)
+
+    def step(self, *, caught_up: bool = True) -> bool:
+        """Decide the instants that can be decided now and emit them (eager takes: all of
+        them once the producer is ``caught_up`` with its cameras); False once a limit is
+        reached (the take should end: call `finish`)."""
+        if self.sync is None:
+            return True
+        groups = self.sync.pop_ready()
+        now = self.clock()
+        for group in groups:
+            self._pending.append((group, now))
+            if len(self._pending) >= BATCH:
+                self._flush()
+            if self._limit_reached():
+                return False
+        if self._pending and self.eager and caught_up:
+            self._flush()
+        return True
+
+    def finish(self, status: SessionStatus) -> dict:
+        """End the take: emit what is pending, complete ``info`` (frames, duration, views
+        per camera, unpaired, quality) and close the recorder with ``status`` (``failed``
+        if emitting or closing fails; the error is raised after everything is closed).
+        Returns the quality dict."""
+        error: BaseException | None = None
+        try:
+            self._flush()
+        except Exception as err:  # the take still closes, and says it failed
+            error, status = err, SessionStatus.FAILED
+        info = self.info
+        info.frames_3d = self.frames
+        info.duration_s = self.last_time_s - self.first_time_s if self.frames else 0.0
+        for cam, src in enumerate(info.sources):
+            src.frames = self.received[cam]
+            src.unpaired = self.sync.stats.unpaired[cam] if self.sync is not None else 0
+        quality = self.quality.summary() if self.quality is not None else {}
+        if self.latency is not None and (lat := self.latency.summary()):
+            quality["latency_ms"] = lat
+        info.quality = quality
+        try:
+            if self.recorder is not None:
+                self.recorder.close(str(status))
+            else:
+                info.status = str(status)
+        except Exception as err:
+            error = error or err
+        if error is not None:
+            raise error
+        return quality
+
+    # -- the stages -----------------------------------------------------------------------
+
+    def _flush(self) -> None:
+        pending, self._pending = self._pending, []
+        if not pending:
+            return
+        groups = [g for g, _ in pending]
+        if self.fuser is None:
+            for group, t_paired in pending:
+                self._emit(group, _NO_3D, "unknown", math.nan, t_paired)
+            return
+        batch = self.fuser.fuse_batch([g.time_s for g in groups],
+                                      [self._aligned(g) for g in groups])
+        if self.quality is not None:
+            self.quality.add(batch.result, np.stack([r.points for r in batch.raw]),
+                             np.stack([f.points for f in batch.final]))
+        for (group, t_paired), fused in zip(pending, batch.final, strict=True):
+            label, conf = "unknown", math.nan
+            if self.classifier is not None:
+                label, conf = self.classifier.update(fused.points, group.time_s)
+            if self.recorder is not None:
+                extra = (label, "" if conf != conf else f"{conf:.3f}") \
+                    if self.classifier is not None else ()
+                first = group.members[min(group.members)]
+                self.recorder.add_pose3d(self.frames, group.time_s, first.unix_time_s,
+                                         fused.points, fused.err_px, fused.ncams, extra)
+            self._emit(group, fused, label, conf, t_paired)
+
+    def _aligned(self, group: Group[Sample]) -> dict[int, PoseResult]:
+        views = {c: (s.time_s, s.keypoints, s.world) for c, s in group.members.items()}
+        return {c: PoseResult(*v) for c, v in self.aligner.align(group.time_s, views).items()}
+
+    def _emit(self, group: Group[Sample], fused: Fused, label: str, conf: float,
+              t_paired_s: float) -> None:
+        first = group.members[min(group.members)]
+        if self.frames == 0:
+            self.first_time_s = group.time_s
+        self.last_time_s = group.time_s
+        t_fused = self.clock()
+        if self.latency is not None:
+            self.latency.record("paired", first.t_capture_s, t_paired_s)
+            self.latency.record("fused", first.t_capture_s, t_fused)
+        inst = Instant(self.frames, group.time_s, first.unix_time_s, group.members, fused,
+                       label, conf, first.t_capture_s, t_paired_s, t_fused)
+        self.frames += 1
+        for listener in self.listeners:
+            listener(inst)
+
+    def _limit_reached(self) -> bool:
+        lim = self.limits
+        if lim.max_frames is not None and self.frames + len(self._pending) >= lim.max_frames:
+            return True
+        if lim.duration_s is None:
+            return False
+        last = self._pending[-1][0].time_s if self._pending else self.last_time_s
+        first = self.first_time_s if self.frames else \
+            (self._pending[0][0].time_s if self._pending else math.nan)
+        return last - first >= lim.duration_s

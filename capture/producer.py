@@ -1,0 +1,143 @@
+"""The producing side of a local take: opened sources -> one pose worker per camera -> a
+`capture.consumer.TakeConsumer` fed on the calling thread.
+
+Threads live here and in `capture.workers`: per camera a reader (live cameras and files
+read ``realtime``; a file read as fast as possible is read by its pose worker itself) and a
+pose worker, with `capture.frameset.FrameSetPicker` between them for several live cameras;
+all joined by bounded queues and one stop event. `LocalProducer.take` is the one way a
+local take runs: it starts the threads, feeds the consumer until the cameras end, a limit is
+reached or the stop event is set, stops and joins every thread, and always ends the take
+with `TakeConsumer.finish` (``failed`` when anything raised, the error then re-raised).
+"""
+
+from __future__ import annotations
+
+import queue
+import threading
+import time
+from dataclasses import dataclass, field
+
+from capture.consumer import TakeConsumer
+from capture.frameset import FrameSetPicker
+from capture.pose import PoseSettings
+from capture.workers import EndOfStream, InlineFrames, PoseWorker, SourceReader
+from iaso.session import SessionStatus
+from iaso.sources import FrameSource
+
+FPS_WINDOW = 30  # recent pose results per camera the status line's fps is measured over
+MODEL_READY_TIMEOUT_S = 60.0
+
+
+@dataclass(frozen=True)
+class ProducerSettings:
+    """How the local cameras are read and estimated.
+
+    realtime : pace files at their frame rate and drop frames like a live camera.
+    max_frames : files read as fast as possible stop after this many frames each.
+    live_queue_size : frames a live camera's reader keeps for its worker (oldest dropped).
+    """
+
+    realtime: bool = False
+    max_frames: int | None = None
+    live_queue_size: int = 2
+    pose: PoseSettings = field(default_factory=PoseSettings)
+
+
+class LocalProducer:
+    """The local cameras of one take (``sources`` opened, in session order)."""
+
+    def __init__(self, sources: list[FrameSource], settings: ProducerSettings,
+                 stop: threading.Event):
+        self.sources = sources
+        self.settings = settings
+        self.stop = stop
+        self.live = settings.realtime or any(s.live for s in sources)
+        self.readers: list[SourceReader | InlineFrames] = []
+        self.workers: list[PoseWorker] = []
+        self.picker: FrameSetPicker | None = None
+        self.results: queue.Queue = queue.Queue(maxsize=8 * len(sources))
+        self._stamps: list[list[float]] = [[] for _ in sources]
+        self._threads: list[threading.Thread] = []
+
+    def take(self, consumer: TakeConsumer) -> SessionStatus:
+        """Run the take into ``consumer`` and finish it; its status."""
+        status = SessionStatus.FAILED  # whatever escapes below ends the take failed
+        try:
+            self._start()
+            status = self._feed(consumer)
+        except KeyboardInterrupt:
+            status = SessionStatus.STOPPED
+        finally:
+            self.stop.set()
+            for t in self._threads:
+                t.join(timeout=10)
+            for cam, src in enumerate(consumer.info.sources):
+                src.drops = self.drops(cam)
+            consumer.finish(status)
+        return status
+
+    def _start(self) -> None:
+        st = self.settings
+        picked: list[queue.Queue] = []
+        for src in self.sources:
+            if self.live:
+                frames: queue.Queue | InlineFrames = queue.Queue(maxsize=st.live_queue_size)
+                self.readers.append(SourceReader(src, frames, self.stop, realtime=st.realtime))
+                if len(self.sources) > 1:  # the picker hands out frame sets
+                    picked.append(queue.Queue(maxsize=1))
+            else:
+                frames = InlineFrames(src, st.max_frames)
+                self.readers.append(frames)
+            self.workers.append(PoseWorker(src.camera, picked[-1] if picked else frames,
+                                           self.results, self.stop, st.pose))
+        if picked:
+            self.picker = FrameSetPicker([r.frames for r in self.readers], picked, self.stop)
+        self._threads = [t for t in (*self.workers, self.picker, *self.readers)
+                         if isinstance(t, threading.Thread)]
+        for t in self._threads:
+            if isinstance(t, SourceReader):  # live sources start once the models are loaded
+                for w in self.workers:
+                    w.ready.wait(timeout=MODEL_READY_TIMEOUT_S)
+            t.start()
+
+    def _feed(self, consumer: TakeConsumer) -> SessionStatus:
+        while not consumer.finished:
+            if self.stop.is_set():
+                return SessionStatus.STOPPED
+            try:
+                item = self.results.get(timeout=0.1)
+            except queue.Empty:
+                continue
+            if isinstance(item, EndOfStream):
+                consumer.end(item.camera)
+                if item.error is not None:
+                    raise item.error
+            else:
+                self._stamp(item.camera)
+                consumer.add(item)
+            # after an end too: the other cameras' views waiting for this one are decided now
+            if not consumer.step(caught_up=self.results.empty()):
+                return SessionStatus.STOPPED
+        return SessionStatus.COMPLETE
+
+    def _stamp(self, cam: int) -> None:
+        window = self._stamps[cam]
+        window.append(time.monotonic())
+        if len(window) > FPS_WINDOW:
+            del window[0]
+
+    def fps(self, cam: int) -> float:
+        """Pose results per second of camera ``cam`` lately."""
+        w = self._stamps[cam]
+        return (len(w) - 1) / (w[-1] - w[0]) if len(w) > 1 and w[-1] > w[0] else 0.0
+
+    def processed(self, cam: int) -> int:
+        """Frames camera ``cam``'s pose worker estimated."""
+        return self.workers[cam].processed if cam < len(self.workers) else 0
+
+    def drops(self, cam: int) -> int:
+        """Frames camera ``cam`` delivered that were never estimated."""
+        if cam >= len(self.readers):
+            return 0
+        picked = self.picker.skipped[cam] if self.picker is not None else 0
+        return self.readers[cam].drops + picked
