@@ -217,5 +217,7 @@ def test_nothing_grows_with_the_length_of_the_take(tmp_path):
     grown = tracemalloc.get_traced_memory()[0] - held
     tracemalloc.stop()
     consumer.finish(SessionStatus.STOPPED)
-    assert grown < 12_000, f"{grown} bytes more after 600 more instants"  # < 20 B each
+    # the files' buffers and the periodic session.json vary by some 30 kB; a history of
+    # the instants (the old take loop kept 1.6 kB each) would be 1 MB here
+    assert grown < 64_000, f"{grown} bytes more after 600 more instants"
     assert consumer.quality.summary()["frames"] == 900
