@@ -73,6 +73,9 @@ class TugSignals:
     hip_line_dev_deg : the same for the hip line.
     body_heading_deg : unwrapped heading of the body's forward normal (hips and shoulders).
     feet_xy : ndarray of shape (N, 2, 2), horizontal ankle positions (left, right).
+    floor_points_m : ndarray of shape (N, 33, 3), the (despiked, gap-filled) landmarks in
+        the levelled frame: x, y horizontal, z height above the floor (for the gait
+        parameters and the joint angles, whose up axis is then +z).
     """
 
     time_s: FloatArray
@@ -96,6 +99,7 @@ class TugSignals:
     hip_line_dev_deg: FloatArray
     body_heading_deg: FloatArray
     feet_xy: FloatArray
+    floor_points_m: FloatArray
 
     def __len__(self) -> int:
         return len(self.time_s)
@@ -165,6 +169,8 @@ def compute_signals(points: FloatArray, up_axis: str, fps: float,
         hip_line_dev_deg=smooth(_line_dev(pts, HIPS, frame, axis), fps),
         body_heading_deg=_body_heading(pts, frame, fps),
         feet_xy=frame.horizontal(pts[:, list(ANKLES)]),
+        floor_points_m=np.concatenate([frame.horizontal(pts),
+                                       (frame.height(pts) - floor)[..., None]], axis=-1),
     )
 
 

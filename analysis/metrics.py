@@ -17,6 +17,7 @@ import numpy.typing as npt
 from scipy.signal import find_peaks
 
 from analysis.features import TugSignals
+from analysis.gait import feet, gait_parameters
 from analysis.segmentation import Trial
 from analysis.signals import derivative, smooth
 
@@ -128,6 +129,7 @@ class TrialMetrics:
     trunk_flexion_peak_deg: dict[str, float]
     walk_distance_m: float | None
     posture: dict[str, dict[str, float]] | None
+    gait: dict[str, dict[str, object]]  # per walk, `analysis.gait.walk_gait`
 
     def to_dict(self) -> dict[str, object]:
         return dict(self.__dict__)
@@ -178,7 +180,18 @@ def trial_metrics(sig: TugSignals, trial: Trial,
         cadence_steps_per_min=cadence, gait_speed_m_s=speeds, **turn,
         trunk_flexion_peak_deg=flex, walk_distance_m=walk,
         posture=_posture_summary(trial, posture) if posture is not None else None,
+        gait=_gait(sig, trial),
     )
+
+
+def _gait(sig: TugSignals, trial: Trial) -> dict[str, dict[str, object]]:
+    """Gait parameters (`analysis.gait`) of each walk phase of the trial."""
+    walks = {}
+    for name in ("walk_out", "walk_back"):
+        idx = np.flatnonzero(_phase_mask(trial, name, len(sig)))
+        if idx.size:
+            walks[name] = (int(idx[0]), int(idx[-1]) + 1)
+    return gait_parameters(*feet(sig.floor_points_m), sig.fps, walks)
 
 
 def _turn_metrics(sig: TugSignals, trial: Trial) -> dict[str, object]:

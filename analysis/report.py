@@ -93,7 +93,40 @@ def figures(result: TugResult, times: npt.NDArray[np.float64]) -> list[tuple[str
     ax5.legend(loc="upper left", bbox_to_anchor=(1.0, 1.0), fontsize=8, frameon=False)
     return [("Pelvis height and distance from the chair", fig1),
             ("Turn angle and angular velocity", fig2),
-            ("Steps (ankle separation along the walkway)", fig3)]
+            ("Steps (ankle separation along the walkway)", fig3),
+            *angle_figures(result, times)]
+
+
+#: The angles plotted per trial: (axis label, [(column, line style)]).
+ANGLE_PLOTS = (
+    ("hip flexion (deg)", [("left_hip_flexion_deg", "-"), ("right_hip_flexion_deg", "--")]),
+    ("knee flexion (deg)", [("left_knee_flexion_deg", "-"), ("right_knee_flexion_deg", "--")]),
+    ("trunk (deg)", [("trunk_flexion_deg", "-"), ("trunk_lateral_lean_deg", "--")]),
+)
+
+
+def angle_figures(result: TugResult, times: npt.NDArray[np.float64]) -> list[tuple[str, Figure]]:
+    """One figure per trial: hip and knee flexion of both legs and the trunk's flexion and
+    lateral lean (`kinematics.angles`, docs/angles.md) over the trial's phases."""
+    from kinematics.angles import ANGLE_NAMES, joint_angles
+
+    angles = joint_angles(result.signals.floor_points_m, "+z")
+    out = []
+    for k, trial in enumerate(result.segmentation.trials):
+        lo, hi = trial.first_frame, min(trial.end_frame, len(times))
+        fig, axes = _new_figure(len(ANGLE_PLOTS))
+        for ax, (label, lines) in zip(axes, ANGLE_PLOTS, strict=True):
+            _shade(ax, result, times)
+            for name, style in lines:
+                ax.plot(times[lo:hi], angles[lo:hi, ANGLE_NAMES.index(name)], style,
+                        color="k", lw=1.1, label=name.removesuffix("_deg").replace("_", " "))
+            ax.set_ylabel(label)
+            ax.set_xlim(times[lo], times[hi - 1])
+            ax.legend(handles=ax.get_lines(), loc="upper left", bbox_to_anchor=(1.0, 1.0),
+                      fontsize=8, frameon=False)
+        axes[-1].set_xlabel("time (s)")
+        out.append((f"Trial {k + 1}: joint angles (definitions: docs/angles.md)", fig))
+    return out
 
 
 def png_bytes(fig: Figure) -> bytes:
@@ -118,10 +151,47 @@ def _trial_html(t: dict[str, Any]) -> str:
         f"<tr><td>{p['phase'].replace('_', ' ')}</td><td>{p['start_s']:.2f}</td>"
         f"<td>{p['end_s']:.2f}</td><td>{p['duration_s']:.2f}</td></tr>" for p in t["phases"])
     metrics = "".join(f"<tr><td>{html.escape(k.replace('_', ' '))}</td><td>{_fmt(v)}</td></tr>"
-                      for k, v in t["metrics"].items())
+                      for k, v in t["metrics"].items() if k != "gait")
     return (f"<h2>Trial {t['index'] + 1} ({html.escape(state)})</h2>"
             "<table><tr><th>phase</th><th>start (s)</th><th>end (s)</th><th>duration (s)</th>"
-            f"</tr>{rows}</table><h3>Metrics</h3><table>{metrics}</table>")
+            f"</tr>{rows}</table><h3>Metrics</h3><table>{metrics}</table>"
+            + _gait_html(t["metrics"].get("gait") or {}))
+
+
+#: Rows of the gait table: (label, key in a walk's figures, key per side or None).
+GAIT_ROWS = (
+    ("steps (heel strikes)", "steps", None), ("cadence (steps/min)", "cadence_steps_per_min",
+                                               None),
+    ("gait speed (m/s)", "gait_speed_m_s", None), ("step width (m)", "step_width_m", None),
+    ("double support (% of stride)", "double_support_percent", None),
+    ("step length (m)", None, "step_length_m"), ("stride length (m)", None, "stride_length_m"),
+    ("stride time (s)", None, "stride_time_s"), ("stance (s)", None, "stance_s"),
+    ("swing (s)", None, "swing_s"), ("stance (% of stride)", None, "stance_percent"),
+)
+
+
+def _gait_html(gait: dict[str, Any]) -> str:
+    """The gait parameters of each walk (`analysis.gait`), per side where they have one."""
+    if not gait:
+        return ""
+    walks = list(gait)
+    head = "".join(f"<th colspan='2'>{html.escape(w.replace('_', ' '))}</th>" for w in walks)
+    sides = "<th>left</th><th>right</th>" * len(walks)
+    body = []
+    for label, key, side_key in GAIT_ROWS:
+        cells = []
+        for w in walks:
+            g = gait[w]
+            if side_key is None:
+                cells.append(f"<td colspan='2'>{_fmt(g.get(key))}</td>")
+            else:
+                cells += [f"<td>{_fmt((g.get(s) or {}).get(side_key))}</td>"
+                          for s in ("left", "right")]
+        body.append(f"<tr><td>{label}</td>{''.join(cells)}</tr>")
+    return ("<h3>Gait</h3><table><tr><th></th>" + head + "</tr><tr><td></td>" + sides
+            + "</tr>" + "".join(body) + "</table><p><small>Heel strikes and toe-offs from "
+            "the feet's speed (the ankle stands in for a heel the skeleton lacks); "
+            "definitions in docs/gait.md.</small></p>")
 
 
 def render_html(data: dict[str, Any], figs: list[tuple[str, Figure]]) -> str:
@@ -175,7 +245,11 @@ def _summary_figure(data: dict[str, Any]) -> Figure:
                                                      "incomplete: " + "; ".join(t["problems"])))
         lines += [f"  {p['phase']:<13} {p['start_s']:7.2f} - {p['end_s']:7.2f} s"
                   for p in t["phases"]]
-        lines += [f"  {k}: {v}" for k, v in t["metrics"].items()]
+        lines += [f"  {k}: {v}" for k, v in t["metrics"].items() if k != "gait"]
+        for walk, g in (t["metrics"].get("gait") or {}).items():
+            lines.append(f"  gait {walk}: {g.get('steps')} steps, cadence "
+                         f"{g.get('cadence_steps_per_min')} steps/min, speed "
+                         f"{g.get('gait_speed_m_s')} m/s, step width {g.get('step_width_m')} m")
         lines.append("")
     fig.text(0.05, 0.97, "\n".join(lines), va="top", family="monospace", fontsize=7)
     return fig

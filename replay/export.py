@@ -7,9 +7,10 @@ from contextlib import ExitStack
 from pathlib import Path
 
 import numpy as np
-from PIL import Image, ImageDraw
+from PIL import Image, ImageDraw, ImageFont
 
 from iaso.errors import RecordingError, UsageError
+from replay.angles_text import angle_lines
 from replay.render_pil import camera_panel, phase_strip, render_3d
 from replay.scene import floor_grid
 from replay.session_data import ReplayData
@@ -21,8 +22,17 @@ GIF_MAX_FPS = 15.0
 BAR_H = 40
 
 
+def _mono_font() -> ImageFont.ImageFont | ImageFont.FreeTypeFont:
+    """A monospace font for the angle table (DejaVu Sans Mono where installed)."""
+    try:
+        return ImageFont.truetype("DejaVuSansMono.ttf", 11)
+    except OSError:
+        return ImageFont.load_default()
+
+
 class FrameComposer:
-    """Draws replay frame ``index`` of ``data``: 3D view left, cameras right, bar below."""
+    """Draws replay frame ``index`` of ``data``: 3D view left, the current joint angles
+    beside it, cameras right, bar below."""
 
     def __init__(self, data: ReplayData, videos: list[VideoFrames | None], *,
                  height: int = 480, view: OrbitView | None = None):
@@ -31,11 +41,18 @@ class FrameComposer:
         self.view = view or OrbitView.framing(bounds, height, height)
         self.grid = floor_grid(bounds)
         self.height = height
+        self.font = _mono_font()
+        self.angles_width = 0
+        if data.angles is not None:
+            sample = "\n".join(angle_lines(np.full(data.angles.shape[1], -100.0)))
+            box = ImageDraw.Draw(Image.new("RGB", (1, 1))).multiline_textbbox(
+                (0, 0), sample, font=self.font, spacing=3)
+            self.angles_width = box[2] + 14
         self.panel_sizes = []
         for cam in data.cameras:
             w, h = cam.size
             self.panel_sizes.append((max(2, round(height * w / max(1, h))), height))
-        self.width = self.view.width + sum(w for w, _ in self.panel_sizes)
+        self.width = self.view.width + self.angles_width + sum(w for w, _ in self.panel_sizes)
         self.width += self.width % 2  # H.264 wants even sizes
         self.size = (self.width, height + BAR_H)
 
@@ -44,6 +61,11 @@ class FrameComposer:
         img = Image.new("RGB", self.size, "#ffffff")
         img.paste(render_3d(self.view, d.points[index], self.grid), (0, 0))
         x = self.view.width
+        if d.angles is not None:  # a column beside the stickman
+            ImageDraw.Draw(img).multiline_text(
+                (x + 6, 8), "\n".join(angle_lines(d.angles[index])), fill="#303030",
+                font=self.font, spacing=3)
+            x += self.angles_width
         for cam, video, size in zip(d.cameras, self.videos, self.panel_sizes, strict=True):
             row = int(cam.frame_map[index])
             frame = video.get(row) if video is not None and row >= 0 else None

@@ -19,6 +19,7 @@ import numpy.typing as npt
 from iaso import csvio
 from iaso.errors import InputFileError
 from iaso.session import SessionInfo, pose2d_name, resolve_pose3d, video_name
+from kinematics.angles import joint_angles
 from replay.timeline import clean_times, map_frames
 from replay.view3d import to_z_up
 
@@ -46,7 +47,8 @@ class CameraTrack:
 
 @dataclass
 class ReplayData:
-    """A session ready to replay; ``points`` (N, 33, 3) are Z-up metres."""
+    """A session ready to replay; ``points`` (N, 33, 3) are Z-up metres, ``angles`` their
+    joint angles."""
 
     source: Path
     info: SessionInfo | None
@@ -58,6 +60,8 @@ class ReplayData:
     cameras: list[CameraTrack]
     phases: list[str] | None = None
     problems: list[str] = field(default_factory=list)
+    #: (N, K) joint angles of ``points`` (`kinematics.angles`), degrees.
+    angles: FloatArray | None = None
 
     def __len__(self) -> int:
         return int(self.time_s.size)
@@ -158,6 +162,7 @@ def load_session(path: str | os.PathLike[str], *, phases: Path | None = None,
     data = ReplayData(csv_path.parent if info else csv_path, info, up, table.frame, times,
                       to_z_up(table.points, up), posture, cams)
     data.problems = [c.problem for c in cams if c.problem]
+    data.angles = joint_angles(data.points, "+z")  # points are Z-up here
     phase_file = phases or folder / PHASES_FILE
     if phase_file.is_file():
         try:

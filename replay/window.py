@@ -14,6 +14,7 @@ from tkinter import ttk
 from PIL import Image, ImageTk
 
 from iaso.errors import IasoError
+from replay.angles_text import angle_lines
 from replay.canvas3d import StickmanCanvas
 from replay.render_pil import camera_panel
 from replay.scene import phase_colour
@@ -47,6 +48,11 @@ class ReplayWindow:
         body.pack(side=tk.TOP, fill=tk.BOTH, expand=True)
         self.stick = StickmanCanvas(body, Bounds.of(data.points), width=size_3d, height=size_3d)
         self.stick.canvas.pack(side=tk.LEFT, fill=tk.BOTH, expand=True)
+        # The current joint angles beside the stickman (docs/angles.md).
+        self.angles_label = tk.Label(body, font="TkFixedFont", justify=tk.LEFT,
+                                     anchor=tk.NW, background="#ffffff", padx=6, pady=6)
+        if data.angles is not None:
+            self.angles_label.pack(side=tk.LEFT, anchor=tk.N, fill=tk.Y)
         self.videos: list[VideoFrames | None] = []
         self.camera_labels: list[tk.Label] = []
         self._photos: list[ImageTk.PhotoImage] = []
@@ -157,6 +163,8 @@ class ReplayWindow:
         """Draw frame ``index`` everywhere (3D, videos, labels, slider, timeline cursor)."""
         d = self.data
         self.stick.show(d.points[index])
+        if d.angles is not None:
+            self.angles_label.configure(text="\n".join(angle_lines(d.angles[index])))
         # Pictures follow at idle time, for the newest index only: a seek in a video costs
         # up to a keyframe interval of decoding, and the slider must not queue them up.
         self._camera_index = index

@@ -70,9 +70,12 @@ def test_tug_on_a_bare_csv_writes_json_phases_and_report(tmp_path, capsys):
     assert {r["phase"] for r in rows} == {*names, "sitting"}
     html = (out / "report.html").read_text()
     pngs = re.findall(r"data:image/png;base64,([A-Za-z0-9+/=]+)", html)
-    assert len(pngs) == 3
+    assert len(pngs) == 3 + 1  # and one joint-angle plot per trial
     assert all(base64.b64decode(p)[:8] == b"\x89PNG\r\n\x1a\n" for p in pngs)
     assert "turn peak velocity deg s" in html and "walk out" in html
+    assert "<h3>Gait</h3>" in html and "Trial 1: joint angles" in html
+    gait = trial["metrics"]["gait"]
+    assert set(gait) == {"walk_out", "walk_back"} and gait["walk_out"]["steps"] >= 0
     assert (out / "report.pdf").read_bytes()[:5] == b"%PDF-"
 
 
