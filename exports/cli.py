@@ -95,13 +95,12 @@ def run_export_c3d(args: argparse.Namespace) -> int:
 def run_export_mot(args: argparse.Namespace) -> int:
     from exports.mot import write_mot
     from exports.motion import load_motion
-    from kinematics.angles import ANGLE_NAMES
-    from kinematics.session import session_angles
+    from kinematics.angles import ANGLE_NAMES, joint_angles
 
     out = _out(args)
-    load_motion(args.session)  # the same refusal of a session without 3D as the others
-    angles = session_angles(args.session)
+    motion = load_motion(args.session)
+    degrees = joint_angles(motion.points_m, motion.info.up_axis)
     columns = [n.removesuffix("_deg") for n in ANGLE_NAMES]
-    write_mot(out, angles.time_s, angles.degrees, columns,
+    write_mot(out, motion.time_s, degrees, columns,
               name=f"{Path(args.session).name} joint angles")
-    return _done(out, f"{len(angles)} frames, {len(columns)} angles, degrees")
+    return _done(out, f"{len(degrees)} frames, {len(columns)} angles, degrees")
