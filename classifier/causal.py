@@ -50,7 +50,7 @@ class CausalLabeller:
         p_standing : float
             Its k-NN standing probability (NaN when not classifiable).
         class_distance : array of shape (2,)
-            Its distance to sitting and to standing (`classifier.knn.PostureKNN.assess`).
+            Its distance to sitting and to standing (`classifier.evidence.posture_evidence`).
         t_s : float
             Frame time in seconds.
 

@@ -6,6 +6,7 @@ import numpy as np
 import numpy.typing as npt
 
 from classifier.causal import CausalLabeller
+from classifier.evidence import posture_evidence
 from classifier.features import posture_features
 from classifier.knn import PostureKNN
 from classifier.temporal import StabilityParams, stabilize_offline
@@ -38,7 +39,7 @@ def label_recording(
     """
     t = np.asarray(t_s, dtype=np.float64)
     features = posture_features(points, up_axis)
-    p, dist = model.assess(features)
+    p, dist = posture_evidence(model, features)
     if offline:
         return stabilize_offline(p, t, dist, params)
     machine = CausalLabeller(model, params)

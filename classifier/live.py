@@ -13,6 +13,7 @@ import numpy as np
 import numpy.typing as npt
 
 from classifier.causal import CausalLabeller
+from classifier.evidence import posture_evidence
 from classifier.features import posture_features, up_vector
 from classifier.knn import PostureKNN
 from classifier.temporal import StabilityParams
@@ -73,5 +74,5 @@ class LivePostureClassifier:
         if pts.shape != (33, 3):
             raise ValueError(f"points_3d must have shape (33, 3), got {pts.shape}")
         features = posture_features(pts, self.up_axis)
-        p, dist = self.model.assess(features[None])
+        p, dist = posture_evidence(self.model, features[None])
         return self._labeller.update(features, float(p[0]), dist[0], float(t_s))

@@ -21,12 +21,13 @@ from typing import Any
 import numpy as np
 import numpy.typing as npt
 
+from classifier.evidence import posture_evidence
 from classifier.features import FEATURE_NAMES
 from classifier.knn import CLASSES, PostureKNN
 from iaso.errors import InputFileError, RecordingError
 
 MODEL_FORMAT = "iaso-posture-model"
-MODEL_VERSION = 1
+MODEL_VERSION = 2
 SAMPLE_META = ("recording", "frame", "label")
 DEFAULT_SAMPLES = "posture_samples.csv"
 
@@ -134,7 +135,7 @@ def edit_samples(samples: SampleTable, **params: Any) -> SampleTable:
         if not set(CLASSES) <= set(others.labels):
             continue
         model = PostureKNN(**params).fit(others.features, others.labels)
-        p = model.standing_probability(samples.features[mine])
+        p = posture_evidence(model, samples.features[mine])[0]
         agree = np.where(samples.labels[mine] == CLASSES[1], p >= 0.5, p < 0.5)
         keep[np.flatnonzero(mine)[~agree & ~np.isnan(p)]] = False
     return samples.subset(keep)
@@ -186,7 +187,9 @@ def load_model(path: str | os.PathLike[str]) -> PostureKNN:
         raise InputFileError(f"{path}: not a posture model (cannot read as JSON: {err})") from err
     if not isinstance(doc, dict) or doc.get("format") != MODEL_FORMAT:
         raise InputFileError(f"{path}: not a posture model (format must be {MODEL_FORMAT!r})")
-    if doc.get("version") != MODEL_VERSION:
+    if doc.get("version") == 1 and isinstance(doc.get("params"), dict):
+        _version_1_params(doc["params"], path)
+    elif doc.get("version") != MODEL_VERSION:
         raise InputFileError(f"{path}: posture model version {doc.get('version')!r}, this "
                              f"iaso reads version {MODEL_VERSION}; retrain with "
                              "'iaso classify train'")
@@ -196,6 +199,19 @@ def load_model(path: str | os.PathLike[str]) -> PostureKNN:
         X = np.array([[np.nan if v is None else float(v) for v in row] for row in doc["samples"]])
         y = np.array(doc["labels"], dtype=str)
         params = dict(doc["params"])
+        if sorted(set(y)) != list(CLASSES):
+            raise ValueError(f"labels must be both of {', '.join(CLASSES)}")
         return PostureKNN(**params).fit(X.reshape(len(y), len(FEATURE_NAMES)), y)
     except (KeyError, TypeError, ValueError) as err:
         raise InputFileError(f"{path}: malformed posture model ({err})") from err
+
+
+def _version_1_params(params: dict, path: Path) -> None:
+    """Version 1 files also stored when to abstain (``min_features``, ``required_feature``),
+    now fixed in `classifier.evidence`: drop them when they are those values."""
+    from classifier.evidence import MIN_FEATURES, REQUIRED_FEATURE
+
+    for key, now in (("min_features", MIN_FEATURES), ("required_feature", REQUIRED_FEATURE)):
+        if params.pop(key, now) != now:
+            raise InputFileError(f"{path}: version 1 model with {key} other than {now}; "
+                                 f"retrain it with 'iaso classify train'")

@@ -93,7 +93,7 @@ class PlausibilityGuard:
             Frame time in seconds.
         typical_of_label : bool
             Whether this pose is typical of the label currently held (its class vote and
-            class distance, `classifier.knn.PostureKNN.assess`); True ends a hold.
+            class distance, `classifier.evidence.posture_evidence`); True ends a hold.
         """
         f = np.asarray(features, dtype=np.float64)
         if np.isnan(f).all():

@@ -11,6 +11,7 @@ from pathlib import Path
 import numpy as np
 import numpy.typing as npt
 
+from classifier.evidence import REQUIRED_FEATURE
 from classifier.features import FEATURE_NAMES, posture_features
 from classifier.knn import PostureKNN
 from classifier.labelling import label_recording
@@ -18,7 +19,7 @@ from iaso.csvio import read_pose3d
 from iaso.errors import InputFileError, RecordingError
 
 POSTURE_COLUMNS = ("posture", "posture_confidence")
-#: Features without which no frame can be classified (see `PostureKNN.required_feature`).
+#: Features without which no frame can be classified (see `classifier.evidence`).
 _NEEDED = "left or right hip and knee (and preferably ankle and shoulder)"
 
 
@@ -48,8 +49,7 @@ def classify_csv(
     path = Path(csv_path)
     table = read_pose3d(path)
     feats = posture_features(table.points, up_axis)
-    required = model.required_feature
-    if len(table) and (required is not None and np.isnan(feats[:, required]).all()):
+    if len(table) and np.isnan(feats[:, REQUIRED_FEATURE]).all():
         raise InputFileError(f"{path}: no frame has the landmarks posture needs ({_NEEDED})")
     if len(table) and np.isnan(feats).all():
         raise InputFileError(f"{path}: no frame has any of the features "

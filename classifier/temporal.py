@@ -2,7 +2,7 @@
 
 Per frame the classifier gives the standing probability ``p`` and, per posture, whether the
 pose is *typical* of it (its distance to that posture's training samples; see
-`classifier.knn.PostureKNN.assess`). The rules, shared by both modes:
+`classifier.evidence.posture_evidence`). The rules, shared by both modes:
 
 * the label switches to a posture only when the smoothed ``p`` lies beyond the hysteresis
   band on that side **and** the pose is not far from that posture's samples
@@ -46,7 +46,7 @@ class StabilityParams:
     ``min_run_s``: offline, shortest run kept between two runs of the same label.
     ``lost_after_s``: time without a usable pose before the label becomes unknown.
     ``enter_distance``: live, a posture is entered only when the pose's class distance to it
-    (`classifier.knn.PostureKNN.assess`) is at most this (a loose gate, to keep the lag
+    (`classifier.evidence.posture_evidence`) is at most this (a loose gate, to keep the lag
     small). ``typical_distance``: offline, a pose at most this far from a posture is
     *typical* of it; offline a posture is entered only where typical, and a movement runs
     from the last typical frame of the old posture to the first typical of the new one.

@@ -7,7 +7,10 @@ import json
 import numpy as np
 import pytest
 from sklearn.base import clone
+from sklearn.exceptions import NotFittedError
+from sklearn.utils.estimator_checks import parametrize_with_checks
 
+from classifier.evidence import posture_evidence
 from classifier.features import FEATURE_NAMES, posture_features
 from classifier.knn import PostureKNN
 from classifier.model import (
@@ -37,8 +40,7 @@ def _clusters(n=40, seed=0):
 def test_estimator_conventions():
     X, y = _clusters()
     est = PostureKNN(n_neighbors=5)
-    assert est.get_params() == {"n_neighbors": 5, "weights": "distance", "min_features": 3,
-                                "required_feature": 2}
+    assert est.get_params() == {"n_neighbors": 5, "weights": "distance"}
     assert est.fit(X, y) is est
     assert list(est.classes_) == ["sitting", "standing"]
     assert est.n_features_in_ == 6
@@ -57,22 +59,44 @@ def test_predictions_probabilities_and_nan_features():
     partial = q.copy()
     partial[:, [0, 3, 5]] = np.nan  # no ankle: knee, shank, pelvis height unknown
     assert list(est.predict(partial)) == ["sitting", "standing"]
+    nothing = np.full((1, 6), np.nan)  # no feature in common: the classes' shares
+    np.testing.assert_allclose(est.predict_proba(nothing), [[0.5, 0.5]])
+    dist = est.class_distance(q)
+    assert dist[0, 0] < dist[0, 1] and dist[1, 1] < dist[1, 0]
+
+
+def test_the_temporal_layer_abstains_on_poses_showing_too_little():
+    X, y = _clusters()
+    est = PostureKNN().fit(X, y)
+    q = np.array([[88, 92, 80, 12, 9, 0.52], [12, 8, 5, 9, 7, 0.94]])
     too_little = np.full((1, 6), np.nan)
-    too_little[0, 2] = 80
-    assert list(est.predict(too_little)) == ["unknown"]
+    too_little[0, 2] = 80  # the thigh alone
     no_thigh = q[:1].copy()
     no_thigh[0, 2] = np.nan
-    assert list(est.predict(no_thigh)) == ["unknown"]
-    _p, dist = est.assess(q)
-    assert dist[0, 0] < dist[0, 1] and dist[1, 1] < dist[1, 0]
+    p, dist = posture_evidence(est, np.vstack([q, too_little, no_thigh]))
+    np.testing.assert_allclose(p[:2], est.predict_proba(q)[:, 1])
+    np.testing.assert_allclose(dist[:2], est.class_distance(q))
+    assert np.isnan(p[2:]).all() and np.isnan(dist[2:]).all()
+    with pytest.raises(ValueError, match="classes sitting and standing, got a, b"):
+        posture_evidence(PostureKNN().fit(X, np.where(y == "sitting", "a", "b")), q)
+
+
+@parametrize_with_checks([PostureKNN(), PostureKNN(n_neighbors=3, weights="uniform")])
+def test_scikit_learn_estimator_checks(estimator, check):
+    """All of ``check_estimator``'s checks (54 in scikit-learn 1.9); two skip themselves
+    here: the array-API one (SCIPY_ARRAY_API unset) and the pandas one (not installed)."""
+    check(estimator)
+
+
+def test_predicting_before_fitting_says_so():
+    with pytest.raises(NotFittedError):
+        PostureKNN().predict(np.zeros((1, 6)))
 
 
 def test_fit_errors():
     X, y = _clusters()
-    with pytest.raises(ValueError, match="sitting or standing"):
-        PostureKNN().fit(X, np.where(y == "sitting", "lying", y))
-    with pytest.raises(ValueError, match="both"):
-        PostureKNN().fit(X[:10], y[:10])
+    with pytest.raises(ValueError, match="n_neighbors must be a positive integer"):
+        PostureKNN(n_neighbors=0).fit(X, y)
     with pytest.raises(ValueError, match="weights"):
         PostureKNN(weights="gaussian").fit(X, y)
     with pytest.raises(ValueError, match="6 features"):
@@ -113,7 +137,24 @@ def test_model_roundtrip(tmp_path):
     again = load_model(path)
     assert again.get_params() == model.get_params()
     q = _clusters(seed=5)[0]
-    np.testing.assert_allclose(again.standing_probability(q), model.standing_probability(q))
+    np.testing.assert_allclose(again.predict_proba(q), model.predict_proba(q))
+
+
+def test_version_1_model_files_still_load(tmp_path):
+    """Version 1 stored the abstention rule as parameters; it is the temporal layer's now."""
+    X, y = _clusters()
+    model = PostureKNN().fit(X, y)
+    path = tmp_path / "m.json"
+    save_model(path, model)
+    doc = json.loads(path.read_text())
+    doc["version"] = 1
+    doc["params"].update(min_features=3, required_feature=2)
+    path.write_text(json.dumps(doc))
+    np.testing.assert_allclose(load_model(path).predict_proba(X), model.predict_proba(X))
+    doc["params"]["min_features"] = 5
+    path.write_text(json.dumps(doc))
+    with pytest.raises(InputFileError, match="version 1 model with min_features other than 3"):
+        load_model(path)
 
 
 def test_model_file_errors(tmp_path):
@@ -124,8 +165,8 @@ def test_model_file_errors(tmp_path):
     doc["version"] = MODEL_VERSION + 1
     other = tmp_path / "other.json"
     other.write_text(json.dumps(doc))
-    with pytest.raises(InputFileError, match=r"other.json: posture model version 2, this iaso "
-                                             r"reads version 1"):
+    with pytest.raises(InputFileError, match=r"other.json: posture model version 3, this iaso "
+                                             r"reads version 2"):
         load_model(other)
     bad = tmp_path / "bad.json"
     bad.write_text('{"format": "iaso-posture-mo')

@@ -56,7 +56,7 @@ def test_a_tracking_glitch_holds_the_label():
     out = [clf.update(points[i], t[i]) for i in range(len(t))]
     assert [lab for lab, _ in out] == ["standing"] * len(t)
     assert all(c == 0.5 for _, c in out[40:58])
-    p = default_model().standing_probability(posture_features(points[40:58], "+z"))
+    p = default_model().predict_proba(posture_features(points[40:58], "+z"))[:, 1]
     assert (p < 0.5).all()  # what the shape alone would have said
 
 
