@@ -181,90 +181,142 @@ class CsvWriter:
         self.close()
 
 
-def _read_rows(path: Path, required: Iterable[str]) -> tuple[list[str], list[list[str]]]:
+@dataclass
+class _Cells:
+    """A CSV's header and its body's columns: numbers (NaN where empty) and kept text."""
+
+    header: list[str]
+    n_rows: int
+    numbers: dict[str, FloatArray]
+    text: dict[str, list[str]]
+
+    def column(self, name: str) -> FloatArray:
+        """Column ``name`` as numbers; all NaN when the file has no such column."""
+        got = self.numbers.get(name)
+        return np.full(self.n_rows, np.nan) if got is None else got
+
+    def landmarks(self, suffixes: Sequence[str]) -> FloatArray:
+        """``{name}_{suffix}`` of every landmark, shape (n_rows, 33, len(suffixes))."""
+        cols = [self.column(f"{n}_{s}") for n in LANDMARK_NAMES for s in suffixes]
+        if not self.n_rows:
+            return np.zeros((0, N_LANDMARKS, len(suffixes)))
+        return np.stack(cols, axis=1).reshape(self.n_rows, N_LANDMARKS, len(suffixes))
+
+
+def _read_cells(path: Path, required: Iterable[str], numeric: set[str],
+                keep_text: bool) -> _Cells:
+    """Read a table; columns in ``numeric`` as numbers, the others as text if ``keep_text``.
+
+    Well-formed files are parsed by pandas' C reader; anything else (a row longer than the
+    header, a cell that is not a number) goes cell by cell, which names the row and column
+    at fault.
+    """
     path = Path(path)
     try:
-        text = path.read_text(encoding="utf-8")
+        data = path.read_bytes()
     except FileNotFoundError as err:
         raise InputFileError(f"{path}: file not found") from err
-    except (OSError, UnicodeDecodeError) as err:
+    except OSError as err:
+        raise InputFileError(f"{path}: cannot read ({err})") from err
+    nl = data.find(b"\n")
+    try:
+        first = (data if nl < 0 else data[:nl]).decode("utf-8")
+    except UnicodeDecodeError as err:
         raise InputFileError(f"{path}: cannot read as UTF-8 text ({err})") from err
-    rows = list(csv.reader(io.StringIO(text)))
-    if not rows:
+    header = [h.strip() for h in next(csv.reader([first]), [])] if first.strip() else []
+    if not header:
         raise InputFileError(f"{path}: empty file, expected a CSV header")
-    header = [h.strip() for h in rows[0]]
     missing = [c for c in required if c not in header]
     if missing:
         raise InputFileError(f"{path}: missing column(s) {', '.join(missing)}")
-    body = [r for r in rows[1:] if r]
     # A crash can cut the last line short: drop it if it has fewer cells than the header.
-    if body and (len(body[-1]) < len(header) or not text.endswith("\n")):
-        body = body[:-1]
-    return header, body
+    end = len(data)
+    while end and data[end - 1] in b"\r\n":
+        end -= 1
+    start = data.rfind(b"\n", 0, end) + 1
+    if start > 0 and (not data.endswith(b"\n")
+                      or data.count(b",", start, end) < len(header) - 1):
+        data = data[:start]
+    kept = [h for h in header if h in numeric or keep_text]
+    try:
+        return _parse_fast(data, header, kept, numeric)
+    except ValueError:
+        pass  # malformed somewhere (or not UTF-8): the cell-by-cell reader says where
+    try:
+        text = data.decode("utf-8")
+    except UnicodeDecodeError as err:
+        raise InputFileError(f"{path}: cannot read as UTF-8 text ({err})") from err
+    lines = [line for line in text.split("\n")[1:] if line.strip()]
+    return _parse_cells(path, header, lines, [j for j, h in enumerate(header) if h in numeric],
+                        [j for j, h in enumerate(header) if h not in numeric and keep_text])
 
 
-def _column(header: list[str], body: list[list[str]], name: str, path: Path) -> FloatArray:
-    if name not in header:
-        return np.full(len(body), np.nan)
-    j = header.index(name)
-    out = np.empty(len(body))
-    for i, row in enumerate(body):
-        cell = row[j].strip() if j < len(row) else ""
-        if cell == "":
-            out[i] = np.nan
-            continue
-        try:
-            out[i] = float(cell)
-        except ValueError as err:
-            raise InputFileError(
-                f"{path}: row {i + 2}, column {name}: expected a number, got {cell!r}"
-            ) from err
-    return out
+def _parse_fast(data: bytes, header: list[str], kept: list[str], numeric: set[str]) -> _Cells:
+    import pandas as pd
+
+    if len(set(header)) != len(header):
+        raise ValueError("repeated column names")
+    frame = pd.read_csv(
+        io.BytesIO(data), usecols=kept, engine="c", keep_default_na=False, encoding="utf-8",
+        na_values={h: [""] for h in kept if h in numeric},
+        dtype={h: np.float64 if h in numeric else str for h in kept})
+    numbers = {h: frame[h].to_numpy(np.float64) for h in kept if h in numeric}
+    texts = {h: frame[h].tolist() for h in kept if h not in numeric}
+    return _Cells(header, len(frame), numbers, texts)
 
 
-def _landmark_block(header, body, suffixes, path) -> FloatArray:
-    cols = [_column(header, body, f"{n}_{s}", path) for n in LANDMARK_NAMES for s in suffixes]
-    return np.stack(cols, axis=1).reshape(len(body), N_LANDMARKS, len(suffixes)) if body else (
-        np.zeros((0, N_LANDMARKS, len(suffixes)))
-    )
+def _parse_cells(path: Path, header: list[str], lines: list[str], nums: list[int],
+                 texts: list[int]) -> _Cells:
+    body = list(csv.reader(lines))
+    numbers = {}
+    for j in nums:
+        out = np.empty(len(body))
+        for i, row in enumerate(body):
+            cell = row[j].strip() if j < len(row) else ""
+            if cell == "":
+                out[i] = np.nan
+                continue
+            try:
+                out[i] = float(cell)
+            except ValueError as err:
+                raise InputFileError(f"{path}: row {i + 2}, column {header[j]}: expected a "
+                                     f"number, got {cell!r}") from err
+        numbers[header[j]] = out
+    text = {header[j]: [row[j] if j < len(row) else "" for row in body] for j in texts}
+    return _Cells(header, len(body), numbers, text)
 
 
 def read_pose3d(path: str | os.PathLike[str]) -> Pose3DTable:
     """Read a ``pose3d.csv`` of any origin. Raises `InputFileError` naming file and column."""
     path = Path(path)
-    header, body = _read_rows(path, ("frame", "time_s"))
-    if not any(c.endswith(("_x", "_y", "_z")) and c[:-2] in LANDMARK_NAMES for c in header):
+    cells = _read_cells(path, ("frame", "time_s"), set(pose3d_columns()), keep_text=True)
+    if not any(c.endswith(("_x", "_y", "_z")) and c[:-2] in LANDMARK_NAMES
+               for c in cells.header):
         raise InputFileError(
             f"{path}: no landmark columns found, expected e.g. left_hip_x,left_hip_y,left_hip_z"
         )
-    frame = _column(header, body, "frame", path)
+    frame = cells.column("frame")
     if np.isnan(frame).any():
         raise InputFileError(f"{path}: column frame has empty cells")
-    known = set(pose3d_columns())
-    extra = {
-        c: [row[header.index(c)] if header.index(c) < len(row) else "" for row in body]
-        for c in header if c not in known
-    }
-    ncams = _landmark_block(header, body, ("ncams",), path)[..., 0]
     return Pose3DTable(
         frame=frame.astype(np.int64),
-        time_s=_column(header, body, "time_s", path),
-        unix_time=_column(header, body, "unix_time", path),
-        points=_landmark_block(header, body, ("x", "y", "z"), path),
-        err_px=_landmark_block(header, body, ("err_px",), path)[..., 0],
-        ncams=np.nan_to_num(ncams, nan=0.0).astype(np.int64),
-        extra=extra,
+        time_s=cells.column("time_s"),
+        unix_time=cells.column("unix_time"),
+        points=cells.landmarks(("x", "y", "z")),
+        err_px=cells.landmarks(("err_px",))[..., 0],
+        ncams=np.nan_to_num(cells.landmarks(("ncams",))[..., 0], nan=0.0).astype(np.int64),
+        extra=cells.text,
     )
 
 
 def read_pose2d(path: str | os.PathLike[str]) -> Pose2DTable:
     """Read a ``pose2d_camN.csv``."""
-    path = Path(path)
-    header, body = _read_rows(path, ("frame", "time_s"))
+    cells = _read_cells(Path(path), ("frame", "time_s"), set(pose2d_columns()),
+                        keep_text=False)
     return Pose2DTable(
-        frame=_column(header, body, "frame", path).astype(np.int64),
-        time_s=_column(header, body, "time_s", path),
-        keypoints=_landmark_block(header, body, ("x", "y", "v"), path),
+        frame=cells.column("frame").astype(np.int64),
+        time_s=cells.column("time_s"),
+        keypoints=cells.landmarks(("x", "y", "v")),
     )
 
 
