@@ -83,8 +83,8 @@ def test_the_temporal_layer_abstains_on_poses_showing_too_little():
 
 @parametrize_with_checks([PostureKNN(), PostureKNN(n_neighbors=3, weights="uniform")])
 def test_scikit_learn_estimator_checks(estimator, check):
-    """All of ``check_estimator``'s checks (54 in scikit-learn 1.9); two skip themselves
-    here: the array-API one (SCIPY_ARRAY_API unset) and the pandas one (not installed)."""
+    """All of ``check_estimator``'s checks (54 in scikit-learn 1.9); the array-API one skips
+    itself unless SCIPY_ARRAY_API is set (the estimator is numpy-only)."""
     check(estimator)
 
 
