@@ -21,7 +21,7 @@ from iaso.skeleton import N_LANDMARKS
 def tables(rows: int, folder: Path) -> tuple[Path, Path]:
     """A pose3d.csv and a pose2d_cam0.csv of ``rows`` frames, written by `iaso.csvio`."""
     rng = np.random.default_rng(0)
-    points = rng.normal(0.0, 0.5, (rows, N_LANDMARKS, 3)) + (0.0, 0.0, 1.0)
+    points = rng.normal(0.0, 0.5, (rows, N_LANDMARKS, 3)) + np.array([0.0, 0.0, 1.0])
     points[rng.random((rows, N_LANDMARKS)) < 0.05] = np.nan
     err = np.where(np.isnan(points[..., 0]), np.nan, rng.uniform(0, 8, (rows, N_LANDMARKS)))
     ncams = np.where(np.isnan(points[..., 0]), 0, 2)
