@@ -116,12 +116,13 @@ def _check_parser(csub) -> None:
     p.set_defaults(func=run_check)
 
 
-def _detect(board, spec: str, step: int, *, require: bool = True):
+def _detect(board, spec: str, step: int, *, require: bool = True, quiet: bool = False):
     from calibration.detection import detect_frames
     from calibration.frames import FrameSource
+    from iaso.progress import for_command
 
-    with FrameSource(spec, step=step) as src:
-        return detect_frames(board, src, spec, require=require)
+    with FrameSource(spec, step=step) as src, for_command(quiet) as bar:
+        return detect_frames(board, src, spec, require=require, progress=bar)
 
 
 def _default_name(spec: str) -> str:
@@ -177,7 +178,7 @@ def run_intrinsics(args: argparse.Namespace) -> int:
     board = parse_board(args.board)
     kind = source_kind(spec)
     found = _live_detections(board, spec, args) if kind == "device" else _detect(
-        board, spec, args.step)
+        board, spec, args.step, quiet=args.quiet)
     name = args.name or _default_name(spec)
     result = calibrate_intrinsics(board, found.detections, name=name,
                                   principal_point=args.principal_point, model=args.model,
@@ -243,11 +244,11 @@ def _load_intrinsics(paths: list[Path] | None, n: int, names: list[str]):
     return cams
 
 
-def _all_views(board, specs: list[str], step: int):
+def _all_views(board, specs: list[str], step: int, quiet: bool = False):
     """Detections for every source, with the synchronisation check."""
     from calibration.extrinsics import check_synchronised
 
-    found = [_detect(board, s, step, require=False) for s in specs]
+    found = [_detect(board, s, step, require=False, quiet=quiet) for s in specs]
     check_synchronised(specs, [f.n_frames for f in found])
     for f in found:
         if not f.detections:
@@ -274,7 +275,7 @@ def run_extrinsics(args: argparse.Namespace) -> int:
     names = args.names.split(",") if args.names else [""] * len(args.source)
     if len(names) != len(args.source):
         raise UsageError(f"--names lists {len(names)} names for {len(args.source)} sources")
-    found = _all_views(board, args.source, args.step)
+    found = _all_views(board, args.source, args.step, args.quiet)
     cams = _load_intrinsics(args.intrinsics, len(args.source), names)
     if cams is None:
         cams = []
@@ -328,7 +329,8 @@ def _rig_board_views(args: argparse.Namespace):
         raise UsageError(f"{args.calibration} has {len(rig)} cameras ({', '.join(rig.names)}); "
                          f"give one --source per camera, in that order ({len(args.source)} given)")
     board = parse_board(args.board)
-    return rig, board, [f.by_frame() for f in _all_views(board, args.source, args.step)]
+    return rig, board, [f.by_frame() for f in _all_views(board, args.source, args.step,
+                                                         args.quiet)]
 
 
 def run_floor(args: argparse.Namespace) -> int:

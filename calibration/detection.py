@@ -13,12 +13,14 @@ from __future__ import annotations
 
 import logging
 from dataclasses import dataclass
+from pathlib import Path
 
 import cv2
 import numpy as np
 import numpy.typing as npt
 
 from calibration.boards import Board, cv_charuco_board, cv_dictionary
+from iaso.progress import Report, no_progress
 
 log = logging.getLogger(__name__)
 
@@ -255,8 +257,10 @@ class SourceDetections:
         return {d.frame: d for d in self.detections}
 
 
-def detect_frames(board: Board, frames, spec: str, *, require: bool = True) -> SourceDetections:
-    """Detect ``board`` in every frame of an iterable of `calibration.frames.Frame`.
+def detect_frames(board: Board, frames, spec: str, *, require: bool = True,
+                  progress: Report | None = None) -> SourceDetections:
+    """Detect ``board`` in every frame of an iterable of `calibration.frames.Frame`
+    (``progress``: `iaso.progress`, told of every frame searched).
 
     Raises `CalibrationError` when the images differ in size, and `BoardNotFoundError`
     (naming the images and the likely reason) when ``require`` and no frame has the board.
@@ -282,6 +286,7 @@ def detect_frames(board: Board, frames, spec: str, *, require: bool = True) -> S
                                    f"{size[0]}x{size[1]} but {fr.name} is {this[0]}x{this[1]}; "
                                    f"calibrate each camera resolution separately")
         det = detect(board, fr.image, fr.index, fr.name)
+        (progress or no_progress)(n, 0, f"board in {Path(spec).name}")
         if det is not None and not found:
             check_corner_count(board, det, fr.image)
         if det is None:

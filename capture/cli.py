@@ -137,12 +137,14 @@ def run_record(args: argparse.Namespace) -> int:
                         listeners=[x.on_instant for x in extras])
         previous = {s: signal.signal(s, lambda *_: pipe.stop()) for s in (signal.SIGINT,
                                                                           signal.SIGTERM)}
-        status = StatusLine(pipe)
-        status.start()
+        status = None if args.quiet else StatusLine(pipe)  # -q: warnings and errors only
+        if status is not None:
+            status.start()
         try:
             summary = pipe.run()
         finally:
-            status.finish()
+            if status is not None:
+                status.finish()
             for s, h in previous.items():
                 signal.signal(s, h)
     print_summary(summary)
@@ -151,15 +153,19 @@ def run_record(args: argparse.Namespace) -> int:
 
 def run_process(args: argparse.Namespace) -> int:
     from capture.process import process_session
+    from iaso.progress import for_command
 
     rig, names = None, _calibration_cameras(args)
     if args.calibration is not None:
         from calibration.toml_io import load_rig
 
         rig = load_rig(args.calibration)
-    result = process_session(args.session, cutoff_hz=None if args.no_smooth else args.cutoff_hz,
-                             max_gap_s=args.max_gap_s, calibration=rig,
-                             calibration_cameras=names, pose_model=args.pose_model)
+    with for_command(args.quiet) as bar:
+        result = process_session(args.session,
+                                 cutoff_hz=None if args.no_smooth else args.cutoff_hz,
+                                 max_gap_s=args.max_gap_s, calibration=rig,
+                                 calibration_cameras=names, pose_model=args.pose_model,
+                                 progress=bar)
     print(result)
     return 0
 

@@ -34,6 +34,7 @@ from capture.quality import world_landmarks_result
 from capture.recorder import RecorderOptions, SessionRecorder, prepare_folder
 from iaso import csvio
 from iaso.errors import InputFileError, UsageError
+from iaso.progress import Report, no_progress
 from iaso.rig import Rig
 from iaso.session import (
     POSE3D_FILE,
@@ -118,7 +119,8 @@ def _offline_3d(rig, kp: np.ndarray, world: np.ndarray, fps: float, cutoff_hz: f
 def process_session(folder: str | os.PathLike[str], *, cutoff_hz: float | None = 6.0,
                     max_gap_s: float = 0.2, calibration: Rig | None = None,
                     calibration_cameras: Sequence[str] | None = None,
-                    pose_model: str = DEFAULT_MODEL) -> ProcessResult:
+                    pose_model: str = DEFAULT_MODEL,
+                    progress: Report | None = None) -> ProcessResult:
     """Re-process a session folder in place; see the module docstring.
 
     ``calibration`` replaces the session's own (e.g. one refined with ``iaso calibration
@@ -126,6 +128,7 @@ def process_session(folder: str | os.PathLike[str], *, cutoff_hz: float | None =
     else by name, else by position when the counts agree; the frame sizes are checked, and
     ``session.json`` keeps the new one. ``pose_model`` is the MediaPipe landmark model run
     over the videos (`capture.pose_models.MODELS`; heavy is the more accurate offline).
+    ``progress`` hears of every instant estimated (`iaso.progress`).
     """
     pose = PoseSettings(model=pose_model)
     folder = Path(folder)
@@ -148,7 +151,7 @@ def process_session(folder: str | os.PathLike[str], *, cutoff_hz: float | None =
     builder = threading.Thread(target=lambda: model.update(posture=_posture_model()),
                                name="posture-model", daemon=True)
     builder.start()
-    _estimate(specs, info, rig, work, pose, collector)
+    _estimate(specs, info, rig, work, pose, collector, progress or no_progress)
     if not collector.time_s:
         raise InputFileError(f"{folder}: videos hold no frames")
     t = np.array(collector.time_s)
@@ -197,10 +200,11 @@ def _write_angles(work: Path, table: csvio.Pose3DTable, up_axis: str,
 
 
 def _estimate(specs: list[Path], info: SessionInfo, rig: Rig | None, work: Path,
-              pose: PoseSettings, collector: _Collector) -> None:
+              pose: PoseSettings, collector: _Collector, progress: Report) -> None:
     """Every frame of the session's videos through MediaPipe, paired into instants (a
     `TakeConsumer` without a fuser: the 3D is made in one batch afterwards) for
-    ``collector``; the 2D rows are written into ``work``."""
+    ``collector``, each reported to ``progress``; the 2D rows are written into ``work``."""
+    total = max((s.frames for s in info.sources), default=0)
     work_info = copy.deepcopy(info)  # the work folder's own description, dropped after
     with contextlib.ExitStack() as stack:
         sources = [stack.enter_context(open_source(str(p), cam, time_offset_s=s.video_start_s))
@@ -211,8 +215,9 @@ def _estimate(specs: list[Path], info: SessionInfo, rig: Rig | None, work: Path,
         prepare_folder(work, overwrite=True)
         recorder = SessionRecorder(work, work_info, [s.size for s in sources],
                                    [s.fps for s in sources], RecorderOptions(write_video=False))
-        consumer = TakeConsumer(work_info, fuser=None, recorder=recorder,
-                                listeners=[collector])
+        what = f"pose ({pose.name} model)"
+        consumer = TakeConsumer(work_info, fuser=None, recorder=recorder, listeners=[
+            collector, lambda _: progress(len(collector.time_s), total, what)])
         fps = max(s.fps for s in sources)
         consumer.start(Pairing(0.5 / fps, fps, live=False))
         status = LocalProducer(sources, ProducerSettings(pose=pose),

@@ -19,7 +19,7 @@ import numpy as np
 
 from capture.video import StreamCopy, VideoWriter
 from iaso import csvio
-from iaso.errors import RecordingError
+from iaso.errors import RecordingError, UsageError
 from iaso.session import (
     POSE3D_FILE,
     SESSION_FILE,
@@ -37,7 +37,7 @@ def prepare_folder(folder: Path, *, overwrite: bool = False) -> Path:
     """Create the session folder; refuse to mix two takes in one folder."""
     folder = Path(folder)
     if (folder / SESSION_FILE).exists() and not overwrite:
-        raise RecordingError(f"{folder}: already holds a session; choose another --out "
+        raise UsageError(f"{folder}: already holds a session; choose another --out "
                              "or pass --overwrite")
     try:
         folder.mkdir(parents=True, exist_ok=True)

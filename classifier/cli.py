@@ -67,10 +67,10 @@ def run(args: argparse.Namespace) -> int:
         return _train(args.rest)
     if args.target == "evaluate":
         return _evaluate(args.rest)
-    return _relabel(args.target, args.rest)
+    return _relabel(args.target, args.rest, args.quiet)
 
 
-def _relabel(target: str, argv: Sequence[str]) -> int:
+def _relabel(target: str, argv: Sequence[str], quiet: bool = False) -> int:
     p = _parser("iaso classify", "Label every frame of a session or pose3d.csv.")
     p.add_argument("--up", choices=UP_AXES, help="up axis (default: session.json)")
     p.add_argument("--offline", action="store_true", help="non-causal labels, no lag")
@@ -79,6 +79,7 @@ def _relabel(target: str, argv: Sequence[str]) -> int:
     a = p.parse_args(_attach_values(argv, ("--up",)))
     from classifier.model import default_model, load_model
     from classifier.relabel import classify_csv
+    from iaso.progress import for_command
     from iaso.session import resolve_pose3d
 
     csv_path, info = resolve_pose3d(target)
@@ -86,7 +87,9 @@ def _relabel(target: str, argv: Sequence[str]) -> int:
     if up is None:
         raise UsageError(f"{csv_path}: no session.json beside it; give the up axis with --up")
     model = load_model(a.model) if a.model else default_model()
-    labels, _ = classify_csv(csv_path, up, model, offline=a.offline, out=a.out)
+    with for_command(quiet) as bar:
+        labels, _ = classify_csv(csv_path, up, model, offline=a.offline, out=a.out,
+                                 progress=bar)
     n = {k: int((labels == k).sum()) for k in ("sitting", "standing", "unknown")}
     mode = "offline" if a.offline else "live"
     sys.stdout.write(f"{a.out or csv_path}: {len(labels)} frames labelled ({mode}, up {up}): "

@@ -10,11 +10,13 @@ from classifier.evidence import posture_evidence
 from classifier.features import posture_features
 from classifier.knn import PostureKNN
 from classifier.temporal import StabilityParams, stabilize_offline
+from iaso.progress import Report, no_progress
 
 
 def label_recording(
     points: npt.ArrayLike, t_s: npt.ArrayLike, up_axis: str, model: PostureKNN, *,
     offline: bool = True, params: StabilityParams | None = None,
+    progress: Report | None = None,
 ) -> tuple[npt.NDArray[np.str_], npt.NDArray[np.float64]]:
     """Sitting/standing/unknown label and confidence for every frame.
 
@@ -31,6 +33,8 @@ def label_recording(
     offline : bool, default True
         Non-causal smoothing with switches placed without lag; False reproduces the live
         labels `classifier.live.LivePostureClassifier` gives.
+    progress : `iaso.progress.Report`, optional
+        Told of the frames labelled (the live labeller goes frame by frame).
 
     Returns
     -------
@@ -43,7 +47,11 @@ def label_recording(
     if offline:
         return stabilize_offline(p, t, dist, params)
     machine = CausalLabeller(model, params)
-    out = [machine.update(features[i], float(p[i]), dist[i], float(t[i]))
-           for i in range(len(p))]
+    report = progress or no_progress
+    out = []
+    for i in range(len(p)):
+        out.append(machine.update(features[i], float(p[i]), dist[i], float(t[i])))
+        if i % 256 == 255 or i == len(p) - 1:
+            report(i + 1, len(p), "posture (live labeller)")
     labels = np.array([lab for lab, _ in out], dtype="<U8")
     return labels, np.array([c for _, c in out], dtype=np.float64)

@@ -17,6 +17,7 @@ from classifier.knn import PostureKNN
 from classifier.labelling import label_recording
 from iaso.csvio import read_pose3d
 from iaso.errors import InputFileError, RecordingError
+from iaso.progress import Report
 
 POSTURE_COLUMNS = ("posture", "posture_confidence")
 #: Features without which no frame can be classified (see `classifier.evidence`).
@@ -25,9 +26,10 @@ _NEEDED = "left or right hip and knee (and preferably ankle and shoulder)"
 
 def classify_csv(
     csv_path: str | os.PathLike[str], up_axis: str, model: PostureKNN, *, offline: bool,
-    out: str | os.PathLike[str] | None = None,
+    out: str | os.PathLike[str] | None = None, progress: Report | None = None,
 ) -> tuple[npt.NDArray[np.str_], npt.NDArray[np.float64]]:
-    """Label every frame of a ``pose3d.csv`` and write ``posture``/``posture_confidence``.
+    """Label every frame of a ``pose3d.csv`` and write ``posture``/``posture_confidence``
+    (``progress``: `classifier.labelling.label_recording`'s).
 
     Parameters
     ----------
@@ -57,7 +59,8 @@ def classify_csv(
     t = table.time_s
     if np.isnan(t).any() or (np.diff(t) < 0).any():
         raise InputFileError(f"{path}: column time_s must be filled and non-decreasing")
-    labels, conf = label_recording(table.points, t, up_axis, model, offline=offline)
+    labels, conf = label_recording(table.points, t, up_axis, model, offline=offline,
+                                   progress=progress)
     _write_columns(path, Path(out) if out is not None else path, labels, conf)
     return labels, conf
 

@@ -7,7 +7,7 @@ from collections.abc import Iterator
 from contextlib import contextmanager
 from pathlib import Path
 
-from iaso.errors import RecordingError
+from iaso.errors import RecordingError, UsageError
 
 
 @contextmanager
@@ -17,15 +17,17 @@ def atomic_path(path: str | os.PathLike[str]) -> Iterator[Path]:
 
     Raises
     ------
+    UsageError
+        When the folder does not exist or ``path`` is a folder.
     RecordingError
-        When the folder does not exist, ``path`` is a folder, or the file cannot be
-        written or renamed (the message names the file and the reason).
+        When the file cannot be written or renamed (the message names the file and the
+        reason).
     """
     path = Path(path)
     if path.is_dir():
-        raise RecordingError(f"{path}: is a folder, expected a file name")
+        raise UsageError(f"{path}: is a folder, expected a file name")
     if not path.parent.is_dir():
-        raise RecordingError(f"{path}: folder {path.parent} does not exist")
+        raise UsageError(f"{path}: folder {path.parent} does not exist")
     tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
     try:
         try:

@@ -3,8 +3,13 @@
 Every ``<package>/cli.py`` exposes ``register(subparsers)``, adding its subcommands with
 ``set_defaults(func=handler)``; a handler takes the parsed namespace and returns an exit
 code. Modules import their heavy dependencies (MediaPipe, Tk) inside the handlers so that
-``iaso --help`` stays instant. Errors derived from `IasoError` become one line on stderr and
-their exit code; nothing else is caught here.
+``iaso --help`` stays instant.
+
+``-v`` / ``-q`` are accepted before or after the command. Unless ``-v``, native libraries'
+log lines are kept off stderr (`iaso.native_logs`). Errors derived from `IasoError` become
+one line on stderr and their exit code, an ``OSError`` nobody wrapped exits `EXIT_IO`, and
+anything else is a bug: one line, `EXIT_INTERNAL`, the traceback with ``-v`` (exit codes:
+`iaso.errors`). Long offline work draws a progress bar (`iaso.progress.for_command`).
 """
 
 from __future__ import annotations
@@ -12,11 +17,13 @@ from __future__ import annotations
 import argparse
 import importlib
 import logging
+import re
 import sys
 from collections.abc import Sequence
 
 from iaso import __version__
-from iaso.errors import IasoError
+from iaso.errors import EXIT_INTERNAL, EXIT_IO, IasoError
+from iaso.native_logs import filtered_native_stderr
 from iaso.session import UP_AXES
 
 COMMAND_MODULES = (
@@ -43,8 +50,10 @@ class Parser(argparse.ArgumentParser):
 def build_parser() -> Parser:
     parser = Parser(prog="iaso", description="Markerless motion capture for the Iaso robot.")
     parser.add_argument("--version", action="version", version=f"iaso-mocap {__version__}")
-    parser.add_argument("-v", "--verbose", action="count", default=0, help="more log output")
-    parser.add_argument("-q", "--quiet", action="store_true", help="warnings and errors only")
+    parser.add_argument("-v", "--verbose", action="count", default=0,
+                        help="more log output, and native libraries' (anywhere on the line)")
+    parser.add_argument("-q", "--quiet", action="store_true",
+                        help="warnings and errors only, no progress bar (anywhere on the line)")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=Parser)
     sub.required = True
     for name in COMMAND_MODULES:
@@ -77,10 +86,28 @@ def _attach_axis_values(argv: list[str]) -> list[str]:
     return out
 
 
+_VERBOSITY = re.compile(r"-v+|-q|--verbose|--quiet")
+
+
+def _verbosity_first(argv: list[str]) -> list[str]:
+    """``-v`` / ``-q`` anywhere (before a ``--``) moved in front of the command, where the
+    main parser reads them; argparse would take them for options there too."""
+    end = argv.index("--") if "--" in argv else len(argv)
+    flags = [a for a in argv[:end] if _VERBOSITY.fullmatch(a)]
+    return flags + [a for a in argv[:end] if not _VERBOSITY.fullmatch(a)] + argv[end:]
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     parser = build_parser()
-    args = parser.parse_args(_attach_axis_values(list(sys.argv[1:] if argv is None else argv)))
-    configure_logging(args.verbose, args.quiet)
+    args = parser.parse_args(_verbosity_first(_attach_axis_values(
+        list(sys.argv[1:] if argv is None else argv))))
+    with filtered_native_stderr(enabled=not args.verbose):
+        configure_logging(args.verbose, args.quiet)
+        return run(args)
+
+
+def run(args: argparse.Namespace) -> int:
+    """The command's handler; every failure becomes one line and its exit code."""
     try:
         return int(args.func(args) or 0)
     except IasoError as err:
@@ -89,6 +116,18 @@ def main(argv: Sequence[str] | None = None) -> int:
     except KeyboardInterrupt:
         sys.stderr.write("iaso: interrupted\n")
         return 130
+    except OSError as err:
+        where = f"{err.filename}: " if err.filename else ""
+        sys.stderr.write(f"iaso: error: {where}{err.strerror or err}\n")
+        return EXIT_IO
+    except Exception as err:
+        if args.verbose:
+            import traceback
+
+            traceback.print_exc()
+        sys.stderr.write(f"iaso: internal error: {type(err).__name__}: {err} (a bug; "
+                         f"'iaso -v ...' prints where)\n")
+        return EXIT_INTERNAL
 
 
 if __name__ == "__main__":  # pragma: no cover

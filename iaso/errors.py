@@ -1,17 +1,42 @@
-"""One exception root for the project; each area has its subclass.
+"""One exception root for the project; each area has its subclass, and the exit codes.
 
 Messages name the file and field and say what was expected, e.g.
 ``calibration_data/rig.toml: [cam_1].matrix must be 3x3, got 3x4``. The CLI prints
-``iaso: error: <message>`` and exits with :attr:`IasoError.exit_code`.
+``iaso: error: <message>`` (one line, no traceback) and exits with
+:attr:`IasoError.exit_code`:
+
+====  =====================  ===========================================================
+code  name                   when
+====  =====================  ===========================================================
+0                            done
+2     `EXIT_USAGE`           a bad flag or argument, or bad input: a missing, corrupt or
+                             malformed file, a camera that cannot be opened, an output
+                             path that is taken or whose folder does not exist
+                             (`UsageError`, `InputFileError`, `CalibrationError`,
+                             `CameraError`); argparse's own errors too
+74    `EXIT_IO`              writing failed: permission denied, disk full, the device
+                             gone (`RecordingError`, and any ``OSError`` not wrapped);
+                             what was already written stays readable
+70    `EXIT_INTERNAL`        anything else: a bug (``iaso -v`` prints the traceback)
+130                          interrupted (Ctrl-C)
+====  =====================  ===========================================================
+
+74 and 70 are ``EX_IOERR`` and ``EX_SOFTWARE`` of BSD's ``sysexits.h``. Raise the narrowest
+class; a new kind of failure picks one of these codes, not a new one.
 """
 
 from __future__ import annotations
+
+#: Exit codes of the ``iaso`` command (module docstring).
+EXIT_USAGE = 2
+EXIT_INTERNAL = 70
+EXIT_IO = 74
 
 
 class IasoError(Exception):
     """Root of every error this project raises on purpose."""
 
-    exit_code: int = 2
+    exit_code: int = EXIT_USAGE
 
 
 class UsageError(IasoError):
@@ -49,7 +74,9 @@ class CameraError(IasoError):
 
 
 class RecordingError(IasoError):
-    """A session cannot be written (unwritable folder, disk full)."""
+    """Writing failed: a session, table, model or export (permission denied, disk full)."""
+
+    exit_code = EXIT_IO
 
 
 class BoardNotFoundError(CalibrationError):

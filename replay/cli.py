@@ -37,9 +37,12 @@ def run_replay(args: argparse.Namespace) -> int:
         raise UsageError(f"--height must be at least 64 pixels, got {args.height}")
     data = load_session(args.session, phases=args.phases, up_axis=args.up)
     if args.export is not None:
+        from iaso.progress import for_command
         from replay.export import export
 
-        n = export(data, args.export, start_s=args.start, end_s=args.end, height=args.height)
+        with for_command(args.quiet) as bar:
+            n = export(data, args.export, start_s=args.start, end_s=args.end,
+                       height=args.height, progress=bar)
         log.info("wrote %s (%d frames)", args.export, n)
         return 0
     return open_window(data)

@@ -10,6 +10,7 @@ import numpy as np
 from PIL import Image, ImageDraw, ImageFont
 
 from iaso.errors import RecordingError, UsageError
+from iaso.progress import Report, no_progress
 from replay.angles_text import angle_lines
 from replay.render_pil import camera_panel, phase_strip, render_3d
 from replay.scene import floor_grid
@@ -104,8 +105,10 @@ def _fps(data: ReplayData) -> float:
 
 
 def export(data: ReplayData, out: Path, *, start_s: float | None = None,
-           end_s: float | None = None, height: int = 480) -> int:
-    """Render frames to ``out`` (``.mp4`` with H.264, or ``.gif``); returns frames written."""
+           end_s: float | None = None, height: int = 480,
+           progress: Report | None = None) -> int:
+    """Render frames to ``out`` (``.mp4`` with H.264, or ``.gif``); returns frames written.
+    ``progress`` (`iaso.progress`) is told of every frame rendered."""
     out = Path(out)
     suffix = out.suffix.lower()
     if suffix not in (".mp4", ".gif"):
@@ -121,25 +124,31 @@ def export(data: ReplayData, out: Path, *, start_s: float | None = None,
             videos.append(stack.enter_context(VideoFrames(cam.video_path, box)))
         comp = FrameComposer(data, videos, height=height)
         if suffix == ".mp4":
-            return _write_mp4(comp, frames, out, _fps(data))
-        return _write_gif(comp, frames, out, _fps(data))
+            return _write_mp4(comp, frames, out, _fps(data), progress or no_progress)
+        return _write_gif(comp, frames, out, _fps(data), progress or no_progress)
 
 
-def _write_mp4(comp: FrameComposer, frames: range, out: Path, fps: float) -> int:
+def _write_mp4(comp: FrameComposer, frames: range, out: Path, fps: float,
+               progress: Report) -> int:
     from capture.video import VideoWriter
 
     t0 = comp.data.time_s[frames[0]]
     with VideoWriter(out, comp.size, fps) as writer:
-        for i in frames:
+        for n, i in enumerate(frames, 1):
             rgb = np.asarray(comp.compose(i))
             writer.write(rgb[..., ::-1], float(comp.data.time_s[i] - t0))
+            progress(n, len(frames), f"rendering {out.name}")
     return len(frames)
 
 
-def _write_gif(comp: FrameComposer, frames: range, out: Path, fps: float) -> int:
+def _write_gif(comp: FrameComposer, frames: range, out: Path, fps: float,
+               progress: Report) -> int:
     step = max(1, int(np.ceil(fps / GIF_MAX_FPS - 1e-6)))
     chosen = list(frames)[::step]
-    images = [comp.compose(i) for i in chosen]
+    images = []
+    for i in chosen:
+        images.append(comp.compose(i))
+        progress(len(images), len(chosen), f"rendering {out.name}")
     t = comp.data.time_s
     durations = [max(20, round(1000 * dt)) for dt in np.diff(t[chosen])]
     durations.append(max(20, round(1000 * step / fps)))

@@ -101,7 +101,7 @@ def export_rosbag(session: Path, out: Path, *, topic_prefix: str = DEFAULT_TOPIC
     session, out = Path(session), Path(out)
     check_topic_prefix(topic_prefix)
     if out.exists():
-        raise RecordingError(f"{out}: already exists; rosbag2 writes a new folder")
+        raise UsageError(f"{out}: already exists; rosbag2 writes a new folder")
     stores = {"galactic": Stores.ROS2_GALACTIC, "humble": Stores.ROS2_HUMBLE}
     if distro not in stores:
         raise UsageError(f"--ros-distro must be one of {', '.join(stores)}, got {distro!r}")

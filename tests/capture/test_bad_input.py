@@ -109,7 +109,7 @@ def test_encoder_crop_is_accepted_with_a_warning(caplog, demo, demo_video):
 
 def test_unwritable_output_folder(capsys, demo_video):
     rc, line = _run(capsys, "record", "--source", demo_video, "--out", "/dev/null/take")
-    assert rc == 2 and "/dev/null/take: output folder is not writable" in line
+    assert rc == 74 and "/dev/null/take: output folder is not writable" in line
 
 
 def test_existing_session_is_not_overwritten(capsys, tmp_path, demo_video):

@@ -159,10 +159,10 @@ def test_an_unwritable_path_is_one_line_and_leaves_nothing(fmt, session, tmp_pat
         if os.access(locked, os.W_OK):  # root writes anyway: a folder named like the file
             (locked / f"y.{fmt}").mkdir()
             code, _, err = _export(capsys, fmt, folder, "--out", locked / f"y.{fmt}")
-            assert "is a folder" in err
+            assert "is a folder" in err and code == 2  # a bad argument
         else:
-            assert "cannot write" in err
-        assert code == 2 and err.count("\n") == 1
+            assert "cannot write" in err and code == 74  # writing failed (iaso.errors)
+        assert err.count("\n") == 1
     finally:
         locked.chmod(0o700)
     assert not list(locked.glob(".*tmp"))

@@ -11,7 +11,7 @@ from rosbags.typesys import Stores, get_typestore
 
 from iaso import csvio
 from iaso.cli import main
-from iaso.errors import InputFileError, RecordingError, UsageError
+from iaso.errors import InputFileError, UsageError
 from iaso.skeleton import Landmark
 from robot.bag import export_rosbag
 
@@ -84,7 +84,7 @@ def test_mcap_storage_with_humble_definitions(session, tmp_path):
 
 def test_export_errors(session, tmp_path):
     (tmp_path / "exists").mkdir()
-    with pytest.raises(RecordingError, match="already exists"):
+    with pytest.raises(UsageError, match="already exists"):
         export_rosbag(session, tmp_path / "exists")
     with pytest.raises(UsageError, match="--ros-distro must be one of galactic, humble"):
         export_rosbag(session, tmp_path / "bag", distro="rolling")
