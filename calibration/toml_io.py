@@ -105,18 +105,23 @@ def _cam_order(key: str) -> tuple[int, str]:
     return (int(tail), "") if tail.isdigit() else (math.inf, tail)  # type: ignore[return-value]
 
 
-def load_rig(path: str | os.PathLike[str]) -> Rig:
-    """Read a calibration TOML; `CalibrationError` names the file and field on any problem."""
+def read_toml(path: str | os.PathLike[str]) -> dict[str, Any]:
+    """A calibration file's TOML document; `CalibrationError` naming the file when it is
+    missing, unreadable or not TOML."""
     path = Path(path)
     try:
-        data = tomllib.loads(path.read_text(encoding="utf-8"))
+        return tomllib.loads(path.read_text(encoding="utf-8"))
     except FileNotFoundError as err:
         raise CalibrationError(f"{path}: calibration file not found") from err
     except (OSError, UnicodeDecodeError) as err:
         raise CalibrationError(f"{path}: cannot read ({err})") from err
     except tomllib.TOMLDecodeError as err:
         raise CalibrationError(f"{path}: not valid TOML ({err})") from err
-    return rig_from_dict(data, str(path))
+
+
+def load_rig(path: str | os.PathLike[str]) -> Rig:
+    """Read a calibration TOML; `CalibrationError` names the file and field on any problem."""
+    return rig_from_dict(read_toml(path), str(path))
 
 
 def rig_to_dict(rig: Rig) -> dict[str, Any]:

@@ -9,17 +9,11 @@ from __future__ import annotations
 
 import logging
 import os
-import sys
 from pathlib import Path
 
-from calibration.toml_io import camera_from_dict
+from calibration.toml_io import camera_from_dict, read_toml
 from iaso.errors import CalibrationError
 from iaso.rig import Rig, estimate_up_axis
-
-if sys.version_info >= (3, 11):
-    import tomllib
-else:  # pragma: no cover
-    import tomli as tomllib
 
 log = logging.getLogger(__name__)
 
@@ -27,12 +21,7 @@ log = logging.getLogger(__name__)
 def read(path: str | os.PathLike[str]) -> Rig:
     """Read caliscope's ``camera_array.toml`` (cameras marked ``ignore`` are skipped)."""
     path = Path(path)
-    try:
-        data = tomllib.loads(path.read_text(encoding="utf-8"))
-    except FileNotFoundError as err:
-        raise CalibrationError(f"{path}: calibration file not found") from err
-    except (OSError, UnicodeDecodeError, tomllib.TOMLDecodeError) as err:
-        raise CalibrationError(f"{path}: not a caliscope camera_array.toml ({err})") from err
+    data = read_toml(path)
     table = data.get("cameras")
     if not isinstance(table, dict) or not table:
         raise CalibrationError(f"{path}: no [cameras.N] tables (not a caliscope camera_array)")
