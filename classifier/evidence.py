@@ -54,6 +54,6 @@ def posture_evidence(model: PostureKNN, features: npt.ArrayLike) -> tuple[FloatA
     dist = np.full((X.shape[0], 2), np.nan)
     ok = usable(X)
     if ok.any():
-        p[ok] = model.predict_proba(X[ok])[:, 1]
-        dist[ok] = model.class_distance(X[ok])
+        proba, dist[ok] = model.assess(X[ok])
+        p[ok] = proba[:, 1]
     return p, dist

@@ -96,6 +96,7 @@ class PostureKNN(ClassifierMixin, BaseEstimator):
         self._sq_norms = self._filled_sq.sum(axis=1)
         self._complete = bool(self._present.all())
         self._prior = np.bincount(self.labels_, minlength=len(self.classes_)) / len(y)
+        self._class_rows = [np.flatnonzero(self.labels_ == c) for c in range(len(self.classes_))]
         return self
 
     def predict_proba(self, X: npt.ArrayLike) -> FloatArray:
@@ -104,17 +105,7 @@ class PostureKNN(ClassifierMixin, BaseEstimator):
         X : array of shape (n_queries, n_features) -> ndarray of shape (n_queries,
         n_classes), columns as `classes_`, rows summing to 1.
         """
-        d2 = self._squared_distances(self._standardized(X))
-        k = min(self.n_neighbors, d2.shape[1])
-        idx = np.argpartition(d2, k - 1, axis=1)[:, :k]
-        d = np.sqrt(np.take_along_axis(d2, idx, axis=1))
-        w = 1.0 / (d + 1e-6) if self.weights == "distance" else np.ones_like(d)
-        w = np.where(np.isfinite(d), w, 0.0)
-        votes = np.zeros((d2.shape[0], len(self.classes_)))
-        np.add.at(votes, (np.arange(d2.shape[0])[:, None], self.labels_[idx]), w)
-        total = votes.sum(axis=1, keepdims=True)
-        with np.errstate(invalid="ignore", divide="ignore"):
-            return np.where(total > 0, votes / total, self._prior)
+        return self._proba(self._squared_distances(self._standardized(X)))
 
     def predict(self, X: npt.ArrayLike) -> npt.NDArray:
         """The most probable class of each query, shape (n_queries,)."""
@@ -128,17 +119,41 @@ class PostureKNN(ClassifierMixin, BaseEstimator):
         X : array of shape (n_queries, n_features) -> ndarray of shape (n_queries,
         n_classes), columns as `classes_`; inf where a query shares no feature with them.
         """
+        return self._class_distance(self._squared_distances(self._standardized(X)))
+
+    def assess(self, X: npt.ArrayLike) -> tuple[FloatArray, FloatArray]:
+        """`predict_proba` and `class_distance` from one distance computation (the live
+        labeller wants both every frame)."""
         d2 = self._squared_distances(self._standardized(X))
+        return self._proba(d2), self._class_distance(d2)
+
+    def _proba(self, d2: FloatArray) -> FloatArray:
+        k = min(self.n_neighbors, d2.shape[1])
+        idx = np.argpartition(d2, k - 1, axis=1)[:, :k]
+        d = np.sqrt(np.take_along_axis(d2, idx, axis=1))
+        w = 1.0 / (d + 1e-6) if self.weights == "distance" else np.ones_like(d)
+        w = np.where(np.isfinite(d), w, 0.0)
+        votes = np.zeros((d2.shape[0], len(self.classes_)))
+        np.add.at(votes, (np.arange(d2.shape[0])[:, None], self.labels_[idx]), w)
+        total = votes.sum(axis=1, keepdims=True)
+        with np.errstate(invalid="ignore", divide="ignore"):
+            return np.where(total > 0, votes / total, self._prior)
+
+    def _class_distance(self, d2: FloatArray) -> FloatArray:
         out = np.empty((d2.shape[0], len(self.classes_)))
-        for c in range(len(self.classes_)):
-            dc = d2[:, self.labels_ == c]
-            k = min(self.n_neighbors, dc.shape[1])
-            out[:, c] = np.sqrt(np.partition(dc, k - 1, axis=1)[:, :k]).mean(axis=1)
+        for c, rows in enumerate(self._class_rows):
+            k = min(self.n_neighbors, rows.size)
+            out[:, c] = np.sqrt(np.partition(d2[:, rows], k - 1, axis=1)[:, :k]).mean(axis=1)
         return out
 
     def _standardized(self, X: npt.ArrayLike) -> FloatArray:
         check_is_fitted(self)
-        X = validate_data(self, X, reset=False, ensure_all_finite="allow-nan", dtype=np.float64)
+        if not (isinstance(X, np.ndarray) and X.dtype == np.float64 and X.ndim == 2
+                and X.shape[0] and X.shape[1] == self.n_features_in_ and not np.isinf(X).any()):
+            # anything but a plain float array as fit saw it: scikit-learn's checks (the live
+            # labeller's one pose a frame skips their ~0.1 ms)
+            X = validate_data(self, X, reset=False, ensure_all_finite="allow-nan",
+                              dtype=np.float64)
         return (X - self.mean_) / self.scale_
 
     def _squared_distances(self, Z: FloatArray) -> FloatArray:
