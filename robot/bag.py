@@ -20,6 +20,7 @@ import numpy as np
 
 from iaso import csvio
 from iaso.errors import InputFileError, RecordingError, UsageError
+from iaso.progress import Report, no_progress
 from iaso.session import POSE3D_FILE, read_session_info
 from robot import convert
 from robot.dds import DEFAULT_TOPIC_PREFIX, check_topic_prefix
@@ -88,10 +89,13 @@ def session_messages(folder: Path, distro: str = "galactic") -> Iterator[tuple[s
 
 
 def export_rosbag(session: Path, out: Path, *, topic_prefix: str = DEFAULT_TOPIC_PREFIX,
-                  storage: str = "sqlite3", distro: str = "galactic") -> dict[str, int]:
+                  storage: str = "sqlite3", distro: str = "galactic",
+                  progress: Report | None = None) -> dict[str, int]:
     """Write ``session``'s topics into the new bag folder ``out``; message count per topic.
 
-    ``distro`` (``galactic`` or ``humble``) picks the message definitions stored in the bag.
+    ``distro`` (``galactic`` or ``humble``) picks the message definitions stored in the bag;
+    ``progress`` (`iaso.progress`) hears of the messages written (their number is not known
+    beforehand).
     """
     from rosbags.rosbag2 import StoragePlugin, Writer
     from rosbags.typesys import Stores, get_typestore
@@ -119,6 +123,8 @@ def export_rosbag(session: Path, out: Path, *, topic_prefix: str = DEFAULT_TOPIC
                         f"{topic_prefix}/{name}", ROS_TYPES[type(msg)], typestore=typestore)
                 writer.write(connections[name], ns, msg.serialize(use_version_2=False))
                 counts[name] = counts.get(name, 0) + 1
+                if (written := sum(counts.values())) % 256 == 0:
+                    (progress or no_progress)(written, 0, f"messages into {out.name}")
     except OSError as err:
         raise RecordingError(f"{out}: cannot write the bag ({err.strerror})") from err
     return counts

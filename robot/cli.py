@@ -189,10 +189,12 @@ def run_fuser(args: argparse.Namespace) -> int:
 
 
 def run_export_rosbag(args: argparse.Namespace) -> int:
+    from iaso.progress import for_command
     from robot.bag import export_rosbag
 
-    counts = export_rosbag(args.session, args.out, topic_prefix=args.topic_prefix,
-                           storage=args.storage, distro=args.ros_distro)
+    with for_command(args.quiet) as bar:
+        counts = export_rosbag(args.session, args.out, topic_prefix=args.topic_prefix,
+                               storage=args.storage, distro=args.ros_distro, progress=bar)
     total = sum(counts.values())
     print(f"wrote {args.out}: {total} messages ("
           + ", ".join(f"{t} {n}" for t, n in counts.items()) + ")")
