@@ -42,6 +42,8 @@ class Camera:
     distortions: FloatArray = field(default_factory=lambda: np.zeros(5))
     rotation: FloatArray = field(default_factory=lambda: np.zeros(3))
     translation: FloatArray = field(default_factory=lambda: np.zeros(3))
+    _rotation: tuple[bytes, FloatArray] = field(default=(b"", np.eye(3)), init=False,
+                                                repr=False, compare=False)
 
     def __post_init__(self) -> None:
         self.matrix = np.asarray(self.matrix, dtype=np.float64).reshape(3, 3)
@@ -52,8 +54,12 @@ class Camera:
 
     @property
     def rotation_matrix(self) -> FloatArray:
-        """R of shape (3, 3), world to camera."""
-        return Rotation.from_rotvec(self.rotation).as_matrix()
+        """R of shape (3, 3), world to camera (converted once per rotation: live
+        triangulation asks for it several times a frame)."""
+        key = self.rotation.tobytes()
+        if self._rotation[0] != key:
+            self._rotation = (key, Rotation.from_rotvec(self.rotation).as_matrix())
+        return self._rotation[1].copy()
 
     @property
     def extrinsic(self) -> FloatArray:
