@@ -65,10 +65,10 @@ def filtered_native_stderr(enabled: bool = True) -> Iterator[None]:
     old_stderr = sys.stderr
     os.dup2(write_fd, 2)
     os.close(write_fd)
-    sys.stderr = io.TextIOWrapper(os.fdopen(os.dup(terminal), "wb", buffering=0),
+    # line-buffered: each of our lines is one write, which the pump's lines cannot split
+    sys.stderr = io.TextIOWrapper(os.fdopen(os.dup(terminal), "wb"),
                                   encoding=old_stderr.encoding or "utf-8",
-                                  errors="backslashreplace", line_buffering=True,
-                                  write_through=True)
+                                  errors="backslashreplace", line_buffering=True)
     pump.start()
     try:
         yield
