@@ -44,16 +44,18 @@ class RecordingJob:
     def _run(self) -> None:
         try:
             from calibration.toml_io import load_rig
+            from capture.latency import LatencyMeter
 
             rig = load_rig(self.calibration) if self.calibration else None
             listeners = list(self.listeners)
+            latency = LatencyMeter()
             if self.publish:
                 from robot.publisher import open_publisher
 
-                publisher = open_publisher(rig)
+                publisher = open_publisher(rig, latency=latency)
                 listeners.append(publisher.on_instant)
             self.pipeline = Pipeline(self.specs, rig=rig, settings=self.settings,
-                                     folder=self.folder, listeners=listeners)
+                                     folder=self.folder, listeners=listeners, latency=latency)
             if self._stop_requested.is_set():
                 self.pipeline.stop()
             try:

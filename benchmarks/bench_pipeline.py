@@ -90,8 +90,8 @@ def decode_and_pose(videos: list[Path]) -> float:
                             for c, s in enumerate(sources)], "multi", "", "+z", 0.0, "")
         consumer = TakeConsumer(info, fuser=None,
                                 listeners=[lambda _inst: done.append(time.perf_counter())])
-        consumer.start(Pairing(0.5 / 60, 60.0, live=False))
-        LocalProducer(sources, ProducerSettings(), threading.Event()).take(consumer)
+        LocalProducer(sources, ProducerSettings(), threading.Event()).take(
+            consumer, Pairing(0.5 / 60, 60.0, live=False))
     return _rate(done)
 
 

@@ -2,9 +2,10 @@
 
 Packages above capture extend ``iaso record`` from their own ``register`` (called after this
 one): they add options to the ``record`` parser and append to its ``record_listeners``
-default a factory ``(args, rig) -> listener or None``, where a listener has
+default a factory ``(args, rig, latency) -> listener or None``, where a listener has
 ``on_instant(instant)`` and ``close()``; the take feeds it every instant and closes it at the
-end (the robot package's ``--publish``). This package imports none of them.
+end (the robot package's ``--publish``), and ``latency`` (`capture.latency.LatencyMeter`)
+takes the stages it measures. This package imports none of them.
 """
 
 from __future__ import annotations
@@ -121,23 +122,26 @@ def settings_from_args(args: argparse.Namespace):
 
 def run_record(args: argparse.Namespace) -> int:
     from calibration.toml_io import load_rig
+    from capture.latency import LatencyMeter
     from capture.pipeline import Pipeline
     from capture.status import StatusLine
     from capture.summary import print_summary
 
     settings = settings_from_args(args)
     rig = load_rig(args.calibration) if args.calibration else None
+    latency = LatencyMeter()
     with ExitStack() as stack:
         extras = []
         for make in args.record_listeners:
-            if (extra := make(args, rig)) is not None:
+            if (extra := make(args, rig, latency)) is not None:
                 stack.callback(extra.close)
                 extras.append(extra)
         pipe = Pipeline(args.source, rig=rig, settings=settings, folder=args.out,
-                        listeners=[x.on_instant for x in extras])
+                        listeners=[x.on_instant for x in extras], latency=latency)
         previous = {s: signal.signal(s, lambda *_: pipe.stop()) for s in (signal.SIGINT,
                                                                           signal.SIGTERM)}
-        status = None if args.quiet else StatusLine(pipe)  # -q: warnings and errors only
+        # -q: warnings and errors only; -v: the latencies too
+        status = None if args.quiet else StatusLine(pipe, verbose=args.verbose > 0)
         if status is not None:
             status.start()
         try:

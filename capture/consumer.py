@@ -37,7 +37,7 @@ import logging
 import math
 import threading
 import time
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Iterable, Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -119,16 +119,86 @@ class Instant:
 
 @dataclass(frozen=True)
 class Pairing:
-    """How a take's views are paired: within ``tolerance_s`` of each other; ``fps`` the
-    cameras' (highest) frame rate; ``live``: cameras that do not wait (a silent one is given
-    up once the others are `LIVE_MAX_LAG_S` ahead), else files (wait for every view)."""
+    """How a take's views are paired (`capture.sync.Synchronizer`).
+
+    tolerance_s : views of one instant are within this of each other.
+    fps : the cameras' (highest) frame rate.
+    live : cameras that do not wait for us; else files (every view is waited for).
+    max_wait_s : live: the longest an instant waits for a camera that is behind (default
+        ``tolerance_s``; the robot's fuser, whose views cross a network, allows more).
+    """
 
     tolerance_s: float
     fps: float
     live: bool
+    max_wait_s: float | None = None
+
+    @property
+    def wait_s(self) -> float | None:
+        """The pairing's ``max_wait_s``: None for files."""
+        if not self.live:
+            return None
+        return self.tolerance_s if self.max_wait_s is None else self.max_wait_s
 
 
+#: Live: a camera silent while the others delivered this much is given up by the pairing
+#: (its worker hangs); a camera without a view for `STALL_S` is logged as stalled.
 LIVE_MAX_LAG_S = 1.0
+STALL_S = 1.0
+
+
+class StallWatch:
+    """Cameras of a live take that deliver nothing for `STALL_S`: each stall is logged with
+    its time in the take when it starts and when the camera delivers again, and kept for
+    ``session.json`` ``quality.stalls`` (the first `MAX_KEPT`; all are counted)."""
+
+    MAX_KEPT = 100
+
+    def __init__(self, names: Sequence[str], stall_s: float = STALL_S):
+        self.names, self.stall_s = list(names), stall_s
+        self._last: list[float | None] = [None] * len(names)  # clock of each camera's view
+        self._open: list[float | None] = [None] * len(names)  # take time its stall began
+        self.stalls: list[dict] = []
+        self.count = 0
+
+    def heard(self, cam: int, now: float, take_s: float) -> None:
+        """Camera ``cam`` delivered a view at ``now`` (``take_s`` into the take)."""
+        if self._last[cam] is None:  # the first view of the take starts every camera's clock
+            self._last = [now if t is None else t for t in self._last]
+        began = self._open[cam]
+        if began is not None:
+            self._open[cam] = None
+            log.warning("camera %s delivers again after %.1f s without a frame", self.names[cam],
+                        take_s - began)
+            self._keep(cam, began, take_s - began)
+        self._last[cam] = now
+
+    def check(self, now: float, take_s: float, ended: Sequence[bool]) -> None:
+        """Log the cameras that just passed `stall_s` without a view."""
+        for cam, last in enumerate(self._last):
+            if last is None or ended[cam] or self._open[cam] is not None:
+                continue
+            if now - last > self.stall_s:
+                self._open[cam] = take_s - (now - last)
+                others = [n for c, n in enumerate(self.names) if c != cam and not ended[c]]
+                log.warning("camera %s: no frame for %.1f s, since %.1f s into the take; going "
+                            "on with %s", self.names[cam], now - last, self._open[cam],
+                            ", ".join(others) or "no camera")
+
+    def summary(self, take_s: float) -> list[dict]:
+        """The stalls, those still going on at ``take_s`` (the end) included."""
+        out = list(self.stalls)
+        for cam, began in enumerate(self._open):
+            if began is not None and len(out) < self.MAX_KEPT:
+                out.append({"camera": self.names[cam], "at_s": round(began, 3),
+                            "for_s": round(take_s - began, 3), "until_end": True})
+        return out
+
+    def _keep(self, cam: int, began: float, for_s: float) -> None:
+        self.count += 1
+        if len(self.stalls) < self.MAX_KEPT:
+            self.stalls.append({"camera": self.names[cam], "at_s": round(began, 3),
+                                "for_s": round(for_s, 3)})
 
 
 @dataclass(frozen=True)
@@ -188,15 +258,23 @@ class TakeConsumer:
         self.received = [0] * self.n
         self._pending: list[tuple[Group[Sample], float]] = []  # with when it was paired
         self._ended = [False] * self.n
+        self._stalls = StallWatch([s.name for s in info.sources])
+        self._t0 = clock()
 
     # -- producer side ------------------------------------------------------------------
 
-    def start(self, pairing: Pairing) -> None:
+    def start(self, pairing: Pairing,
+              coming: Callable[[int], Iterable[float]] | None = None) -> None:
         """Set the pairing (local takes at once; the DDS intake at the first view, whose
-        message says the frame rate and time base)."""
+        message says the frame rate and time base). ``coming(camera)``: the times of the
+        frames the camera's pose worker took or is to take next
+        (`capture.frameset.LatestFrames.coming`), so a live instant waits for a view being
+        estimated and for nothing else."""
         self.pairing = pairing
+        self._t0 = self.clock()
         self.sync = Synchronizer(self.n, pairing.tolerance_s,
-                                 max_lag_s=LIVE_MAX_LAG_S if pairing.live else None)
+                                 max_lag_s=LIVE_MAX_LAG_S if pairing.live else None,
+                                 max_wait_s=pairing.wait_s, coming=coming)
         for cam, ended in enumerate(self._ended):
             if ended:
                 self.sync.end(cam)
@@ -218,7 +296,9 @@ class TakeConsumer:
                                     sample.time_s, sample.keypoints, self.stop,
                                     channels=frame.channels if frame is not None else "bgr",
                                     index=sample.index)
-        self.sync.push(cam, sample.time_s, sample)
+        now = self.clock()
+        self._stalls.heard(cam, now, now - self._t0)
+        self.sync.push(cam, sample.time_s, sample, now)
 
     def end(self, camera: int) -> None:
         """Camera ``camera`` sends nothing more (ended, or given up as silent)."""
@@ -233,6 +313,12 @@ class TakeConsumer:
             self.sync.resume(camera)
 
     @property
+    def waiting(self) -> bool:
+        """Views wait for their instant: a live producer should `step` again within the
+        pairing's wait even when nothing arrives."""
+        return self.sync is not None and self.sync.waiting
+
+    @property
     def finished(self) -> bool:
         """Every camera ended and every view was paired."""
         return self.sync.finished if self.sync is not None else all(self._ended)
@@ -243,8 +329,10 @@ class TakeConsumer:
         reached (the take should end: call `finish`)."""
         if self.sync is None:
             return True
-        groups = self.sync.pop_ready()
         now = self.clock()
+        if self.pairing.live:
+            self._stalls.check(now, now - self._t0, self._ended)
+        groups = self.sync.pop_ready(now)
         for group in groups:
             self._pending.append((group, now))
             if len(self._pending) >= BATCH:
@@ -274,6 +362,8 @@ class TakeConsumer:
         quality = self.quality.summary() if self.quality is not None else {}
         if self.latency is not None and (lat := self.latency.summary()):
             quality["latency_ms"] = lat
+        if self.pairing is not None and self.pairing.live:
+            quality["stalls"] = self._stalls.summary(self.clock() - self._t0)
         info.quality = quality
         try:
             if self.recorder is not None:
@@ -323,6 +413,8 @@ class TakeConsumer:
         first = group.members[min(group.members)]
         if self.frames == 0:
             self.first_time_s = group.time_s
+            # when the take's first instant came out (start-up time, for a benchmark or a log)
+            self.info.extra["first_instant_unix"] = time.time()
         self.last_time_s = group.time_s
         t_fused = self.clock()
         if self.latency is not None:

@@ -1,15 +1,30 @@
-"""Live multi-camera capture: give the pose workers frames taken at the same moment.
+"""Live cameras: each pose worker takes its camera's newest frame, as frames of one moment.
 
-When the pose workers cannot keep up with live cameras, frames must be dropped. Dropping
-independently per camera leaves the cameras' surviving frames at unrelated times, and few of
-them pair. The picker instead waits until every worker has taken its previous frame, takes
-the newest frame of the camera that is furthest behind as the instant, and hands every
-camera its frame closest to that instant. Older frames are dropped (and counted); newer ones
-wait for the next set.
+When the pose workers cannot keep up with live cameras, frames must be dropped, and a frame
+that waits for a busy worker is a late frame: latency. So nothing queues here: each camera
+keeps its few newest frames (older ones are dropped and counted), and a worker that becomes
+free takes one at once. Several cameras' views only pair if they show the same moment, so
+frames are handed out as *sets*:
+
+- a free worker whose camera has a frame opens a set at the newest moment every camera
+  has a frame of (T: its own newest frame's time, or the newest frame of a camera up to
+  `BEHIND_PERIODS` frames behind it, a reader that lags); it takes its frame of T, and every other
+  camera's frame within the pairing tolerance of T is set aside for that camera's worker
+  (taken at once if it is free, when it is free otherwise), or, if it has not come yet (its
+  reader a little late), set aside when it comes;
+- before opening a set, a free worker waits for the other workers that are about to finish
+  (expected within half its own estimation time, from their recent ones), so that the next
+  set includes them: workers of equal speed run in step, each about as often as it could
+  alone, and a worker that fell out of step is brought back into it.
+
+No thread here: readers call `LatestFrames.put`, workers `LatestFrames.take`, under one
+lock. `LatestFrames.coming` tells the pairing which moment a camera's worker is estimating
+or will estimate next, so that it waits for that view and for no other (`capture.sync`).
 """
 
 from __future__ import annotations
 
+import math
 import queue
 import threading
 import time
@@ -18,54 +33,170 @@ from collections import deque
 from capture.workers import EndOfStream
 from iaso.frames import Frame
 
+KEEP = 4  # newest frames kept per camera
+BEHIND_PERIODS = 3  # a camera this many frame periods behind the others still sets the set
+_EMA = 0.2  # weight of the newest estimation time in a worker's running mean
 
-class FrameSetPicker(threading.Thread):
-    """Between the live readers' queues (``inputs``) and the pose workers' (``outputs``)."""
 
-    def __init__(self, inputs: list[queue.Queue], outputs: list[queue.Queue],
-                 stop: threading.Event, *, poll_s: float = 0.002):
-        super().__init__(name="frameset", daemon=True)
-        self.inputs, self.outputs, self.stop = inputs, outputs, stop
-        self.poll_s = poll_s
-        n = len(inputs)
-        self._pending: list[deque[Frame]] = [deque() for _ in range(n)]
-        self._ended = [False] * n
-        self.skipped = [0] * n
+class LatestFrames:
+    """The newest frames of ``n_cameras`` live cameras, for their pose workers.
 
-    def run(self) -> None:
-        while not self.stop.is_set() and not all(self._ended):
-            self._drain()
-            if self._ready():
-                self._dispatch()
-            else:
-                time.sleep(self.poll_s)
+    Parameters
+    ----------
+    tolerance_s : float
+        The pairing tolerance: a set's frames are within it of the set's time.
+    clock : callable
+        ``time.monotonic`` (the workers' estimation times are measured on it).
+    """
 
-    def _drain(self) -> None:
-        for cam, q in enumerate(self.inputs):
-            while True:
-                try:
-                    item = q.get_nowait()
-                except queue.Empty:
-                    break
-                if isinstance(item, EndOfStream):
-                    self._ended[cam] = True
-                    self.skipped[cam] += len(self._pending[cam])
-                    self._pending[cam].clear()
-                    self.outputs[cam].put(item)
-                    break
-                self._pending[cam].append(item)
+    def __init__(self, n_cameras: int, tolerance_s: float, clock=time.monotonic):
+        self.n, self.tolerance_s, self.clock = n_cameras, tolerance_s, clock
+        self._cond = threading.Condition()
+        self._frames: list[deque[Frame]] = [deque() for _ in range(n_cameras)]
+        self._ended: list[EndOfStream | None] = [None] * n_cameras
+        self._set_aside: list[Frame | None] = [None] * n_cameras
+        self._set_s = [-math.inf] * n_cameras  # a set's time whose frame has not come yet
+        self._taken_s = [-math.inf] * n_cameras  # time of the frame each worker took last
+        self._busy_since: list[float | None] = [None] * n_cameras
+        self._busy_s = [0.0] * n_cameras  # running mean of each worker's estimation time
+        #: per camera: frames replaced by newer ones before a worker took them
+        self.dropped = [0] * n_cameras
 
-    def _ready(self) -> bool:
-        live = [c for c in range(len(self.inputs)) if not self._ended[c]]
-        return bool(live) and all(self._pending[c] and self.outputs[c].empty() for c in live)
-
-    def _dispatch(self) -> None:
-        live = [c for c in range(len(self.inputs)) if not self._ended[c]]
-        t_ref = min(self._pending[c][-1].time_s for c in live)
-        for c in live:
-            frames = self._pending[c]
-            best = min(range(len(frames)), key=lambda k: abs(frames[k].time_s - t_ref))
-            for _ in range(best):
+    def put(self, frame: Frame) -> None:
+        """A reader's new frame (never waits; the oldest kept frame goes if it must)."""
+        cam = frame.camera
+        with self._cond:
+            if abs(frame.time_s - self._set_s[cam]) <= self.tolerance_s:
+                self._aside(cam, frame)  # the frame of a set opened before it came
+                self._cond.notify_all()
+                return
+            if frame.time_s > self._set_s[cam]:
+                self._set_s[cam] = -math.inf
+            frames = self._frames[cam]
+            if len(frames) == KEEP:
                 frames.popleft()
-                self.skipped[c] += 1
-            self.outputs[c].put(frames.popleft())
+                self.dropped[cam] += 1
+            frames.append(frame)
+            self._cond.notify_all()
+
+    def end(self, marker: EndOfStream) -> None:
+        """Camera ``marker.camera`` ended (its worker gets the marker after its frames)."""
+        with self._cond:
+            self._ended[marker.camera] = marker
+            self._cond.notify_all()
+
+    def coming(self, camera: int) -> tuple[float, ...]:
+        """Times of camera ``camera``'s views still to come (if not delivered already): the
+        frame its worker took last, the one set aside for it, a set waiting for its
+        frame."""
+        aside = self._set_aside[camera]
+        return (self._taken_s[camera], aside.time_s if aside is not None else -math.inf,
+                self._set_s[camera])
+
+    def take(self, camera: int, timeout: float | None = None) -> Frame | EndOfStream:
+        """The frame worker ``camera`` should estimate now (its previous one is done; see
+        the module notes), or the end marker; `queue.Empty` after ``timeout`` without."""
+        t_end = None if timeout is None else self.clock() + timeout
+        with self._cond:
+            self._done(camera)
+            while True:
+                aside = self._set_aside[camera]
+                if aside is not None:
+                    self._set_aside[camera] = None
+                    return self._start(camera, aside)
+                if self._frames[camera]:
+                    wait = self._wait_for_others(camera)
+                    if wait <= 0:
+                        return self._open_set(camera)
+                elif self._ended[camera] is not None:
+                    return self._ended[camera]
+                else:
+                    wait = math.inf
+                if t_end is not None:
+                    left = t_end - self.clock()
+                    if left <= 0:
+                        raise queue.Empty
+                    wait = min(wait, left)
+                self._cond.wait(None if wait == math.inf else wait)
+
+    def slot(self, camera: int) -> CameraSlot:
+        """What camera ``camera``'s pose worker reads (a queue-like ``get``)."""
+        return CameraSlot(self, camera)
+
+    # -- under the lock -------------------------------------------------------------------
+
+    def _done(self, camera: int) -> None:
+        since = self._busy_since[camera]
+        if since is not None:
+            took = self.clock() - since
+            mean = self._busy_s[camera]
+            self._busy_s[camera] = took if mean == 0 else (1 - _EMA) * mean + _EMA * took
+            self._busy_since[camera] = None
+            self._cond.notify_all()  # a worker may be waiting for this one
+
+    def _wait_for_others(self, camera: int) -> float:
+        """How long to wait for busy workers expected to finish soon (0: open a set now)."""
+        now, limit = self.clock(), 0.5 * self._busy_s[camera]
+        wait = 0.0
+        for other, since in enumerate(self._busy_since):
+            if other == camera or since is None or self._ended[other] is not None:
+                continue
+            left = since + self._busy_s[other] - now
+            if 0 < left <= limit:
+                wait = max(wait, left)
+        return wait
+
+    def _open_set(self, camera: int) -> Frame:
+        frames = self._frames[camera]
+        t = frames[-1].time_s
+        behind = [f[-1].time_s for f in self._frames
+                  if f and t - BEHIND_PERIODS * 2 * self.tolerance_s <= f[-1].time_s < t]
+        if behind:  # a camera whose newest frame is older: the set is at its moment
+            k = _nearest(frames, min(behind))
+            if abs(frames[k].time_s - min(behind)) <= self.tolerance_s:
+                t = frames[k].time_s
+        for other in range(self.n):
+            if other == camera or self._ended[other] is not None:
+                continue
+            cand = self._frames[other]
+            k = _nearest(cand, t) if cand else -1
+            if k >= 0 and abs(cand[k].time_s - t) <= self.tolerance_s:
+                for _ in range(k):
+                    cand.popleft()
+                    self.dropped[other] += 1
+                self._aside(other, cand.popleft())
+            elif not cand or cand[-1].time_s < t:
+                self._set_s[other] = t  # its frame of the moment is still to come
+        k = _nearest(frames, t)
+        frame = frames[k]
+        for _ in range(k + 1):
+            frames.popleft()
+        self.dropped[camera] += k
+        self._cond.notify_all()
+        return self._start(camera, frame)
+
+    def _aside(self, camera: int, frame: Frame) -> None:
+        if self._set_aside[camera] is not None:
+            self.dropped[camera] += 1  # an older set its worker never got to
+        self._set_aside[camera] = frame
+        self._set_s[camera] = -math.inf
+
+    def _start(self, camera: int, frame: Frame) -> Frame:
+        self._taken_s[camera] = frame.time_s
+        self._busy_since[camera] = self.clock()
+        return frame
+
+
+def _nearest(frames: deque[Frame], t: float) -> int:
+    """Index of the frame of ``frames`` nearest to time ``t``."""
+    return min(range(len(frames)), key=lambda i: abs(frames[i].time_s - t))
+
+
+class CameraSlot:
+    """`LatestFrames.take` of one camera behind ``get(timeout)``, as `PoseWorker` reads."""
+
+    def __init__(self, frames: LatestFrames, camera: int):
+        self.frames, self.camera = frames, camera
+
+    def get(self, timeout: float | None = None) -> Frame | EndOfStream:
+        return self.frames.take(self.camera, timeout)

@@ -52,7 +52,6 @@ class PipelineSettings:
     smooth: bool = True
     classify: bool = True
     write_video: bool = True
-    live_queue_size: int = 2
     pose: PoseSettings = field(default_factory=PoseSettings)
     calibration_cameras: tuple[str, ...] | None = None
     image_fps: float | None = None
@@ -195,7 +194,7 @@ class Pipeline:
                                 copy_sources=self._copy_sources()))
         self.producer = LocalProducer(
             self.sources, ProducerSettings(realtime=st.realtime, max_frames=st.max_frames,
-                                           live_queue_size=st.live_queue_size, pose=st.pose),
+                                           pose=st.pose),
             self.stop_event)
         live = self.producer.live
         self.consumer = TakeConsumer(
@@ -204,8 +203,8 @@ class Pipeline:
             classifier=classifier, recorder=recorder, listeners=self.listeners,
             limits=Limits(st.max_frames, st.duration_s), eager=live,
             latency=self.latency if live else None, stop=self.stop_event, clock=self.clock)
-        self.consumer.start(Pairing(self._tolerance(), max(s.fps for s in self.sources), live))
         wall0 = time.monotonic()
-        status = self.producer.take(self.consumer)
+        status = self.producer.take(
+            self.consumer, Pairing(self._tolerance(), max(s.fps for s in self.sources), live))
         return RunSummary(self.folder, self.consumer.frames, time.monotonic() - wall0,
                           str(status), self.status(), info)

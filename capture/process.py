@@ -219,9 +219,8 @@ def _estimate(specs: list[Path], info: SessionInfo, rig: Rig | None, work: Path,
         consumer = TakeConsumer(work_info, fuser=None, recorder=recorder, listeners=[
             collector, lambda _: progress(len(collector.time_s), total, what)])
         fps = max(s.fps for s in sources)
-        consumer.start(Pairing(0.5 / fps, fps, live=False))
         status = LocalProducer(sources, ProducerSettings(pose=pose),
-                               threading.Event()).take(consumer)
+                               threading.Event()).take(consumer, Pairing(0.5 / fps, fps, False))
     if status is SessionStatus.STOPPED:  # Ctrl-C: the session's files stay as they were
         raise KeyboardInterrupt
 

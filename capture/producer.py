@@ -3,8 +3,9 @@
 
 Threads live here and in `capture.workers`: per camera a reader (live cameras and files
 read ``realtime``; a file read as fast as possible is read by its pose worker itself) and a
-pose worker, with `capture.frameset.FrameSetPicker` between them for several live cameras;
-all joined by bounded queues and one stop event. `LocalProducer.take` is the one way a
+pose worker, which takes its camera's newest frame (`capture.frameset.LatestFrames`: frames
+of one moment for several cameras, nothing queued); results reach the consumer through one
+bounded queue; one stop event ends them all. `LocalProducer.take` is the one way a
 local take runs: it starts the threads, feeds the consumer until the cameras end, a limit is
 reached or the stop event is set, stops and joins every thread, and always ends the take
 with `TakeConsumer.finish` (``failed`` when anything raised, the error then re-raised).
@@ -17,8 +18,8 @@ import threading
 import time
 from dataclasses import dataclass, field
 
-from capture.consumer import TakeConsumer
-from capture.frameset import FrameSetPicker
+from capture.consumer import Pairing, TakeConsumer
+from capture.frameset import LatestFrames
 from capture.pose import PoseSettings
 from capture.workers import EndOfStream, InlineFrames, PoseWorker, SourceReader
 from iaso.session import SessionStatus
@@ -34,12 +35,10 @@ class ProducerSettings:
 
     realtime : pace files at their frame rate and drop frames like a live camera.
     max_frames : files read as fast as possible stop after this many frames each.
-    live_queue_size : frames a live camera's reader keeps for its worker (oldest dropped).
     """
 
     realtime: bool = False
     max_frames: int | None = None
-    live_queue_size: int = 2
     pose: PoseSettings = field(default_factory=PoseSettings)
 
 
@@ -54,15 +53,18 @@ class LocalProducer:
         self.live = settings.realtime or any(s.live for s in sources)
         self.readers: list[SourceReader | InlineFrames] = []
         self.workers: list[PoseWorker] = []
-        self.picker: FrameSetPicker | None = None
+        self.board: LatestFrames | None = None
         self.results: queue.Queue = queue.Queue(maxsize=8 * len(sources))
         self._stamps: list[list[float]] = [[] for _ in sources]
         self._threads: list[threading.Thread] = []
 
-    def take(self, consumer: TakeConsumer) -> SessionStatus:
-        """Run the take into ``consumer`` and finish it; its status."""
+    def take(self, consumer: TakeConsumer, pairing: Pairing) -> SessionStatus:
+        """Run the take into ``consumer`` (paired by ``pairing``) and finish it; its status."""
         status = SessionStatus.FAILED  # whatever escapes below ends the take failed
         try:
+            if self.live:
+                self.board = LatestFrames(len(self.sources), pairing.tolerance_s)
+            consumer.start(pairing, self.board.coming if self.board is not None else None)
             self._start()
             status = self._feed(consumer)
         except KeyboardInterrupt:
@@ -78,21 +80,17 @@ class LocalProducer:
 
     def _start(self) -> None:
         st = self.settings
-        picked: list[queue.Queue] = []
         for src in self.sources:
-            if self.live:
-                frames: queue.Queue | InlineFrames = queue.Queue(maxsize=st.live_queue_size)
-                self.readers.append(SourceReader(src, frames, self.stop, realtime=st.realtime))
-                if len(self.sources) > 1:  # the picker hands out frame sets
-                    picked.append(queue.Queue(maxsize=1))
+            if self.board is not None:
+                self.readers.append(SourceReader(src, self.board, self.stop,
+                                                 realtime=st.realtime))
+                frames = self.board.slot(src.camera)
             else:
                 frames = InlineFrames(src, st.max_frames)
                 self.readers.append(frames)
-            self.workers.append(PoseWorker(src.camera, picked[-1] if picked else frames,
-                                           self.results, self.stop, st.pose))
-        if picked:
-            self.picker = FrameSetPicker([r.frames for r in self.readers], picked, self.stop)
-        self._threads = [t for t in (*self.workers, self.picker, *self.readers)
+            self.workers.append(PoseWorker(src.camera, frames, self.results, self.stop,
+                                           st.pose))
+        self._threads = [t for t in (*self.workers, *self.readers)
                          if isinstance(t, threading.Thread)]
         for t in self._threads:
             if isinstance(t, SourceReader):  # live sources start once the models are loaded
@@ -101,12 +99,17 @@ class LocalProducer:
             t.start()
 
     def _feed(self, consumer: TakeConsumer) -> SessionStatus:
+        wait_s = consumer.pairing.wait_s
+        poll_s = wait_s / 2 if wait_s else None  # a live instant's wait runs out in time
         while not consumer.finished:
             if self.stop.is_set():
                 return SessionStatus.STOPPED
             try:
-                item = self.results.get(timeout=0.1)
+                item = self.results.get(timeout=poll_s if poll_s and consumer.waiting
+                                        else 0.1)
             except queue.Empty:
+                if not consumer.step():
+                    return SessionStatus.STOPPED
                 continue
             if isinstance(item, EndOfStream):
                 consumer.end(item.camera)
@@ -137,7 +140,4 @@ class LocalProducer:
 
     def drops(self, cam: int) -> int:
         """Frames camera ``cam`` delivered that were never estimated."""
-        if cam >= len(self.readers):
-            return 0
-        picked = self.picker.skipped[cam] if self.picker is not None else 0
-        return self.readers[cam].drops + picked
+        return self.board.dropped[cam] if self.board is not None else 0

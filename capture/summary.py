@@ -34,6 +34,13 @@ def summary_lines(summary: RunSummary) -> list[str]:
     if any(swaps.values()):
         lines.append("  left/right swaps corrected: "
                      + ", ".join(f"{k} {v}" for k, v in swaps.items()))
+    lat = q.get("latency_ms") or {}
+    if lat:
+        lines.append("  latency from capture (median / p95 ms): " + ", ".join(
+            f"{stage} {v['median']:.0f} / {v['p95']:.0f}" for stage, v in lat.items()))
+    for stall in (q.get("stalls") or [])[:5]:
+        lines.append(f"  camera {stall['camera']} stalled {stall['for_s']:.1f} s at "
+                     f"{stall['at_s']:.1f} s")
     if summary.folder is not None:
         lines.append(f"  session: {summary.folder}")
     return lines

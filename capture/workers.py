@@ -1,15 +1,16 @@
 """The threads at the edge of the pipeline: one reader and one pose worker per camera.
 
-Reader: source -> bounded queue. Live sources (and files read ``realtime``) drop the oldest
-queued frame when the queue is full, so latency stays bounded; the drops are counted. Pose
-worker: queue -> MediaPipe -> results queue. Files read offline need no reader thread: the
-pose worker reads them itself (`InlineFrames`), which never drops and saves a thread hand-off
-per frame. All stop on one shared stop event; the end of a stream (or its error) travels as a
-marker.
+Reader: source -> `capture.frameset.LatestFrames` (live sources and files read ``realtime``:
+only the newest frames are kept, the others dropped and counted, so no frame waits). Pose
+worker: its camera's newest frame -> MediaPipe -> results queue. Files read offline need no
+reader thread: the pose worker reads them itself (`InlineFrames`), which never drops and
+saves a thread hand-off per frame. All stop on one shared stop event; the end of a stream
+(or its error) travels as a marker.
 """
 
 from __future__ import annotations
 
+import dataclasses
 import logging
 import queue
 import threading
@@ -46,47 +47,42 @@ def _put(q: queue.Queue, item, stop: threading.Event) -> bool:
 
 
 class SourceReader(threading.Thread):
-    """Reads a live source (or a file paced ``realtime``) into ``frames`` until the end or
-    ``stop``, dropping the oldest queued frame when the queue is full."""
+    """Reads a live source (or a file paced ``realtime``) into ``frames`` (a
+    `capture.frameset.LatestFrames`, which never waits) until the end or ``stop``.
 
-    def __init__(self, source: FrameSource, frames: queue.Queue, stop: threading.Event, *,
+    A file paced ``realtime`` is read ahead of its time and its frame handed on when that
+    time comes, stamped then (as a camera stamps a frame when it delivers it). A machine
+    that cannot decode in real time delivers its frames late rather than fewer: the
+    cameras' frames stay frames of the same moments, which the pose workers then pair."""
+
+    def __init__(self, source: FrameSource, frames, stop: threading.Event, *,
                  realtime: bool = False):
         super().__init__(name=f"reader-{source.camera}", daemon=True)
         self.source, self.frames, self.stop = source, frames, stop
         self.realtime = realtime
         self.read_count = 0
-        self.drops = 0
 
     def run(self) -> None:
         error = None
         t_start = time.monotonic()
+        paced = self.realtime and not self.source.live
         try:
             while not self.stop.is_set():
                 frame = self.source.read()
                 if frame is None:
                     break
                 self.read_count += 1
-                if self.realtime and not self.source.live:
+                if paced:
                     delay = t_start + frame.time_s - time.monotonic()
                     if delay > 0:
                         time.sleep(delay)
-                self._deliver(frame)
+                    frame = dataclasses.replace(frame, t_capture_s=self.source.clock(),
+                                                unix_time_s=time.time())
+                self.frames.put(frame)
         except IasoError as err:
             error = err
             log.error("%s", err)
-        _put(self.frames, EndOfStream(self.source.camera, error), self.stop)
-
-    def _deliver(self, frame: Frame) -> None:
-        while True:
-            try:
-                self.frames.put_nowait(frame)
-                return
-            except queue.Full:
-                try:
-                    self.frames.get_nowait()
-                    self.drops += 1
-                except queue.Empty:
-                    pass
+        self.frames.end(EndOfStream(self.source.camera, error))
 
 
 class InlineFrames:
@@ -112,10 +108,10 @@ class InlineFrames:
 
 
 class PoseWorker(threading.Thread):
-    """Runs one `PoseEstimator` over a camera's frames (a queue fed by a `SourceReader`, or
-    `InlineFrames`)."""
+    """Runs one `PoseEstimator` over a camera's frames (`capture.frameset.CameraSlot` fed by
+    a `SourceReader`, or `InlineFrames`: anything with ``get(timeout)``)."""
 
-    def __init__(self, camera: int, frames: queue.Queue | InlineFrames, results: queue.Queue,
+    def __init__(self, camera: int, frames, results: queue.Queue,
                  stop: threading.Event, settings: PoseSettings):
         super().__init__(name=f"pose-{camera}", daemon=True)
         self.camera, self.frames, self.results, self.stop = camera, frames, results, stop

@@ -68,14 +68,14 @@ def _extend_record(sub: argparse._SubParsersAction) -> None:
     rec.set_defaults(record_listeners=[*rec.get_default("record_listeners"), _record_publisher])
 
 
-def _record_publisher(args: argparse.Namespace, rig):
+def _record_publisher(args: argparse.Namespace, rig, latency=None):
     """The `robot.publisher.Publisher` of ``iaso record --publish``, else None."""
     if not args.publish:
         return None
     from robot.publisher import open_publisher
 
     return open_publisher(rig, domain_id=args.domain_id, topic_prefix=args.topic_prefix,
-                          distro=args.ros_distro)
+                          distro=args.ros_distro, latency=latency)
 
 
 def _register_camera(nsub) -> None:
@@ -156,6 +156,7 @@ def run_camera(args: argparse.Namespace) -> int:
 def run_fuser(args: argparse.Namespace) -> int:
     from calibration.toml_io import load_rig
     from capture.fusion import match_rig
+    from capture.latency import LatencyMeter
     from robot.fuser_node import FuserNode, FuserSettings
     from robot.publisher import Publisher, frame_id_for, open_link
 
@@ -169,10 +170,11 @@ def run_fuser(args: argparse.Namespace) -> int:
         classify=not args.no_classify, until_end=args.until_end, max_frames=args.max_frames,
         overwrite=args.overwrite)
     link = open_link(domain_id=args.domain_id, topic_prefix=args.topic_prefix)
-    publisher = None if args.no_publish else Publisher(link, frame_id_for(rig.world_frame),
-                                                       distro=args.ros_distro)
+    latency = LatencyMeter()
+    publisher = None if args.no_publish else Publisher(
+        link, frame_id_for(rig.world_frame), distro=args.ros_distro, latency=latency)
     node = FuserNode(rig, link, settings, folder=args.out,
-                     listeners=[publisher.on_instant] if publisher else [])
+                     listeners=[publisher.on_instant] if publisher else [], latency=latency)
     previous = _stop_on_signals(node.stop)
     try:
         summary = node.run()

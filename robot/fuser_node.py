@@ -160,12 +160,16 @@ class FuserNode:
             self.consumer.resume(ev.camera)
 
     def _pairing(self, first: CameraSample) -> Pairing:
+        """Files (media time) pair every view; live cameras (wall time) wait at most one
+        frame period for a camera that is behind (views from other machines, a network
+        between: more than the local pipeline's tolerance)."""
         tol = self.settings.max_delay_s
         if tol is None:
             tol = 0.5 / first.fps
         self.info.settings["time_base"] = "media" if first.time_base == msgs.TIME_MEDIA \
             else "wall"
-        return Pairing(tol, first.fps, live=first.time_base == msgs.TIME_WALL)
+        return Pairing(tol, first.fps, live=first.time_base == msgs.TIME_WALL,
+                       max_wait_s=max(tol, 1.0 / first.fps))
 
     def _frame(self, cam: int, sample: CameraSample, now: float) -> None:
         consumer = self.consumer

@@ -6,6 +6,7 @@ from __future__ import annotations
 import gc
 import json
 import math
+import time
 import tracemalloc
 
 import numpy as np
@@ -42,7 +43,7 @@ def _info() -> SessionInfo:
 
 
 def _consumer(folder=None, *, eager=False, live=False, limits=None, classifier=None,
-              smooth=False):
+              smooth=False, clock=None, coming=None):
     info = _info()
     recorder = None
     if folder is not None:
@@ -52,8 +53,8 @@ def _consumer(folder=None, *, eager=False, live=False, limits=None, classifier=N
     consumer = TakeConsumer(info, fuser=Fuser(RIG, 2, smooth=smooth), classifier=classifier,
                             recorder=recorder, listeners=[instants.append],
                             limits=limits or Limits(),
-                            eager=eager)
-    consumer.start(Pairing(0.5 / FPS, FPS, live=live))
+                            eager=eager, clock=clock or time.monotonic)
+    consumer.start(Pairing(0.5 / FPS, FPS, live=live), coming)
     return consumer, instants
 
 
@@ -124,27 +125,84 @@ def test_a_frame_limit_stops_the_take(tmp_path):
     assert info["status"] == "stopped" and info["frames_3d"] == 5
 
 
-def test_a_view_older_than_its_decided_instant_is_counted_late_not_paired():
-    """A live camera that fell a second behind is given up; its old views, when they come,
-    must not make instants go back in time (the One-Euro filter needs increasing times)."""
-    consumer, instants = _consumer(eager=True, live=True, smooth=True)
-    for k in range(40):  # camera 1 says nothing for 40 frames (1.3 s)
+class _Clock:
+    """A controllable ``time.monotonic``."""
+
+    def __init__(self):
+        self.now = 100.0
+
+    def __call__(self) -> float:
+        return self.now
+
+
+def test_a_live_instant_does_not_wait_for_a_camera_that_is_behind():
+    """Live: camera 1 falls silent; each of camera 0's instants goes out once it has waited
+    the pairing tolerance, and camera 1's views of those instants, when they come, are late
+    (counted, never paired backwards: the One-Euro filter needs increasing times)."""
+    clock = _Clock()
+    consumer, instants = _consumer(eager=True, live=True, smooth=True, clock=clock)
+    for k in range(20):
+        clock.now = 100.0 + k / FPS
         consumer.add(_view(0, k))
         consumer.step()
-    for k in range(10):  # then delivers its old frames
+    assert len(instants) == 19  # frame 19 waits for camera 1 (not yet the tolerance)
+    for k in range(10):  # camera 1 delivers its old frames
         consumer.add(_view(1, k))
+        consumer.step()
+    for k in range(20, 25):  # and then keeps up
+        clock.now = 100.0 + k / FPS
+        for cam in (0, 1):
+            consumer.add(_view(cam, k))
         consumer.step()
     consumer.end(0)
     consumer.end(1)
     consumer.step()
     consumer.finish(SessionStatus.COMPLETE)
     times = [i.time_s for i in instants]
-    assert times == sorted(times) and len(set(times)) == len(times)
-    # camera 0's frame 39 is 1.3 s: instants up to 0.3 s (frames 0-8) were decided without
-    # camera 1; its frame 9 still pairs
-    assert consumer.sync.stats.late == [0, 9]
-    assert sorted(instants[9].samples) == [0, 1] and instants[9].time_s == 9 / FPS
-    assert consumer.info.sources[1].frames == 10  # its views are still counted (and recorded)
+    assert times == sorted(times) and len(set(times)) == len(times) == 25
+    assert consumer.sync.stats.late == [0, 10]
+    assert [sorted(i.samples) for i in instants] == [[0]] * 20 + [[0, 1]] * 5
+    assert consumer.info.sources[1].frames == 15  # late views are still counted and recorded
+
+
+def test_a_live_instant_waits_for_a_view_being_estimated():
+    """The pose worker of camera 1 has taken the frame of this moment: the instant waits for
+    it (however long the estimation takes); when it took an older one, it does not."""
+    clock = _Clock()
+    taken = {1: -1.0}
+    consumer, instants = _consumer(eager=True, live=True, clock=clock,
+                                   coming=lambda cam: (taken[cam],))
+    consumer.add(_view(0, 0))
+    taken[1] = 0.0  # camera 1's worker estimates frame 0
+    clock.now += 0.1
+    consumer.step()
+    assert instants == []
+    consumer.add(_view(1, 0))
+    consumer.step()
+    assert [sorted(i.samples) for i in instants] == [[0, 1]]
+    consumer.add(_view(0, 1))  # camera 1's worker is still on frame 0: not this moment
+    clock.now += 0.5 / FPS + 1e-3
+    consumer.step()
+    assert [sorted(i.samples) for i in instants] == [[0, 1], [0]]
+
+
+def test_a_stalled_camera_is_logged_with_its_time_and_kept_in_the_quality(caplog):
+    clock = _Clock()
+    consumer, instants = _consumer(eager=True, live=True, clock=clock)
+    for k in range(120):  # 4 s at 30 fps; camera 1 silent from 1 s to 2.5 s
+        clock.now = 100.0 + k / FPS
+        consumer.add(_view(0, k))
+        if not 30 <= k < 75:
+            consumer.add(_view(1, k))
+        consumer.step()
+    quality = consumer.finish(SessionStatus.STOPPED)
+    assert quality["stalls"] == [{"camera": "cam1", "at_s": pytest.approx(29 / FPS, abs=1e-3),
+                                  "for_s": pytest.approx(46 / FPS, abs=1e-3)}]
+    text = [r.getMessage() for r in caplog.records]
+    assert any("camera cam1: no frame for 1.0 s, since 1.0 s into the take; going on with "
+               "cam0" in t for t in text), text
+    assert any("camera cam1 delivers again after 1.5 s" in t for t in text), text
+    assert len(instants) >= 119
 
 
 class _Broken:

@@ -1,4 +1,5 @@
-"""Live multi-camera frame sets: the pose workers get frames taken at the same moment."""
+"""Live cameras: a free pose worker takes its camera's newest frame, as sets of frames of one
+moment (`capture.frameset.LatestFrames`)."""
 
 from __future__ import annotations
 
@@ -7,52 +8,89 @@ import threading
 import time
 
 import numpy as np
+import pytest
 
-from capture.frameset import FrameSetPicker
+from capture.frameset import LatestFrames
 from capture.workers import EndOfStream
 from iaso.frames import Frame
+
+FPS = 30.0
 
 
 def _frame(cam: int, k: int, t: float) -> Frame:
     return Frame(cam, k, t, t, t, np.zeros((2, 2, 3), np.uint8))
 
 
-def test_slow_workers_get_matching_sets_and_drops_are_counted():
-    stop = threading.Event()
-    inputs = [queue.Queue(), queue.Queue()]
-    outputs = [queue.Queue(maxsize=1), queue.Queue(maxsize=1)]
-    picker = FrameSetPicker(inputs, outputs, stop, poll_s=0.001)
-    picker.start()
-    # camera 1 runs 7 ms behind camera 0, both at 30 fps; workers take a frame every 4th.
-    got: list[tuple[float, float]] = []
-    for k in range(40):
-        inputs[0].put(_frame(0, k, k / 30))
-        inputs[1].put(_frame(1, k, k / 30 + 0.007))
-        if k % 4 == 3:
-            time.sleep(0.02)
-            a, b = outputs[0].get(timeout=1), outputs[1].get(timeout=1)
-            got.append((a.time_s, b.time_s))
-    for q in inputs:
-        q.put(EndOfStream(0))
-    picker.join(timeout=2)
-    stop.set()
-    assert len(got) == 10
-    assert all(abs(a - b) < 0.5 / 30 for a, b in got)  # every set pairs within half a period
-    assert [a for a, _ in got] == sorted(a for a, _ in got)
-    for cam in (0, 1):  # every frame is either estimated, waiting, or counted as dropped
-        waiting = sum(1 for _ in range(outputs[cam].qsize())
-                      if not isinstance(outputs[cam].get_nowait(), EndOfStream))
-        assert picker.skipped[cam] + len(got) + waiting == 40
+def test_a_free_worker_takes_the_newest_frame_and_the_others_are_dropped():
+    board = LatestFrames(1, 0.5 / FPS)
+    for k in range(5):
+        board.put(_frame(0, k, k / FPS))
+    assert board.take(0).index == 4
+    assert board.dropped == [4]  # two pushed out by newer ones, then the two older kept
+    board.put(_frame(0, 5, 5 / FPS))
+    assert board.take(0).index == 5 and board.coming(0)[0] == 5 / FPS
+    with pytest.raises(queue.Empty):
+        board.take(0, timeout=0.01)
 
 
-def test_end_of_stream_is_passed_on():
-    stop = threading.Event()
-    inputs, outputs = [queue.Queue(), queue.Queue()], [queue.Queue(), queue.Queue()]
-    picker = FrameSetPicker(inputs, outputs, stop, poll_s=0.001)
-    picker.start()
-    inputs[0].put(EndOfStream(0))
-    inputs[1].put(EndOfStream(1))
-    picker.join(timeout=2)
-    assert not picker.is_alive()
-    assert isinstance(outputs[0].get_nowait(), EndOfStream)
-    assert isinstance(outputs[1].get_nowait(), EndOfStream)
+def test_the_other_cameras_frame_of_the_moment_is_set_aside_for_its_worker():
+    """Camera 1 exposes 7 ms after camera 0. Worker 0 opens a set at its newest frame;
+    camera 1's frame of that moment is kept for worker 1, even once newer ones have come,
+    and the pairing is told it is coming."""
+    board = LatestFrames(2, 0.5 / FPS)
+    for k in range(3):
+        board.put(_frame(0, k, k / FPS))
+        board.put(_frame(1, k, k / FPS + 0.007))
+    assert board.take(0).index == 2
+    assert board.coming(1)[1] == pytest.approx(2 / FPS + 0.007)
+    for k in (3, 4, 5):
+        board.put(_frame(1, k, k / FPS + 0.007))
+    assert board.take(1).index == 2  # the set's frame, not its newest (5)
+    assert board.dropped == [2, 2]
+    assert board.take(1).index == 5  # then its newest, in a set of its own
+
+
+def test_every_frame_is_estimated_or_dropped_and_workers_fall_into_step():
+    """Two workers estimating in 12 ms (cameras at 120 fps: both must drop), the second
+    starting 5 ms after the first: the first waits for it and from then on they estimate
+    the same moments."""
+    board = LatestFrames(2, 0.5 / 120)
+    taken: dict[int, list[Frame]] = {0: [], 1: []}
+
+    def worker(cam):
+        time.sleep(0.005 * cam)
+        while True:
+            item = board.take(cam, timeout=2.0)
+            if isinstance(item, EndOfStream):
+                return
+            taken[cam].append(item)
+            time.sleep(0.012)  # estimating
+
+    threads = [threading.Thread(target=worker, args=(c,)) for c in (0, 1)]
+    for t in threads:
+        t.start()
+    t0 = time.monotonic()
+    for k in range(240):  # two seconds at 120 fps
+        for cam in (0, 1):
+            board.put(_frame(cam, k, k / 120))
+        time.sleep(max(0.0, t0 + (k + 1) / 120 - time.monotonic()))
+    for cam in (0, 1):
+        board.end(EndOfStream(cam))
+    for t in threads:
+        t.join(timeout=5)
+    for cam in (0, 1):
+        got = [f.index for f in taken[cam]]
+        assert got == sorted(got) and len(set(got)) == len(got)
+        assert len(got) + board.dropped[cam] == 240
+        assert len(got) > 60  # not held back: about 1 / 12 ms, less the waits
+    same = {f.index for f in taken[0]} & {f.index for f in taken[1]}
+    assert len(same) >= 0.8 * min(len(taken[0]), len(taken[1]))
+
+
+def test_the_end_marker_comes_after_the_frames():
+    board = LatestFrames(1, 0.01)
+    board.put(_frame(0, 0, 0.0))
+    board.end(EndOfStream(0))
+    assert board.take(0).index == 0
+    assert isinstance(board.take(0), EndOfStream)
+    assert isinstance(board.take(0, timeout=0.01), EndOfStream)

@@ -2,12 +2,14 @@
 
 from __future__ import annotations
 
+import dataclasses
 import time
 
 import numpy as np
 import pytest
 
 from capture.fusion import Fused
+from capture.latency import LatencyMeter
 from capture.pipeline import Instant
 from iaso.errors import UsageError
 from iaso.rig import Rig
@@ -57,11 +59,18 @@ def pub_and_readers(domain_id):
     sub.close()
 
 
+def _sent(pub, n: int, timeout_s: float = 5.0) -> None:
+    t_end = time.monotonic() + timeout_s
+    while pub.stats.sent < n and time.monotonic() < t_end:
+        time.sleep(0.002)
+
+
 def test_one_instant_on_every_topic(pub_and_readers):
     pub, r = pub_and_readers
     pts = _points()
     for frame, posture in enumerate(["sitting", "sitting", "standing"]):
         pub.on_instant(_instant(posture, pts, frame))
+        _sent(pub, frame + 1)  # instants at a frame rate the publisher keeps up with
     pub.publish_tug_phase("sit_to_stand")
     assert [m.data for m in _take(r["posture"], 3)] == ["sitting", "sitting", "standing"]
     assert [m.data for m in _take(r["posture_change"], 2)] == ["sitting", "standing"]
@@ -106,15 +115,27 @@ def test_humble_subscribers_get_the_humble_marker_layout(domain_id):
         Publisher(DdsLink(domain_id=domain_id), "w", distro="rolling")
 
 
-def test_a_full_queue_drops_and_counts_instead_of_waiting(domain_id):
+def test_a_topic_is_never_more_than_one_instant_behind(domain_id):
+    """Instants faster than the publisher can send: an unsent one is replaced by the next
+    (counted), never queued, and the newest always goes out; the published latency is
+    measured for those sent."""
     link = DdsLink(domain_id=domain_id, topic_prefix="/pub_flood")
-    pub = Publisher(link, "w", queue_size=1)
+    meter = LatencyMeter()
+    pub = Publisher(link, "w", latency=meter)
+    sub = DdsLink(domain_id=domain_id, topic_prefix="/pub_flood")
+    reader = sub.reader("position", msgs.PointStamped, depth=1)
+    wait_matched(pub._w["position"])
     pts = _points()
     for frame in range(300):
-        pub.on_instant(_instant("standing", pts, frame))
+        inst = _instant("standing", pts, frame)
+        pub.on_instant(dataclasses.replace(inst, t_capture_s=time.monotonic()))
     pub.close()
     s = pub.stats
     assert s.submitted == 300 and s.dropped > 0 and s.sent + s.dropped == 300
+    (last,) = _take(reader, 1)
+    assert convert.stamp_to_unix(last.header.stamp) == pytest.approx(UNIX_T + 299 / 60)
+    assert meter.summary()["published"]["n"] == s.sent
+    sub.close()
 
 
 def test_names_and_ids():
