@@ -21,10 +21,11 @@ from scipy.optimize import least_squares
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 from benchmarks.bench_triangulation import ring, scene
+from iaso import least_squares as house
 from triangulation import refine
 from triangulation.offline import OfflineSettings, process_offline
 
-HOUSE = refine._minimise
+HOUSE = house.minimise_soft_l1
 
 
 def _costed(minimise, costs: list[float], evaluations: list[int]):
@@ -37,7 +38,7 @@ def _costed(minimise, costs: list[float], evaluations: list[int]):
             return fun_jac(z)
 
         z = minimise(counted, z0, scale, max_iter, rtol)
-        costs.append(refine._soft_l1_cost(fun_jac(z)[0], scale))
+        costs.append(house.soft_l1_cost(fun_jac(z)[0], scale))
         evaluations.append(count[0])
         return z
     return run
@@ -70,7 +71,7 @@ def run(frames: int) -> None:
                            ("scipy least_squares trf + lsmr", scipy_minimise)):
         costs: list[float] = []
         evaluations: list[int] = []
-        with mock.patch.object(refine, "_minimise", _costed(minimise, costs, evaluations)):
+        with mock.patch.object(refine, "minimise_soft_l1", _costed(minimise, costs, evaluations)):
             t0 = time.perf_counter()
             out = process_offline(rig, kp, world, 60.0, OfflineSettings())
             elapsed = time.perf_counter() - t0

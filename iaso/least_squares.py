@@ -19,6 +19,11 @@ from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Generic, TypeVar
 
+import numpy as np
+import numpy.typing as npt
+from scipy.sparse import diags, spmatrix
+from scipy.sparse.linalg import splu
+
 X = TypeVar("X")
 S = TypeVar("S")
 
@@ -75,3 +80,41 @@ def levenberg_marquardt(
             if lam > lam_max:
                 break
     return Solution(x, state, cost, it)
+
+
+def soft_l1_cost(r: npt.NDArray[np.float64], scale: float) -> float:
+    """``scale^2 * sum(sqrt(1 + (r / scale)^2) - 1)``: quadratic for small residuals,
+    linear beyond ``scale`` (scipy's ``soft_l1`` loss)."""
+    return float(scale ** 2 * np.sum(np.sqrt(1.0 + (r / scale) ** 2) - 1.0))
+
+
+def minimise_soft_l1(
+    fun_jac: Callable[[npt.NDArray[np.float64]],
+                      tuple[npt.NDArray[np.float64], spmatrix]],
+    z0: npt.NDArray[np.float64], scale: float, max_iter: int, rtol: float = 1e-4,
+) -> npt.NDArray[np.float64]:
+    """Minimise the soft-L1 cost of ``fun_jac(z) -> (r, sparse J)`` from ``z0``.
+
+    Iteratively reweighted Gauss-Newton (weights ``1 / sqrt(1 + (r / scale)^2)``, the
+    soft-L1 influence) with `levenberg_marquardt` damping; each step is one sparse direct
+    solve of the normal equations (banded where residuals tie neighbouring frames only),
+    which converges in far fewer iterations than an iterative (LSMR) trust-region step.
+    Used by the take refinement (`triangulation.refine`) and the single-camera skeleton
+    fit (`monocular.skeleton_fit`).
+    """
+    def evaluate(z):
+        r, J = fun_jac(z)
+        w = 1.0 / np.sqrt(1.0 + (r / scale) ** 2)
+        JtW = J.T.multiply(w[None, :]).tocsr()
+        return soft_l1_cost(r, scale), ((JtW @ J).tocsc(), JtW @ r)
+
+    def propose(z, normal, lam):
+        A, g = normal
+        # symmetric mode with a minimum-degree ordering of A + A^T: ~10x faster than the
+        # default column ordering on these arrow-banded normal equations
+        step = splu((A + diags(lam * (A.diagonal() + 1e-12))).tocsc(),
+                    permc_spec="MMD_AT_PLUS_A", options={"SymmetricMode": True}).solve(-g)
+        return z + step
+
+    return levenberg_marquardt(evaluate, propose, z0, max_iter=max_iter, rtol=rtol,
+                               lam_min=1e-7, lam_max=np.inf).x

@@ -29,11 +29,10 @@ from dataclasses import dataclass
 
 import numpy as np
 import numpy.typing as npt
-from scipy.sparse import coo_matrix, diags
-from scipy.sparse.linalg import splu
+from scipy.sparse import coo_matrix
 
 from iaso.errors import UsageError, require_positive
-from iaso.least_squares import levenberg_marquardt
+from iaso.least_squares import minimise_soft_l1
 from iaso.skeleton import Landmark
 from triangulation.bones import LIMB_BONES
 
@@ -204,37 +203,6 @@ def _residuals(z: FloatArray, pr: _Problem, P: FloatArray, s: RefineSettings):
     return r, J
 
 
-def _soft_l1_cost(r: FloatArray, scale: float) -> float:
-    return float(scale ** 2 * np.sum(np.sqrt(1.0 + (r / scale) ** 2) - 1.0))
-
-
-def _minimise(fun_jac, z0: FloatArray, scale: float, max_iter: int,
-              rtol: float = 1e-4) -> FloatArray:
-    """Minimise the soft-L1 cost of ``fun_jac(z) -> (r, sparse J)`` from ``z0``.
-
-    Iteratively reweighted Gauss-Newton (weights ``1 / sqrt(1 + (r / scale)^2)``, the
-    soft-L1 influence) with Levenberg-Marquardt damping (`iaso.least_squares`); each step is
-    one sparse direct solve of the (banded: neighbouring frames only) normal equations,
-    which converges in far fewer iterations than an iterative (LSMR) trust-region step.
-    """
-    def evaluate(z):
-        r, J = fun_jac(z)
-        w = 1.0 / np.sqrt(1.0 + (r / scale) ** 2)
-        JtW = J.T.multiply(w[None, :]).tocsr()
-        return _soft_l1_cost(r, scale), ((JtW @ J).tocsc(), JtW @ r)
-
-    def propose(z, normal, lam):
-        A, g = normal
-        # symmetric mode with a minimum-degree ordering of A + A^T: ~10x faster than the
-        # default column ordering on these arrow-banded normal equations
-        step = splu((A + diags(lam * (A.diagonal() + 1e-12))).tocsc(),
-                    permc_spec="MMD_AT_PLUS_A", options={"SymmetricMode": True}).solve(-g)
-        return z + step
-
-    return levenberg_marquardt(evaluate, propose, z0, max_iter=max_iter, rtol=rtol,
-                               lam_min=1e-7, lam_max=np.inf).x
-
-
 def _solve_window(P, points, used, points_2d, weights, s: RefineSettings, bones, sym):
     pr = _build(points, used, points_2d, weights, bones, sym)
     if pr.n_points == 0:
@@ -246,7 +214,7 @@ def _solve_window(P, points, used, points_2d, weights, s: RefineSettings, bones,
         b = [int(y) for _, y in bones]
         med = np.nanmedian(np.linalg.norm(points[:, a] - points[:, b], axis=-1), axis=0)
     med = np.where(np.isfinite(med), med, 0.3)
-    z = _minimise(lambda z: _residuals(z, pr, P, s), np.concatenate([X0.ravel(), med]),
+    z = minimise_soft_l1(lambda z: _residuals(z, pr, P, s), np.concatenate([X0.ravel(), med]),
                   s.scale_px, s.max_iter)
     out = np.full_like(points, np.nan)
     out[pr.var >= 0] = z[:3 * pr.n_points].reshape(-1, 3)
