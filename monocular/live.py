@@ -1,0 +1,327 @@
+"""A single-camera take in 3D as it is recorded (``iaso record`` with one source): each
+instant placed, fitted and put in the room frame at once, causally.
+
+Per instant: the world landmarks placed in the camera frame (`monocular.placement`, one
+frame), the skeleton fitted to that frame alone (`fit_frame`: the terms of
+`monocular.skeleton_fit` without the take, plus the position a constant-velocity prediction
+from the two previous instants expects, a few dense Gauss-Newton steps on 51 unknowns), the
+bone lengths the take has shown so far, and the floor estimated so far:
+
+* until the feet have rested long enough to fit one, a provisional floor: the trunk's mean
+  direction as up, through the lowest foot landmark seen;
+* every ``refit_s`` of the take, `monocular.floor.fit_floor` on the instants kept (at most
+  ``history_s``, decimated to ``history_fps``), and the room frame follows it from then on.
+
+`iaso process` fits the floor and the skeleton on the whole take afterwards; what was written
+live says in ``session.json`` that it used the floor as it was known at each instant.
+"""
+
+from __future__ import annotations
+
+import math
+from collections import deque
+from dataclasses import dataclass, field
+
+import numpy as np
+import numpy.typing as npt
+
+from iaso.errors import UsageError, require_positive
+from iaso.skeleton import Landmark
+from monocular.camera import MonoCamera
+from monocular.floor import (
+    FOOT_POINTS,
+    Floor,
+    FloorError,
+    FloorSettings,
+    RoomFrame,
+    fit_floor,
+    room_frame,
+    up_prior,
+)
+from monocular.placement import place_body
+from monocular.skeleton_fit import (
+    FIT_BONES,
+    FIT_LANDMARKS,
+    FOLLOWS,
+    FitSettings,
+    rays,
+    symmetric,
+)
+
+FloatArray = npt.NDArray[np.float64]
+
+_FIT = np.array([int(j) for j in FIT_LANDMARKS])
+_J = {int(lm): i for i, lm in enumerate(FIT_LANDMARKS)}
+_BA = np.array([_J[int(a)] for a, _ in FIT_BONES])
+_BB = np.array([_J[int(b)] for _, b in FIT_BONES])
+_LH, _RH = _J[int(Landmark.LEFT_HIP)], _J[int(Landmark.RIGHT_HIP)]
+_WA = np.array([int(a) for a, _ in FIT_BONES])
+_WB = np.array([int(b) for _, b in FIT_BONES])
+
+
+@dataclass(frozen=True)
+class LiveSettings:
+    """Typed settings of `LiveMonocular`.
+
+    fit : the per-instant fit's tolerances (`monocular.skeleton_fit.FitSettings`); None:
+        the placed world landmarks as they are.
+    floor : the floor fit's settings.
+    iterations : Gauss-Newton steps per instant.
+    refit_s : take time between floor fits; history_s, history_fps : instants kept for them.
+    root_alpha : weight of the newest pelvis distance in its alpha-beta filter (beta =
+        alpha^2 / 2, critically damped).
+    """
+
+    fit: FitSettings | None = field(default_factory=FitSettings)
+    floor: FloorSettings = field(default_factory=FloorSettings)
+    iterations: int = 3
+    refit_s: float = 1.0
+    history_s: float = 60.0
+    history_fps: float = 10.0
+    root_alpha: float = 0.3
+
+    def __post_init__(self) -> None:
+        require_positive(self, ("refit_s", "history_s", "history_fps", "root_alpha"),
+                         prefix="live monocular ")
+        if self.iterations < 1 or self.root_alpha > 1:
+            raise UsageError(f"live monocular: iterations >= 1 and root_alpha <= 1 needed, "
+                             f"got {self.iterations}, {self.root_alpha}")
+
+
+def fit_frame(xy: FloatArray, weights: FloatArray, placed: FloatArray, root_z: float,
+              lengths: FloatArray, prediction: FloatArray | None, dt_s: float,
+              s: FitSettings, iterations: int = 3) -> FloatArray:
+    """One instant's skeleton (J = len(FIT_LANDMARKS), camera frame).
+
+    Parameters
+    ----------
+    xy : ndarray of shape (J, 2): normalised image coordinates (NaN: unseen).
+    weights : ndarray of shape (J,): visibility.
+    placed : ndarray of shape (J, 3): the placed world landmarks (start and depth prior).
+    root_z : float: the pelvis distance to hold.
+    lengths : ndarray of shape (B,): `FIT_BONES` lengths.
+    prediction : ndarray of shape (J, 3) or None: where constant velocity puts each joint.
+    dt_s : float: time since the previous instant (the prediction's horizon).
+    s : FitSettings; iterations : Gauss-Newton steps.
+
+    Returns
+    -------
+    ndarray of shape (J, 3); the placed points where the frame cannot be fitted.
+    """
+    J = len(FIT_LANDMARKS)
+    obs = np.isfinite(xy).all(-1) & (weights > 0)
+    on_ray = np.concatenate([np.where(obs[:, None], xy, 0.0), np.ones((J, 1))], axis=1) \
+        * placed[:, 2:3]
+    X = np.where(obs[:, None], on_ray, placed)
+    if not np.isfinite(X).all() or not math.isfinite(root_z):
+        return placed
+    w_img = np.sqrt(np.where(obs, weights, 0.0)) * root_z / s.image_m
+    xy0 = np.nan_to_num(xy)
+    rel_prior = placed[:, 2] - 0.5 * (placed[_LH, 2] + placed[_RH, 2])
+    pred_sd = max(s.accel_m_s2 * dt_s ** 2, 1e-4)
+    B = len(lengths)
+    rows = 2 * J + B + J + 1 + (3 * J if prediction is not None else 0)
+    for _ in range(iterations):
+        r = np.zeros(rows)
+        A = np.zeros((rows, 3 * J))
+        z = X[:, 2]
+        for axis in (0, 1):  # image terms
+            k = axis * J + np.arange(J)
+            r[k] = w_img * (X[:, axis] / z - xy0[:, axis])
+            A[k, 3 * np.arange(J) + axis] = w_img / z
+            A[k, 3 * np.arange(J) + 2] = -w_img * X[:, axis] / z ** 2
+        d = X[_BA] - X[_BB]  # bone terms
+        n = np.linalg.norm(d, axis=1)
+        u = d / np.maximum(n, 1e-9)[:, None] / s.bone_m
+        k = 2 * J + np.arange(B)
+        r[k] = (n - lengths) / s.bone_m
+        for c in range(3):
+            A[k, 3 * _BA + c] += u[:, c]
+            A[k, 3 * _BB + c] -= u[:, c]
+        k = 2 * J + B + np.arange(J)  # depth relative to the pelvis
+        r[k] = (z - 0.5 * (z[_LH] + z[_RH]) - rel_prior) / s.depth_m
+        A[k, 3 * np.arange(J) + 2] += 1.0 / s.depth_m
+        A[k, 3 * _LH + 2] -= 0.5 / s.depth_m
+        A[k, 3 * _RH + 2] -= 0.5 / s.depth_m
+        k0 = 2 * J + B + J  # the pelvis's distance
+        r[k0] = (0.5 * (z[_LH] + z[_RH]) - root_z) / s.root_m
+        A[k0, [3 * _LH + 2, 3 * _RH + 2]] = 0.5 / s.root_m
+        if prediction is not None:
+            k = k0 + 1 + np.arange(3 * J)
+            r[k] = (X - prediction).ravel() / pred_sd
+            A[k, np.arange(3 * J)] = 1.0 / pred_sd
+        wt = 1.0 / np.sqrt(1.0 + (r / s.loss_scale) ** 2)  # soft-L1 weights
+        Aw = A * wt[:, None]
+        H = Aw.T @ A
+        step = -np.linalg.solve(H + 1e-6 * np.diag(np.diag(H) + 1e-9), Aw.T @ r)
+        X = X + step.reshape(J, 3)
+    return X
+
+
+class _Lengths:
+    """The take's bone lengths so far, as `monocular.skeleton_fit.take_bone_lengths` finds
+    them (over a bounded history); the instant's world landmarks until a bone has been seen
+    across the view often enough."""
+
+    def __init__(self, s: FitSettings, keep: int):
+        self.s = s
+        self.seen: list[deque] = [deque(maxlen=keep) for _ in FIT_BONES]
+        self._cache = np.full(len(FIT_BONES), np.nan)
+        self._count = 0
+        self._min_cos = math.cos(math.radians(s.length_max_tilt_deg))
+
+    def update(self, r: FloatArray, placed: FloatArray, vis: FloatArray) -> FloatArray:
+        across = np.linalg.norm(r[_WA, :2] * placed[_WA, 2:3] - r[_WB, :2] * placed[_WB, 2:3],
+                                axis=1)
+        world = np.linalg.norm(placed[_WA] - placed[_WB], axis=1)
+        with np.errstate(invalid="ignore", divide="ignore"):
+            cos = np.sqrt(np.clip(1 - ((placed[_WA, 2] - placed[_WB, 2]) / world) ** 2, 0, 1))
+        good = (vis[_WA] >= self.s.length_visibility) & (vis[_WB] >= self.s.length_visibility) \
+            & np.isfinite(across) & (cos > self._min_cos)
+        for k in np.flatnonzero(good):
+            self.seen[k].append(across[k] / cos[k])
+        if self._count % 30 == 0:  # medians about once a second
+            self._cache = symmetric([np.median(q) if len(q) >= 10 else np.nan
+                                     for q in self.seen])
+        self._count += 1
+        return np.where(np.isfinite(self._cache), self._cache, world)
+
+
+class LiveMonocular:
+    """Causal single-camera 3D (module docstring); one `update` per instant."""
+
+    def __init__(self, camera: MonoCamera, settings: LiveSettings | None = None):
+        self.camera = camera
+        self.s = settings or LiveSettings()
+        self.floor: Floor | None = None
+        self.room: RoomFrame | None = None
+        self.provisional = True
+        self.floor_fits = 0
+        self._history: deque = deque(maxlen=max(1, round(self.s.history_s
+                                                          * self.s.history_fps)))
+        self._last_kept = -math.inf
+        self._last_refit = -math.inf
+        self._root: float | None = None
+        self._root_v = 0.0
+        self._root_t = -math.inf
+        self._placement = None
+        self._prev: list[tuple[float, FloatArray]] = []
+        fit = self.s.fit or FitSettings()
+        self._lengths = _Lengths(fit, keep=3000)
+
+    @property
+    def world_frame(self) -> str:
+        name = self.camera.camera.name
+        return (f"room frame from one camera ({name}), floor estimated live from the feet "
+                f"resting (refined during the take; iaso process fits it on the whole take); "
+                f"origin on the floor below the camera, x along its view, y to its left, z "
+                f"up, metres; intrinsics {self.camera.source}")
+
+    def update(self, time_s: float, keypoints: npt.ArrayLike, world: npt.ArrayLike
+               ) -> FloatArray:
+        """Room-frame landmarks (33, 3) of one instant; NaN when the person cannot be placed.
+
+        keypoints : (33, 3) pixel x, y (distorted, as seen), visibility; world : (33, 3).
+        """
+        cam = self.camera.camera
+        kp = np.asarray(keypoints, dtype=np.float64)
+        wl = np.asarray(world, dtype=np.float64)
+        px = cam.undistort_points(kp[None, :, :2])
+        vis = np.nan_to_num(kp[None, :, 2])
+        placement = place_body(wl[None], px, vis, cam.matrix, start=self._placement,
+                               iterations=8 if self._placement is None else 3)
+        if not placement.placed[0]:
+            self._prev.clear()
+            self._placement = None
+            return np.full((len(Landmark), 3), np.nan)
+        self._placement = placement
+        placed = placement.apply(wl[None])[0]
+        points = self._fit(time_s, px[0], vis[0], placed)
+        self._keep(time_s, points)
+        if self.room is None:
+            return points  # camera frame until the first floor (the first instant only)
+        return self.room.to_room(points)
+
+    def _fit(self, time_s: float, px: FloatArray, vis: FloatArray, placed: FloatArray
+             ) -> FloatArray:
+        s = self.s.fit
+        r = rays(px, self.camera.camera.matrix)
+        lengths = self._lengths.update(r, placed, vis)
+        if s is None:
+            return placed
+        pelvis = 0.5 * (placed[Landmark.LEFT_HIP, 2] + placed[Landmark.RIGHT_HIP, 2])
+        self._root_distance(time_s, pelvis)
+        pred, dt = None, 1.0
+        if len(self._prev) == 2:
+            (t0, x0), (t1, x1) = self._prev
+            dt = time_s - t1
+            if 0 < dt < 0.5 and t1 > t0:
+                pred = x1 + (x1 - x0) * dt / (t1 - t0)
+        got = fit_frame(r[_FIT, :2], vis[_FIT], placed[_FIT], self._root, lengths, pred,
+                        dt, s, self.s.iterations)
+        self._prev = [*self._prev[-1:], (time_s, got)]
+        out = placed.copy()
+        out[_FIT] = got
+        for lm, parent in FOLLOWS.items():
+            out[lm] = placed[lm] + (out[parent] - placed[parent])
+        return out
+
+    def _root_distance(self, time_s: float, pelvis: float) -> None:
+        """The pelvis distance the fit holds: an alpha-beta filter of the placement's (the
+        placement jitters; a plain running mean would lag a person walking at the camera)."""
+        a = self.s.root_alpha
+        if self._root is None or not 0 < time_s - self._root_t < 0.5:
+            self._root, self._root_v = pelvis, 0.0
+        else:
+            dt = time_s - self._root_t
+            pred = self._root + self._root_v * dt
+            self._root = pred + a * (pelvis - pred)
+            self._root_v += a * a / 2 * (pelvis - pred) / dt
+        self._root_t = time_s
+
+    def _keep(self, time_s: float, points: FloatArray) -> None:
+        if time_s - self._last_kept >= 1.0 / self.s.history_fps:
+            self._history.append(points)
+            self._last_kept = time_s
+        if self.room is None or time_s - self._last_refit >= self.s.refit_s:
+            self._last_refit = time_s
+            self._refit()
+
+    def _refit(self) -> None:
+        pts = np.stack(self._history)
+        try:
+            floor = fit_floor(pts, self.s.history_fps, self.s.floor)
+        except FloorError:
+            if self.floor is not None and not self.provisional:
+                return
+            floor = _provisional(pts, self.s.floor)
+            if floor is None:
+                return
+        else:
+            self.provisional = False
+            self.floor_fits += 1
+        self.floor = floor
+        self.room = room_frame(floor)
+
+    def summary(self) -> dict:
+        """JSON-ready: the floor the take ended with and how it was found."""
+        return {"floor": self.floor.summary() if self.floor is not None else None,
+                "floor_provisional": self.provisional, "floor_fits": self.floor_fits,
+                "intrinsics": self.camera.to_dict()}
+
+
+def _provisional(points: FloatArray, s: FloorSettings) -> Floor | None:
+    """Up from the trunk, through the lowest foot landmark seen (before any contact fit)."""
+    try:
+        n, _, prior = up_prior(points, s)
+    except FloorError:
+        return None
+    feet = points[:, [int(j) for j in FOOT_POINTS]].reshape(-1, 3)
+    feet = feet[np.isfinite(feet).all(-1)]
+    if feet.size == 0:
+        return None
+    offset = -float(np.min(feet @ n))
+    if offset <= 0:
+        return None
+    contacts = np.zeros((points.shape[0], len(FOOT_POINTS)), dtype=bool)
+    return Floor(n, offset, contacts, float("nan"), f"provisional: {prior}", 0.0)
