@@ -104,23 +104,50 @@ class ProcessResult:
 
 def _offline_3d(rig, kp: np.ndarray, world: np.ndarray, fps: float, cutoff_hz: float | None,
                 max_gap_s: float, min_visibility: float):
-    """Batch 3D of a take: (raw `Triangulated`, final points (F, 33, 3))."""
-    from triangulation.offline import OfflineSettings, process_offline, smooth_offline
+    """Batch 3D of a calibrated take: (raw `Triangulated`, final points (F, 33, 3))."""
+    from triangulation.offline import OfflineSettings, process_offline
     from triangulation.robust import RobustSettings
 
     settings = OfflineSettings(robust=RobustSettings(min_visibility=min_visibility),
                                max_gap_s=max_gap_s, cutoff_hz=cutoff_hz)
-    if rig is None:  # single camera: MediaPipe world landmarks of camera 0
-        return world_landmarks_result(world[0]), smooth_offline(world[0], fps, settings)[0]
     result = process_offline(rig, kp, world, fps, settings)
     return result.raw, result.points
+
+
+def _single_camera_3d(info: SessionInfo, camera, kp: np.ndarray, world: np.ndarray,
+                      fps: float, cutoff_hz: float | None, max_gap_s: float, where: str):
+    """Camera 0 alone in the room frame (`monocular.take`): (raw `Triangulated` whose
+    errors are the fit's reprojection, final points (F, 33, 3), the figures for
+    ``session.json``); ``info`` gets the frame, the intrinsics and the warnings."""
+    from monocular.take import MonocularSettings, process_monocular
+
+    settings = MonocularSettings(cutoff_hz=cutoff_hz, max_gap_s=max_gap_s)
+    result = process_monocular(kp[0], world[0], camera, fps, settings, where=where)
+    info.world_frame, info.up_axis = result.world_frame, result.up_axis
+    info.settings["intrinsics"] = camera.to_dict()
+    info.warnings = list(result.warnings)
+    raw = world_landmarks_result(result.raw)
+    raw.err_px[...] = np.where(raw.ncams > 0, result.reprojection_px, np.nan)
+    return raw, result.points, result.summary()
+
+
+def session_camera(info: SessionInfo, where: str):
+    """The single-camera session's intrinsics: those it was recorded or processed with
+    (``settings.intrinsics``), else the field-of-view default for its frame size."""
+    from monocular.camera import MonoCamera, assumed_camera
+
+    held = info.settings.get("intrinsics")
+    if held:
+        return MonoCamera.from_dict(held, f"{where} settings.intrinsics")
+    src = info.sources[0]
+    return assumed_camera(src.name, (src.width, src.height))
 
 
 def process_session(folder: str | os.PathLike[str], *, cutoff_hz: float | None = 6.0,
                     max_gap_s: float = 0.2, calibration: Rig | None = None,
                     calibration_cameras: Sequence[str] | None = None,
                     pose_model: str = DEFAULT_MODEL,
-                    progress: Report | None = None) -> ProcessResult:
+                    progress: Report | None = None, intrinsics=None) -> ProcessResult:
     """Re-process a session folder in place; see the module docstring.
 
     ``calibration`` replaces the session's own (e.g. one refined with ``iaso calibration
@@ -129,6 +156,10 @@ def process_session(folder: str | os.PathLike[str], *, cutoff_hz: float | None =
     ``session.json`` keeps the new one. ``pose_model`` is the MediaPipe landmark model run
     over the videos (`capture.pose_models.MODELS`; heavy is the more accurate offline).
     ``progress`` hears of every instant estimated (`iaso.progress`).
+
+    A single-camera session is placed in its room frame (`monocular.take`) with
+    ``intrinsics`` (a `monocular.camera.MonoCamera`), else the ones it was recorded with,
+    else the field-of-view default (flagged in ``session.json``).
     """
     pose = PoseSettings(model=pose_model)
     folder = Path(folder)
@@ -139,8 +170,11 @@ def process_session(folder: str | os.PathLike[str], *, cutoff_hz: float | None =
             raise InputFileError(f"{p}: raw video missing; cannot re-process this session")
     if calibration is not None:
         _use_calibration(info, calibration, folder, calibration_cameras)
+    if intrinsics is not None:
+        _use_intrinsics(info, intrinsics, folder)
     rig = rig_from_dict(info.calibration, f"{folder}/session.json calibration") \
         if info.mode == "multi" and info.calibration else None
+    camera = session_camera(info, f"{folder}/session.json") if rig is None else None
     min_vis = float(info.settings.get("min_visibility", 0.5))  # the take's own
     work = folder / ".process"
     shutil.rmtree(work, ignore_errors=True)
@@ -162,7 +196,11 @@ def process_session(folder: str | os.PathLike[str], *, cutoff_hz: float | None =
     if rig is not None:
         kp, world, timing = _align_in_time(np.stack(collector.captured_s, axis=1), kp, world,
                                            t, fps)
-    tri, final = _offline_3d(rig, kp, world, fps, cutoff_hz, max_gap_s, min_vis)
+    if camera is not None:
+        tri, final, mono = _single_camera_3d(info, camera, kp, world, fps, cutoff_hz,
+                                             max_gap_s, str(specs[0]))
+    else:
+        tri, final = _offline_3d(rig, kp, world, fps, cutoff_hz, max_gap_s, min_vis)
     table = csvio.Pose3DTable(np.arange(t.size), t, np.array(collector.unix), tri.points,
                               tri.err_px, tri.ncams)
     csvio.write_pose3d(work / RAW_FILE, table)
@@ -180,8 +218,9 @@ def process_session(folder: str | os.PathLike[str], *, cutoff_hz: float | None =
                                   "pose_model": pose.name}}
     if timing is not None:
         info.quality["processed"]["time_alignment"] = timing
-    if rig is None:
+    if camera is not None:
         info.quality.pop("reprojection_px")
+        info.quality["monocular"] = mono
     info.frames_3d = int(t.size)
     write_session_info(folder, info)
     return ProcessResult(folder, int(t.size), info.quality)
@@ -233,6 +272,18 @@ def _align_in_time(captured_s, kp, world, t, fps):
                                     for o in aligned.offsets_s],
               "views_moved_to_instant": [int(n) for n in aligned.interpolated]}
     return aligned.keypoints, aligned.world, timing
+
+
+def _use_intrinsics(info: SessionInfo, camera, folder: Path) -> None:
+    """Put ``camera``'s intrinsics (a `monocular.camera.MonoCamera`) into a single-camera
+    session's ``info``, its frame size checked against the session's video."""
+    if len(info.sources) != 1 and info.mode == "multi":
+        raise UsageError(f"{folder}: --intrinsics is for a single-camera session; this one "
+                         f"is calibrated ({len(info.sources)} cameras)")
+    src = info.sources[0]
+    check_frame_size(f"{folder / video_name(src.index)}", (src.width, src.height),
+                     Rig([camera.camera]), 0)
+    info.settings["intrinsics"] = camera.to_dict()
 
 
 def _use_calibration(info, calibration: Rig, folder: Path,

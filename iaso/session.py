@@ -99,6 +99,9 @@ class SessionInfo:
     duration_s: float = 0.0
     settings: dict[str, Any] = field(default_factory=dict)
     quality: dict[str, Any] = field(default_factory=dict)
+    #: What the take's 3D cannot be trusted for, one sentence each (e.g. a single-camera
+    #: take whose floor was not found); shown by ``iaso tug``'s report and the app.
+    warnings: list[str] = field(default_factory=list)
     extra: dict[str, Any] = field(default_factory=dict)
 
     def to_dict(self) -> dict[str, Any]:

@@ -40,7 +40,7 @@ def test_an_exact_take_live_ends_on_the_fitted_floor_where_the_person_was():
 
 
 def test_the_live_pelvis_follows_the_walk_with_mediapipe_s_noise():
-    live, room, out = _run(depth_noise_m=0.04)
+    _, room, out = _run(depth_noise_m=0.04)
     late = slice(len(out) // 2, None)
     pelvis, truth = out[late][:, HIPS].mean(1), room[late][:, HIPS].mean(1)
     assert np.median(np.abs(pelvis[:, 2] - truth[:, 2])) < 0.08
