@@ -1,7 +1,8 @@
 """A single-camera take in 3D as it is recorded (``iaso record`` with one source): each
 instant placed, fitted and put in the room frame at once, causally.
 
-Per instant: the world landmarks placed in the camera frame (`monocular.placement`, one
+Per instant: left and right put back where MediaPipe flipped them (`monocular.labels`,
+causally), the world landmarks placed in the camera frame (`monocular.placement`, one
 frame), the skeleton fitted to that frame alone (`fit_frame`: the terms of
 `monocular.skeleton_fit` without the take, plus the position a constant-velocity prediction
 from the two previous instants expects, a few dense Gauss-Newton steps on 51 unknowns), the
@@ -38,6 +39,7 @@ from monocular.floor import (
     room_frame,
     up_prior,
 )
+from monocular.labels import LiveLabels
 from monocular.placement import place_body
 from monocular.skeleton_fit import (
     FIT_BONES,
@@ -206,6 +208,7 @@ class LiveMonocular:
         self._root_t = -math.inf
         self._placement = None
         self._prev: list[tuple[float, FloatArray]] = []
+        self._labels = LiveLabels()
         fit = self.s.fit or FitSettings()
         self._lengths = _Lengths(fit, keep=3000)
 
@@ -224,8 +227,8 @@ class LiveMonocular:
         keypoints : (33, 3) pixel x, y (distorted, as seen), visibility; world : (33, 3).
         """
         cam = self.camera.camera
-        kp = np.asarray(keypoints, dtype=np.float64)
-        wl = np.asarray(world, dtype=np.float64)
+        kp, wl = self._labels.update(np.asarray(keypoints, dtype=np.float64),
+                                     np.asarray(world, dtype=np.float64))
         px = cam.undistort_points(kp[None, :, :2])
         vis = np.nan_to_num(kp[None, :, 2])
         placement = place_body(wl[None], px, vis, cam.matrix, start=self._placement,

@@ -1,8 +1,9 @@
 """A single-camera take in 3D (offline, ``iaso process``): the body placed in the camera's
 frame, the skeleton fitted, the floor found and everything expressed in the room frame.
 
-Steps: `monocular.placement` (each frame's world landmarks placed where the camera sees
-them), `monocular.floor` on the placed body (which contacts rest on the floor), the skeleton
+Steps: `monocular.labels` (left and right put back where MediaPipe took the person's front
+for their back), `monocular.placement` (each frame's world landmarks placed where the camera
+sees them), `monocular.floor` on the placed body (which contacts rest on the floor), the skeleton
 fit (`monocular.skeleton_fit`) with those feet held on that floor, the floor fitted again on
 the fitted feet, then the room frame, short gaps filled and a zero-phase low-pass. What one
 camera cannot know is said: where no floor is found (feet never seen resting) the result
@@ -32,6 +33,7 @@ from monocular.floor import (
     fit_floor,
     room_frame,
 )
+from monocular.labels import mirror, mirrored_frames
 from monocular.placement import Placement, place_body
 from monocular.skeleton_fit import Contacts, FitSettings, fit_skeleton, take_bone_lengths
 from triangulation.filters import butterworth_zero_phase
@@ -92,6 +94,9 @@ class MonocularResult:
     world_frame, up_axis : what ``session.json`` records.
     reprojection_px : ndarray of shape (F, 33): the fitted landmarks against the 2D ones.
     lengths_m : ndarray of shape (B,): the take's bone lengths (`skeleton_fit.FIT_BONES`).
+    camera : the intrinsics used.
+    relabelled : ndarray of shape (F,), bool: frames whose left and right MediaPipe had
+        exchanged (`monocular.labels`), put back.
     warnings : what the result cannot be trusted for, one sentence each.
     """
 
@@ -106,6 +111,7 @@ class MonocularResult:
     reprojection_px: FloatArray
     lengths_m: FloatArray
     camera: MonoCamera
+    relabelled: npt.NDArray[np.bool_]
     warnings: tuple[str, ...] = ()
 
     @property
@@ -123,6 +129,7 @@ class MonocularResult:
         return {
             "intrinsics": self.camera.to_dict(),
             "frames_placed": int(placed.sum()), "frames": int(placed.size),
+            "frames_relabelled_left_right": int(self.relabelled.sum()),
             "placement_rms_px": _median(self.placement.rms_px),
             "reprojection_px": {"median": _r(np.median(rep)) if rep.size else None,
                                 "p90": _r(np.percentile(rep, 90)) if rep.size else None},
@@ -199,6 +206,8 @@ def process_monocular(keypoints: npt.ArrayLike, world: npt.ArrayLike, camera: Mo
                          f"and {wl.shape}")
     if not fps > 0:
         raise UsageError(f"fps must be positive, got {fps}")
+    flipped = mirrored_frames(wl)  # MediaPipe's front taken for the back
+    kp, wl = mirror(kp, flipped), mirror(wl, flipped)
     cam = camera.camera
     pixels = cam.undistort_points(kp[..., :2])
     vis = kp[..., 2]
@@ -243,7 +252,7 @@ def process_monocular(keypoints: npt.ArrayLike, world: npt.ArrayLike, camera: Mo
         points = butterworth_zero_phase(points, fps, min(s.cutoff_hz, 0.45 * fps))
     return MonocularResult(points, raw, fitted, placement, floor, room, frame, up,
                            _reprojection(fitted, pixels, cam.matrix), lengths, camera,
-                           tuple(notes))
+                           flipped, tuple(notes))
 
 
 def _root_depth(placed: FloatArray, fps: float, cutoff_hz: float) -> FloatArray:
