@@ -140,6 +140,10 @@ class RoomFrame:
         """Camera-frame points (..., 3) -> room frame (..., 3)."""
         return (np.asarray(points, dtype=np.float64) - self.origin) @ self.rotation.T
 
+    def to_camera(self, points: FloatArray) -> FloatArray:
+        """Room-frame points (..., 3) -> camera frame (the inverse of `to_room`)."""
+        return np.asarray(points, dtype=np.float64) @ self.rotation + self.origin
+
     def direction_to_room(self, vectors: FloatArray) -> FloatArray:
         """Camera-frame directions (..., 3) -> room frame."""
         return np.asarray(vectors, dtype=np.float64) @ self.rotation.T
