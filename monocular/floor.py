@@ -34,7 +34,7 @@ from dataclasses import dataclass
 import numpy as np
 import numpy.typing as npt
 
-from iaso.errors import IasoError, UsageError, require_positive
+from iaso.errors import IasoError, UsageError, require_positive, require_unit
 from iaso.skeleton import Landmark
 from kinematics.angles import ANGLE_NAMES, joint_angles
 from triangulation.filters import butterworth_zero_phase
@@ -69,6 +69,7 @@ class FloorSettings:
     depth_sigma_m: float = 0.1
     bin_s: float = 0.5
     min_contacts: int = 8
+    min_visibility: float = 0.5
     max_rms_m: float = 0.08
     max_drift_m: float = 0.15
     max_tilt_deg: float = 30.0
@@ -78,6 +79,7 @@ class FloorSettings:
         require_positive(self, ("contact_band_m", "foot_band_m", "max_speed_m_s", "prior_deg",
                                 "trunk_prior_deg", "depth_sigma_m", "bin_s", "max_rms_m",
                                 "max_drift_m", "max_tilt_deg"), prefix="floor ")
+        require_unit(self, ("min_visibility",))
         if self.min_contacts < 3 or self.passes < 1:
             raise UsageError(f"floor min_contacts must be >= 3 and passes >= 1, got "
                              f"{self.min_contacts} and {self.passes}")
@@ -116,7 +118,7 @@ class Floor:
     def summary(self) -> dict:
         """JSON-ready figures for ``session.json``."""
         def r(v, n=3):
-            return None if v is None else round(float(v), n)
+            return None if v is None or not math.isfinite(v) else round(float(v), n)
         return {"normal_camera": [r(v, 4) for v in self.normal],
                 "camera_height_m": r(self.offset_m), "contacts": int(self.contacts.sum()),
                 "contact_rms_m": r(self.rms_m), "up_prior": self.prior,
@@ -273,8 +275,8 @@ def _fit(feet: FloatArray, speed: FloatArray, n0: FloatArray, sigma: float, fps:
     return n, d, contacts, sd
 
 
-def fit_floor(points: npt.ArrayLike, fps: float, settings: FloorSettings | None = None
-              ) -> Floor:
+def fit_floor(points: npt.ArrayLike, fps: float, settings: FloorSettings | None = None,
+              visibility: npt.ArrayLike | None = None) -> Floor:
     """The floor of a take in the camera frame (module docstring).
 
     Parameters
@@ -284,6 +286,9 @@ def fit_floor(points: npt.ArrayLike, fps: float, settings: FloorSettings | None 
     fps : float
         Frame rate (for the contacts' speeds).
     settings : FloorSettings, optional
+    visibility : array of shape (F, 33), optional
+        MediaPipe's visibility: foot landmarks below ``min_visibility`` are not contacts
+        (a foot hidden behind a desk is guessed, not seen).
 
     Returns
     -------
@@ -303,6 +308,9 @@ def fit_floor(points: npt.ArrayLike, fps: float, settings: FloorSettings | None 
         raise UsageError(f"fps must be positive, got {fps}")
     n0, sigma, prior = up_prior(p, s)
     feet = p[:, [int(j) for j in FOOT_POINTS]]
+    if visibility is not None:
+        seen = np.asarray(visibility, dtype=np.float64)[:, [int(j) for j in FOOT_POINTS]]
+        feet = np.where((seen >= s.min_visibility)[..., None], feet, np.nan)
     speed = _speeds(feet, fps)
     n, d, contacts, _ = _fit(feet, speed, n0, sigma, fps, s)
     h = feet[contacts] @ n + d

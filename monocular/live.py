@@ -240,7 +240,7 @@ class LiveMonocular:
         self._placement = placement
         placed = placement.apply(wl[None])[0]
         points = self._fit(time_s, px[0], vis[0], placed)
-        self._keep(time_s, points)
+        self._keep(time_s, points, vis[0])
         if self.room is None:
             return points  # camera frame until the first floor (the first instant only)
         return self.room.to_room(points)
@@ -282,9 +282,13 @@ class LiveMonocular:
             self._root_v += a * a / 2 * (pelvis - pred) / dt
         self._root_t = time_s
 
-    def _keep(self, time_s: float, points: FloatArray) -> None:
+    def _keep(self, time_s: float, points: FloatArray, vis: FloatArray) -> None:
         if time_s - self._last_kept >= 1.0 / self.s.history_fps:
-            self._history.append(points)
+            feet = [int(j) for j in FOOT_POINTS]
+            kept = points.copy()
+            kept[feet] = np.where((vis[feet] >= self.s.floor.min_visibility)[:, None],
+                                  kept[feet], np.nan)  # hidden feet are no contacts
+            self._history.append(kept)
             self._last_kept = time_s
         if self.room is None or time_s - self._last_refit >= self.s.refit_s:
             self._last_refit = time_s

@@ -169,9 +169,10 @@ def _resting_heights(floor: Floor, points: FloatArray) -> Contacts:
     return Contacts(c.normal, c.offset_m, c.resting, height)
 
 
-def _floor(points: FloatArray, fps: float, s: FloorSettings) -> tuple[Floor | None, str | None]:
+def _floor(points: FloatArray, fps: float, s: FloorSettings, visibility: FloatArray
+           ) -> tuple[Floor | None, str | None]:
     try:
-        return fit_floor(points, fps, s), None
+        return fit_floor(points, fps, s, visibility), None
     except FloorError as err:
         return None, str(err)
 
@@ -220,7 +221,7 @@ def process_monocular(keypoints: npt.ArrayLike, world: npt.ArrayLike, camera: Mo
     share = placement.placed.mean()
     if share < 0.5:
         notes.append(f"the person is placed in 3D in only {100 * share:.0f} % of the frames")
-    floor, why = _floor(placed, fps, s.floor)
+    floor, why = _floor(placed, fps, s.floor, vis)
     fitted = placed
     lengths = take_bone_lengths(pixels, vis, placed, cam.matrix, s.fit)
     if s.fit is not None:
@@ -228,7 +229,7 @@ def process_monocular(keypoints: npt.ArrayLike, world: npt.ArrayLike, camera: Mo
         contacts = _resting_heights(floor, placed) if floor is not None else None
         fitted = fit_skeleton(pixels, vis, placed, root, cam.matrix, fps, lengths, contacts,
                               s.fit)
-        refit, why_refit = _floor(fitted, fps, s.floor)
+        refit, why_refit = _floor(fitted, fps, s.floor, vis)
         if refit is not None or floor is None:
             floor, why = refit, why_refit
     room = None

@@ -94,3 +94,10 @@ def test_a_take_in_which_nobody_can_be_placed_is_refused():
     kp[:, HIPS] = np.nan
     with pytest.raises(MonocularError, match="no frame shows the person's shoulders and hips"):
         process_monocular(kp, wl, _measured(cam), FPS, where="cam0.mp4")
+
+
+def test_feet_mediapipe_only_guesses_are_no_floor():
+    cam, _, kp, wl = _take()
+    kp[:, FEET, 2] = 0.2  # hidden (behind a desk): MediaPipe still places them, unsure
+    got = process_monocular(kp, wl, _measured(cam), FPS)
+    assert got.floor is None and "no floor" in got.warnings[0]
