@@ -34,6 +34,10 @@ def register(sub: argparse._SubParsersAction) -> None:
                      help="rig TOML; without it 3D comes from MediaPipe world landmarks")
     rec.add_argument("--calibration-cameras", metavar="NAMES",
                      help="comma-separated calibration camera names, in --source order")
+    _single_camera_flags(rec)
+    rec.add_argument("--hip-centred", action="store_true",
+                     help="without --calibration: MediaPipe's hip-centred world landmarks "
+                     "as they are, instead of the camera's room frame")
     rec.add_argument("--out", type=Path, required=True, metavar="DIR", help="session folder")
     rec.add_argument("--overwrite", action="store_true", help="replace a session in DIR")
     rec.add_argument("--max-frames", type=positive_int, metavar="N",
@@ -109,6 +113,17 @@ def _single_camera_flags(parser: argparse.ArgumentParser) -> None:
                         help="with --intrinsics: the file's camera to use")
 
 
+def check_single_camera_flags(args: argparse.Namespace) -> None:
+    """`UsageError` for the single-camera flags with ``--calibration``, and for
+    ``--intrinsics-camera`` without ``--intrinsics``."""
+    if args.calibration is not None and (args.intrinsics is not None
+                                         or args.fov_deg is not None):
+        raise UsageError("--intrinsics/--fov-deg are for a single camera; --calibration "
+                         "names a calibrated rig")
+    if args.intrinsics_camera and args.intrinsics is None:
+        raise UsageError("--intrinsics-camera needs --intrinsics")
+
+
 def single_camera(args: argparse.Namespace, name: str, size: tuple[int, int] | None):
     """The `monocular.camera.MonoCamera` the flags ask for, for a source called ``name``
     of ``size`` (width, height): None when neither flag is given (the session's own or
@@ -116,13 +131,9 @@ def single_camera(args: argparse.Namespace, name: str, size: tuple[int, int] | N
     from calibration.toml_io import load_rig
     from monocular.camera import assumed_camera, measured_camera
 
+    check_single_camera_flags(args)
     if args.intrinsics is None and args.fov_deg is None:
         return None
-    if args.calibration is not None:
-        raise UsageError("--intrinsics/--fov-deg are for a single camera; --calibration "
-                         "names a calibrated rig")
-    if args.intrinsics_camera and args.intrinsics is None:
-        raise UsageError("--intrinsics-camera needs --intrinsics")
     if args.intrinsics is not None:
         return measured_camera(load_rig(args.intrinsics), args.intrinsics_camera or name,
                                str(args.intrinsics))
@@ -153,6 +164,8 @@ def settings_from_args(args: argparse.Namespace):
                           min_tracking_confidence=args.min_tracking_confidence,
                           model=args.pose_model, task_model=args.task_model),
         calibration_cameras=names, image_fps=args.fps, overwrite=args.overwrite,
+        room_frame=not args.hip_centred, intrinsics_camera=args.intrinsics_camera,
+        field_of_view_deg=args.fov_deg,
     )
 
 
@@ -165,6 +178,8 @@ def run_record(args: argparse.Namespace) -> int:
 
     settings = settings_from_args(args)
     rig = load_rig(args.calibration) if args.calibration else None
+    check_single_camera_flags(args)
+    intrinsics = load_rig(args.intrinsics) if args.intrinsics else None
     latency = LatencyMeter()
     with ExitStack() as stack:
         extras = []
@@ -172,8 +187,10 @@ def run_record(args: argparse.Namespace) -> int:
             if (extra := make(args, rig, latency)) is not None:
                 stack.callback(extra.close)
                 extras.append(extra)
-        pipe = Pipeline(args.source, rig=rig, settings=settings, folder=args.out,
-                        listeners=[x.on_instant for x in extras], latency=latency)
+        pipe = Pipeline(args.source, rig=rig, intrinsics=intrinsics,
+                        intrinsics_source=str(args.intrinsics), settings=settings,
+                        folder=args.out, listeners=[x.on_instant for x in extras],
+                        latency=latency)
         previous = {s: signal.signal(s, lambda *_: pipe.stop()) for s in (signal.SIGINT,
                                                                           signal.SIGTERM)}
         # -q: warnings and errors only; -v: the latencies too

@@ -18,7 +18,9 @@ what can be decided; the consumer never blocks and holds no thread of its own.
 Hook points, for code that extends a take:
 
 - ``fuser``: the 3D stage, `capture.fusion.Fuser` or any object with its ``rig`` and
-  ``fuse_batch(times_s, poses) -> FusedBatch`` (a live single-camera fit goes here).
+  ``fuse_batch(times_s, poses) -> FusedBatch`` (the live single-camera fit,
+  `capture.single_camera.SingleCameraFuser`); a ``quality() -> dict`` it has is merged into
+  the take's ``quality``.
 - ``listeners``: called with each `Instant` on the producer's thread; they must return at
   once (queue the work, as `robot.publisher.Publisher` does).
 - `finish` is the one way a take ends, also when it fails: pending instants are emitted,
@@ -360,6 +362,8 @@ class TakeConsumer:
             src.frames = self.received[cam]
             src.unpaired = self.sync.stats.unpaired[cam] if self.sync is not None else 0
         quality = self.quality.summary() if self.quality is not None else {}
+        if callable(extra := getattr(self.fuser, "quality", None)):  # a fuser's own figures
+            quality.update(extra())
         if self.latency is not None and (lat := self.latency.summary()):
             quality["latency_ms"] = lat
         if self.pairing is not None and self.pairing.live:

@@ -57,6 +57,13 @@ class PipelineSettings:
     image_fps: float | None = None
     overwrite: bool = False
     time_offsets_s: tuple[float, ...] | None = None  # added to each video source's times
+    #: without a calibration: camera 0 in its room frame (`capture.single_camera`), with
+    #: the ``intrinsics`` given to `Pipeline` (this camera of them, else the one named like
+    #: the source) or a pinhole of ``field_of_view_deg`` (default
+    #: `monocular.DEFAULT_FIELD_OF_VIEW_DEG`); False: MediaPipe's hip-centred world landmarks
+    room_frame: bool = True
+    intrinsics_camera: str | None = None
+    field_of_view_deg: float | None = None
 
 
 @dataclass
@@ -82,6 +89,7 @@ class Pipeline:
     """One take from ``specs`` (``--source`` values), optionally recorded into ``folder``."""
 
     def __init__(self, specs: list[str], *, rig: Rig | None = None,
+                 intrinsics: Rig | None = None, intrinsics_source: str = "--intrinsics",
                  settings: PipelineSettings | None = None, folder: Path | None = None,
                  listeners: list[Callable[[Instant], None]] | None = None,
                  latency: LatencyMeter | None = None,
@@ -90,6 +98,7 @@ class Pipeline:
             raise ValueError("at least one source is required")
         self.specs = list(specs)
         self.rig = rig
+        self.intrinsics, self.intrinsics_source = intrinsics, intrinsics_source
         self.settings = settings or PipelineSettings()
         self.folder = Path(folder) if folder is not None else None
         self.listeners = list(listeners or [])
@@ -139,15 +148,39 @@ class Pipeline:
             check_frame_size(src.spec, src.size, rig, cam)
         return rig
 
-    def _session_info(self, rig: Rig | None) -> SessionInfo:
+    def _single_camera(self):
+        """Camera 0's 3D stage without a calibration (`capture.single_camera`), or None for
+        MediaPipe's world landmarks as they are."""
+        from monocular import DEFAULT_FIELD_OF_VIEW_DEG
+        from monocular.camera import assumed_camera, measured_camera
+
+        st = self.settings
+        if not st.room_frame:
+            return None
+        src = self.sources[0]
+        if self.intrinsics is not None:
+            cam = measured_camera(self.intrinsics, st.intrinsics_camera or src.name,
+                                  self.intrinsics_source)
+            check_frame_size(src.spec, src.size, Rig([cam.camera]), 0)
+        else:
+            cam = assumed_camera(src.name, src.size,
+                                 st.field_of_view_deg or DEFAULT_FIELD_OF_VIEW_DEG)
+        from capture.single_camera import SingleCameraFuser
+
+        return SingleCameraFuser(cam, smooth=st.smooth)
+
+    def _session_info(self, rig: Rig | None, single=None) -> SessionInfo:
         now = time.time()
         sources = [SourceInfo(i, s.name, s.kind, s.spec, float(s.fps), s.size[0], s.size[1])
                    for i, s in enumerate(self.sources)]
         st = self.settings
-        return SessionInfo(
-            sources=sources, mode="multi" if rig else "single",
-            world_frame=rig.world_frame if rig else SINGLE_WORLD_FRAME,
-            up_axis=rig.up_axis if rig else SINGLE_UP_AXIS, start_unix=now,
+        frame, up = (rig.world_frame, rig.up_axis) if rig else (SINGLE_WORLD_FRAME,
+                                                                SINGLE_UP_AXIS)
+        if single is not None:
+            frame, up = single.world_frame, single.up_axis
+        info = SessionInfo(
+            sources=sources, mode="multi" if rig else "single", world_frame=frame,
+            up_axis=up, start_unix=now,
             start_iso=datetime.fromtimestamp(now, timezone.utc).isoformat(timespec="seconds"),
             calibration=rig_to_dict(rig) if rig else None,
             settings={"realtime": st.realtime, "min_visibility": st.min_visibility,
@@ -156,6 +189,14 @@ class Pipeline:
                       "min_tracking_confidence": st.pose.min_tracking_confidence,
                       "pose_model": st.pose.name},
         )
+        if single is not None:
+            info.settings["intrinsics"] = single.camera.to_dict()
+            if single.camera.assumed:
+                info.warnings.append(
+                    f"the camera's intrinsics are assumed ({single.camera.source}): "
+                    "distances towards or away from the camera may be off by about "
+                    f"{100 * single.camera.focal_uncertainty:.0f} %")
+        return info
 
     def _tolerance(self) -> float:
         if self.settings.sync_tolerance_s is not None:
@@ -182,7 +223,8 @@ class Pipeline:
 
     def _run_opened(self, rig: Rig | None) -> RunSummary:
         st = self.settings
-        info = self._session_info(rig)
+        single = self._single_camera() if rig is None else None
+        info = self._session_info(rig, single)
         classifier = self._posture(info.up_axis)
         recorder = None
         if self.folder is not None:
@@ -198,8 +240,8 @@ class Pipeline:
             self.stop_event)
         live = self.producer.live
         self.consumer = TakeConsumer(
-            info, fuser=Fuser(rig, len(self.sources), min_visibility=st.min_visibility,
-                              smooth=st.smooth),
+            info, fuser=single or Fuser(rig, len(self.sources),
+                                        min_visibility=st.min_visibility, smooth=st.smooth),
             classifier=classifier, recorder=recorder, listeners=self.listeners,
             limits=Limits(st.max_frames, st.duration_s), eager=live,
             latency=self.latency if live else None, stop=self.stop_event, clock=self.clock)

@@ -67,10 +67,30 @@ def test_pose2d_and_video_rows_agree(two_cam_session):
         assert n == 40
 
 
-def test_single_camera_mode_uses_world_landmarks(demo, tmp_path):
+def test_single_camera_mode_is_in_the_room_frame(demo, tmp_path):
     out = tmp_path / "single"
     assert main(["record", "--source", str(demo / "videos" / "cam03.mp4"), "--out", str(out),
-                 "--max-frames", "10", "--no-video"]) == 0
+                 "--max-frames", "30", "--no-video", "--fov-deg", "59"]) == 0
+    info = json.loads((out / "session.json").read_text())
+    assert info["mode"] == "single" and info["up_axis"] == "+z"
+    assert info["world_frame"].startswith("room frame from one camera (cam03)")
+    assert info["settings"]["intrinsics"]["assumed"] is True
+    assert "intrinsics are assumed" in info["warnings"][0]
+    assert info["quality"]["monocular"]["floor"] is not None
+    t = csvio.read_pose3d(out / "pose3d.csv")
+    assert len(t) == 30
+    # the demo's subject stands 3.4 m from cam03 (59 deg is its field of view across the
+    # 1920 px of its portrait frames), the pelvis about a metre over the floor
+    pelvis = t.points[:, 23:25].mean(axis=1)
+    assert 2.5 < np.median(pelvis[:, 0]) < 4.5 and 0.7 < np.median(pelvis[:, 2]) < 1.2
+    assert (t.ncams[np.isfinite(t.points[..., 0])] == 1).all()
+    assert not (out / "cam0.mp4").exists()
+
+
+def test_single_camera_hip_centred_keeps_mediapipe_s_world_landmarks(demo, tmp_path):
+    out = tmp_path / "single"
+    assert main(["record", "--source", str(demo / "videos" / "cam03.mp4"), "--out", str(out),
+                 "--max-frames", "10", "--no-video", "--hip-centred"]) == 0
     info = json.loads((out / "session.json").read_text())
     assert info["mode"] == "single" and info["up_axis"] == "-y"
     t = csvio.read_pose3d(out / "pose3d.csv")
@@ -79,4 +99,3 @@ def test_single_camera_mode_uses_world_landmarks(demo, tmp_path):
     mid_hip = t.points[:, 23:25].mean(axis=1)
     assert np.abs(mid_hip).max() < 0.05
     assert (t.ncams[np.isfinite(t.points[..., 0])] == 1).all()
-    assert not (out / "cam0.mp4").exists()
