@@ -17,10 +17,6 @@ class NoPersonError(TugInputError):
     """No frame of the recording holds a person."""
 
 
-class UpsideDownError(TugInputError):
-    """The head is below the feet with the given up axis."""
-
-
 class TooShortError(TugInputError):
     """The recording is too short to hold a sit-to-stand."""
 

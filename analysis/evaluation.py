@@ -1,4 +1,4 @@
-"""Scoring predicted TUG phases against labelled trials, and tuning the detector offsets.
+"""Scoring predicted TUG phases against labelled trials, and fitting the detector offsets.
 
 Labels use the codes of `analysis.segmentation.PHASES` 0-5 (those of the Kinect TST-TUG
 data: 0 sitting, 1 sit-to-stand, 2 walk out, 3 turn, 4 walk back, 5 turn and sit down).
@@ -10,14 +10,13 @@ out). ``unlabelled`` frames always count as wrong. Pure numpy.
 from __future__ import annotations
 
 from collections.abc import Sequence
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, field
 
 import numpy as np
 import numpy.typing as npt
 
-from analysis.events import BOUNDARIES, DETECTORS, detect_events
-from analysis.features import TugSignals
-from analysis.segmentation import PHASE_CODE, PHASES, Params, find_bouts
+from analysis.events import BOUNDARIES
+from analysis.segmentation import PHASE_CODE, PHASES
 
 IntArray = npt.NDArray[np.int64]
 WALKS = (PHASE_CODE["walk_out"], PHASE_CODE["walk_back"])
@@ -114,7 +113,7 @@ def _boundary_name(before: int, after: int) -> str | None:
 
 
 def score(predicted: Sequence[npt.ArrayLike], labels: Sequence[npt.ArrayLike],
-          fps: float) -> Score:
+          fps: float, times: Sequence[npt.ArrayLike] | None = None) -> Score:
     """Score predicted code sequences against labelled ones (same lengths, per trial).
 
     Parameters
@@ -122,13 +121,19 @@ def score(predicted: Sequence[npt.ArrayLike], labels: Sequence[npt.ArrayLike],
     predicted, labels : sequences of arrays of shape (N_i,)
         Phase codes per frame, one array per trial.
     fps : float
+        Frame rate, for the transition errors in seconds.
+    times : sequence of arrays of shape (N_i,), optional
+        Time of each frame, seconds (rows of a recording that dropped frames or runs at
+        another rate); the transition errors are then differences of these times.
     """
     if len(predicted) != len(labels):
         raise ValueError(f"{len(predicted)} predictions for {len(labels)} labelled trials")
     s = Score({p: 0 for p in PHASES[:6]}, {p: 0 for p in PHASES[:6]},
               {b: [] for b in BOUNDARIES})
-    for pred, lab in zip(predicted, labels, strict=True):
+    for k, (pred, lab) in enumerate(zip(predicted, labels, strict=True)):
         p, t = map_for_scoring(pred), np.asarray(lab, dtype=np.int64)
+        when = (np.arange(len(t)) / fps if times is None
+                else np.asarray(times[k], dtype=float))
         if p.shape != t.shape:
             raise ValueError(f"prediction of {len(p)} frames for a trial of {len(t)}")
         s.trial_frames.append(len(t))
@@ -146,7 +151,8 @@ def score(predicted: Sequence[npt.ArrayLike], labels: Sequence[npt.ArrayLike],
             if not cands:
                 s.missed += 1
                 continue
-            s.transition_errors_s[name].append((min(cands, key=lambda x: abs(x - f)) - f) / fps)
+            near = min(cands, key=lambda x: abs(x - f))
+            s.transition_errors_s[name].append(float(when[near] - when[f]))
     return s
 
 
@@ -182,17 +188,3 @@ def tune_offsets(events: Sequence[dict[str, float]], labels: Sequence[npt.ArrayL
                 if d in ev and np.isfinite(ev[d]):
                     diffs[d].append(truth[boundary] - ev[d])
     return {d: round(float(np.median(v)) / fps, 3) if v else 0.0 for d, v in diffs.items()}
-
-
-def tune_params(signals: Sequence[TugSignals], labels: Sequence[npt.ArrayLike],
-                base: Params | None = None) -> Params:
-    """``base`` (default `Params`) with the offsets tuned on labelled single-trial
-    recordings (the first standing bout of each)."""
-    base = base or Params()
-    raw = replace(base, offsets_s={})
-    events = []
-    for sig in signals:
-        bouts = find_bouts(sig, raw)
-        events.append(detect_events(sig, bouts[0], raw.thresholds) if bouts else {})
-    fps = signals[0].fps if signals else 30.0
-    return replace(base, offsets_s=tune_offsets(events, labels, DETECTORS, fps))

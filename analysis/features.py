@@ -1,7 +1,8 @@
 """Per-frame TUG signals of one recording (`TugSignals`), built from `analysis.signals`.
 
-Pure numpy. The walkway frame is levelled (see `level_frame`); the main walking axis is
-found from the pelvis path and points away from where the person first sits.
+Pure numpy. The vertical is given (found from the recording by `analysis.vertical`); the
+main walking axis is found from the pelvis path and points away from where the person
+first sits.
 """
 
 from __future__ import annotations
@@ -18,7 +19,6 @@ from analysis.signals import (
     SHOULDERS,
     GaitFrame,
     check_landmarks,
-    check_upright,
     derivative,
     despike,
     fill_gaps,
@@ -26,17 +26,15 @@ from analysis.signals import (
     frame_from_up,
     is_hip_centred,
     leg_length,
-    level_frame,
     midpoint,
     smooth,
     trunk_flexion_deg,
-    up_vector,
 )
 from iaso.skeleton import Landmark
 
 FloatArray = npt.NDArray[np.float64]
 
-#: Relative pelvis height above which a person counts as upright when levelling the floor.
+#: Relative pelvis height above which a person counts as upright (for the walking axis).
 UPRIGHT_REL = 0.85
 #: The ankle joint centre sits about this far above the floor.
 ANKLE_HEIGHT_M = 0.07
@@ -55,7 +53,7 @@ class TugSignals:
     height_m : pelvis height above the floor.
     height_rel : ``height_m`` over the standing pelvis height (leg + ankle height);
         about 1 standing, 0.5-0.75 sitting.
-    pelvis_m : ndarray of shape (N, 3), pelvis (hip centre) in the input coordinates.
+    pelvis_m : ndarray of shape (N, 3), pelvis (hip centre) in the coordinates of ``points``.
     pelvis_xy : ndarray of shape (N, 2), horizontal pelvis position.
     axis_xy : ndarray of shape (2,), unit vector of the main walking axis.
     path_m : pelvis position along ``axis_xy`` (grows away from the first seat).
@@ -72,6 +70,9 @@ class TugSignals:
         side-on. Invariant to left/right swaps of the skeleton.
     hip_line_dev_deg : the same for the hip line.
     body_heading_deg : unwrapped heading of the body's forward normal (hips and shoulders).
+    rotation_deg : unwrapped orientation of the shoulder and hip lines about the vertical
+        (their mean, taken modulo 180 degrees so that it is blind to left/right swaps and to
+        a sensor that mirrors a person walking away); its rate is how fast the body turns.
     feet_xy : ndarray of shape (N, 2, 2), horizontal ankle positions (left, right).
     floor_points_m : ndarray of shape (N, 33, 3), the (despiked, gap-filled) landmarks in
         the levelled frame: x, y horizontal, z height above the floor (for the gait
@@ -98,6 +99,7 @@ class TugSignals:
     line_dev_deg: FloatArray
     hip_line_dev_deg: FloatArray
     body_heading_deg: FloatArray
+    rotation_deg: FloatArray
     feet_xy: FloatArray
     floor_points_m: FloatArray
 
@@ -106,7 +108,7 @@ class TugSignals:
 
     @property
     def axis_m(self) -> FloatArray:
-        """The walking axis as a 3D unit vector in the input coordinates; (3,)."""
+        """The walking axis as a 3D unit vector in the coordinates of ``points``; (3,)."""
         return self.axis_xy[0] * self.frame.h1 + self.axis_xy[1] * self.frame.h2
 
     @property
@@ -115,16 +117,22 @@ class TugSignals:
         return self.velocity_xy @ self.axis_xy
 
 
-def compute_signals(points: FloatArray, up_axis: str, fps: float,
+    @property
+    def rotation_rate_deg_s(self) -> FloatArray:
+        """How fast the body turns about the vertical, degrees per second; (N,)."""
+        return np.abs(derivative(self.rotation_deg, self.fps))
+
+
+def compute_signals(points: FloatArray, up: FloatArray, fps: float,
                     where: str = "input") -> TugSignals:
     """All TUG signals of a recording.
 
     Parameters
     ----------
     points : ndarray of shape (N, 33, 3)
-        Metres, NaN where missing.
-    up_axis : str
-        One of ``+x, -x, +y, -y, +z, -z``.
+        Metres, NaN where missing, sampled regularly at ``fps``.
+    up : ndarray of shape (3,)
+        The vertical (`analysis.vertical.estimate_vertical`).
     fps : float
         Frame rate.
     where : str
@@ -132,8 +140,6 @@ def compute_signals(points: FloatArray, up_axis: str, fps: float,
     """
     points = np.asarray(points, dtype=float)
     check_landmarks(points, where)
-    up0 = up_vector(up_axis)
-    check_upright(points, up0, where)
     if is_hip_centred(points):
         raise HipCentredError(
             f"{where}: the pelvis does not move while the feet do: these are hip-centred "
@@ -145,9 +151,7 @@ def compute_signals(points: FloatArray, up_axis: str, fps: float,
     head = np.where(np.isfinite(head), head, neck)
     legs = leg_length(pts)
     stand_h = legs + ANKLE_HEIGHT_M
-    frame = frame_from_up(up0)
-    rel0 = (frame.height(pelvis) - floor_height(pts, frame)) / stand_h
-    frame = level_frame(pelvis, rel0 > UPRIGHT_REL, up0)
+    frame = frame_from_up(np.asarray(up, dtype=float))
     floor = floor_height(pts, frame)
     height = smooth(frame.height(pelvis) - floor, fps)
     xy = smooth(frame.horizontal(pelvis), fps)
@@ -168,6 +172,7 @@ def compute_signals(points: FloatArray, up_axis: str, fps: float,
         line_dev_deg=smooth(_line_dev(pts, SHOULDERS, frame, axis), fps),
         hip_line_dev_deg=smooth(_line_dev(pts, HIPS, frame, axis), fps),
         body_heading_deg=_body_heading(pts, frame, fps),
+        rotation_deg=_rotation(pts, frame, fps),
         feet_xy=frame.horizontal(pts[:, list(ANKLES)]),
         floor_points_m=np.concatenate([frame.horizontal(pts),
                                        (frame.height(pts) - floor)[..., None]], axis=-1),
@@ -194,6 +199,25 @@ def _line_dev(pts: FloatArray, pair: tuple[Landmark, Landmark], frame: GaitFrame
     with np.errstate(invalid="ignore", divide="ignore"):
         c = np.abs(v @ lateral) / np.linalg.norm(v, axis=1)
     return np.degrees(np.arccos(np.clip(c, 0.0, 1.0)))
+
+
+def _rotation(pts: FloatArray, frame: GaitFrame, fps: float) -> FloatArray:
+    """Unwrapped mean orientation (degrees, modulo 180 before unwrapping) of the shoulder
+    and hip lines in the horizontal plane; (N,)."""
+    total = np.zeros(len(pts), dtype=complex)
+    for pair in (SHOULDERS, HIPS):
+        v = frame.horizontal(pts[:, pair[0]] - pts[:, pair[1]])
+        z = (v[:, 0] + 1j * v[:, 1]) ** 2  # doubling the angle folds a line's two directions
+        with np.errstate(invalid="ignore", divide="ignore"):
+            z = z / np.abs(z)
+        total += np.where(np.isfinite(z), z, 0.0)
+    ang = np.angle(total)
+    ok = np.abs(total) > 1e-9
+    if ok.sum() < 2:
+        return np.zeros(len(pts))
+    t = np.arange(len(pts))
+    ang = np.interp(t, t[ok], np.unwrap(ang[ok]))
+    return np.degrees(smooth(ang, fps)) / 2.0
 
 
 def _body_heading(pts: FloatArray, frame: GaitFrame, fps: float) -> FloatArray:

@@ -117,6 +117,7 @@ class TrialMetrics:
     """Metrics of one trial; None where the phase it needs was not found."""
 
     total_time_s: float | None
+    total_time_at_least: bool
     phase_durations_s: dict[str, float]
     steps: dict[str, int]
     cadence_steps_per_min: float | None
@@ -152,8 +153,9 @@ def trial_metrics(sig: TugSignals, trial: Trial,
         durations[name] = round(durations.get(name, 0.0) + (b - a) / fps, 3)
     bounds = trial.boundaries
     total = None
-    if trial.complete and bounds["start"] is not None and bounds["seated"] is not None:
+    if trial.has_total:
         total = round((bounds["seated"] - bounds["start"]) / fps, 3)
+    at_least = total is not None and trial.total_is_lower_bound
     steps, speeds, walk_frames = {}, {}, 0
     for name in ("walk_out", "walk_back"):
         mask = _phase_mask(trial, name, n)
@@ -176,7 +178,7 @@ def trial_metrics(sig: TugSignals, trial: Trial,
     if trial.bout.turn >= 0:
         walk = round(float(sig.path_m[trial.bout.turn] - trial.bout.chair_m), 3)
     return TrialMetrics(
-        total_time_s=total, phase_durations_s=durations, steps=steps,
+        total_time_s=total, total_time_at_least=at_least, phase_durations_s=durations, steps=steps,
         cadence_steps_per_min=cadence, gait_speed_m_s=speeds, **turn,
         trunk_flexion_peak_deg=flex, walk_distance_m=walk,
         posture=_posture_summary(trial, posture) if posture is not None else None,

@@ -11,61 +11,76 @@ from typing import Any
 import numpy as np
 import numpy.typing as npt
 
+from analysis.definitions import (
+    BOUNDARY_DEFINITIONS,
+    BOUNDARY_RULE,
+    PAUSE_DEFINITION,
+    STATUS_DEFINITIONS,
+    TEMPO_DEFINITION,
+    VERTICAL_DEFINITION,
+)
+from analysis.model import TugModel
+from analysis.pauses import runs
 from analysis.segmentation import PHASES, Trial
+from analysis.timebase import to_rows
 from analysis.tug import TugResult
 from iaso import __version__
 from iaso.errors import RecordingError
 
 JSON_FILE = "tug.json"
 PHASES_FILE = "tug_phases.csv"
-PAUSE_NOTE = ("'pause' = standing still for at least 1 s during a walk; scored against "
-              "6-phase labels as the walk it interrupts")
 
 
-def frame_times(time_s: npt.ArrayLike, n: int, fps: float) -> npt.NDArray[np.float64]:
-    """Time of each frame: the recording's ``time_s`` where valid, else frame / fps."""
-    t = np.asarray(time_s, dtype=float)
-    if t.shape != (n,) or not np.isfinite(t).all():
-        return np.arange(n) / fps
-    return t
+def _time(result: TugResult, frame: int) -> float:
+    return round(result.timebase.time_of(frame), 4)
 
 
-def _time(times: npt.NDArray[np.float64], frame: int, fps: float) -> float:
-    return round(float(times[frame] if frame < len(times) else times[-1] + 1.0 / fps), 4)
-
-
-def result_dict(result: TugResult, input_path: str, times: npt.NDArray[np.float64],
-                frames: npt.ArrayLike) -> dict[str, Any]:
-    """The content of ``tug.json``."""
+def result_dict(result: TugResult, input_path: str, frame_ids: npt.ArrayLike,
+                model: TugModel, model_path: str) -> dict[str, Any]:
+    """The content of ``tug.json``; ``frame_ids`` (R,) are the recording's frame numbers."""
     sig = result.signals
     fps = sig.fps
-    frame_ids = np.asarray(frames)
+    ids = np.asarray(frame_ids)
+    rows = result.prepared.grid_rows
     trials = []
     for trial, metrics in zip(result.segmentation.trials, result.metrics, strict=True):
         trials.append({
             "index": trial.index,
             "complete": trial.complete,
             "problems": trial.problems,
+            "boundary_status": trial.status,
+            "notes": trial.notes,
             "chair_position_m": _chair(result, trial),
-            "boundaries_s": {k: (None if f is None else _time(times, f, fps))
+            "boundaries_s": {k: (None if f is None else _time(result, f))
                              for k, f in trial.boundaries.items()},
-            "phases": [{"phase": name, "start_s": _time(times, a, fps),
-                        "end_s": _time(times, b, fps), "duration_s": round((b - a) / fps, 3),
-                        "first_frame": int(frame_ids[a]), "last_frame": int(frame_ids[b - 1])}
+            "phases": [{"phase": name, "start_s": _time(result, a), "end_s": _time(result, b),
+                        "duration_s": round((b - a) / fps, 3),
+                        "first_frame": int(ids[rows[a]]), "last_frame": int(ids[rows[b - 1]])}
                        for name, a, b in trial.phases],
             "metrics": metrics.to_dict(),
         })
+    vertical = result.vertical
+    tb = result.timebase
+    pauses = [[_time(result, a), _time(result, b)] for a, b in runs(result.canonical.pauses)]
     return {
         "software": {"name": "iaso-mocap", "version": __version__},
         "input": input_path,
-        "up_axis": result.up_axis,
-        "fps": fps,
-        "frames": len(sig),
-        "duration_s": round(len(sig) / fps, 3),
+        "model": {"file": model_path, "version": 2, "fitted_on": model.fitted_on},
+        "up_axis_hint": result.up_axis,
+        "vertical": [round(float(v), 4) for v in vertical.up],
+        "vertical_found": vertical.to_dict(),
+        "fps": round(fps, 3),
+        "frames": len(ids),
+        "analysis_frames": tb.frames,
+        "duration_s": round(tb.frames / fps, 3),
         "leg_length_m": round(sig.leg_length_m, 3),
-        "walk_direction": [round(float(v), 4) for v in sig.axis_m],
-        "vertical": [round(float(v), 4) for v in sig.frame.up],
-        "phases_note": PAUSE_NOTE,
+        "walk_direction": [round(float(v), 4) for v in result.prepared.to_input(sig.axis_m)],
+        "tempo_factor": round(result.canonical.tempo, 3),
+        "pauses_s": pauses,
+        "warnings": list(vertical.warnings),
+        "definitions": {"boundaries": BOUNDARY_DEFINITIONS, "rule": BOUNDARY_RULE,
+                        "status": STATUS_DEFINITIONS, "pause": PAUSE_DEFINITION,
+                        "tempo": TEMPO_DEFINITION, "vertical": VERTICAL_DEFINITION},
         "trials": trials,
     }
 
@@ -76,23 +91,31 @@ def _chair(result: TugResult, trial: Trial) -> list[float] | None:
     seat = b.rest_before if b.rest_before.stop > b.rest_before.start else b.rest_after
     if seat.stop <= seat.start:
         return None
-    return [round(float(v), 3) for v in np.median(result.signals.pelvis_m[seat], axis=0)]
+    chair = result.prepared.to_input(np.median(result.signals.pelvis_m[seat], axis=0))
+    return [round(float(v), 3) for v in chair]
 
 
-def write_outputs(out_dir: Path, data: dict[str, Any], codes: npt.ArrayLike,
+def row_phases(result: TugResult) -> list[str]:
+    """The phase of every recorded row (that of its grid frame)."""
+    return [PHASES[int(c)] for c in to_rows(result.segmentation.codes, result.timebase)]
+
+
+def write_outputs(out_dir: Path, data: dict[str, Any], phases: list[str],
                   frames: npt.ArrayLike, times: npt.ArrayLike) -> None:
-    """Write ``tug.json`` and ``tug_phases.csv`` (``frame,time_s,phase``) into ``out_dir``."""
+    """Write ``tug.json`` and ``tug_phases.csv`` (``frame,time_s,phase`` per recorded row)
+    into ``out_dir``, each written aside and renamed."""
     out_dir = Path(out_dir)
     try:
         out_dir.mkdir(parents=True, exist_ok=True)
         tmp = out_dir / (JSON_FILE + ".tmp")
         tmp.write_text(json.dumps(data, indent=2, allow_nan=False) + "\n", encoding="utf-8")
         os.replace(tmp, out_dir / JSON_FILE)
-        with open(out_dir / PHASES_FILE, "w", newline="", encoding="utf-8") as fh:
+        tmp = out_dir / (PHASES_FILE + ".tmp")
+        with open(tmp, "w", newline="", encoding="utf-8") as fh:
             w = csv.writer(fh, lineterminator="\n")
             w.writerow(["frame", "time_s", "phase"])
-            for f, t, c in zip(np.asarray(frames), np.asarray(times), np.asarray(codes),
-                               strict=True):
-                w.writerow([int(f), f"{float(t):.4f}", PHASES[int(c)]])
+            for f, t, p in zip(np.asarray(frames), np.asarray(times), phases, strict=True):
+                w.writerow([int(f), f"{float(t):.4f}", p])
+        os.replace(tmp, out_dir / PHASES_FILE)
     except OSError as err:
         raise RecordingError(f"{out_dir}: cannot write the TUG outputs ({err.strerror})") from err

@@ -14,6 +14,15 @@ import numpy.typing as npt
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 
+from analysis.definitions import (
+    BOUNDARY_DEFINITIONS,
+    BOUNDARY_RULE,
+    MEASURE_DEFINITIONS,
+    PAUSE_DEFINITION,
+    STATUS_DEFINITIONS,
+    TEMPO_DEFINITION,
+    VERTICAL_DEFINITION,
+)
 from analysis.metrics import ankle_separation, step_frames, turn_angle_deg
 from analysis.segmentation import PHASE_CODE, PHASES
 from analysis.signals import derivative
@@ -52,13 +61,24 @@ def _new_figure(rows: int) -> tuple[Figure, list[Any]]:
     return fig, axes
 
 
-def figures(result: TugResult, times: npt.NDArray[np.float64]) -> list[tuple[str, Figure]]:
+def _marks(ax: Any, result: TugResult, times: npt.NDArray[np.float64]) -> None:
+    """A dashed line at every boundary that is estimated rather than seen."""
+    for trial in result.segmentation.trials:
+        for name, f in trial.boundaries.items():
+            if f is not None and trial.status.get(name) == "estimated":
+                t = times[min(f, len(times) - 1)]
+                ax.axvline(t, color="k", ls="--", lw=0.8)
+
+
+def figures(result: TugResult) -> list[tuple[str, Figure]]:
     """The report's figures as (title, Figure)."""
+    times = result.timebase.times
     sig = result.signals
     trials = result.segmentation.trials
     chair = trials[0].bout.chair_m if trials else float(sig.path_m[0])
     fig1, (ax1, ax2) = _new_figure(2)
     _shade(ax1, result, times)
+    _marks(ax1, result, times)
     ax1.plot(times, sig.height_m, "k", lw=1.2)
     ax1.set_ylabel("pelvis height (m)")
     ax1.legend(loc="upper left", bbox_to_anchor=(1.0, 1.0), fontsize=8, frameon=False)
@@ -145,14 +165,32 @@ def _fmt(v: Any) -> str:
     return html.escape(str(v))
 
 
+def _total(m: dict[str, Any]) -> str:
+    if m["total_time_s"] is None:
+        return "&ndash;"
+    return ("at least " if m["total_time_at_least"] else "") + f"{m['total_time_s']:.2f} s"
+
+
 def _trial_html(t: dict[str, Any]) -> str:
     state = "complete" if t["complete"] else "INCOMPLETE: " + "; ".join(t["problems"])
     rows = "".join(
         f"<tr><td>{p['phase'].replace('_', ' ')}</td><td>{p['start_s']:.2f}</td>"
         f"<td>{p['end_s']:.2f}</td><td>{p['duration_s']:.2f}</td></tr>" for p in t["phases"])
+    bounds = "".join(
+        f"<tr><td>{html.escape(k.replace('_', ' '))}</td>"
+        f"<td>{'&ndash;' if v is None else f'{v:.2f}'}</td>"
+        f"<td class='{t['boundary_status'].get(k, '')}'>{t['boundary_status'].get(k, '')}</td>"
+        "</tr>" for k, v in t["boundaries_s"].items())
+    notes = "".join(f"<li>{html.escape(n)}</li>" for n in t["notes"])
+    m = t["metrics"]
     metrics = "".join(f"<tr><td>{html.escape(k.replace('_', ' '))}</td><td>{_fmt(v)}</td></tr>"
-                      for k, v in t["metrics"].items() if k != "gait")
+                      for k, v in m.items()
+                      if k not in ("total_time_s", "total_time_at_least", "gait"))
     return (f"<h2>Trial {t['index'] + 1} ({html.escape(state)})</h2>"
+            f"<p class='total'>Total time: <b>{_total(m)}</b></p>"
+            + (f"<ul class='notes'>{notes}</ul>" if notes else "") +
+            "<table><tr><th>boundary</th><th>time (s)</th><th>status</th></tr>"
+            f"{bounds}</table>"
             "<table><tr><th>phase</th><th>start (s)</th><th>end (s)</th><th>duration (s)</th>"
             f"</tr>{rows}</table><h3>Metrics</h3><table>{metrics}</table>"
             + _gait_html(t["metrics"].get("gait") or {}))
@@ -194,6 +232,44 @@ def _gait_html(gait: dict[str, Any]) -> str:
             "definitions in docs/gait.md.</small></p>")
 
 
+def _definitions_html(data: dict[str, Any]) -> str:
+    """What every boundary and measure means (`analysis.definitions`), with the offsets of
+    the model used."""
+    bounds = "".join(f"<dt>{html.escape(k.replace('_', ' '))}</dt><dd>{html.escape(v)}</dd>"
+                     for k, v in BOUNDARY_DEFINITIONS.items())
+    status = "".join(f"<dt>{html.escape(k)}</dt><dd>{html.escape(v)}</dd>"
+                     for k, v in STATUS_DEFINITIONS.items())
+    measures = "".join(f"<dt>{html.escape(k.replace('_', ' '))}</dt><dd>{html.escape(v)}</dd>"
+                       for k, v in MEASURE_DEFINITIONS.items())
+    fitted = data["model"].get("fitted_on", {})
+    model = html.escape(f"{data['model']['file']} (fitted on {fitted.get('trials', '?')} "
+                        f"trials of {fitted.get('data', 'unknown data')})")
+    return ("<h2>Definitions</h2><h3>Phase boundaries</h3>"
+            f"<dl>{bounds}</dl><p>{html.escape(BOUNDARY_RULE)}</p><p>Model: {model}</p>"
+            f"<h3>Boundary status</h3><dl>{status}</dl>"
+            f"<p>{html.escape(PAUSE_DEFINITION)}</p><p>{html.escape(TEMPO_DEFINITION)}</p>"
+            f"<p>{html.escape(VERTICAL_DEFINITION)}</p>"
+            f"<h3>Measures</h3><dl>{measures}</dl>")
+
+
+def _recording_html(data: dict[str, Any]) -> str:
+    v = data["vertical_found"]
+    hint = data["up_axis_hint"]
+    angle = v["angle_to_hint_deg"]
+    vert = (f"vertical found from the body ({html.escape(v['method'])})"
+            + (f", {angle:.1f} deg from the given up axis {html.escape(hint)}"
+               if hint is not None and angle is not None else ", no up axis given"))
+    pauses = ", ".join(f"{a:.1f}-{b:.1f} s" for a, b in data["pauses_s"]) or "none"
+    warnings = "".join(f"<li>{html.escape(w)}</li>" for w in data["warnings"])
+    return (f"<p>Input: <code>{html.escape(data['input'])}</code><br>"
+            f"{data['frames']} rows, {data['duration_s']:.1f} s (analysed at {data['fps']:g} "
+            f"frames/s), leg length {data['leg_length_m']:.2f} m<br>"
+            f"{vert}; tempo {data['tempo_factor']:.2f}x the labelled trials'; "
+            f"standing stops: {pauses}<br>"
+            f"Software: iaso-mocap {html.escape(data['software']['version'])}</p>"
+            + (f"<ul class='warnings'>{warnings}</ul>" if warnings else ""))
+
+
 def render_html(data: dict[str, Any], figs: list[tuple[str, Figure]]) -> str:
     """The whole report as one self-contained HTML page."""
     imgs = "".join(
@@ -204,21 +280,20 @@ def render_html(data: dict[str, Any], figs: list[tuple[str, Figure]]) -> str:
     return (
         "<!DOCTYPE html><html><head><meta charset='utf-8'><title>Timed Up and Go report</title>"
         "<style>body{font-family:sans-serif;max-width:1050px;margin:2em auto;color:#222}"
-        "table{border-collapse:collapse;margin:0.5em 0}td,th{border:1px solid #bbb;"
-        "padding:3px 8px;text-align:left}img{max-width:100%}</style></head><body>"
-        "<h1>Timed Up and Go</h1>"
-        f"<p>Input: <code>{html.escape(data['input'])}</code><br>"
-        f"{data['frames']} frames, {data['duration_s']:.1f} s at {data['fps']:g} fps, "
-        f"up axis {html.escape(data['up_axis'])}, leg length {data['leg_length_m']:.2f} m<br>"
-        f"Software: iaso-mocap {html.escape(data['software']['version'])}<br>"
-        f"<small>{html.escape(data['phases_note'])}</small></p>"
-        f"{trials}<h2>Plots</h2>{imgs}</body></html>\n")
+        "table{border-collapse:collapse;margin:0.5em 1em 0.5em 0;display:inline-table;"
+        "vertical-align:top}td,th{border:1px solid #bbb;padding:3px 8px;text-align:left}"
+        "img{max-width:100%}.estimated{background:#fff3c4}.missing{background:#f8d0d0}"
+        ".warnings li{color:#a33}.total{font-size:1.2em}dt{font-weight:bold;margin-top:.4em}"
+        "</style></head><body><h1>Timed Up and Go</h1>"
+        f"{_recording_html(data)}{trials}<h2>Plots</h2>"
+        "<p><small>Dashed lines: boundaries estimated at the recording's edge.</small></p>"
+        f"{imgs}{_definitions_html(data)}</body></html>\n")
 
 
 def write_report(out_dir: Path, data: dict[str, Any], result: TugResult,
-                 times: npt.NDArray[np.float64], pdf: bool = False) -> list[Path]:
+                 pdf: bool = False) -> list[Path]:
     """Write ``report.html`` (and ``report.pdf``); returns the paths written."""
-    figs = figures(result, times)
+    figs = figures(result)
     paths = [Path(out_dir) / REPORT_FILE]
     try:
         paths[0].write_text(render_html(data, figs), encoding="utf-8")
@@ -243,6 +318,8 @@ def _summary_figure(data: dict[str, Any]) -> Figure:
     for t in data["trials"]:
         lines.append(f"Trial {t['index'] + 1}: " + ("complete" if t["complete"] else
                                                      "incomplete: " + "; ".join(t["problems"])))
+        lines.append(f"  total time: {_total(t['metrics']).replace('&ndash;', '-')}")
+        lines += [f"  note: {n}" for n in t["notes"]]
         lines += [f"  {p['phase']:<13} {p['start_s']:7.2f} - {p['end_s']:7.2f} s"
                   for p in t["phases"]]
         lines += [f"  {k}: {v}" for k, v in t["metrics"].items() if k != "gait"]

@@ -1,38 +1,43 @@
 """Segmentation of a recording into TUG trials and phases (explainable rules, pure numpy).
 
+Works on a recording in the model's terms (`analysis.canonical`: at the model's frame rate,
+levelled, stops set aside, at the reference tempo):
+
 1. *Bouts*: runs of frames in which the pelvis is near standing height (relative to the
-   leg length), short dips bridged. Each bout with sitting before it is a trial.
+   leg length), dips shorter than `Params.bridge_s` bridged, and dips that are no sitting
+   (away from every seat and shorter than `Params.far_dip_s`) bridged too. Each bout is
+   one trial.
 2. *Events*: in each bout, the detectors of `analysis.events` find where the head starts
    to move, the pelvis leaves the chair, the shoulders start and stop rotating at the turn,
    the person nears the chair again and settles in the seat.
-3. *Boundaries*: per boundary, the median over its detectors of (event + offset). The
-   offsets are the labelling convention, tuned on the Kinect trials
-   (``scripts/evaluate_tug.py --tune``; held-out figures by cross-validation).
-   Each boundary is then the median vote of the frames around it, each frame predicting
-   by a linear model of the body signals how far the boundary is (`analysis.voting`,
-   ``analysis/tug_voters.json``); and where it helps (chosen by cross-validation) it is
-   moved towards the frame that best matches the average movement around that boundary
-   (`analysis.alignment`, ``analysis/tug_templates.json``).
-4. *Pauses*: inside the walks, a run of at least `Params.pause_min_s` with the pelvis
-   slower than `Params.pause_speed` becomes a ``pause``.
+3. *Boundaries*: per boundary, the median over its detectors of (event + offset); the
+   offsets are the labelling convention (`analysis.model.TugModel.offsets_s`). Each
+   boundary is then the median vote of the frames around it, each predicting by a linear
+   model of the body signals how far the boundary is (`analysis.voting`).
+4. *Edges*: a trial whose rise began before the recording (less than `Params.min_rest_s`
+   of sitting before it and no onset found) starts at the first frame; one still upright
+   at the end of the recording is seated at its end. Such boundaries are *estimated*, not
+   seen, and the trial's total time is a lower bound.
 
-A trial without sitting before, without a turn, or cut by the end of the recording is
-marked incomplete; only the phases whose two boundaries were found are labelled, the other
-frames are ``unlabelled``.
+A trial without a turn, or whose boundaries were not all found, is marked incomplete; only
+the phases whose two boundaries were found are labelled, the other frames ``unlabelled``.
 """
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 
 import numpy as np
 import numpy.typing as npt
 from scipy.ndimage import binary_closing, binary_opening
 
-from analysis.alignment import Template, bout_channels, refine, shipped_templates
+from analysis.channels import bout_channels
 from analysis.events import BOUNDARIES, DETECTORS, Bout, Thresholds, detect_events
 from analysis.features import TugSignals
-from analysis.voting import Voter, shipped_voters, vote_all
+from analysis.model import TugModel
+from analysis.pauses import runs, upright_threshold
+from analysis.voting import vote_all
 
 #: Phase names; codes 0-5 are those of the labelled Kinect trials.
 PHASES = ("sitting", "sit_to_stand", "walk_out", "turn", "walk_back", "turn_to_sit", "pause",
@@ -40,49 +45,46 @@ PHASES = ("sitting", "sit_to_stand", "walk_out", "turn", "walk_back", "turn_to_s
 PHASE_CODE = {name: i for i, name in enumerate(PHASES)}
 #: Phase that follows each boundary.
 AFTER = dict(zip(BOUNDARIES, (*PHASES[1:6], "sitting"), strict=True))
-
-#: Offsets (seconds) added to each detector's event: the labelling convention of the 35
-#: Kinect trials, ``scripts/evaluate_tug.py --tune all``. Held-out performance is measured
-#: by 2-fold cross-validation (``--cv``: offsets tuned on one half, scored on the other).
-DEFAULT_OFFSETS_S: dict[str, float] = {
-    "head_moves": -0.133,
-    "trunk_speeds_up": -0.033,
-    "head_speeds_up": 0.033,
-    "path_leaves_chair": 0.0,
-    "height_reaches_standing": 0.2,
-    "shoulders_rotate": -0.133,
-    "near_turn_point": -0.233,
-    "turn_point": 0.567,
-    "heads_back": 0.2,
-    "hips_square": 0.5,
-    "near_chair": 0.033,
-    "hips_rotate": -0.3,
-    "body_rotates": 0.0,
-    "height_settles": 0.7,
-    "head_settles": 0.033,
-    "trunk_settles": 0.2,
-}
+#: How a boundary was placed: found in the data, put at the edge of the recording (or found
+#: with too little of the recording around it to be sure), or not found.
+SEEN, ESTIMATED, MISSING = "seen", "estimated", "missing"
 
 
 @dataclass(frozen=True)
 class Params:
-    """Segmentation settings."""
+    """Segmentation settings (physical units and seconds)."""
 
-    offsets_s: dict[str, float] = field(default_factory=lambda: dict(DEFAULT_OFFSETS_S))
     thresholds: Thresholds = field(default_factory=Thresholds)
     bridge_s: float = 1.0
+    far_dip_s: float = 3.0
+    far_from_seat_m: float = 1.0
     min_bout_s: float = 1.0
     min_walk_m: float = 1.0
     min_return_m: float = 0.5
-    pause_speed: float = 0.15
-    pause_min_s: float = 1.0
-    voters: dict[str, Voter] = field(default_factory=shipped_voters)
-    templates: dict[str, Template] = field(default_factory=shipped_templates)
+    #: Sitting recorded before a start for it to count as seen (with less and no onset found
+    #: in it, the start is the recording's first frame).
+    min_rest_s: float = 0.5
+    #: Sitting recorded after a seated boundary for it to count as seen.
+    min_rest_after_s: float = 0.3
+    #: Seated baseline: a window this long, ending this long before the rise at most.
+    rest_window_s: float = 0.3
+    rest_lead_s: float = 2.0
+    #: A turn (or the turn to sit) found starting this little before a stop starts after it.
+    snap_to_stop_s: float = 0.5
+
+#: Boundaries that start a turn: a stop just after one of them ends the walk before it.
+TURN_ONSETS = ("turn_start", "approach")
 
 
 @dataclass
 class Trial:
-    """One trial: boundary frames (None where not found), phases, completeness."""
+    """One trial: boundary frames (None where not found), phases, completeness.
+
+    ``complete`` when every boundary was found (seen or estimated) and nothing went wrong;
+    ``problems`` say why a trial gives no result (no turn, boundaries missing inside the
+    recording); ``status`` says per boundary whether it was `SEEN`, `ESTIMATED` or
+    `MISSING`; ``notes`` why a boundary is estimated or missing at an edge.
+    """
 
     index: int
     bout: Bout
@@ -92,6 +94,19 @@ class Trial:
     problems: list[str]
     first_frame: int
     end_frame: int  # exclusive
+    status: dict[str, str] = field(default_factory=dict)
+    notes: list[str] = field(default_factory=list)
+
+    @property
+    def has_total(self) -> bool:
+        """True when the trial gives a total time: nothing wrong, start and seated found."""
+        return not self.problems and None not in (self.boundaries["start"],
+                                                   self.boundaries["seated"])
+
+    @property
+    def total_is_lower_bound(self) -> bool:
+        """True when the start or the seated boundary is only estimated."""
+        return ESTIMATED in (self.status.get("start"), self.status.get("seated"))
 
 
 @dataclass
@@ -108,33 +123,33 @@ class Segmentation:
 
 def upright_mask(sig: TugSignals, params: Params) -> npt.NDArray[np.bool_]:
     """Frames in which the person stands (pelvis above the sit/stand midpoint), with dips
-    shorter than ``bridge_s`` filled and blips shorter than ``min_bout_s`` removed."""
-    h = sig.height_rel
-    sit = np.median(h[h < 0.8]) if (h < 0.8).any() else 0.6
-    stand = np.median(h[h > 0.85]) if (h > 0.85).any() else 1.0
-    thr = float(np.clip((sit + stand) / 2, 0.72, 0.9))
-    up = h > thr
-    pad = round(params.bridge_s * sig.fps)
+    shorter than ``bridge_s`` filled, dips away from the seats shorter than ``far_dip_s``
+    filled (a sensor that loses the legs at the far end of the walkway is no sitting down),
+    and blips shorter than ``min_bout_s`` removed."""
+    up = sig.height_rel > upright_threshold(sig.height_rel)
+    pad = max(1, round(params.bridge_s * sig.fps))
     up = binary_closing(np.pad(up, pad, mode="edge"), np.ones(pad)).astype(bool)[pad:-pad]
+    seats = [float(np.median(sig.path_m[a:b])) for a, b in runs(~up) if b - a >= 3]
+    first_seat = seats[0] if seats else float(sig.path_m[0])
+    for a, b in runs(~up):
+        if a == 0 or b == len(up):
+            continue
+        away = abs(float(np.median(sig.path_m[a:b])) - first_seat) > params.far_from_seat_m
+        if away and (b - a) / sig.fps < params.far_dip_s:
+            up[a:b] = True
     return binary_opening(up, np.ones(max(1, round(params.min_bout_s * sig.fps))))
-
-
-def _runs(mask: npt.NDArray[np.bool_]) -> list[tuple[int, int]]:
-    """(first, last) index of each run of True."""
-    d = np.diff(np.concatenate([[0], mask.astype(int), [0]]))
-    return list(zip(np.flatnonzero(d == 1), np.flatnonzero(d == -1) - 1, strict=True))
 
 
 def find_bouts(sig: TugSignals, params: Params) -> list[Bout]:
     """Standing bouts with their seated baselines, chair position and turn frame."""
     n = len(sig)
-    runs = _runs(upright_mask(sig, params))
+    spans = [(a, b - 1) for a, b in runs(upright_mask(sig, params))]
     out = []
-    for k, (rise, sit) in enumerate(runs):
-        prev_end = runs[k - 1][1] + 1 if k else 0
-        next_start = runs[k + 1][0] if k + 1 < len(runs) else n
-        before = _rest_before(prev_end, rise)
-        after = _rest_after(sit + 1, next_start, sig.fps)
+    for k, (rise, sit) in enumerate(spans):
+        prev_end = spans[k - 1][1] + 1 if k else 0
+        next_start = spans[k + 1][0] if k + 1 < len(spans) else n
+        before = _rest_before(prev_end, rise, sig.fps, params)
+        after = _rest_after(sit + 1, next_start, sig.fps, params)
         seat = before if before.stop > before.start else after
         chair = (float(np.median(sig.path_m[seat])) if seat.stop > seat.start
                  else float(sig.path_m[rise]))
@@ -143,18 +158,23 @@ def find_bouts(sig: TugSignals, params: Params) -> list[Bout]:
     return out
 
 
-def _rest_before(start: int, rise: int) -> slice:
-    if rise - start < 3:
+def _rest_before(start: int, rise: int, fps: float, params: Params) -> slice:
+    """The seated baseline before a rise: ``rest_window_s`` ending ``rest_lead_s`` before it
+    (or as early as the sitting allows); empty when under 0.1 s of sitting was recorded."""
+    if (rise - start) / fps < 0.1:
         return slice(rise, rise)
-    end = int(np.clip(rise - 60, start + 9, rise))
-    return slice(max(start, end - 9), end)
+    win = max(1, round(params.rest_window_s * fps))
+    end = int(np.clip(rise - round(params.rest_lead_s * fps), start + win, rise))
+    return slice(max(start, end - win), end)
 
 
-def _rest_after(start: int, stop: int, fps: float) -> slice:
-    if stop - start < 3:
+def _rest_after(start: int, stop: int, fps: float, params: Params) -> slice:
+    """The seated baseline after a bout: a ``rest_window_s`` window at most ``rest_lead_s``
+    after it; empty when under 0.1 s of sitting was recorded."""
+    if (stop - start) / fps < 0.1:
         return slice(start, start)
-    end = min(start + int(2 * fps), stop)
-    return slice(max(start, end - 10), end)
+    end = min(start + round(params.rest_lead_s * fps), stop)
+    return slice(max(start, end - round(params.rest_window_s * fps)), end)
 
 
 def _turn_frame(sig: TugSignals, rise: int, sit: int, chair: float, params: Params) -> int:
@@ -165,13 +185,14 @@ def _turn_frame(sig: TugSignals, rise: int, sit: int, chair: float, params: Para
     return rise + r
 
 
-def combine(events: dict[str, float], params: Params, fps: float) -> dict[str, int | None]:
+def combine(events: dict[str, float], offsets_s: dict[str, float], fps: float
+            ) -> dict[str, int | None]:
     """Boundary frames: per boundary, the median of (event + offset) over its detectors
     that fired; kept in trial order (each at least one frame after the previous)."""
     out: dict[str, int | None] = {}
     last = -1
     for name in BOUNDARIES:
-        vals = [events[d] + params.offsets_s.get(d, 0.0) * fps
+        vals = [events[d] + offsets_s.get(d, 0.0) * fps
                 for d in DETECTORS[name] if d in events and np.isfinite(events[d])]
         if not vals:
             out[name] = None
@@ -182,52 +203,140 @@ def combine(events: dict[str, float], params: Params, fps: float) -> dict[str, i
     return out
 
 
-def _trial_phases(bounds: dict[str, int | None], bout: Bout, n: int) -> list[tuple[str, int, int]]:
-    """Phases between consecutive boundaries that were both found; the phase after the
-    last boundary runs to the end of a recording that stops while the person is up."""
+def boundaries(sig: TugSignals, bout: Bout, model: TugModel, params: Params
+               ) -> dict[str, int | None]:
+    """The boundary frames of one bout: rules, offsets and voters (None where not found)."""
+    bounds = combine(detect_events(sig, bout, params.thresholds), model.offsets_s, sig.fps)
+    if model.voters:
+        bounds = vote_all(bounds, bout_channels(sig, bout), model.voters, sig.fps)
+    n = len(sig)
+    return {k: None if f is None else int(np.clip(f, 0, n)) for k, f in bounds.items()}
+
+
+def _levels(sig: TugSignals) -> tuple[float, float]:
+    """The recording's sitting and standing levels of the relative pelvis height (medians
+    of the frames below 0.8 and above 0.85)."""
+    h = sig.height_rel[np.isfinite(sig.height_rel)]
+    sit = float(np.median(h[h < 0.8])) if (h < 0.8).any() else 0.6
+    stand = float(np.median(h[h > 0.85])) if (h > 0.85).any() else 1.0
+    return sit, stand
+
+
+def _edges(bounds: dict[str, int | None], bout: Bout, first: bool, last: bool,
+           sig: TugSignals, params: Params, tempo: float
+           ) -> tuple[dict[str, int | None], dict[str, str], list[str], bool]:
+    """Boundaries at the recording's edges, and the status of every boundary.
+
+    The first trial starts at the recording's first frame when the recording holds no
+    sitting before the rise (it began mid-rise, or with the person already up, who then
+    is standing from that frame too), or no rise onset in the sitting it holds (the
+    person was leaning into the rise already); a start found with less than
+    ``min_rest_s`` of sitting before it is estimated. The last trial is seated at the
+    recording's end when the recording ends before the person sits (the boundaries not
+    reached are missing), or with less than ``min_rest_after_s`` of sitting and no seated
+    boundary in it; a seated boundary found with less than ``min_rest_after_s`` recorded
+    after it is estimated. Returns the boundaries, their status, notes, and whether the
+    recording ends before the trial does. Durations are the recording's own: canonical
+    seconds times ``tempo``.
+    """
+    n, fps = len(sig), sig.fps / tempo
+    status = {k: SEEN if f is not None else MISSING for k, f in bounds.items()}
+    notes = []
+    sit, stand = _levels(sig)
+    h = sig.height_rel
+    sitting = h < sit + 0.25 * (stand - sit)
+    start = bounds["start"]
+    if first:
+        seated_s = sitting[:bout.rise if start is None else start].sum() / fps
+        if seated_s < 0.2 or start is None:
+            bounds["start"], status["start"] = 0, ESTIMATED
+            if seated_s < 0.2 and bout.rise == 0 and h[0] >= stand - 0.1 * (stand - sit):
+                bounds["standing"], status["standing"] = 0, ESTIMATED
+                notes.append("the recording starts with the person already up: the start "
+                             "and standing are its first frame")
+            else:
+                how = ("while the person is rising" if seated_s < 0.2 else
+                       f"with {seated_s:.1f} s of sitting and no rise onset in it (the person "
+                       "was moving already)")
+                notes.append(f"the recording starts {how}: the start is its first frame")
+        elif start is not None and seated_s < params.min_rest_s:
+            status["start"] = ESTIMATED
+            notes.append(f"only {seated_s:.1f} s of sitting before the rise: it may have begun "
+                         "before the recording")
+    seated = bounds["seated"]
+    cut = False
+    if last:
+        after_s = sitting[bout.sit + 1 if seated is None else seated:].sum() / fps
+        if seated is None and after_s < params.min_rest_after_s:
+            bounds["seated"], status["seated"], cut = n, ESTIMATED, True
+            notes.append("the recording ends before the person is seated: seated is its last "
+                         "frame")
+        elif seated is not None and after_s < params.min_rest_after_s:
+            status["seated"] = ESTIMATED
+            notes.append(f"only {after_s:.1f} s recorded after sitting down: the person may "
+                         "not have settled")
+    return bounds, status, notes, cut
+
+
+def _trial_phases(bounds: dict[str, int | None], n: int) -> list[tuple[str, int, int]]:
+    """Phases between consecutive boundaries that were both found; when the recording ends
+    before the trial (seated at its end), the phase after the last boundary found runs to
+    the end."""
     phases = []
     known = [(name, f) for name, f in bounds.items() if f is not None]
     for (name, f), nxt in zip(known, [*known[1:], None], strict=True):
-        if name == "seated":
+        if name == "seated" or nxt is None or nxt[1] <= f:
             continue
-        if nxt is not None and BOUNDARIES.index(nxt[0]) == BOUNDARIES.index(name) + 1:
-            phases.append((AFTER[name], f, nxt[1]))
-        elif nxt is None and bout.sit >= n - 1:
-            phases.append((AFTER[name], f, n))
+        if BOUNDARIES.index(nxt[0]) == BOUNDARIES.index(name) + 1 or (
+                nxt[0] == "seated" and nxt[1] >= n):
+            phases.append((AFTER[name], f, min(nxt[1], n)))
     return phases
 
 
-def _problems(bounds: dict[str, int | None], bout: Bout, n: int) -> list[str]:
-    problems = []
-    if bout.rest_before.stop <= bout.rest_before.start:
-        problems.append("no sitting before standing up (recording starts upright)")
-    if bout.turn < 0:
-        problems.append("no turn found: the person did not walk at least 1 m away and back")
-    if bout.sit >= n - 1:
-        problems.append("the recording ends before the person sits down again")
+def _problems(bounds: dict[str, int | None], bout: Bout, cut: bool) -> list[str]:
+    """Why a trial gives no result: no turn, or boundaries missing inside the recording
+    (those the recording ends before are not problems)."""
+    if bout.turn < 0 and not cut:
+        return ["no turn found: the person did not walk at least 1 m away and back"]
+    if cut:
+        return []
     missing = [b for b, f in bounds.items() if f is None]
-    if missing and not problems:
-        problems.append(f"boundary(ies) not found: {', '.join(missing)}")
-    return problems
+    return [f"boundary(ies) not found: {', '.join(missing)}"] if missing else []
 
 
-def _mark_pauses(codes: npt.NDArray[np.int64], sig: TugSignals, params: Params) -> None:
-    """Relabel slow runs inside the walks as ``pause`` (in place)."""
-    walking = np.isin(codes, (PHASE_CODE["walk_out"], PHASE_CODE["walk_back"]))
-    slow = walking & (sig.speed < params.pause_speed)
-    min_len = round(params.pause_min_s * sig.fps)
-    for a, b in _runs(slow):
-        if b - a + 1 >= min_len:
-            codes[a:b + 1] = PHASE_CODE["pause"]
+def after_stops(bounds: dict[str, int | None], stops: Sequence[int], fps: float,
+                params: Params) -> dict[str, int | None]:
+    """Turn onsets (`TURN_ONSETS`) found less than ``snap_to_stop_s`` before the frame at
+    which a stop was set aside moved to that frame: a person who stops at the end of a walk
+    and then turns has not started turning before the stop (their small deceleration is
+    part of the walk), and a stop is never part of a turn."""
+    out = dict(bounds)
+    reach = params.snap_to_stop_s * fps
+    for name in TURN_ONSETS:
+        f = out.get(name)
+        if f is None:
+            continue
+        later = [j for j in stops if 0 < j - f <= reach]
+        if later:
+            out[name] = min(later)
+    return out
 
 
-def segment(sig: TugSignals, params: Params | None = None) -> Segmentation:
-    """Trials and per-frame phases of a recording.
+def segment(sig: TugSignals, model: TugModel, params: Params | None = None,
+            stops: Sequence[int] = (), tempo: float = 1.0) -> Segmentation:
+    """Trials and per-frame phases of a recording in the model's terms.
 
     Parameters
     ----------
     sig : TugSignals
+        Signals of the recording at ``model.fps`` (`analysis.canonical`).
+    model : TugModel
     params : Params, optional
+    stops : sequence of int
+        Frames at which stops were set aside (`analysis.canonical.Canonical.stops`).
+    tempo : float
+        Seconds of the recording per second of ``sig`` (`analysis.canonical.Canonical.tempo`),
+        for the sitting time recorded around a trial.
 
     Returns
     -------
@@ -238,17 +347,15 @@ def segment(sig: TugSignals, params: Params | None = None) -> Segmentation:
     n = len(sig)
     codes = np.full(n, PHASE_CODE["sitting"], dtype=np.int64)
     trials = []
-    for bout in find_bouts(sig, params):
-        bounds = combine(detect_events(sig, bout, params.thresholds), params, sig.fps)
-        if params.voters or params.templates:
-            chans = bout_channels(sig, bout)
-        if params.voters:
-            bounds = vote_all(bounds, chans, params.voters, sig.fps)
-        if params.templates:
-            bounds = refine(bounds, chans, params.templates, sig.fps)
-        bounds = {k: None if f is None else int(np.clip(f, 0, n)) for k, f in bounds.items()}
-        phases = _trial_phases(bounds, bout, n)
-        problems = _problems(bounds, bout, n)
+    bouts = find_bouts(sig, params)
+    for k, bout in enumerate(bouts):
+        found = after_stops(boundaries(sig, bout, model, params), stops, sig.fps, params)
+        bounds, status, notes, cut = _edges(found, bout, k == 0, k == len(bouts) - 1, sig,
+                                            params, tempo)
+        phases = _trial_phases(bounds, n)
+        problems = _problems(bounds, bout, cut)
+        if cut and bout.turn < 0:
+            notes.append("the recording ends before the turn")
         lo = bounds["start"] if bounds["start"] is not None else bout.rise
         hi = bounds["seated"] if bounds["seated"] is not None else (
             n if bout.sit >= n - 1 else bout.sit + 1)
@@ -256,16 +363,15 @@ def segment(sig: TugSignals, params: Params | None = None) -> Segmentation:
             codes[lo:hi] = PHASE_CODE["unlabelled"]
         for name, a, b in phases:
             codes[a:b] = PHASE_CODE[name]
-        trials.append(Trial(len(trials), bout, bounds, phases, not problems, problems, lo, hi))
-    _mark_pauses(codes, sig, params)
-    for t in trials:
-        t.phases = _phases_from_codes(codes, t.first_frame, t.end_frame)
+        complete = not problems and all(f is not None for f in bounds.values())
+        trials.append(Trial(len(trials), bout, bounds, phases, complete, problems, lo, hi,
+                            status, notes))
     return Segmentation(codes, trials)
 
 
-def _phases_from_codes(
-    codes: npt.NDArray[np.int64], lo: int, hi: int
-) -> list[tuple[str, int, int]]:
+def phases_from_codes(codes: npt.NDArray[np.int64], lo: int, hi: int
+                      ) -> list[tuple[str, int, int]]:
+    """Runs of one phase code in ``codes[lo:hi]`` as (name, first, end exclusive)."""
     out = []
     i = lo
     while i < hi:

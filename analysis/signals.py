@@ -1,10 +1,8 @@
-"""Body signals for the Timed Up and Go, computed from 3D poses and an up axis.
+"""Body signals for the Timed Up and Go: the building blocks (pure numpy/scipy).
 
-Everything here is pure numpy/scipy. Inputs are ``points`` of shape (N, 33, 3) in metres
-(NaN where missing) and the up axis as a string of `iaso.session.UP_AXES`. The signals are
-expressed in a *gait frame*: ``up`` (refined so that the walking path is level, which
-removes the tilt of a camera looking down at the walkway), and the horizontal plane, in
-which the walking direction is found from the data.
+Inputs are ``points`` of shape (N, 33, 3) in metres (NaN where missing). Signals are
+expressed in a *gait frame*: the vertical (`analysis.vertical`) and the horizontal plane,
+in which the walking direction is found from the data.
 """
 
 from __future__ import annotations
@@ -16,7 +14,7 @@ import numpy.typing as npt
 from scipy.ndimage import median_filter
 from scipy.signal import savgol_filter
 
-from analysis.errors import LandmarkError, UpsideDownError
+from analysis.errors import LandmarkError
 from iaso.skeleton import Landmark
 
 FloatArray = npt.NDArray[np.float64]
@@ -53,7 +51,7 @@ def midpoint(points: FloatArray, landmarks: tuple[Landmark, ...]) -> FloatArray:
     return out
 
 
-def fill_gaps(x: FloatArray, max_gap: int | None = None) -> FloatArray:
+def fill_gaps(x: FloatArray) -> FloatArray:
     """Linear interpolation over NaN runs of a (N,) or (N, D) signal (edges held)."""
     x = np.array(x, dtype=float)
     flat = x.reshape(len(x), -1)
@@ -62,28 +60,8 @@ def fill_gaps(x: FloatArray, max_gap: int | None = None) -> FloatArray:
         ok = np.isfinite(flat[:, j])
         if ok.sum() == 0:
             continue
-        filled = np.interp(t, t[ok], flat[ok, j])
-        if max_gap is not None:
-            run = _nan_run_length(~ok)
-            filled[run > max_gap] = np.nan
-        flat[:, j] = filled
+        flat[:, j] = np.interp(t, t[ok], flat[ok, j])
     return flat.reshape(x.shape)
-
-
-def _nan_run_length(missing: npt.NDArray[np.bool_]) -> npt.NDArray[np.int64]:
-    """Length of the run of True each element belongs to (0 where False)."""
-    out = np.zeros(len(missing), dtype=np.int64)
-    i = 0
-    while i < len(missing):
-        if missing[i]:
-            j = i
-            while j < len(missing) and missing[j]:
-                j += 1
-            out[i:j] = j - i
-            i = j
-        else:
-            i += 1
-    return out
 
 
 def smooth(x: FloatArray, fps: float, window_s: float = 0.25) -> FloatArray:
@@ -141,24 +119,6 @@ def frame_from_up(up: FloatArray) -> GaitFrame:
     return GaitFrame(up, h1, np.cross(up, h1))
 
 
-def check_upright(points: FloatArray, up: FloatArray, where: str = "input") -> None:
-    """Raise `UpsideDownError` when the head is below the feet in most frames."""
-    head = midpoint(points, (*HEAD, *SHOULDERS))
-    feet = midpoint(points, (*ANKLES, *FEET))
-    dh = (head - feet) @ up
-    dh = dh[np.isfinite(dh)]
-    if len(dh) and np.median(dh) < 0:
-        raise UpsideDownError(
-            f"{where}: with up axis {_axis_name(up)} the head is {-np.median(dh):.2f} m below "
-            f"the feet (median over {len(dh)} frames); the up axis is wrong, pass --up"
-        )
-
-
-def _axis_name(up: FloatArray) -> str:
-    i = int(np.argmax(np.abs(up)))
-    return ("+" if up[i] > 0 else "-") + "xyz"[i]
-
-
 def leg_length(points: FloatArray) -> float:
     """Median hip-knee-ankle length over both legs and all frames, metres."""
     lengths = []
@@ -171,40 +131,6 @@ def leg_length(points: FloatArray) -> float:
     if len(all_len) == 0:
         raise LandmarkError("no frame with hip, knee and ankle of the same leg")
     return float(np.median(all_len))
-
-
-def level_frame(pelvis: FloatArray, upright: npt.NDArray[np.bool_], up: FloatArray) -> GaitFrame:
-    """Tilt ``up`` so that the pelvis path while upright is level.
-
-    A camera looking down a walkway (a Kinect, a robot) has its "up" axis a few degrees off
-    the vertical; the pelvis, which stays at the same height while walking, then appears to
-    climb along the path. The slope of height against the main horizontal direction of
-    travel is fitted and removed. Paths shorter than 1 m are left alone.
-
-    Parameters
-    ----------
-    pelvis : ndarray of shape (N, 3)
-    upright : ndarray of shape (N,), bool
-        Frames in which the person stands or walks.
-    up : ndarray of shape (3,)
-        Nominal up vector.
-    """
-    frame = frame_from_up(up)
-    p = pelvis[upright & np.isfinite(pelvis).all(axis=1)]
-    if len(p) < 10:
-        return frame
-    hz = frame.horizontal(p)
-    centred = hz - hz.mean(axis=0)
-    _, _, vt = np.linalg.svd(centred, full_matrices=False)
-    d2 = vt[0]
-    s = centred @ d2
-    if np.ptp(s) < 1.0:
-        return frame
-    h = frame.height(p)
-    slope = np.polyfit(s, h, 1)[0]
-    d3 = d2[0] * frame.h1 + d2[1] * frame.h2
-    new_up = up - slope * d3
-    return frame_from_up(new_up / np.linalg.norm(new_up))
 
 
 def trunk_flexion_deg(pelvis: FloatArray, neck: FloatArray, up: FloatArray) -> FloatArray:

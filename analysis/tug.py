@@ -1,4 +1,11 @@
-"""One TUG analysis of a recording: checks, signals, segmentation and metrics (pure)."""
+"""One TUG analysis of a recording: checks, canonical form, segmentation and metrics (pure).
+
+1. `prepare`: the recording on the model's regular time grid (`analysis.timebase`) and its
+   vertical found from the body (`analysis.vertical`; the given up axis is a hint).
+2. `analyse`: the canonical copy (`analysis.canonical`: stops set aside, tempo normalised),
+   its phases (`analysis.segmentation`), carried back to the grid; the metrics of each
+   trial on the recording itself (`analysis.metrics`).
+"""
 
 from __future__ import annotations
 
@@ -7,79 +14,154 @@ from dataclasses import dataclass
 import numpy as np
 import numpy.typing as npt
 
+from analysis.canonical import Canonical, canonicalize
 from analysis.errors import NoPersonError, NoTrialError, TooShortError
 from analysis.features import TugSignals, compute_signals
 from analysis.metrics import TrialMetrics, trial_metrics
-from analysis.segmentation import Params, Segmentation, segment, upright_mask
-from analysis.signals import HIPS
+from analysis.model import TugModel
+from analysis.segmentation import Params, Segmentation, segment
+from analysis.signals import HIPS, fill_gaps, up_vector
+from analysis.timebase import Timebase, nearest_rows, regrid, times_or_rate
+from analysis.vertical import Vertical, body_frame, estimate_vertical
+
+FloatArray = npt.NDArray[np.float64]
 
 #: Shortest recording worth analysing: a sit-to-stand alone takes a second or two.
 MIN_DURATION_S = 3.0
 
 
+#: The vertical of a prepared recording: its points are in the body's own axes.
+UP = np.array([0.0, 0.0, 1.0])
+
+
+@dataclass(frozen=True)
+class Prepared:
+    """A recording on the model's grid in its own axes: ``points`` (F, 33, 3), metres, in
+    the body frame (``rotation`` (3, 3) takes input coordinates to it: z the vertical, x the
+    walking direction, see `analysis.vertical.body_frame`), its ``timebase``, the recorded
+    row nearest each grid frame (``grid_rows``, (F,)) and its ``vertical`` (in input
+    coordinates)."""
+
+    points: FloatArray
+    timebase: Timebase
+    grid_rows: npt.NDArray[np.int64]
+    vertical: Vertical
+    rotation: FloatArray
+
+    def to_input(self, v: npt.ArrayLike) -> FloatArray:
+        """Vectors or points (..., 3) of the body frame in the input's coordinates."""
+        return np.asarray(v, dtype=float) @ self.rotation
+
+
 @dataclass
 class TugResult:
-    """Everything the outputs need."""
+    """Everything the outputs need; frames are grid frames (see ``prepared.timebase``)."""
 
     signals: TugSignals
     segmentation: Segmentation
     metrics: list[TrialMetrics]
-    up_axis: str
+    up_axis: str | None
+    prepared: Prepared
+    canonical: Canonical
+
+    @property
+    def vertical(self) -> Vertical:
+        return self.prepared.vertical
+
+    @property
+    def timebase(self) -> Timebase:
+        return self.prepared.timebase
 
 
-def check_recording(points: npt.NDArray[np.float64], fps: float, where: str) -> None:
+def check_recording(points: FloatArray, time_s: FloatArray, where: str) -> None:
     """Raise `NoPersonError` or `TooShortError` for recordings that cannot hold a TUG."""
     n = len(points)
-    person = np.isfinite(points[:, list(HIPS)]).all(axis=-1).any(axis=1) if n else np.zeros(0)
     if n == 0 or not np.any(np.isfinite(points)):
         raise NoPersonError(f"{where}: no person in any of the {n} frames (no landmark filled)")
-    if person.sum() < fps:
+    person = np.isfinite(points[:, list(HIPS)]).all(axis=-1).any(axis=1)
+    duration = float(time_s[-1] - time_s[0]) if n > 1 else 0.0
+    rate = (n - 1) / duration if duration > 0 else 1.0
+    if person.sum() < rate:
         raise NoPersonError(
             f"{where}: hips found in only {int(person.sum())} of {n} frames; no person to analyse")
-    if n / fps < MIN_DURATION_S:
-        raise TooShortError(f"{where}: {n} frames = {n / fps:.1f} s at {fps:g} fps; "
-                            f"a TUG recording needs at least {MIN_DURATION_S:g} s")
+    if duration < MIN_DURATION_S:
+        raise TooShortError(f"{where}: {n} frames = {duration:.1f} s; a TUG recording needs at "
+                            f"least {MIN_DURATION_S:g} s")
 
 
-def analyse(points: npt.NDArray[np.float64], up_axis: str, fps: float, where: str = "input",
-            posture: list[str] | None = None, params: Params | None = None) -> TugResult:
+def prepare(points: npt.ArrayLike, time_s: npt.ArrayLike | None, up_axis: str | None,
+            fps: float, where: str = "input", rate: float | None = None) -> Prepared:
+    """A recording on a regular grid at ``fps``, with its vertical.
+
+    Parameters
+    ----------
+    points : array of shape (R, 33, 3)
+        Recorded rows, metres, NaN where missing.
+    time_s : array of shape (R,), optional
+        Their capture times; when missing or not increasing, rows are taken at ``rate``.
+    up_axis : str, optional
+        The up axis the recording claims (``+x, -x, +y, -y, +z, -z``): a hint, checked.
+    fps : float
+        The grid rate (the model's).
+    rate : float, optional
+        Frame rate of the rows when ``time_s`` is unusable.
+    """
+    p = np.asarray(points, dtype=float)
+    if p.ndim != 3 or p.shape[1:] != (33, 3):
+        raise ValueError(f"points must have shape (N, 33, 3), got {p.shape}")
+    t = times_or_rate(time_s, len(p), rate)
+    check_recording(p, t, where)
+    grid, tb = regrid(p, t, fps)
+    hint = up_vector(up_axis) if up_axis is not None else None
+    filled = fill_gaps(grid)
+    vertical = estimate_vertical(filled, fps, hint, where)
+    rot = body_frame(filled, vertical.up)
+    return Prepared(grid @ rot.T, tb, nearest_rows(t, tb), vertical, rot)
+
+
+def analyse(points: npt.ArrayLike, time_s: npt.ArrayLike | None, up_axis: str | None,
+            model: TugModel, where: str = "input", posture: list[str] | None = None,
+            params: Params | None = None, rate: float | None = None) -> TugResult:
     """Analyse a recording.
 
     Parameters
     ----------
-    points : ndarray of shape (N, 33, 3)
+    points : array of shape (R, 33, 3)
         Metres, NaN where missing.
-    up_axis : str
-        One of ``+x, -x, +y, -y, +z, -z``.
-    fps : float
+    time_s : array of shape (R,), optional
+        Capture time of each row (rows may be missing: dropped frames).
+    up_axis : str, optional
+        The up axis the recording claims; a hint (the vertical is found from the body).
+    model : TugModel
+        The learned part (`TugModel.load`).
     where : str
         Input name for messages.
-    posture : list of str of length N, optional
+    posture : list of str of length R, optional
         The ``posture`` column of the pose3d.csv, when there is one.
     params : Params, optional
+    rate : float, optional
+        Frame rate of the rows when ``time_s`` is unusable.
 
     Raises
     ------
     TugInputError
-        No person, too short, landmarks missing, upside down, or no trial found.
+        No person, too short, landmarks missing, hip-centred, or no trial found.
     """
-    points = np.asarray(points, dtype=float)
-    check_recording(points, fps, where)
-    sig = compute_signals(points, up_axis, fps, where)
+    prep = prepare(points, time_s, up_axis, model.fps, where, rate)
     params = params or Params()
-    seg = segment(sig, params)
-    _check_trials(sig, seg, params, where)
-    return TugResult(sig, seg, [trial_metrics(sig, t, posture) for t in seg.trials], up_axis)
+    canon, sig = canonicalize(prep.points, UP, model, where, params)
+    seg_c = segment(compute_signals(canon.points, UP, model.fps, where), model,
+                    params, canon.stops, canon.tempo)
+    seg = canon.to_grid(seg_c, sig)
+    _check_trials(sig, seg, where)
+    grid_posture = None if posture is None else [posture[r] for r in prep.grid_rows]
+    metrics = [trial_metrics(sig, t, grid_posture) for t in seg.trials]
+    return TugResult(sig, seg, metrics, up_axis, prep, canon)
 
 
-def _check_trials(sig: TugSignals, seg: Segmentation, params: Params, where: str) -> None:
+def _check_trials(sig: TugSignals, seg: Segmentation, where: str) -> None:
     h = sig.height_rel
-    if not upright_mask(sig, params).any():
+    if not seg.trials:
         raise NoTrialError(
             f"{where}: the person never stands up (pelvis at most {np.nanmax(h):.0%} of the "
             f"standing height {sig.leg_length_m + 0.07:.2f} m, over {len(sig)} frames)")
-    if not any(t.bout.rest_before.stop > t.bout.rest_before.start for t in seg.trials):
-        raise NoTrialError(
-            f"{where}: no sitting at the start: the person is upright from the first frame "
-            f"(pelvis at {h[0]:.0%} of standing height) and never sits down before standing "
-            "up; a TUG starts seated")

@@ -1,26 +1,31 @@
-"""Score the TUG segmentation on the labelled Kinect trials (``../shared/data/tug_kinect_dev``).
+"""Score the TUG analysis on the labelled Kinect trials (``../shared/data/tug_kinect_dev``)
+and on the ways real recordings differ from them; fit the shipped model.
 
-    .venv/bin/python scripts/evaluate_tug.py             # all 35 trials, shipped model (in-sample)
-    .venv/bin/python scripts/evaluate_tug.py --kfold 5   # 5-fold cross-validation by trial
-    .venv/bin/python scripts/evaluate_tug.py --kfold 35  # leave one trial out
-    .venv/bin/python scripts/evaluate_tug.py --cv        # 2-fold (even/odd trials)
-    .venv/bin/python scripts/evaluate_tug.py --tune all  # offsets to ship (tuned on all 35)
-    .venv/bin/python scripts/evaluate_tug.py --fit       # voters and templates to ship (all
-                                                         # 35), written to analysis/tug_*.json
+    .venv/bin/python scripts/evaluate_tug.py                  # every family, leave one trial out
+    .venv/bin/python scripts/evaluate_tug.py --kfold 5        # 5-fold instead
+    .venv/bin/python scripts/evaluate_tug.py --family unchanged --details
+    .venv/bin/python scripts/evaluate_tug.py --in-sample      # the shipped model on all 35
+    .venv/bin/python scripts/evaluate_tug.py --fit            # fit on all 35, write the model
 
-In every cross-validation, everything learned (detector offsets, boundary voters, templates
-and their weights, `analysis.training.fit_params`) is fitted on the training trials only.
+Held out: in every fold a model (detector offsets, boundary voters, reference tempo) is
+fitted on the unchanged training trials only (`analysis.training.fit_model`); the fold's
+trials, changed by each family of `analysis.variations.FAMILIES` (sensor pitched and rolled
+10 degrees, stops of 2 and 10 s before the turn and of 5 s mid-walk, 0.5x and 2x speed,
+60 fps, 2 cm joint noise, 10 % of frames dropped, the recording cut mid-rise), go through
+the whole `analysis.tug.analyse` with ``+y`` (the Kinect's axis) as the up hint.
 
-Prints frame accuracy (overall, with a 95 % bootstrap interval over trials, and per phase),
-per-transition timing error (mean |error|, max |error|, mean signed) and how many trials
-were segmented completely. A ``pause`` is scored as the walk it interrupts (see
-`analysis.evaluation.map_for_scoring`).
+One row per family: frame accuracy over the rows (95 % bootstrap interval over trials),
+trials not segmented into exactly one complete trial, mean |transition error|, and the
+total time's error (median and max of |reported - labelled|). Transition errors of a
+slowed trial grow with it; ``mean|e| x speed`` gives them in the trial's own time.
 """
 
 from __future__ import annotations
 
 import argparse
+import hashlib
 import sys
+import time
 from pathlib import Path
 
 import numpy as np
@@ -28,130 +33,152 @@ import numpy as np
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
-from analysis.alignment import TEMPLATES_PATH, templates_to_json  # noqa: E402
-from analysis.evaluation import Score, score  # noqa: E402
 from analysis.events import BOUNDARIES  # noqa: E402
-from analysis.features import compute_signals  # noqa: E402
-from analysis.segmentation import Params, segment  # noqa: E402
-from analysis.training import fit_params  # noqa: E402
-from analysis.voting import VOTERS_PATH, voters_to_json  # noqa: E402
+from analysis.heldout import FamilyScore, fold_models, prepare_trials, score_family  # noqa: E402
+from analysis.model import SHIPPED_MODEL, TugModel  # noqa: E402
+from analysis.training import fit_model  # noqa: E402
+from analysis.variations import FAMILIES, Labelled  # noqa: E402
 from iaso.kinect import KINECT_UP_AXIS, load_kinect_trials  # noqa: E402
 
 DEFAULT_DATA = ROOT.parent / "shared" / "data" / "tug_kinect_dev" / "tug_kinect_dev.npz"
+FPS = 30.0
+#: Speed of each family relative to the labelled trials (for errors in the trial's time).
+SPEED = {"0.5x speed": 0.5, "2x speed": 2.0}
 
 
-def report(title: str, s: Score, complete: int, total: int) -> None:
-    print(f"== {title}: {total} trials, {s.frames} frames")
+def table_header() -> str:
+    return (f"{'family':<28} {'accuracy %':>10} {'95 % interval':>13} {'incompl.':>8} "
+            f"{'mean|e| s':>9} {'x speed':>7} {'total |e| med':>13} {'max':>6}")
+
+
+def table_row(fs: FamilyScore) -> str:
+    s = fs.score
     lo, hi = s.accuracy_interval()
-    print(f"frame accuracy over the 6 labels: {100 * s.frame_accuracy:.2f} %  "
-          f"(95 % bootstrap interval over trials {100 * lo:.2f}-{100 * hi:.2f} %)")
+    e = s.abs_errors()
+    mean_e = float(e.mean()) if len(e) else float("nan")
+    tot = fs.total_abs_s
+    med = float(np.median(tot)) if len(tot) else float("nan")
+    mx = float(np.max(tot)) if len(tot) else float("nan")
+    return (f"{fs.name:<28} {100 * s.frame_accuracy:10.2f} {100 * lo:6.2f}-{100 * hi:6.2f} "
+            f"{fs.incomplete:8d} {mean_e:9.3f} {mean_e * SPEED.get(fs.name, 1.0):7.3f} "
+            f"{med:13.3f} {mx:6.3f}")
+
+
+def details(fs: FamilyScore) -> None:
+    s = fs.score
+    print(f"== {fs.name}: {len(s.trial_frames)} trials, {s.frames} rows")
     for name, acc in s.phase_accuracy.items():
-        print(f"  {name:<13} {100 * acc:6.2f} %  ({s.phase_frames[name]} frames)")
-    print("transition timing error (s):      mean|e|  max|e|  mean e   n")
+        print(f"  {name:<13} {100 * acc:6.2f} %  ({s.phase_frames[name]} rows)")
+    print("  transition error (s):   mean|e|  max|e|  mean e   n")
     for name in BOUNDARIES:
         e = np.asarray(s.transition_errors_s[name])
         if len(e):
-            print(f"  {name:<12} {np.abs(e).mean():22.3f} {np.abs(e).max():7.3f} "
+            print(f"  {name:<12} {np.abs(e).mean():15.3f} {np.abs(e).max():7.3f} "
                   f"{e.mean():+7.3f} {len(e):3d}")
-    a = s.abs_errors()
-    print(f"  all transitions: mean |e| {a.mean():.3f} s, max |e| {a.max():.3f} s, "
-          f"missed {s.missed}")
-    print(f"trials segmented completely: {complete}/{total}")
+    print(f"  missed transitions {s.missed}; tempo factor found: median "
+          f"{np.median(fs.tempo):.2f}, range {min(fs.tempo):.2f}-{max(fs.tempo):.2f}")
 
 
-def tuned_params(trials, sigs, idx: list[int]) -> Params:
-    """Params with offsets, templates and weights fitted on the trials ``idx``."""
-    return fit_params([sigs[i] for i in idx], [trials[i].labels for i in idx])
+def total_time_limits(recs: list[Labelled], trials, models, folds: int) -> None:
+    """What limits the total time's agreement with the labels: the held-out errors of the
+    start and seated boundaries, their correlation, and the best any pair of physical events
+    does (each pair's offset fitted on the other trials)."""
+    from analysis.canonical import with_tempo
+    from analysis.evaluation import boundary_frames
+    from analysis.events import DETECTORS, detect_events
+    from analysis.features import compute_signals
+    from analysis.segmentation import Params, find_bouts
+    from analysis.tempo import tempo_factor
+    from analysis.tug import UP, analyse
+
+    errs, pairs = [], {}
+    for i, (rec, tt) in enumerate(zip(recs, trials, strict=True)):
+        model = models[i % folds]
+        b = boundary_frames(rec.labels)
+        res = analyse(rec.points, rec.time_s, KINECT_UP_AXIS, model, rec.name)
+        got = res.segmentation.trials[0].boundaries
+        errs.append(((got["start"] - b["start"]) / FPS, (got["seated"] - b["seated"]) / FPS))
+        tempo = tempo_factor(tt.durations_s, model.tempo_reference_s)
+        canon = with_tempo(tt.prepared.points, tt.kept, tt.pauses, tempo, FPS)
+        sig = compute_signals(canon.points, UP, FPS)
+        ev = detect_events(sig, find_bouts(sig, Params())[0])
+        for a in DETECTORS["start"]:
+            for z in DETECTORS["seated"]:
+                if np.isfinite(ev.get(a, np.nan)) and np.isfinite(ev.get(z, np.nan)):
+                    body = (canon.grid_of(int(ev[z])) - canon.grid_of(int(ev[a]))) / FPS
+                    label = (b["seated"] - b["start"]) / FPS
+                    pairs.setdefault((a, z), {})[i] = label - body
+    e = np.array(errs)
+    total = e[:, 1] - e[:, 0]
+    print(f"held-out boundary errors (s): start sd {e[:, 0].std():.3f}, seated sd "
+          f"{e[:, 1].std():.3f}, correlation {np.corrcoef(e.T)[0, 1]:+.2f}; total time "
+          f"|error| median {np.median(np.abs(total)):.3f} s, max {np.abs(total).max():.3f} s")
+    print("labelled total minus the time between two physical events (start event -> seated "
+          "event), the offset fitted on the other trials:")
+    rows = []
+    for (a, z), d in pairs.items():
+        idx = sorted(d)
+        if len(idx) < len(recs) - 2:
+            continue
+        vals = np.array([d[k] for k in idx])
+        held = np.array([vals[j] - np.median(np.delete(vals, j)) for j in range(len(vals))])
+        rows.append((float(np.median(np.abs(held))), float(np.abs(held).max()), a, z))
+    for med, mx, a, z in sorted(rows)[:5]:
+        print(f"  {a:>16} -> {z:<15} |error| median {med:.3f} s, max {mx:.3f} s")
 
 
-def cross_validate(trials, sigs, folds: list[list[int]], verbose: bool) -> None:
-    preds, labels, complete = [], [], 0
-    fps = trials[0].fps
-    for k, test in enumerate(folds):
-        train = [i for i in range(len(trials)) if i not in test]
-        params = tuned_params(trials, sigs, train)
-        p, c = predict(sigs, test, params)
-        if verbose:
-            weights = {b: t.weight for b, t in params.templates.items()}
-            print(f"fold {k}: scored {test}, voters {sorted(params.voters)}, "
-                  f"template weights {weights}")
-        preds += p
-        labels += [trials[i].labels for i in test]
-        complete += c
-    report(f"{len(folds)}-fold cross-validation by trial, all trials held out",
-           score(preds, labels, fps), complete, len(trials))
-
-
-def predict(sigs, idx: list[int], params: Params) -> tuple[list, int]:
-    preds, complete = [], 0
-    for i in idx:
-        seg = segment(sigs[i], params)
-        preds.append(seg.codes)
-        complete += int(len(seg.trials) == 1 and seg.trials[0].complete)
-    return preds, complete
+def data_description(path: Path, n: int) -> dict[str, object]:
+    return {"data": path.name, "sha256": hashlib.sha256(path.read_bytes()).hexdigest(),
+            "labels": "TST-TUG phases (0 sitting, 1 sit-to-stand, 2 walk out, 3 turn, "
+                      "4 walk back, 5 turn and sit down)",
+            "sensor": "Kinect v2, up hint +y", "trials": n}
 
 
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--data", type=Path, default=DEFAULT_DATA)
-    ap.add_argument("--split", choices=("all", "even", "odd"), default="all",
-                    help="trials to score with the shipped offsets")
-    ap.add_argument("--cv", action="store_true",
-                    help="2-fold cross-validation: tune the offsets on the even trials and "
-                    "score the odd ones, then the other way round; pooled held-out score")
     ap.add_argument("--kfold", type=int, metavar="K",
-                    help="K-fold cross-validation by trial (trial i in fold i mod K; "
-                    "K = number of trials is leave-one-trial-out)")
-    ap.add_argument("--fit", action="store_true",
-                    help="fit voters and templates on all trials and write them to "
-                    f"{VOTERS_PATH.name} and {TEMPLATES_PATH.name}")
-    ap.add_argument("--tune", choices=("all", "even", "odd"),
-                    help="print the offsets tuned on these trials (to paste into "
-                    "analysis/segmentation.py)")
+                    help="K-fold cross-validation by trial (default: leave one trial out)")
+    ap.add_argument("--family", action="append", choices=list(FAMILIES), metavar="NAME",
+                    help="score only this family (repeatable); default all")
+    ap.add_argument("--details", action="store_true",
+                    help="per-phase accuracy and per-boundary errors of each family")
+    ap.add_argument("--in-sample", action="store_true",
+                    help="score the shipped model on every trial (in-sample, for reference)")
+    ap.add_argument("--total-time", action="store_true",
+                    help="what limits the total time's agreement with the labels (held out)")
+    ap.add_argument("--fit", nargs="?", const=SHIPPED_MODEL, type=Path, metavar="FILE",
+                    help=f"fit on every trial and write the model (default {SHIPPED_MODEL})")
     args = ap.parse_args(argv)
-    trials = load_kinect_trials(args.data)
-    sigs = [compute_signals(t.points, KINECT_UP_AXIS, t.fps, f"trial {t.index}") for t in trials]
-    folds = {"all": list(range(len(trials))),
-             "even": [i for i in range(len(trials)) if i % 2 == 0],
-             "odd": [i for i in range(len(trials)) if i % 2 == 1]}
-    fps = trials[0].fps
-    if args.tune:
-        offsets = tuned_params(trials, sigs, folds[args.tune]).offsets_s
-        print(f"offsets (s) tuned on the {args.tune} trials:")
-        print("{\n" + "".join(f'    "{k}": {v},\n' for k, v in offsets.items()) + "}")
-        return 0
+    t0 = time.perf_counter()
+    kinect = load_kinect_trials(args.data)
+    recs = [Labelled.regular(t.points, t.labels, t.fps, f"trial {t.index}") for t in kinect]
+    trials = prepare_trials(recs, FPS, KINECT_UP_AXIS)
     if args.fit:
-        params = tuned_params(trials, sigs, folds["all"])
-        TEMPLATES_PATH.write_text(templates_to_json(params.templates) + "\n")
-        VOTERS_PATH.write_text(voters_to_json(params.voters) + "\n")
-        print(f"wrote {VOTERS_PATH}: {len(params.voters)} voters")
-        print(f"wrote {TEMPLATES_PATH}: weights "
-              f"{ {b: t.weight for b, t in params.templates.items()} }")
+        model = fit_model(trials, FPS, fitted_on=data_description(args.data, len(recs)))
+        model.save(args.fit)
+        print(f"wrote {args.fit}: {len(model.offsets_s)} detector offsets, voters for "
+              f"{', '.join(model.voters)}, reference tempo {model.tempo_reference_s}")
         return 0
-    if args.kfold:
-        k = args.kfold
-        cross_validate(trials, sigs, [list(range(j, len(trials), k)) for j in range(k)],
-                       verbose=True)
+    if args.in_sample:
+        folds, models = 1, [TugModel.load(SHIPPED_MODEL)]
+        title = f"shipped model {SHIPPED_MODEL.name}, in-sample (fitted on these trials)"
+    else:
+        folds = args.kfold or len(recs)
+        models = fold_models(trials, folds, FPS)
+        title = ("leave one trial out" if folds == len(recs) else f"{folds}-fold") + \
+            ", every model fitted on the unchanged training trials only"
+    print(f"{len(recs)} labelled trials; {title}")
+    if args.total_time:
+        total_time_limits(recs, trials, models, folds)
         return 0
-    if args.cv:
-        preds, labels, complete = [], [], 0
-        for tune, test in (("even", "odd"), ("odd", "even")):
-            params = tuned_params(trials, sigs, folds[tune])
-            print(f"template weights fitted on {tune}: "
-                  f"{ {b: t.weight for b, t in params.templates.items()} }")
-            p, c = predict(sigs, folds[test], params)
-            s = score(p, [trials[i].labels for i in folds[test]], fps)
-            report(f"tuned on {tune}, scored on {test}", s, c, len(folds[test]))
-            preds += p
-            labels += [trials[i].labels for i in folds[test]]
-            complete += c
-        report("2-fold cross-validation, all trials held out", score(preds, labels, fps),
-               complete, len(trials))
-        return 0
-    idx = folds[args.split]
-    preds, complete = predict(sigs, idx, Params())
-    s = score(preds, [trials[i].labels for i in idx], fps)
-    report(f"{args.split} trials, shipped model (in-sample)", s, complete, len(idx))
+    print(table_header())
+    for name in args.family or FAMILIES:
+        fs = score_family(name, FAMILIES[name], recs, models, folds, KINECT_UP_AXIS)
+        print(table_row(fs), flush=True)
+        if args.details:
+            details(fs)
+    print(f"({time.perf_counter() - t0:.0f} s)")
     return 0
 
 

@@ -48,6 +48,11 @@ class Track:
     def t(self) -> float:
         return len(self.x) / self.fps
 
+    def pause_s(self) -> tuple[float, float]:
+        """(first, end) time of the first run of ``pause`` labels."""
+        idx = np.flatnonzero(np.asarray(self.labels) == CODES["pause"])
+        return idx[0] / self.fps, (idx[-1] + 1) / self.fps
+
     def add(self, n: int, label: str, **arrays: np.ndarray | float) -> None:
         for name in ("x", "y", "h", "heading", "pitch_deg", "sep", "seated_feet"):
             v = np.broadcast_to(np.asarray(arrays[name]), (n,))
@@ -97,6 +102,13 @@ def _walk_part(track: Track, x0: float, y0: float, hd: float, s: np.ndarray, ste
               pitch_deg=3.0, sep=0.5 * np.sin(np.pi * s / step_m), seated_feet=False)
 
 
+def stand_still(track: Track, dur_s: float) -> None:
+    """A standing stop where the person is, facing where they face."""
+    n, _ = _frames(track, dur_s)
+    track.add(n, "pause", x=track.last("x"), y=track.last("y"), h=STAND_H,
+              heading=track.last("heading"), pitch_deg=3.0, sep=0.0, seated_feet=False)
+
+
 def turn(track: Track, side: int, dur_s: float = 1.6, radius_m: float = 0.2,
          label: str = "turn", advance_m: float = 0.0) -> None:
     """Turn 180 degrees on an arc; ``side`` +1 left (counter-clockwise), -1 right."""
@@ -130,24 +142,30 @@ def sit_down(track: Track, chair: tuple[float, float], dur_s: float = 2.0) -> No
 
 
 def add_trial(track: Track, side: int = 1, walk_m: float = 2.4, speed: float = 1.0,
-              pause_s: float = 0.0, sit_before_s: float = 2.0) -> None:
-    """Append one complete trial (sitting before it, not after)."""
+              pause_s: float = 0.0, sit_before_s: float = 2.0, stop_before_turn_s: float = 0.0,
+              slow: float = 1.0) -> None:
+    """Append one complete trial (sitting before it, not after): ``pause_s`` of standing
+    still after two steps of the walk out, ``stop_before_turn_s`` at its end, every movement
+    ``slow`` times as slow. The stop before the turn belongs to the walk out: the turn
+    starts when it ends."""
     b: dict[str, float] = {}
     sit(track, sit_before_s, track.x[-1] if track.x else 0.0, track.y[-1] if track.y else 0.0,
         track.heading[-1] if track.heading else 0.0)
     chair = (track.last("x"), track.last("y"))
     b["start"] = track.t
-    sit_to_stand(track)
+    sit_to_stand(track, 1.6 * slow)
     b["standing"] = track.t
-    walk(track, walk_m, speed, "walk_out", pause_at_step=2 if pause_s else None,
+    walk(track, walk_m, speed / slow, "walk_out", pause_at_step=2 if pause_s else None,
          pause_s=pause_s)
+    if stop_before_turn_s:
+        stand_still(track, stop_before_turn_s)
     b["turn_start"] = track.t
-    turn(track, side)
+    turn(track, side, dur_s=1.6 * slow)
     b["turn_end"] = track.t
-    walk(track, walk_m - 0.6, speed, "walk_back")
+    walk(track, walk_m - 0.6, speed / slow, "walk_back")
     b["approach"] = track.t
-    turn(track, side, dur_s=1.5, radius_m=0.15, label="turn_to_sit", advance_m=0.35)
-    sit_down(track, chair)
+    turn(track, side, dur_s=1.5 * slow, radius_m=0.15, label="turn_to_sit", advance_m=0.35)
+    sit_down(track, chair, 2.0 * slow)
     b["seated"] = track.t
     track.boundaries.append(b)
 
@@ -201,11 +219,16 @@ def _knee(hip: np.ndarray, ankle: np.ndarray, fwd: np.ndarray) -> np.ndarray:
 
 
 def recording(sides: tuple[int, ...] = (1,), pause_s: float = 0.0, sit_after_s: float = 2.0,
-              seed: int = 0, fps: float = 30.0) -> tuple[np.ndarray, Track]:
-    """A whole recording: one trial per entry of ``sides``, sitting at the end."""
+              seed: int = 0, fps: float = 30.0, stop_before_turn_s: float = 0.0,
+              slow: float = 1.0, walk_m: float = 2.4) -> tuple[np.ndarray, Track]:
+    """A whole recording: one trial per entry of ``sides``, sitting at the end (the stops
+    and the slowness apply to the first trial)."""
     track = Track(fps=fps)
     for k, side in enumerate(sides):
-        add_trial(track, side=side, pause_s=pause_s if k == 0 else 0.0,
-                  sit_before_s=2.0 if k == 0 else 3.0)
+        first = k == 0
+        add_trial(track, side=side, pause_s=pause_s if first else 0.0,
+                  sit_before_s=2.0 if first else 3.0, walk_m=walk_m,
+                  stop_before_turn_s=stop_before_turn_s if first else 0.0,
+                  slow=slow if first else 1.0)
     sit(track, sit_after_s, track.last("x"), track.last("y"), track.last("heading"))
     return render(track, seed=seed), track

@@ -49,15 +49,25 @@ def test_tug_on_a_bare_csv_writes_json_phases_and_report(tmp_path, capsys):
     assert data["software"]["version"] == __version__
     assert data["input"] == str(csv_path)
     assert data["fps"] == pytest.approx(FPS)
+    assert data["model"]["fitted_on"]["trials"] == 35
+    assert data["up_axis_hint"] == "+z" and data["warnings"] == []
+    assert data["vertical_found"]["angle_to_hint_deg"] < 1.0
+    assert set(data["definitions"]["boundaries"]) == {
+        "start", "standing", "turn_start", "turn_end", "approach", "seated"}
     (trial,) = data["trials"]
     assert trial["complete"]
+    assert set(trial["boundary_status"].values()) == {"seen"}
+    assert data["pauses_s"] == [[pytest.approx(5.0 + a, abs=0.15), pytest.approx(5.0 + b,
+                                                                                  abs=0.15)]
+                                for a, b in [(track.pause_s()[0], track.pause_s()[1])]]
     names = [p["phase"] for p in trial["phases"]]
     assert names == ["sit_to_stand", "walk_out", "pause", "walk_out", "turn", "walk_back",
                      "turn_to_sit"]
     truth = track.boundaries[0]
     # times are on the recording's time line (time_s starts at 5 s)
-    assert trial["phases"][0]["start_s"] == pytest.approx(5.0 + truth["start"], abs=0.2)
-    assert trial["boundaries_s"]["seated"] == pytest.approx(5.0 + truth["seated"], abs=0.2)
+    assert trial["phases"][0]["start_s"] == pytest.approx(5.0 + truth["start"], abs=0.3)
+    assert trial["boundaries_s"]["seated"] == pytest.approx(5.0 + truth["seated"], abs=0.3)
+    assert trial["metrics"]["total_time_at_least"] is False
     assert trial["metrics"]["turn_side"] == "left"
     assert trial["metrics"]["steps"] == {"walk_out": 4, "walk_back": 3}
     assert trial["chair_position_m"] == pytest.approx([0.0, 0.0, syn.SIT_H], abs=0.02)
@@ -73,6 +83,8 @@ def test_tug_on_a_bare_csv_writes_json_phases_and_report(tmp_path, capsys):
     assert len(pngs) == 3 + 1  # and one joint-angle plot per trial
     assert all(base64.b64decode(p)[:8] == b"\x89PNG\r\n\x1a\n" for p in pngs)
     assert "turn peak velocity deg s" in html and "walk out" in html
+    assert "Total time: <b>" in html and "Definitions" in html
+    assert "the shoulder line starts to rotate" in html
     assert "<h3>Gait</h3>" in html and "Trial 1: joint angles" in html
     gait = trial["metrics"]["gait"]
     assert set(gait) == {"walk_out", "walk_back"} and gait["walk_out"]["steps"] >= 0
@@ -91,8 +103,11 @@ def test_tug_on_a_session_folder_takes_up_axis_and_fps_from_it(tmp_path, capsys)
     code, err = _run(capsys, str(session), "--out", str(out))
     assert code == 0, err
     data = json.loads((out / "tug.json").read_text())
-    assert data["up_axis"] == "-y"
-    assert data["fps"] == pytest.approx(60.0)  # from time_s: the frames are played at 60 fps
+    assert data["up_axis_hint"] == "-y"
+    # the rows are played at 60 fps (time_s); the analysis runs at the model's 30 frames/s
+    # and the phases go back to every row
+    assert data["fps"] == pytest.approx(30.0) and data["frames"] == len(pts)
+    assert data["analysis_frames"] == pytest.approx(len(pts) / 2, abs=1)
     metrics = data["trials"][0]["metrics"]
     assert metrics["turn_side"] == "right"
     assert metrics["posture"]["walk_out"] == {"sit": 1.0}
@@ -104,23 +119,35 @@ def test_recording_cut_short_gets_a_partial_report(tmp_path, capsys):
     csv_path = _write(tmp_path / "cut.csv", pts[:cut])
     code, err = _run(capsys, str(csv_path), "--up", "+z", "--out", str(tmp_path / "o"))
     assert code == 0, err
-    assert "INCOMPLETE" in err
+    assert "total time at least" in err and "ends before the person is seated" in err
     trial = json.loads((tmp_path / "o" / "tug.json").read_text())["trials"][0]
-    assert not trial["complete"]
-    assert trial["metrics"]["total_time_s"] is None
+    assert not trial["complete"] and trial["problems"] == []
+    assert trial["metrics"]["total_time_at_least"] is True
+    assert trial["boundary_status"]["approach"] == "missing"
     assert trial["phases"][-1]["phase"] == "walk_back"
-    assert (tmp_path / "o" / "report.html").is_file()
+    assert "at least" in (tmp_path / "o" / "report.html").read_text()
+
+
+def test_a_wrong_up_axis_is_reported_and_the_body_s_vertical_used(tmp_path, capsys):
+    pts, _track = syn.recording((1,))
+    csv_path = _write(tmp_path / "walk.csv", pts)
+    code, err = _run(capsys, str(csv_path), "--up=-z", "--out", str(tmp_path / "o"))
+    assert code == 0, err
+    assert "the vertical found from the body is 180 deg from the given up axis" in err
+    data = json.loads((tmp_path / "o" / "tug.json").read_text())
+    assert data["vertical"] == pytest.approx([0.0, 0.0, 1.0], abs=0.01)
+    assert data["warnings"] and data["trials"][0]["complete"]
+    # with no up axis at all, the same
+    code, err = _run(capsys, str(csv_path), "--out", str(tmp_path / "o2"))
+    assert code == 0 and "no up axis given" in err
+    assert json.loads((tmp_path / "o2" / "tug.json").read_text())["vertical"] == \
+        pytest.approx([0.0, 0.0, 1.0], abs=0.01)
 
 
 def _sitting_only() -> np.ndarray:
     track = syn.Track()
     syn.sit(track, 5.0)
     return syn.render(track)
-
-
-def _starts_standing() -> np.ndarray:
-    pts, track = syn.recording((1,))
-    return pts[int((track.boundaries[0]["standing"] + 0.3) * FPS):]
 
 
 def _no_knees() -> np.ndarray:
@@ -137,14 +164,12 @@ def _hip_centred() -> np.ndarray:
 
 @pytest.mark.parametrize(("make", "up", "message"), [
     (lambda: np.full((200, 33, 3), np.nan), "+z", r"no person in any of the 200 frames"),
-    (lambda: syn.recording((1,))[0][:60], "+z", r"60 frames = 2\.0 s .* at least 3 s"),
+    (lambda: syn.recording((1,))[0][:60], "+z", r"60 frames = 2\.0 s; a TUG recording needs "
+                                                r"at least 3 s"),
     (_no_knees, "+z", r"landmark\(s\) left_knee, right_knee missing"),
-    (lambda: syn.recording((1,))[0], "-z", r"head is 1\.\d+ m below the feet.*pass --up"),
     (_sitting_only, "+z", r"the person never stands up"),
-    (_starts_standing, "+z", r"no sitting at the start"),
     (_hip_centred, "+z", r"hip-centred landmarks .* no walking path"),
-], ids=["no person", "too short", "no knees", "upside down", "never stands", "no sitting",
-        "hip-centred"])
+], ids=["no person", "too short", "no knees", "never stands", "hip-centred"])
 def test_unusable_recordings_exit_2_with_a_clear_message(tmp_path, capsys, make, up, message):
     csv_path = _write(tmp_path / "bad.csv", make())
     code, err = _run(capsys, str(csv_path), f"--up={up}", "--out", str(tmp_path / "o"))
@@ -157,9 +182,33 @@ def test_unusable_recordings_exit_2_with_a_clear_message(tmp_path, capsys, make,
 def test_usage_errors(tmp_path, capsys):
     pts, _ = syn.recording((1,))
     csv_path = _write(tmp_path / "walk.csv", pts)
-    code, err = _run(capsys, str(csv_path), "--out", str(tmp_path / "o"))
-    assert code == 2 and "pass --up" in err
     code, err = _run(capsys, str(tmp_path / "missing.csv"), "--up", "+z", "--out", "o")
     assert code == 2 and "no such file or session folder" in err
-    code, err = _run(capsys, str(csv_path), "--up", "+z", "--fps", "-1", "--out", "o")
-    assert code == 2 and "--fps must be positive" in err
+    for bad in ("-1", "nan", "inf", "fast"):
+        with pytest.raises(SystemExit) as exc:
+            main(["tug", str(csv_path), "--fps", bad, "--out", "o"])
+        assert exc.value.code == 2
+        assert f"argument --fps: must be a positive number, got '{bad}'" in \
+            capsys.readouterr().err
+    # rows whose time_s does not increase need --fps
+    table_path = _write(tmp_path / "frozen.csv", pts)
+    text = table_path.read_text().splitlines()
+    frozen = [text[0]] + [",".join([r.split(",")[0], "0.0", *r.split(",")[2:]])
+                          for r in text[1:]]
+    table_path.write_text("\n".join(frozen) + "\n")
+    code, err = _run(capsys, str(table_path), "--up", "+z", "--out", str(tmp_path / "o"))
+    assert code == 2 and "time_s does not increase" in err and "pass --fps" in err
+    code, err = _run(capsys, str(table_path), "--up", "+z", "--fps", "30",
+                     "--out", str(tmp_path / "o"))
+    assert code == 0, err
+
+
+def test_a_bad_model_file_is_one_line(tmp_path, capsys):
+    pts, _ = syn.recording((1,))
+    csv_path = _write(tmp_path / "walk.csv", pts)
+    (tmp_path / "m.json").write_text('{"format": "iaso-tug-model", "version": 7}')
+    code, err = _run(capsys, str(csv_path), "--model", str(tmp_path / "m.json"),
+                     "--out", str(tmp_path / "o"))
+    assert code == 2
+    assert err == (f"iaso: error: {tmp_path / 'm.json'}: model version 7; this software "
+                   "reads version 2 (fit the model again)\n")

@@ -36,6 +36,15 @@ def test_score_counts_frames_and_timing_errors():
     assert s.abs_errors().mean() == pytest.approx(0.5 / 6)
 
 
+def test_transition_errors_from_the_rows_time_stamps():
+    truth = np.repeat([0, 1, 2, 3, 4, 5, 0], 10)
+    pred = truth.copy()
+    pred[10:12] = 0  # two rows late
+    times = np.cumsum(np.where(np.arange(70) < 11, 0.1, 0.5))  # rows 0.5 s apart after row 10
+    s = score([pred], [truth], fps=10.0, times=[times])
+    assert s.transition_errors_s["start"] == [pytest.approx(0.5 + 0.5)]
+
+
 def test_score_reports_missed_transitions_and_rejects_mismatches():
     truth = np.repeat([0, 1, 2, 3, 4, 5, 0], 5)
     pred = np.where(truth == 3, 2, truth)  # no turn predicted

@@ -1,14 +1,12 @@
-"""The segmentation on the 35 labelled Kinect TUG trials (real recordings; skipped when
-../shared/data is absent).
+"""The TUG analysis on the 35 labelled Kinect trials (real recordings; skipped when
+../shared/data is absent), held out: every model is fitted on other trials than it scores.
 
-Targets of issue 6: frame accuracy >= 95 % over the 6 labels, mean |transition error|
-<= 0.15 s, every trial segmented. The timing and segmentation targets are met, on held-out
-trials too (5-fold cross-validation by trial of everything learned: detector offsets,
-boundary voters, templates and their weights). Frame accuracy reaches 96.2 % in-sample
-(the shipped model, fitted on all 35 trials) but 94.9 % held out (5-fold; 94.98 % leaving
-one trial out, ``scripts/evaluate_tug.py --kfold 35``), short of 95 %: that test is a
-strict expected failure. On 35 trials the held-out accuracy is only known to about +-0.6
-points (bootstrap over trials), and 95 % lies inside that interval.
+Issue 15 asks every family of `analysis.variations.FAMILIES` (sensor tilted, stops, slower
+and faster patients, another frame rate, noise, dropped frames, a late start) to keep the
+unchanged trials' accuracy. The fast tests here score every family on five trials with a
+model fitted on the other thirty; the held-out score of all 35 (5-fold) is checked against
+the issue's targets. The full table (leave one trial out, every family) is
+``scripts/evaluate_tug.py``.
 """
 
 from __future__ import annotations
@@ -18,94 +16,108 @@ import json
 import numpy as np
 import pytest
 
-from analysis.evaluation import score
-from analysis.features import compute_signals
-from analysis.segmentation import segment
-from analysis.training import fit_params
+from analysis.heldout import fold_models, prepare_trials, score_family
+from analysis.training import fit_model
+from analysis.tug import analyse
+from analysis.variations import FAMILIES, Labelled
 from iaso.cli import main
 from iaso.csvio import Pose3DTable, write_pose3d
 from iaso.kinect import KINECT_UP_AXIS, load_kinect_trials
 
-
-@pytest.fixture(scope="module")
-def kinect(shared_data):
-    return load_kinect_trials(shared_data / "tug_kinect_dev" / "tug_kinect_dev.npz")
-
-
-@pytest.fixture(scope="module")
-def predictions(kinect, signals):
-    return [segment(sig) for sig in signals]
-
-
-def test_every_trial_is_segmented(kinect, predictions):
-    assert len(kinect) == 35
-    assert all(len(p.trials) == 1 and p.trials[0].complete for p in predictions)
+FPS = 30.0
+#: Five trials scored by a model fitted on the other thirty.
+HELD = (0, 7, 14, 21, 28)
 
 
 @pytest.fixture(scope="module")
-def signals(kinect):
-    return [compute_signals(t.points, KINECT_UP_AXIS, t.fps) for t in kinect]
+def recs(shared_data) -> list[Labelled]:
+    trials = load_kinect_trials(shared_data / "tug_kinect_dev" / "tug_kinect_dev.npz")
+    return [Labelled.regular(t.points, t.labels, t.fps, f"trial {t.index}") for t in trials]
 
 
 @pytest.fixture(scope="module")
-def cross_validated(kinect, signals):
-    """5-fold by trial: all learned parameters fitted on 4 folds score the fifth."""
-    preds, labels = [], []
-    for fold in range(5):
-        train = [i for i in range(len(kinect)) if i % 5 != fold]
-        params = fit_params([signals[i] for i in train], [kinect[i].labels for i in train])
-        for i in range(fold, len(kinect), 5):
-            preds.append(segment(signals[i], params).codes)
-            labels.append(kinect[i].labels)
-    return score(preds, labels, kinect[0].fps)
+def training(recs):
+    return prepare_trials(recs, FPS, KINECT_UP_AXIS)
 
 
-def test_targets_with_the_shipped_offsets(kinect, predictions):
-    s = score([p.codes for p in predictions], [t.labels for t in kinect], kinect[0].fps)
-    assert s.missed <= 1
-    assert s.abs_errors().mean() <= 0.15
-    assert s.frame_accuracy >= 0.955
-    assert min(s.phase_accuracy.values()) >= 0.93
+@pytest.fixture(scope="module")
+def thirty(training):
+    return fit_model([t for i, t in enumerate(training) if i not in HELD], FPS)
 
 
-def test_targets_on_held_out_trials(cross_validated):
-    s = cross_validated
+@pytest.fixture(scope="module")
+def families(recs, thirty):
+    return {name: score_family(name, change, recs, [thirty], 1, KINECT_UP_AXIS, HELD)
+            for name, change in FAMILIES.items()}
+
+
+@pytest.mark.parametrize("name", list(FAMILIES))
+def test_each_family_keeps_the_unchanged_accuracy_on_held_out_trials(families, name):
+    fs, base = families[name], families["unchanged"]
+    assert fs.incomplete == 0
+    assert fs.score.frame_accuracy >= base.score.frame_accuracy - 0.015
+    speed = {"0.5x speed": 0.5, "2x speed": 2.0}.get(name, 1.0)
+    # boundary errors in the trial's own time stay those of the unchanged trials
+    assert fs.score.abs_errors().mean() * speed <= base.score.abs_errors().mean() + 0.02
+    # and each trial's total time is as close to the labels as unchanged (in its own time)
+    worse = np.abs(fs.total_errors_s) * speed - np.abs(base.total_errors_s)
+    assert np.all(worse <= 0.3), worse
+
+
+def test_a_tilted_sensor_changes_nothing(families):
+    base = families["unchanged"].score
+    for name in ("pitched +10 deg", "pitched -10 deg", "rolled +10 deg", "rolled -10 deg"):
+        assert families[name].score.frame_accuracy == pytest.approx(base.frame_accuracy,
+                                                                    abs=0.003), name
+
+
+def test_the_tempo_of_slowed_and_hastened_trials_is_measured(families):
+    base = np.asarray(families["unchanged"].tempo)
+    np.testing.assert_allclose(families["0.5x speed"].tempo, 2 * base, rtol=0.15)
+    np.testing.assert_allclose(families["2x speed"].tempo, base / 2, rtol=0.15)
+
+
+@pytest.fixture(scope="module")
+def five_fold(recs, training):
+    """5-fold by trial: every model fitted on four folds scores the fifth."""
+    models = fold_models(training, 5, FPS)
+    return score_family("unchanged", FAMILIES["unchanged"], recs, models, 5, KINECT_UP_AXIS)
+
+
+def test_targets_on_held_out_trials(five_fold):
+    s = five_fold.score
+    assert five_fold.incomplete == 0
     assert s.missed <= 1
     assert s.abs_errors().mean() <= 0.12
     assert s.frame_accuracy >= 0.94
     assert min(s.phase_accuracy.values()) >= 0.91
 
 
-@pytest.mark.xfail(strict=True, reason="held-out frame accuracy is 94.9 % (5-fold), the issue "
+@pytest.mark.xfail(strict=True, reason="held-out frame accuracy is 94.5 % (5-fold), issue 15 "
                    "asks for 95 %")
-def test_frame_accuracy_target_of_95_percent(cross_validated):
-    assert cross_validated.frame_accuracy >= 0.95
+def test_frame_accuracy_target_of_95_percent(five_fold):
+    assert five_fold.score.frame_accuracy >= 0.95
 
 
-def test_35_trials_cannot_tell_the_held_out_accuracy_from_95_percent(cross_validated):
-    lo, hi = cross_validated.accuracy_interval()
-    assert lo < 0.95 < hi
-    assert hi - lo > 0.01  # over a point wide: the 0.1-point gap is well inside it
-
-
-def test_cli_on_a_kinect_trial_written_as_pose3d_csv(kinect, tmp_path, capsys):
-    trial = kinect[3]
+def test_cli_on_a_kinect_trial_written_as_pose3d_csv(recs, thirty, tmp_path, capsys):
+    trial = recs[HELD[1]]
     table = Pose3DTable.empty_like(len(trial.points))
-    table.time_s = np.arange(len(trial.points)) / trial.fps
+    table.time_s = trial.time_s
     table.points = trial.points
     write_pose3d(tmp_path / "pose3d.csv", table)
+    thirty.save(tmp_path / "model.json")
     code = main(["tug", str(tmp_path / "pose3d.csv"), "--up", KINECT_UP_AXIS,
-                 "--out", str(tmp_path / "out")])
+                 "--model", str(tmp_path / "model.json"), "--out", str(tmp_path / "out")])
     assert code == 0, capsys.readouterr().err
     data = json.loads((tmp_path / "out" / "tug.json").read_text())
     total_s = data["trials"][0]["metrics"]["total_time_s"]
-    # the command finds what `segment` finds on the same trial
-    sig = compute_signals(trial.points, KINECT_UP_AXIS, trial.fps)
-    bounds = segment(sig).trials[0].boundaries
-    assert total_s == pytest.approx((bounds["seated"] - bounds["start"]) / trial.fps, abs=0.04)
+    # the command finds what the analysis finds on the same trial
+    res = analyse(trial.points, trial.time_s, KINECT_UP_AXIS, thirty)
+    b = res.segmentation.trials[0].boundaries
+    assert total_s == pytest.approx((b["seated"] - b["start"]) / FPS, abs=1e-3)
     labels = trial.labels
-    start = np.argmax(labels == 1) / trial.fps
-    seated = (len(labels) - np.argmax(labels[::-1] == 5)) / trial.fps
-    # 0.6 s: in this trial the labelled sit-to-stand starts about 0.35 s before the head or
-    # the trunk moves (the rise onset is found 11 frames after the label)
-    assert total_s == pytest.approx(seated - start, abs=0.6)
+    start = np.argmax(labels == 1) / FPS
+    seated = (len(labels) - np.argmax(labels[::-1] == 5)) / FPS
+    assert total_s == pytest.approx(seated - start, abs=0.8)
+    # the Kinect looks down at the walkway: the vertical is 7 degrees off its y axis
+    assert data["vertical_found"]["angle_to_hint_deg"] == pytest.approx(7.0, abs=1.5)

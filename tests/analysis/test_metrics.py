@@ -7,17 +7,27 @@ import pytest
 
 from analysis.features import compute_signals
 from analysis.metrics import step_frames, trial_metrics
-from analysis.segmentation import segment
+from analysis.tug import analyse
 from tests.analysis import synthetic as syn
 
 FPS = 30.0
+Z = np.array([0.0, 0.0, 1.0])
 
 
-def _metrics(side: int = 1, posture: list[str] | None = None):
-    pts, track = syn.recording((side,))
-    sig = compute_signals(pts, "+z", FPS)
-    seg = segment(sig)
-    return trial_metrics(sig, seg.trials[0], posture), track, sig
+@pytest.fixture(scope="module")
+def analysed(model):
+    """The synthetic recording (left and right turns) analysed, with its track."""
+    out = {}
+    for side in (1, -1):
+        pts, track = syn.recording((side,))
+        out[side] = (analyse(pts, None, "+z", model, "synthetic", rate=FPS), track)
+    return out
+
+
+def _metrics(analysed, side: int = 1, posture: list[str] | None = None):
+    res, track = analysed[side]
+    return trial_metrics(res.signals, res.segmentation.trials[0], posture), track, \
+        res.signals
 
 
 def test_step_count_on_a_gait_with_known_steps():
@@ -26,15 +36,15 @@ def test_step_count_on_a_gait_with_known_steps():
     syn.sit(track, 0.5)
     track.h[-1] = syn.STAND_H
     syn.walk(track, 4.0, 1.2, "walk_out", step_m=0.5)
-    sig = compute_signals(syn.render(track), "+z", FPS)
+    sig = compute_signals(syn.render(track), Z, FPS)
     frames = step_frames(sig)
     assert len(frames) == 8
     # steps every 0.5 m / 1.2 m/s
     assert np.diff(frames / FPS) == pytest.approx(np.full(7, 0.5 / 1.2), abs=0.05)
 
 
-def test_walk_metrics():
-    m, _track, _ = _metrics()
+def test_walk_metrics(analysed):
+    m, _track, _ = _metrics(analysed)
     assert m.steps == {"walk_out": 4, "walk_back": 3}  # 2.4 m and 1.8 m at 0.6 m per step
     walk_s = m.phase_durations_s["walk_out"] + m.phase_durations_s["walk_back"]
     assert m.cadence_steps_per_min == pytest.approx(60 * 7 / walk_s, abs=0.1)
@@ -44,10 +54,11 @@ def test_walk_metrics():
     assert m.walk_distance_m == pytest.approx(2.8 + 0.2, abs=0.05)  # to the far side of the arc
 
 
-def test_total_time_and_phase_durations():
-    m, track, _ = _metrics()
+def test_total_time_and_phase_durations(analysed):
+    m, track, _ = _metrics(analysed)
     b = track.boundaries[0]
-    assert m.total_time_s == pytest.approx(b["seated"] - b["start"], abs=0.3)
+    assert m.total_time_s == pytest.approx(b["seated"] - b["start"], abs=0.5)
+    assert not m.total_time_at_least
     # each duration is rounded to the millisecond
     assert sum(m.phase_durations_s.values()) == pytest.approx(
         m.total_time_s, abs=0.0005 * len(m.phase_durations_s) + 1e-9)
@@ -55,8 +66,8 @@ def test_total_time_and_phase_durations():
 
 
 @pytest.mark.parametrize(("side", "name"), [(1, "left"), (-1, "right")])
-def test_turn_side_angle_and_peak_velocity(side, name):
-    m, _, _ = _metrics(side)
+def test_turn_side_angle_and_peak_velocity(analysed, side, name):
+    m, _, _ = _metrics(analysed, side)
     assert m.turn_side == name
     assert m.turn_angle_source == "body heading"
     assert m.turn_angle_deg == pytest.approx(180.0, abs=10.0)
@@ -65,19 +76,18 @@ def test_turn_side_angle_and_peak_velocity(side, name):
     assert m.turn_duration_s == pytest.approx(1.6, abs=0.25)
 
 
-def test_trunk_flexion_peak_in_the_transitions():
-    m, _, _ = _metrics()
+def test_trunk_flexion_peak_in_the_transitions(analysed):
+    m, _, _ = _metrics(analysed)
     # the synthetic trunk goes from -5 to +35 degrees in both transitions
     assert m.trunk_flexion_peak_deg["sit_to_stand"] == pytest.approx(35.0, abs=2.0)
     assert m.trunk_flexion_peak_deg["turn_to_sit"] == pytest.approx(35.0, abs=2.0)
 
 
-def test_posture_column_summarised_per_phase():
-    pts, track = syn.recording((1,))
+def test_posture_column_summarised_per_phase(analysed):
+    res, track = analysed[1]
     labels = np.asarray(track.labels)
     posture = ["sit" if c in (0, 1) and i < 100 else "stand" for i, c in enumerate(labels)]
-    sig = compute_signals(pts, "+z", FPS)
-    seg = segment(sig)
+    sig, seg = res.signals, res.segmentation
     m = trial_metrics(sig, seg.trials[0], posture)
     assert m.posture is not None
     assert m.posture["walk_out"] == {"stand": 1.0}

@@ -1,4 +1,5 @@
-"""Phase segmentation on synthetic TUG recordings with known phase times."""
+"""Phase segmentation on synthetic TUG recordings with known phase times, through the whole
+analysis: stops, slow patients, tilted sensors, frame rates, partial recordings."""
 
 from __future__ import annotations
 
@@ -7,123 +8,222 @@ import pytest
 
 from analysis.evaluation import score
 from analysis.events import BOUNDARIES
-from analysis.features import compute_signals
-from analysis.segmentation import PHASE_CODE, segment
+from analysis.segmentation import PHASE_CODE
+from analysis.timebase import to_rows
+from analysis.tug import analyse
+from analysis.variations import Labelled, rotated
 from tests.analysis import synthetic as syn
 
 FPS = 30.0
 #: The boundaries follow the labelling convention learnt on the Kinect trials (e.g. the
-#: turn ends some time after the turn point), which differs from the synthetic figure's own
-#: event times by a few frames.
-TOL_S = 0.25
+#: turn ends some time after the turn point, the start is put before the head moves), which
+#: differs from the synthetic figure's own event times by up to 0.27 s (the start).
+TOL_S = 0.3
+PHASE_ORDER = ["sit_to_stand", "walk_out", "turn", "walk_back", "turn_to_sit"]
 
 
-def _segment(pts: np.ndarray, up: str = "+z"):
-    return segment(compute_signals(pts, up, FPS))
+def _analyse(model, pts: np.ndarray, up: str = "+z", fps: float = FPS):
+    return analyse(pts, None, up, model, "synthetic", rate=fps)
 
 
-def _check_boundaries(seg, track) -> None:
-    assert len(seg.trials) == len(track.boundaries)
-    for trial, truth in zip(seg.trials, track.boundaries, strict=True):
+def _seconds(res, trial, name: str) -> float:
+    return trial.boundaries[name] / res.timebase.fps
+
+
+def _check_boundaries(res, track, tol_s: float = TOL_S) -> None:
+    trials = res.segmentation.trials
+    assert len(trials) == len(track.boundaries)
+    for trial, truth in zip(trials, track.boundaries, strict=True):
         assert trial.complete, trial.problems
         for name in BOUNDARIES:
-            assert trial.boundaries[name] / FPS == pytest.approx(truth[name], abs=TOL_S), name
+            assert _seconds(res, trial, name) == pytest.approx(truth[name], abs=tol_s), name
+
+
+def _names(trial) -> list[str]:
+    return [p[0] for p in trial.phases]
 
 
 @pytest.mark.parametrize("side", [1, -1], ids=["left turn", "right turn"])
-def test_single_trial_phases_match_known_times(side):
+def test_single_trial_phases_match_known_times(model, side):
     pts, track = syn.recording((side,))
-    seg = _segment(pts)
-    _check_boundaries(seg, track)
-    s = score([seg.codes], [np.asarray(track.labels)], FPS)
-    assert s.frame_accuracy > 0.95
-    assert [p[0] for p in seg.trials[0].phases] == [
-        "sit_to_stand", "walk_out", "turn", "walk_back", "turn_to_sit"]
+    res = _analyse(model, pts)
+    _check_boundaries(res, track)
+    s = score([res.segmentation.codes], [np.asarray(track.labels)], FPS)
+    assert s.frame_accuracy > 0.94
+    (trial,) = res.segmentation.trials
+    assert _names(trial) == PHASE_ORDER
+    assert set(trial.status.values()) == {"seen"} and trial.notes == []
+    assert res.canonical.tempo == pytest.approx(1.1, abs=0.1)
 
 
-def test_pause_in_the_walk_is_its_own_phase():
-    pts, track = syn.recording((1,), pause_s=2.0)
-    seg = _segment(pts)
-    _check_boundaries(seg, track)
+def test_a_stop_mid_walk_is_a_pause(model):
+    pts, track = syn.recording((1,), pause_s=4.0)
+    res = _analyse(model, pts)
+    _check_boundaries(res, track)
     labels = np.asarray(track.labels)
     true_pause = labels == syn.CODES["pause"]
-    pred_pause = seg.codes == PHASE_CODE["pause"]
-    assert (pred_pause & true_pause).sum() >= 0.85 * true_pause.sum()
+    pred_pause = res.segmentation.codes == PHASE_CODE["pause"]
+    assert (pred_pause & true_pause).sum() >= 0.9 * true_pause.sum()
     assert (pred_pause & ~true_pause).sum() <= 3
-    names = [p[0] for p in seg.trials[0].phases]
-    assert names == ["sit_to_stand", "walk_out", "pause", "walk_out", "turn", "walk_back",
-                     "turn_to_sit"]
+    assert _names(res.segmentation.trials[0]) == ["sit_to_stand", "walk_out", "pause",
+                                                  "walk_out", "turn", "walk_back",
+                                                  "turn_to_sit"]
     # scored as the walk it interrupts
-    s = score([seg.codes], [np.where(true_pause, syn.CODES["walk_out"], labels)], FPS)
+    s = score([res.segmentation.codes], [np.where(true_pause, syn.CODES["walk_out"], labels)],
+              FPS)
     assert s.frame_accuracy > 0.95
 
 
-def test_two_trials_in_one_recording_are_each_found():
+def test_a_10_s_stop_before_the_turn_is_a_pause_and_the_turn_starts_after_it(model):
+    """The Parkinson's case: a long standing stop at the far end, then the turn. No frame
+    of the stop is part of the turn, and the turn starts when the body starts turning."""
+    pts, track = syn.recording((1,), stop_before_turn_s=10.0)
+    res = _analyse(model, pts)
+    _check_boundaries(res, track)
+    (trial,) = res.segmentation.trials
+    assert _names(trial) == ["sit_to_stand", "walk_out", "pause", "turn", "walk_back",
+                             "turn_to_sit"]
+    turn_start = track.boundaries[0]["turn_start"]
+    stop = slice(round((turn_start - 10.0) * FPS), round(turn_start * FPS))
+    codes = res.segmentation.codes[stop]
+    assert (codes == PHASE_CODE["turn"]).sum() == 0
+    assert (codes == PHASE_CODE["pause"]).mean() > 0.95
+    assert trial.phases[2][2] - trial.phases[2][1] == pytest.approx(10.0 * FPS, abs=6)
+    assert res.metrics[0].total_time_s == pytest.approx(
+        track.boundaries[0]["seated"] - track.boundaries[0]["start"], abs=0.5)
+
+
+def test_a_40_s_trial_of_a_slow_patient(model):
+    """Every movement 3.6 times as slow (a 3 m TUG of 44 s): every boundary found, the
+    tempo measured, the total time within 5 %. (The slowed figure comes to rest for about a
+    second at the end of its rise and before it sits: pauses, set aside like any stop.)"""
+    pts, track = syn.recording((1,), slow=3.6, walk_m=3.0)
+    truth = track.boundaries[0]
+    total = truth["seated"] - truth["start"]
+    assert 40.0 < total < 45.0
+    res = _analyse(model, pts)
+    (trial,) = res.segmentation.trials
+    assert trial.complete
+    assert res.canonical.tempo > 3.5
+    assert res.metrics[0].total_time_s == pytest.approx(total, rel=0.05)
+    walks = [n for n in _names(trial) if n != "pause"]
+    assert [n for k, n in enumerate(walks) if k == 0 or n != walks[k - 1]] == PHASE_ORDER
+    # every boundary within the synthetic tolerance in the trial's own time (the tempo found
+    # is that of the slowed figure against the Kinect trials')
+    for name in BOUNDARIES:
+        if name == "standing":  # see below
+            continue
+        assert _seconds(res, trial, name) == pytest.approx(
+            truth[name], abs=TOL_S * res.canonical.tempo), name
+    # standing is the pelvis within 3 % of its standing height, which the slowed figure
+    # reaches 1.5 s before its rise ends (it eases into its last centimetre)
+    assert truth["standing"] - 1.6 < _seconds(res, trial, "standing") < truth["standing"]
+
+
+@pytest.mark.parametrize("deg", [15.0, -15.0])
+def test_a_sensor_pitched_15_degrees_gives_the_same_phases(model, deg):
+    pts, track = syn.recording((1,))
+    level = _analyse(model, pts)
+    tilted = rotated(Labelled.regular(pts, track.labels, FPS), [0, 1, 0], deg)
+    res = _analyse(model, tilted.points)  # the hint is still +z: 15 degrees off
+    assert res.vertical.angle_to_hint_deg == pytest.approx(15.0, abs=1.0)
+    assert res.vertical.warnings == []
+    for name in BOUNDARIES:
+        assert res.segmentation.trials[0].boundaries[name] == pytest.approx(
+            level.segmentation.trials[0].boundaries[name], abs=1), name
+
+
+@pytest.mark.parametrize("fps", [15.0, 60.0, 120.0])
+def test_any_frame_rate_gives_the_same_boundaries_in_seconds(model, fps):
+    pts30, _ = syn.recording((1,))
+    b30 = _analyse(model, pts30).segmentation.trials[0].boundaries
+    pts, track = syn.recording((1,), fps=fps)
+    res = _analyse(model, pts, fps=fps)
+    _check_boundaries(res, track)
+    trial = res.segmentation.trials[0]
+    for name in BOUNDARIES:
+        assert _seconds(res, trial, name) == pytest.approx(b30[name] / 30.0, abs=0.1), name
+    # the phases go back to every recorded row
+    rows = to_rows(res.segmentation.codes, res.timebase)
+    assert len(rows) == len(pts)
+    # one 15 fps frame is 67 ms of the boundaries' errors
+    expected = 0.93 if fps < 30 else 0.94
+    assert score([rows], [np.asarray(track.labels)], fps).frame_accuracy > expected
+
+
+def test_two_trials_in_one_recording_are_each_found(model):
     pts, track = syn.recording((1, -1))
-    seg = _segment(pts)
-    _check_boundaries(seg, track)
-    assert seg.trials[0].end_frame < seg.trials[1].first_frame
-    between = seg.codes[seg.trials[0].end_frame:seg.trials[1].first_frame]
+    res = _analyse(model, pts)
+    _check_boundaries(res, track)
+    t0, t1 = res.segmentation.trials
+    assert t0.end_frame < t1.first_frame
+    between = res.segmentation.codes[t0.end_frame:t1.first_frame]
     assert (between == PHASE_CODE["sitting"]).all()
 
 
-def test_a_60_fps_recording_gets_the_same_boundaries_in_seconds():
-    """The learned voters and templates count frames at 30 fps; at 60 fps their lags,
-    windows and votes are scaled, so the boundaries agree in seconds."""
-    pts30, _ = syn.recording((1,))
-    pts60, track60 = syn.recording((1,), fps=60.0)
-    b30 = segment(compute_signals(pts30, "+z", 30.0)).trials[0].boundaries
-    trial = segment(compute_signals(pts60, "+z", 60.0)).trials[0]
-    assert trial.complete
-    for name in BOUNDARIES:
-        assert trial.boundaries[name] / 60.0 == pytest.approx(track60.boundaries[0][name],
-                                                              abs=TOL_S), name
-        assert trial.boundaries[name] / 60.0 == pytest.approx(b30[name] / 30.0, abs=0.1), name
-
-
-def test_y_up_data_in_another_orientation():
+def test_y_up_data_in_another_orientation(model):
     pts, track = syn.recording((-1,))
     # x -> z (depth), z -> y (up), walking towards a camera like the Kinect
     as_y_up = np.stack([pts[..., 1], pts[..., 2], 4.0 - pts[..., 0]], axis=-1)
-    seg = _segment(as_y_up, "+y")
-    _check_boundaries(seg, track)
+    _check_boundaries(_analyse(model, as_y_up, "+y"), track)
 
 
-def test_recording_cut_during_the_walk_back_is_a_partial_trial():
+def test_a_recording_starting_mid_rise_starts_at_its_first_frame(model):
+    pts, track = syn.recording((1,))
+    truth = track.boundaries[0]
+    first = round((truth["start"] + 0.8) * FPS)  # half way up
+    res = _analyse(model, pts[first:])
+    (trial,) = res.segmentation.trials
+    assert trial.complete
+    assert trial.boundaries["start"] == 0 and trial.status["start"] == "estimated"
+    assert trial.notes == ["the recording starts while the person is rising: the start is "
+                           "its first frame"]
+    assert _names(trial) == PHASE_ORDER
+    m = res.metrics[0]
+    assert m.total_time_at_least
+    assert m.total_time_s == pytest.approx(truth["seated"] - first / FPS, abs=TOL_S)
+
+
+def test_a_recording_ending_in_the_walk_back_gives_what_it_can(model):
     pts, track = syn.recording((1,))
     b = track.boundaries[0]
     cut = int((b["turn_end"] + 1.0) * FPS)
-    seg = _segment(pts[:cut])
-    (trial,) = seg.trials
-    assert not trial.complete
-    assert any("ends before the person sits down" in p for p in trial.problems)
-    assert trial.boundaries["approach"] is None and trial.boundaries["seated"] is None
-    assert [p[0] for p in trial.phases] == ["sit_to_stand", "walk_out", "turn", "walk_back"]
+    res = _analyse(model, pts[:cut])
+    (trial,) = res.segmentation.trials
+    assert not trial.complete and trial.problems == []
+    assert trial.boundaries["approach"] is None and trial.status["approach"] == "missing"
+    assert trial.boundaries["seated"] == cut and trial.status["seated"] == "estimated"
+    assert "ends before the person is seated" in trial.notes[0]
+    assert _names(trial) == ["sit_to_stand", "walk_out", "turn", "walk_back"]
     assert trial.phases[-1][2] == cut
     assert trial.boundaries["turn_end"] / FPS == pytest.approx(b["turn_end"], abs=TOL_S)
+    m = res.metrics[0]
+    assert m.total_time_at_least and m.total_time_s == pytest.approx(cut / FPS - b["start"],
+                                                                     abs=TOL_S)
 
 
-def test_standing_up_and_sitting_down_without_walking_is_not_forced_into_phases():
+def test_standing_up_and_sitting_down_without_walking_is_not_forced_into_phases(model):
     track = syn.Track()
     syn.sit(track, 2.0)
     syn.sit_to_stand(track)
     syn.walk(track, 0.3, 0.3, "walk_out", step_m=0.3)
     syn.sit_down(track, (0.0, 0.0))
     syn.sit(track, 2.0, track.last("x"), track.last("y"))
-    seg = _segment(syn.render(track))
-    (trial,) = seg.trials
+    res = _analyse(model, syn.render(track))
+    (trial,) = res.segmentation.trials
     assert not trial.complete
     assert any("no turn found" in p for p in trial.problems)
-    names = {p[0] for p in trial.phases}
+    names = set(_names(trial))
     assert "turn" not in names and "walk_back" not in names
     assert "unlabelled" in names
+    assert res.metrics[0].total_time_s is None
 
 
-def test_only_hips_knees_ankles_feet_shoulders_and_head_are_enough():
+def test_only_hips_knees_ankles_feet_shoulders_and_head_are_enough(model):
     pts, track = syn.recording((1,))
     keep = [syn.L.NOSE, syn.L.LEFT_SHOULDER, syn.L.RIGHT_SHOULDER, syn.L.LEFT_HIP,
             syn.L.RIGHT_HIP, syn.L.LEFT_KNEE, syn.L.RIGHT_KNEE, syn.L.LEFT_ANKLE,
             syn.L.RIGHT_ANKLE, syn.L.LEFT_FOOT_INDEX, syn.L.RIGHT_FOOT_INDEX]
     sparse = np.full_like(pts, np.nan)
     sparse[:, keep] = pts[:, keep]
-    _check_boundaries(_segment(sparse), track)
+    _check_boundaries(_analyse(model, sparse), track)

@@ -1,28 +1,18 @@
-"""Signals from 3D poses: up axes, levelling a tilted walkway, landmark and upright checks."""
+"""Signals from 3D poses: up axes, midpoints, gaps, leg length, walking direction, the
+landmark check, and the swap-blind body rotation."""
 
 from __future__ import annotations
 
 import numpy as np
 import pytest
 
-from analysis.errors import LandmarkError, UpsideDownError
+from analysis.errors import LandmarkError
 from analysis.features import compute_signals
-from analysis.signals import (
-    check_landmarks,
-    check_upright,
-    fill_gaps,
-    leg_length,
-    level_frame,
-    midpoint,
-    up_vector,
-)
+from analysis.signals import check_landmarks, fill_gaps, leg_length, midpoint, up_vector
 from iaso.skeleton import Landmark
-from tests.analysis.synthetic import SHANK_M, THIGH_M, recording
+from tests.analysis.synthetic import SHANK_M, SIT_H, THIGH_M, recording
 
-
-def _rotation_x(deg: float) -> np.ndarray:
-    a = np.radians(deg)
-    return np.array([[1, 0, 0], [0, np.cos(a), -np.sin(a)], [0, np.sin(a), np.cos(a)]])
+Z = np.array([0.0, 0.0, 1.0])
 
 
 def test_up_vector_and_errors():
@@ -53,27 +43,34 @@ def test_leg_length_of_the_stick_figure():
     assert leg_length(pts) == pytest.approx(THIGH_M + SHANK_M, abs=0.01)
 
 
-def test_level_frame_removes_a_camera_tilt():
-    # pelvis walking along y at constant height, seen by a camera tilted by 6 degrees
-    n = 100
-    path = np.stack([np.zeros(n), np.linspace(0, 3, n), np.full(n, 0.9)], axis=1)
-    tilted = path @ _rotation_x(6.0).T
-    frame = level_frame(tilted, np.ones(n, bool), np.array([0.0, 0.0, 1.0]))
-    heights = frame.height(tilted)
-    assert np.ptp(heights) < 1e-9
-    assert np.degrees(np.arccos(frame.up @ [0, 0, 1])) == pytest.approx(6.0, abs=0.01)
-
-
-def test_walking_direction_and_tilt_found_from_the_data():
+def test_walking_direction_found_from_the_data():
     pts, _ = recording()
     yaw = np.radians(35.0)
     rot = np.array([[np.cos(yaw), -np.sin(yaw), 0], [np.sin(yaw), np.cos(yaw), 0], [0, 0, 1]])
-    moved = (pts @ rot.T) @ _rotation_x(5.0).T + [1.0, -2.0, 0.3]
-    sig = compute_signals(moved, "+z", 30.0)
-    walk_dir = sig.axis_xy[0] * sig.frame.h1 + sig.axis_xy[1] * sig.frame.h2
-    true_dir = _rotation_x(5.0) @ rot @ [1.0, 0.0, 0.0]
-    assert walk_dir @ true_dir == pytest.approx(1.0, abs=2e-3)
-    assert sig.height_m.min() == pytest.approx(0.50, abs=0.02)  # seated pelvis height
+    moved = pts @ rot.T + [1.0, -2.0, 0.3]
+    sig = compute_signals(moved, Z, 30.0)
+    assert sig.axis_m @ (rot @ [1.0, 0.0, 0.0]) == pytest.approx(1.0, abs=2e-3)
+    # seated pelvis height above the floor, taken at the lowest foot landmarks (2 cm up)
+    assert sig.height_m.min() == pytest.approx(SIT_H - 0.02, abs=0.01)
+
+
+def test_body_rotation_is_blind_to_left_right_swaps():
+    """A 180 degree turn shows as 180 degrees of rotation whether or not the skeleton's
+    left and right are swapped on the way back (a sensor that mirrors a person walking
+    away)."""
+    pts, track = recording((1,))
+    sig = compute_signals(pts, Z, 30.0)
+    b = track.boundaries[0]
+    fps = 30.0
+    before, after = round((b["turn_start"] - 0.2) * fps), round((b["turn_end"] + 0.2) * fps)
+    assert abs(sig.rotation_deg[after] - sig.rotation_deg[before]) == pytest.approx(180, abs=8)
+    swapped = pts.copy()
+    back = slice(after, round(b["approach"] * fps))
+    for left, right in ((Landmark.LEFT_HIP, Landmark.RIGHT_HIP),
+                        (Landmark.LEFT_SHOULDER, Landmark.RIGHT_SHOULDER)):
+        swapped[back, left], swapped[back, right] = pts[back, right], pts[back, left]
+    sig2 = compute_signals(swapped, Z, 30.0)
+    np.testing.assert_allclose(sig2.rotation_deg[back], sig.rotation_deg[back], atol=0.5)
 
 
 def test_check_landmarks_names_the_missing_ones():
@@ -84,10 +81,3 @@ def test_check_landmarks_names_the_missing_ones():
         check_landmarks(pts, "walk.csv")
     with pytest.raises(ValueError, match=r"shape \(N, 33, 3\)"):
         check_landmarks(np.zeros((4, 25, 3)))
-
-
-def test_check_upright_detects_a_wrong_up_axis():
-    pts, _ = recording()
-    check_upright(pts, up_vector("+z"))
-    with pytest.raises(UpsideDownError, match=r"with up axis -z the head is 1\.\d+ m below"):
-        check_upright(pts, up_vector("-z"), "walk.csv")

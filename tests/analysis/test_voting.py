@@ -1,26 +1,13 @@
-"""Boundary voters: a known event recovered from votes, frame-rate scaling, the bounded
-correction, order, JSON files and their errors."""
+"""Boundary voters: a known event recovered from votes at any frame rate, the bounded
+correction, order and missing boundaries."""
 
 from __future__ import annotations
-
-from dataclasses import replace
 
 import numpy as np
 import pytest
 
-from analysis.alignment import CHANNELS
-from analysis.errors import ModelFileError
-from analysis.voting import (
-    LAGS,
-    VOTERS_PATH,
-    fit_voter,
-    lagged,
-    shipped_voters,
-    vote,
-    vote_all,
-    voters_from_json,
-    voters_to_json,
-)
+from analysis.channels import CHANNELS
+from analysis.voting import LAGS_S, fit_voter, lagged, vote, vote_all
 
 C = len(CHANNELS)
 
@@ -35,60 +22,39 @@ def _ramp_recording(event_s: float, fps: float, n_s: float = 8.0) -> np.ndarray:
     return x
 
 
-def test_lagged_reads_each_channel_at_the_lags():
+def test_lagged_reads_each_channel_at_the_lags_in_seconds():
     x = np.arange(40, dtype=float)[:, None] * np.ones((1, C))
-    f = lagged(x, np.array([20]))
-    assert f.shape == (1, C * len(LAGS))
-    assert f.reshape(len(LAGS), C)[:, 0].tolist() == [20 + lag for lag in LAGS]
-    f2 = lagged(x, np.array([20]), rate=2.0).reshape(len(LAGS), C)[:, 0]
-    assert f2.tolist() == [min(39, max(0, 20 + 2 * lag)) for lag in LAGS]
+    f = lagged(x, np.array([20]), 30.0)
+    assert f.shape == (1, C * len(LAGS_S))
+    assert f.reshape(len(LAGS_S), C)[:, 0].tolist() == [20 + round(30 * lag) for lag in LAGS_S]
+    f2 = lagged(x, np.array([20]), 60.0).reshape(len(LAGS_S), C)[:, 0]
+    assert f2.tolist() == [min(39, max(0, 20 + round(60 * lag))) for lag in LAGS_S]
 
 
-def test_voter_recovers_a_known_event_at_its_own_and_another_frame_rate():
+@pytest.mark.parametrize("fps", [30.0, 60.0])
+def test_voter_recovers_a_known_event(fps):
     events = (3.0, 3.5, 4.0, 4.6)
-    v = fit_voter([_ramp_recording(e, 30.0) for e in events],
-                  [round(e * 30) for e in events], radius=12, ridge=1.0)
-    x = _ramp_recording(3.8, 30.0)
-    assert vote(v, x, anchor=round(3.8 * 30) - 5) == round(3.8 * 30)
-    assert vote(v, x, anchor=round(3.8 * 30) + 4) == round(3.8 * 30)
-    # the same movement recorded at 60 fps: lags, radius and votes scale with the rate
-    x60 = _ramp_recording(3.8, 60.0)
-    assert vote(v, x60, anchor=round(3.8 * 60) - 10, fps=60.0) == pytest.approx(3.8 * 60,
-                                                                                 abs=1)
-    # the correction is at most radius / 2 from the anchor
-    assert vote(v, x, anchor=round(3.8 * 30) - 11) == round(3.8 * 30) - 11 + 6
-    assert vote(v, x[:5], anchor=40) == 40  # nothing to vote
+    v = fit_voter([_ramp_recording(e, fps) for e in events], [round(e * fps) for e in events],
+                  fps, radius_s=0.4, ridge=1.0)
+    x = _ramp_recording(3.8, fps)
+    true = round(3.8 * fps)
+    assert vote(v, x, true - round(0.15 * fps), fps) == pytest.approx(true, abs=1)
+    assert vote(v, x, true + round(0.13 * fps), fps) == pytest.approx(true, abs=1)
+    # the correction is at most radius / 2 (0.2 s) from the anchor
+    far = true - round(0.35 * fps)
+    assert vote(v, x, far, fps) == far + round(0.2 * fps)
+    assert vote(v, x[:5], 40, fps) == 40  # nothing to vote
 
 
 def test_vote_all_keeps_order_and_missing_boundaries():
     events = (3.0, 3.5, 4.0)
-    v = fit_voter([_ramp_recording(e, 30.0) for e in events],
-                  [round(e * 30) for e in events], ridge=1.0)
+    v = fit_voter([_ramp_recording(e, 30.0) for e in events], [round(e * 30) for e in events],
+                  30.0, ridge=1.0)
     x = _ramp_recording(3.8, 30.0)
-    out = vote_all({"start": 110, "standing": 112, "seated": None}, x, {"start": v})
+    out = vote_all({"start": 110, "standing": 112, "seated": None}, x, {"start": v}, 30.0)
     assert out == {"start": 114, "standing": 115, "seated": None}
 
 
-def test_json_round_trip_and_malformed_files():
-    events = (3.0, 3.5, 4.0)
-    v = fit_voter([_ramp_recording(e, 30.0) for e in events],
-                  [round(e * 30) for e in events])
-    back = voters_from_json(voters_to_json({"turn_end": replace(v, fps=25.0)}))
-    assert set(back) == {"turn_end"} and back["turn_end"].fps == 25.0
-    np.testing.assert_allclose(back["turn_end"].coef, v.coef, atol=1e-6)
-    with pytest.raises(ModelFileError, match=r"v\.json: not a TUG voter file"):
-        voters_from_json("[]", "v.json")
-    bad = voters_to_json({"start": v}).replace('"coef": [', '"coef": [1.0, ', 1)
-    size = C * len(LAGS)
-    with pytest.raises(ModelFileError, match=rf"start\.mean/scale/coef must have {size} values"):
-        voters_from_json(bad, "v.json")
+def test_fit_voter_checks_its_input():
     with pytest.raises(ValueError, match="2 trials of signals for 3 boundary frames"):
-        fit_voter([np.zeros((50, C))] * 2, [10, 20, 30])
-
-
-def test_shipped_voters_cover_every_boundary():
-    voters = shipped_voters()
-    assert VOTERS_PATH.exists()
-    assert set(voters) <= {"start", "standing", "turn_start", "turn_end", "approach",
-                           "seated"}
-    assert all(v.fps == 30.0 and v.coef.shape == (C * len(LAGS),) for v in voters.values())
+        fit_voter([np.zeros((50, C))] * 2, [10, 20, 30], 30.0)

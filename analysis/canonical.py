@@ -1,0 +1,181 @@
+"""A recording in the model's terms, and the way back (pure numpy).
+
+The phases are found on a *canonical* copy of the recording, so that the learned parts of
+the segmentation (fitted on trials at one frame rate, sensor angle and tempo, with no stops)
+meet recordings like the ones they were fitted on:
+
+1. the recording is already on the model's regular time grid (`analysis.timebase`) and
+   levelled (`analysis.vertical`);
+2. *stops are set aside*: the frames of every pause (`analysis.pauses`) are taken out, so
+   that a stop of any length before the turn is neither part of the walk's timing nor of
+   the turn;
+3. *the tempo is normalised*: what is left is played faster or slower by the recording's
+   tempo factor (`analysis.tempo`) and resampled at the model's rate, so that a patient
+   twice as slow as the training trials moves like them.
+
+`Canonical` maps canonical frames back to grid frames: a boundary goes to the first grid
+frame at or after it, pauses get the ``pause`` phase.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, replace
+
+import numpy as np
+import numpy.typing as npt
+
+from analysis.events import Bout
+from analysis.features import TugSignals, compute_signals
+from analysis.model import TugModel
+from analysis.pauses import PauseRule, find_pauses
+from analysis.segmentation import (
+    PHASE_CODE,
+    Params,
+    Segmentation,
+    find_bouts,
+    phases_from_codes,
+)
+from analysis.tempo import movement_durations, tempo_factor
+from analysis.timebase import regrid
+
+FloatArray = npt.NDArray[np.float64]
+IntArray = npt.NDArray[np.int64]
+
+
+@dataclass(frozen=True)
+class Canonical:
+    """A recording in the model's terms.
+
+    Attributes
+    ----------
+    points : ndarray of shape (M, 33, 3), canonical frames at ``fps``.
+    fps : the model's frame rate (also that of the grid).
+    kept : ndarray of shape (K,), the grid frames kept (not in a pause), increasing.
+    pauses : ndarray of shape (F,), bool, the grid frames in a pause.
+    tempo : how many times slower than the model's reference the person moves (the kept
+        frames were played that many times faster).
+    """
+
+    points: FloatArray
+    fps: float
+    kept: IntArray
+    pauses: npt.NDArray[np.bool_]
+    tempo: float
+
+    @property
+    def grid_frames(self) -> int:
+        return len(self.pauses)
+
+    def _kept_canonical(self) -> IntArray:
+        """Canonical frame of each kept grid frame (non-decreasing); shape (K,)."""
+        k = np.arange(len(self.kept))
+        return np.clip(np.floor(k / self.tempo + 0.5).astype(np.int64), 0, len(self.points) - 1)
+
+    def grid_of(self, frame: int) -> int:
+        """The first grid frame whose canonical frame is at or after ``frame`` (a
+        boundary); the grid's length for a boundary at the end."""
+        k = int(np.searchsorted(self._kept_canonical(), frame, side="left"))
+        return self.grid_frames if k >= len(self.kept) else int(self.kept[k])
+
+    @property
+    def stops(self) -> list[int]:
+        """Canonical frames at which a stop was set aside: the frame after the last one
+        before it (`grid_of` of it is the first grid frame after the stop)."""
+        starts = np.flatnonzero(np.diff(self.pauses.astype(np.int8)) == 1) + 1
+        k = np.searchsorted(self.kept, starts) - 1
+        c = self._kept_canonical()
+        return sorted({int(c[j]) + 1 for j in k if 0 <= j < len(self.kept) - 1})
+
+    def canonical_of_grid(self) -> IntArray:
+        """Per grid frame, its canonical frame (-1 in pauses); shape (F,)."""
+        out = np.full(self.grid_frames, -1, dtype=np.int64)
+        out[self.kept] = self._kept_canonical()
+        return out
+
+    def labels(self, grid_labels: npt.ArrayLike) -> IntArray:
+        """Labels of the grid frames (F,) carried to the canonical frames (M,)."""
+        lab = np.asarray(grid_labels)
+        k = np.clip(np.round(np.arange(len(self.points)) * self.tempo).astype(np.int64), 0,
+                    len(self.kept) - 1)
+        return lab[self.kept[k]]
+
+    def to_grid(self, seg: Segmentation, sig: TugSignals) -> Segmentation:
+        """A segmentation of the canonical frames carried back to the grid, whose signals
+        are ``sig``: boundaries to the first grid frame at or after them, pause frames
+        ``pause``, each trial's phases read from the codes."""
+        of = self.canonical_of_grid()
+        codes = np.where(of >= 0, seg.codes[np.maximum(of, 0)], PHASE_CODE["pause"])
+        trials = []
+        for t in seg.trials:
+            bounds = {k: None if f is None else self.grid_of(f) for k, f in t.boundaries.items()}
+            lo, hi = self.grid_of(t.first_frame), self.grid_of(t.end_frame)
+            bout = self._bout(t.bout, sig)
+            trials.append(replace(t, boundaries=bounds, bout=bout, first_frame=lo, end_frame=hi,
+                                  phases=phases_from_codes(codes, lo, hi)))
+        return Segmentation(codes.astype(np.int64), trials)
+
+    def _bout(self, b: Bout, sig: TugSignals) -> Bout:
+        def span(s: slice) -> slice:
+            a, z = self.grid_of(s.start), self.grid_of(s.stop)
+            return slice(a, max(a, z))
+
+        rise, sit = self.grid_of(b.rise), max(self.grid_of(b.sit + 1) - 1, 0)
+        before, after = span(b.rest_before), span(b.rest_after)
+        seat = before if before.stop > before.start else after
+        chair = float(np.median(sig.path_m[seat])) if seat.stop > seat.start \
+            else float(sig.path_m[min(rise, len(sig) - 1)])
+        turn = self.grid_of(b.turn) if b.turn >= 0 else -1
+        return Bout(rise, sit, before, after, turn, chair)
+
+
+def set_aside_pauses(grid_points: FloatArray, up: FloatArray, fps: float, where: str = "input",
+                     pause_rule: PauseRule | None = None
+                     ) -> tuple[TugSignals, IntArray, npt.NDArray[np.bool_]]:
+    """The recording's signals, the grid frames kept and the pause frames (F,)."""
+    sig = compute_signals(grid_points, up, fps, where)
+    pauses = find_pauses(sig, pause_rule)
+    kept = np.flatnonzero(~pauses)
+    if len(kept) < 2:
+        kept = np.arange(len(grid_points))
+        pauses = np.zeros(len(grid_points), dtype=bool)
+    return sig, kept, pauses
+
+
+def with_tempo(grid_points: FloatArray, kept: IntArray, pauses: npt.NDArray[np.bool_],
+               tempo: float, fps: float) -> Canonical:
+    """The kept frames played ``tempo`` times faster, resampled at ``fps``."""
+    compressed = grid_points[kept]
+    points = compressed
+    if abs(tempo - 1.0) > 1e-6:
+        points, _ = regrid(compressed, np.arange(len(compressed)) / (fps * tempo), fps)
+    return Canonical(points, fps, kept, pauses, tempo)
+
+
+def canonicalize(grid_points: FloatArray, up: FloatArray, model: TugModel,
+                 where: str = "input", params: Params | None = None,
+                 pause_rule: PauseRule | None = None) -> tuple[Canonical, TugSignals]:
+    """The canonical copy of a recording, and the signals of the recording itself.
+
+    Parameters
+    ----------
+    grid_points : ndarray of shape (F, 33, 3)
+        The recording on the model's grid (``model.fps``), metres, NaN where missing.
+    up : ndarray of shape (3,)
+        Its vertical.
+    model : TugModel
+        Gives the frame rate and the reference tempo (none: the tempo is left as it is).
+    """
+    fps = model.fps
+    sig, kept, pauses = set_aside_pauses(grid_points, up, fps, where, pause_rule)
+    tempo = 1.0
+    if model.tempo_reference_s:
+        tempo = tempo_factor(compressed_durations(grid_points[kept], up, fps, where, params),
+                             model.tempo_reference_s)
+    return with_tempo(grid_points, kept, pauses, tempo, fps), sig
+
+
+def compressed_durations(points: FloatArray, up: FloatArray, fps: float, where: str = "input",
+                         params: Params | None = None) -> dict[str, float]:
+    """Movement durations (`analysis.tempo`) of a recording whose pauses are set aside."""
+    sig = compute_signals(points, up, fps, where)
+    return movement_durations(sig, find_bouts(sig, params or Params()))

@@ -1,0 +1,84 @@
+"""What every TUG phase boundary, pause and measurement means, in words a clinician can
+check against the report's plots. The report (`analysis.report`), ``tug.json`` and
+``docs/tug.md`` all show these texts; they describe what `analysis.events`,
+`analysis.segmentation`, `analysis.pauses`, `analysis.tempo` and `analysis.vertical` do.
+"""
+
+from __future__ import annotations
+
+#: Per boundary (in trial order), the physical events it is found from.
+BOUNDARY_DEFINITIONS: dict[str, str] = {
+    "start": (
+        "Start of the sit-to-stand (sitting -> sit-to-stand): the onset of the forward lean "
+        "that begins the rise, i.e. the last quiet moment before it: the head leaves its "
+        "resting position by 2 cm; the trunk's forward rotation rate and the head's speed "
+        "are back below 10 deg/s and 0.1 m/s, looking back from their peak before the "
+        "pelvis rises."),
+    "standing": (
+        "Standing (sit-to-stand -> walk out): the pelvis is 0.55 leg lengths in front of the "
+        "seat, or within 3 % of its standing height."),
+    "turn_start": (
+        "Start of the turn (walk out -> turn): the shoulder line starts to rotate (more "
+        "than 10 deg from facing along the walkway), or the pelvis is 0.3 m from the point "
+        "farthest from the chair. A turn never starts inside a standing stop: a turn found "
+        "starting less than 0.5 s before a stop starts after it."),
+    "turn_end": (
+        "End of the turn (turn -> walk back): the pelvis passes the point farthest from the "
+        "chair, the walking direction is within 30 deg of straight back to the chair (above "
+        "0.3 m/s), or the hip line is back within 15 deg of facing along the walkway."),
+    "approach": (
+        "Start of the turn to sit (walk back -> turn to sit): the pelvis is 1 m from the "
+        "seat, the hip line turns more than 15 deg within 1.6 m of it, or the onset of the "
+        "hip and shoulder rotation (below 5 deg, looking back from its peak)."),
+    "seated": (
+        "Seated (turn to sit -> sitting): the pelvis is down and moves vertically slower "
+        "than 0.05 m/s, the head is slower than 0.1 m/s with the pelvis down, or the trunk "
+        "rotates slower than 20 deg/s after leaning back 15 deg."),
+}
+
+#: How the events become a boundary, and what seen / estimated / missing mean.
+BOUNDARY_RULE = (
+    "Each boundary is the median of its events, each shifted by the labelling convention "
+    "learnt from labelled trials (the model's offset, in seconds), then moved by at most "
+    "0.2 s by the votes of the frames within 0.4 s of it (a linear model of the body "
+    "signals around it, also learnt). The events are found on a copy of the recording "
+    "with the stops taken out and the tempo brought to that of the labelled trials; the "
+    "boundaries are then put back on the recording's own time line.")
+
+STATUS_DEFINITIONS: dict[str, str] = {
+    "seen": "found in the recording, with at least 1 s of sitting before the start and "
+            "after the seated boundary",
+    "estimated": "put at the recording's first (or last) frame because the recording "
+                 "begins mid-rise (or ends before the person is seated), or found with less "
+                 "than 1 s of sitting around it; a total time with an estimated start or "
+                 "end is a lower bound ('at least')",
+    "missing": "not found; the phases on either side are left unlabelled",
+}
+
+PAUSE_DEFINITION = (
+    "Pause: at least 1 s upright with the pelvis slower than 0.1 m/s over the floor and the "
+    "body turning slower than 15 deg/s. A standing stop of any length is a pause and never "
+    "part of the turn or of the walk's timing; scored against 6-phase labels it counts as "
+    "the walk it interrupts.")
+
+TEMPO_DEFINITION = (
+    "Tempo: the median ratio of the rise (pelvis from 20 % to 80 % of the way up), the "
+    "sitting down (80 % to 20 % of the way down) and the time upright to the same "
+    "movements of the labelled trials; 2 means twice as slow.")
+
+VERTICAL_DEFINITION = (
+    "Vertical: the mean ankle-to-shoulder direction while the body is extended, tilted along "
+    "the walking direction so that the pelvis stays at one height while walking (1 m of "
+    "walking needed). The given up axis is only a hint; more than 20 deg off it is reported.")
+
+MEASURE_DEFINITIONS: dict[str, str] = {
+    "total_time_s": "start to seated, seconds, stops included",
+    "phase_durations_s": "seconds per phase (pauses listed apart)",
+    "steps": "extremes of the ankle separation along the direction of travel in each walk",
+    "cadence_steps_per_min": "steps of both walks per minute of walking",
+    "gait_speed_m_s": "median speed along the walkway in each walk",
+    "turn_duration_s": "duration of the turn phase",
+    "turn_angle_deg": "change of the body heading (or of the walking direction for a sensor "
+                      "that cannot see the back) over the turn",
+    "walk_distance_m": "pelvis distance from the seat to the farthest point",
+}

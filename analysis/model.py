@@ -1,0 +1,128 @@
+"""The TUG model file: everything the segmentation learned, in one versioned JSON file.
+
+Three things are learned from labelled trials (`analysis.training.fit_model`), all small
+and inspectable:
+
+* ``offsets_s``: per event detector (`analysis.events.DETECTORS`), the seconds from its
+  physical event to where labellers put the boundary (their convention);
+* ``voters``: per boundary, a ridge regression of the body signals around it
+  (`analysis.voting`), which moves the boundary by at most a fraction of a second;
+* ``tempo_reference_s``: the median durations of the rise, the sitting down and the whole
+  trial over the training trials, so that a recording can be brought to their tempo
+  (`analysis.tempo`).
+
+All of it applies to recordings in the model's terms: sampled at ``fps``, levelled, stops
+set aside and brought to the reference tempo (`analysis.canonical`). The file also says what
+it was fitted on. It is written by ``scripts/evaluate_tug.py --fit`` and loaded
+explicitly (`TugModel.load`); the shipped one is `SHIPPED_MODEL`. Nothing is cached.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+from analysis.channels import CHANNELS
+from analysis.errors import ModelFileError
+from analysis.events import BOUNDARIES, DETECTORS
+from analysis.tempo import MOVEMENTS
+from analysis.voting import LAGS_S, Voter, voter_from_dict, voter_to_dict
+
+#: Format name and version of the file; a file of another version is refused.
+FORMAT = "iaso-tug-model"
+VERSION = 2
+#: The model fitted on the 35 labelled Kinect dev trials, shipped with the package.
+SHIPPED_MODEL = Path(__file__).with_name("tug_model.json")
+
+
+@dataclass(frozen=True)
+class TugModel:
+    """The learned part of the TUG segmentation.
+
+    Attributes
+    ----------
+    fps : frame rate the model works at (recordings are resampled to it).
+    offsets_s : detector name to seconds added to its event.
+    voters : boundary name to its `Voter`.
+    tempo_reference_s : movement name (`analysis.tempo.MOVEMENTS`) to its reference
+        duration; empty: recordings are not brought to a reference tempo.
+    fitted_on : what the model was fitted on (data file, its SHA-256, trials, labels).
+    """
+
+    fps: float = 30.0
+    offsets_s: dict[str, float] = field(default_factory=dict)
+    voters: dict[str, Voter] = field(default_factory=dict)
+    tempo_reference_s: dict[str, float] = field(default_factory=dict)
+    fitted_on: dict[str, Any] = field(default_factory=dict)
+
+    def to_dict(self) -> dict[str, Any]:
+        return {"format": FORMAT, "version": VERSION, "fps": self.fps,
+                "fitted_on": self.fitted_on,
+                "tempo_reference_s": {k: round(v, 4) for k, v in
+                                      self.tempo_reference_s.items()},
+                "offsets_s": {k: round(v, 4) for k, v in self.offsets_s.items()},
+                "voters": {"channels": list(CHANNELS), "lags_s": [round(v, 6) for v in LAGS_S],
+                           "boundaries": {k: voter_to_dict(v) for k, v in self.voters.items()}}}
+
+    @classmethod
+    def from_dict(cls, data: Any, where: str = "model") -> TugModel:
+        """A model from `to_dict` data; `ModelFileError` naming ``where`` and the field."""
+        if not isinstance(data, dict) or data.get("format") != FORMAT:
+            raise ModelFileError(f"{where}: not a TUG model file (format must be {FORMAT!r})")
+        if data.get("version") != VERSION:
+            raise ModelFileError(f"{where}: model version {data.get('version')!r}; this "
+                                 f"software reads version {VERSION} (fit the model again)")
+        try:
+            fps = float(data["fps"])
+            offsets = {str(k): float(v) for k, v in data["offsets_s"].items()}
+            tempo = {str(k): float(v) for k, v in data["tempo_reference_s"].items()}
+            vdata = data["voters"]
+            fitted_on = dict(data.get("fitted_on", {}))
+        except (KeyError, TypeError, ValueError, AttributeError) as err:
+            raise ModelFileError(f"{where}: missing or malformed field {err}") from err
+        if not fps > 0:
+            raise ModelFileError(f"{where}: fps must be positive, got {fps}")
+        known = {d for names in DETECTORS.values() for d in names}
+        if unknown := sorted(set(offsets) - known):
+            raise ModelFileError(f"{where}: offsets_s has unknown detector(s) {unknown}")
+        if unknown := sorted(set(tempo) - set(MOVEMENTS)) or [
+                k for k, v in tempo.items() if not v > 0]:
+            raise ModelFileError(f"{where}: tempo_reference_s must give positive durations "
+                                 f"of {', '.join(MOVEMENTS)}; bad: {unknown}")
+        if not isinstance(vdata, dict) or vdata.get("channels") != list(CHANNELS) or \
+                [round(v, 6) for v in vdata.get("lags_s", [])] != [round(v, 6) for v in LAGS_S]:
+            raise ModelFileError(f"{where}: voters.channels/lags_s differ from this software's "
+                                 f"{list(CHANNELS)} / {list(LAGS_S)}")
+        boundaries = vdata.get("boundaries", {})
+        if not isinstance(boundaries, dict) or (unknown := sorted(set(boundaries) -
+                                                                  set(BOUNDARIES))):
+            raise ModelFileError(f"{where}: voters.boundaries must be named by "
+                                 f"{', '.join(BOUNDARIES)}")
+        voters = {k: voter_from_dict(v, f"{where}: voters.boundaries.{k}")
+                  for k, v in boundaries.items()}
+        return cls(fps, offsets, voters, tempo, fitted_on)
+
+    def save(self, path: str | os.PathLike[str]) -> None:
+        """Write the model (aside, then renamed over ``path``)."""
+        path = Path(path)
+        tmp = path.with_name(path.name + ".tmp")
+        try:
+            tmp.write_text(json.dumps(self.to_dict(), indent=1) + "\n", encoding="utf-8")
+            os.replace(tmp, path)
+        except OSError as err:
+            raise ModelFileError(f"{path}: cannot write the model ({err.strerror})") from err
+
+    @classmethod
+    def load(cls, path: str | os.PathLike[str] = SHIPPED_MODEL) -> TugModel:
+        """Read a model file; `ModelFileError` when it is missing or malformed."""
+        path = Path(path)
+        try:
+            data = json.loads(path.read_text(encoding="utf-8"))
+        except OSError as err:
+            raise ModelFileError(f"{path}: cannot read the TUG model ({err.strerror})") from err
+        except ValueError as err:
+            raise ModelFileError(f"{path}: not valid JSON ({err})") from err
+        return cls.from_dict(data, str(path))

@@ -1,0 +1,65 @@
+"""Standing stops: where the person stands still during a trial (pure numpy).
+
+A *pause* is a run of frames, at least `PauseRule.min_s` long, in which the person is
+upright (pelvis above the sitting-standing midpoint, see `upright_threshold`), the pelvis
+moves slower than ``speed_m_s`` (over the floor and up or down) and the body turns slower
+than ``rotation_deg_s`` about the vertical. A stop of any length before the turn, in the middle
+of a walk or in front of the chair is a pause and never part of the phase around it: the
+segmentation sets pauses aside (`analysis.canonical`) and finds the phases in what is left.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import numpy.typing as npt
+
+from analysis.features import TugSignals
+from analysis.signals import derivative
+
+BoolArray = npt.NDArray[np.bool_]
+
+
+@dataclass(frozen=True)
+class PauseRule:
+    """What counts as standing still (physical units)."""
+
+    speed_m_s: float = 0.1
+    rotation_deg_s: float = 15.0
+    min_s: float = 1.0
+
+
+def upright_threshold(height_rel: npt.NDArray[np.float64]) -> float:
+    """Relative pelvis height halfway between the recording's sitting and standing levels
+    (medians of the frames below 0.8 and above 0.85), kept within 0.72-0.9."""
+    h = height_rel[np.isfinite(height_rel)]
+    sit = float(np.median(h[h < 0.8])) if (h < 0.8).any() else 0.6
+    stand = float(np.median(h[h > 0.85])) if (h > 0.85).any() else 1.0
+    return float(np.clip((sit + stand) / 2, 0.72, 0.9))
+
+
+def runs(mask: BoolArray) -> list[tuple[int, int]]:
+    """(first, end exclusive) of each run of True."""
+    d = np.diff(np.concatenate([[0], np.asarray(mask, dtype=np.int8), [0]]))
+    return list(zip(np.flatnonzero(d == 1).tolist(), np.flatnonzero(d == -1).tolist(),
+                    strict=True))
+
+
+def find_pauses(sig: TugSignals, rule: PauseRule | None = None) -> BoolArray:
+    """Frames of the recording that belong to a pause; shape (N,).
+
+    Parameters
+    ----------
+    sig : TugSignals
+    rule : PauseRule, optional
+    """
+    rule = rule or PauseRule()
+    upright = sig.height_rel > upright_threshold(sig.height_rel)
+    speed = np.hypot(sig.speed, derivative(sig.height_m, sig.fps))
+    still = upright & (speed < rule.speed_m_s) & (sig.rotation_rate_deg_s < rule.rotation_deg_s)
+    out = np.zeros(len(sig), dtype=bool)
+    for a, b in runs(still):
+        if (b - a) / sig.fps >= rule.min_s:
+            out[a:b] = True
+    return out

@@ -1,0 +1,118 @@
+"""How fast a person moves, compared with the trials a model was fitted on (pure numpy).
+
+Patients take 7 to 40 s for a TUG. The boundaries' learned parts (detector offsets, voters)
+are in seconds of a typical trial; a patient twice as slow takes twice as long over each
+movement, and labellers' conventions stretch with it. So each recording's *tempo* is
+measured on three movements (pauses set aside):
+
+=====  ====================================================================================
+rise   the pelvis going from 20 % to 80 % of the way from its seated to its standing height
+sit    the pelvis going from 80 % to 20 % of the way down to its seated height
+bout   the time the pelvis is up (above the sitting-standing midpoint): the whole trial
+       from the rise to the sitting down, over the standard 3 m walkway
+=====  ====================================================================================
+
+Crossings are interpolated between frames. The tempo factor is the median of
+(duration / the model's reference duration) over the movements found (geometric: the
+median of the log ratios), kept within 1/4 - 6; `analysis.canonical` plays the recording
+that much faster or slower before the phases are found. (The turn is not timed: on the
+dev trials its timing, from the walking velocity reversing, varied tenfold between trials
+of a similar tempo.)
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+import numpy as np
+import numpy.typing as npt
+
+from analysis.events import Bout
+from analysis.features import TugSignals
+
+FloatArray = npt.NDArray[np.float64]
+
+#: The movements timed.
+MOVEMENTS = ("rise", "sit", "bout")
+#: Fractions of the height change between which the rise and the sitting down are timed.
+LOW, HIGH = 0.2, 0.8
+#: Bounds of the tempo factor (a 40 s TUG is about five times as slow as the dev trials).
+TEMPO_RANGE = (0.25, 6.0)
+
+
+def _crossing(x: FloatArray, level: float, start: int, step: int, stop: int) -> float:
+    """Fractional index where ``x`` first crosses ``level`` walking from ``start`` by
+    ``step`` (towards ``stop``, exclusive), starting on the side it is on at ``start``;
+    NaN when it does not."""
+    below = x[start] < level
+    i = start
+    while (i + step < stop if step > 0 else i + step > stop) and 0 <= i + step < len(x):
+        j = i + step
+        if (x[j] < level) != below:
+            d = x[j] - x[i]
+            frac = (level - x[i]) / d if d != 0 else 0.0
+            return i + step * float(np.clip(frac, 0.0, 1.0))
+        i = j
+    return float("nan")
+
+
+def _span(sig: TugSignals, b: Bout, rest: slice) -> tuple[float, float] | None:
+    """(seated level, standing minus seated) of the relative pelvis height around a bout,
+    the seated level from ``rest``; None without a seated baseline or a rise."""
+    if rest.stop <= rest.start:
+        return None
+    h = sig.height_rel
+    seated = float(np.median(h[rest]))
+    span = float(np.percentile(h[b.rise:b.sit + 1], 75)) - seated
+    return (seated, span) if span > 0.05 else None
+
+
+def _rise_s(sig: TugSignals, b: Bout) -> float:
+    levels = _span(sig, b, b.rest_before)
+    if levels is None:
+        return float("nan")
+    seated, span = levels
+    h = sig.height_rel
+    hi = _crossing(h, seated + HIGH * span, b.rest_before.start, 1, b.sit + 1)
+    if np.isnan(hi):
+        return float("nan")
+    lo = _crossing(h, seated + LOW * span, int(hi), -1, b.rest_before.start - 1)
+    return (hi - lo) / sig.fps
+
+
+def _sit_s(sig: TugSignals, b: Bout) -> float:
+    levels = _span(sig, b, b.rest_after)
+    if levels is None:
+        return float("nan")
+    seated, span = levels
+    h = sig.height_rel
+    lo = _crossing(h, seated + LOW * span, b.sit, 1, b.rest_after.stop)
+    if np.isnan(lo):
+        return float("nan")
+    hi = _crossing(h, seated + HIGH * span, int(np.ceil(lo)), -1, b.rise - 1)
+    return (lo - hi) / sig.fps
+
+
+def _bout_s(sig: TugSignals, b: Bout) -> float:
+    return (b.sit + 1 - b.rise) / sig.fps
+
+
+def movement_durations(sig: TugSignals, bouts: Sequence[Bout]) -> dict[str, float]:
+    """Median duration (seconds) of each movement of `MOVEMENTS` over the bouts in which
+    it was timed; movements timed in none are left out."""
+    found: dict[str, list[float]] = {m: [] for m in MOVEMENTS}
+    for b in bouts:
+        for name, fn in (("rise", _rise_s), ("sit", _sit_s), ("bout", _bout_s)):
+            d = fn(sig, b)
+            if np.isfinite(d) and d > 0:
+                found[name].append(d)
+    return {m: float(np.median(v)) for m, v in found.items() if v}
+
+
+def tempo_factor(durations: dict[str, float], reference_s: dict[str, float]) -> float:
+    """How many times slower than the reference a recording moves (geometric median of the
+    duration ratios, within `TEMPO_RANGE`); 1 when nothing can be compared."""
+    ratios = [d / reference_s[m] for m, d in durations.items() if m in reference_s]
+    if not ratios:
+        return 1.0
+    return float(np.clip(np.exp(np.median(np.log(ratios))), *TEMPO_RANGE))

@@ -1,0 +1,217 @@
+"""Variations of labelled TUG recordings: the ways real recordings differ from the dev set.
+
+Each function takes a `Labelled` recording (3D points, per-frame phase labels, time stamps)
+and returns a changed copy whose labels still say what the person does in every frame, so
+a segmentation can be scored on it as on the original (`scripts/evaluate_tug.py
+--families`). The changes are those seen on recordings the method had never met:
+
+* the sensor tilted (`rotated`: pitch about its lateral axis, roll about its viewing axis);
+* a patient faster or slower (`retimed` by a speed factor) and another frame rate
+  (`resampled`);
+* a standing stop of any length (`with_stop`: the person slows to a halt over
+  ``ramp_s``, stands swaying slightly, and goes on; the stop is labelled as the phase it
+  interrupts, as a clinician would score it: a stop before the turn belongs to the walk);
+* tracking noise (`with_noise`), dropped frames (`with_drops`: rows removed, time stamps
+  kept) and a recording that starts late (`cut`).
+
+Pure numpy. Time warps interpolate the joints linearly between the two source frames around
+each new instant (NaN when either is missing) and take the label of the nearest source frame.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass, replace
+
+import numpy as np
+import numpy.typing as npt
+
+from analysis.evaluation import boundary_frames
+
+FloatArray = npt.NDArray[np.float64]
+IntArray = npt.NDArray[np.int64]
+
+
+@dataclass(frozen=True)
+class Labelled:
+    """A labelled recording.
+
+    Attributes
+    ----------
+    points : ndarray of shape (N, 33, 3), metres, NaN where missing.
+    labels : ndarray of shape (N,), phase codes 0-5 (`analysis.segmentation.PHASES`).
+    time_s : ndarray of shape (N,), capture time of each frame, increasing.
+    fps : nominal frame rate.
+    name : what the recording is (for tables and messages).
+    """
+
+    points: FloatArray
+    labels: IntArray
+    time_s: FloatArray
+    fps: float
+    name: str = ""
+
+    def __post_init__(self) -> None:
+        n = len(self.points)
+        if self.points.shape[1:] != (33, 3) or self.labels.shape != (n,) or \
+                self.time_s.shape != (n,):
+            raise ValueError(f"points (N, 33, 3), labels (N,) and time_s (N,) required; got "
+                             f"{self.points.shape}, {self.labels.shape}, {self.time_s.shape}")
+
+    @classmethod
+    def regular(cls, points: npt.ArrayLike, labels: npt.ArrayLike, fps: float,
+                name: str = "") -> Labelled:
+        """A recording sampled at ``fps`` from time 0."""
+        p = np.asarray(points, dtype=float)
+        return cls(p, np.asarray(labels, dtype=np.int64), np.arange(len(p)) / fps, fps, name)
+
+    def boundary_s(self, name: str) -> float:
+        """Time of the first frame after a labelled boundary (see
+        `analysis.evaluation.boundary_frames`); `KeyError` when the labels lack it."""
+        return float(self.time_s[boundary_frames(self.labels)[name]])
+
+
+def rotated(rec: Labelled, axis: npt.ArrayLike, angle_deg: float) -> Labelled:
+    """The recording seen by a sensor turned by ``angle_deg`` about ``axis`` (3,) through
+    its origin (Rodrigues' formula; positive angles counter-clockwise about the axis)."""
+    k = np.asarray(axis, dtype=float)
+    k = k / np.linalg.norm(k)
+    a = np.radians(angle_deg)
+    kx = np.array([[0.0, -k[2], k[1]], [k[2], 0.0, -k[0]], [-k[1], k[0], 0.0]])
+    r = np.eye(3) + np.sin(a) * kx + (1.0 - np.cos(a)) * (kx @ kx)
+    return replace(rec, points=rec.points @ r.T, name=f"{rec.name} rotated {angle_deg:+g} deg")
+
+
+def warped(rec: Labelled, t_new: FloatArray, t_src: FloatArray, name: str) -> Labelled:
+    """A recording sampled at times ``t_new`` (M,) showing the source at ``t_src`` (M,).
+
+    Joints are interpolated linearly between the two source frames around each ``t_src``
+    (NaN when either is missing); labels are those of the nearest source frame.
+    """
+    ts = rec.time_s
+    t_src = np.clip(np.asarray(t_src, dtype=float), ts[0], ts[-1])
+    hi = np.clip(np.searchsorted(ts, t_src, side="right"), 1, len(ts) - 1)
+    lo = hi - 1
+    span = ts[hi] - ts[lo]
+    w = np.where(span > 0, (t_src - ts[lo]) / np.where(span > 0, span, 1.0), 0.0)
+    pts = (1.0 - w)[:, None, None] * rec.points[lo] + w[:, None, None] * rec.points[hi]
+    nearest = np.where(w < 0.5, lo, hi)
+    return Labelled(pts, rec.labels[nearest].copy(), np.asarray(t_new, dtype=float), rec.fps,
+                    name)
+
+
+def retimed(rec: Labelled, speed: float) -> Labelled:
+    """The whole trial performed ``speed`` times as fast (0.5: a patient twice as slow),
+    recorded at the same frame rate."""
+    duration = rec.time_s[-1] - rec.time_s[0]
+    t_new = np.arange(0.0, duration / speed + 1e-9, 1.0 / rec.fps)
+    return warped(rec, t_new, rec.time_s[0] + t_new * speed, f"{rec.name} at {speed:g}x speed")
+
+
+def resampled(rec: Labelled, fps: float) -> Labelled:
+    """The recording at another frame rate (linear interpolation of the joints)."""
+    duration = rec.time_s[-1] - rec.time_s[0]
+    t_new = np.arange(0.0, duration + 1e-9, 1.0 / fps)
+    out = warped(rec, t_new, rec.time_s[0] + t_new, f"{rec.name} at {fps:g} fps")
+    return replace(out, fps=fps)
+
+
+def _ramp(u: FloatArray) -> FloatArray:
+    """Smooth step 0 -> 1 over u in [0, 1]."""
+    u = np.clip(u, 0.0, 1.0)
+    return (1.0 - np.cos(np.pi * u)) / 2.0
+
+
+def with_stop(rec: Labelled, at_s: float, stop_s: float, ramp_s: float = 0.5,
+              sway_m: float = 0.005, seed: int = 0) -> Labelled:
+    """A standing stop of ``stop_s`` seconds inserted at source time ``at_s``.
+
+    The person slows to a halt over the ``ramp_s`` before ``at_s`` (the source plays ever
+    slower), stands still for ``stop_s`` with a slow sway of about ``sway_m`` of the whole
+    body and per-joint jitter of the same size, then speeds up again over ``ramp_s``. The
+    frames of the stop carry the label at ``at_s``.
+    """
+    dt = 1.0 / rec.fps
+    extra = stop_s + ramp_s  # the two half-speed ramps cost ramp_s of source time in all
+    duration = rec.time_s[-1] - rec.time_s[0] + extra
+    t_new = np.arange(0.0, duration + 1e-9, dt)
+    t0 = at_s - rec.time_s[0]
+    # source speed: 1, down to 0 over the ramp ending at the stop, 0, back up to 1
+    down = t0 - ramp_s / 2  # the ramp-down starts here (new time); it covers ramp_s / 2 of source
+    speed = np.ones_like(t_new)
+    speed -= _ramp((t_new - down) / ramp_s)
+    speed += _ramp((t_new - (down + ramp_s + stop_s)) / ramp_s)
+    t_src = rec.time_s[0] + np.concatenate([[0.0], np.cumsum((speed[1:] + speed[:-1]) / 2 * dt)])
+    out = warped(rec, t_new, t_src, f"{rec.name} with a {stop_s:g} s stop at {at_s:.2f} s")
+    rng = np.random.default_rng(seed)
+    still = 1.0 - speed  # 1 while stopped, blending in and out with the ramps
+    n = len(t_new)
+    sway = np.cumsum(rng.normal(0.0, 1.0, (n, 3)), axis=0)
+    k = max(1, round(rec.fps))
+    sway = np.apply_along_axis(lambda x: np.convolve(x, np.ones(k) / k, mode="same"), 0, sway)
+    sway -= sway.mean(axis=0)
+    sway *= sway_m / max(float(sway.std()), 1e-12)
+    jitter = rng.normal(0.0, sway_m, out.points.shape)
+    pts = out.points + still[:, None, None] * (sway[:, None, :] + jitter)
+    return replace(out, points=pts)
+
+
+def with_noise(rec: Labelled, sd_m: float, seed: int = 0) -> Labelled:
+    """Independent Gaussian noise of ``sd_m`` on every coordinate of every joint."""
+    rng = np.random.default_rng(seed)
+    return replace(rec, points=rec.points + rng.normal(0.0, sd_m, rec.points.shape),
+                   name=f"{rec.name} with {100 * sd_m:g} cm noise")
+
+
+def with_drops(rec: Labelled, fraction: float, seed: int = 0) -> Labelled:
+    """A random ``fraction`` of the frames removed (the rows are gone, the time stamps of
+    the others kept, as in a session whose camera dropped frames); first and last kept."""
+    rng = np.random.default_rng(seed)
+    n = len(rec.labels)
+    keep = rng.random(n) >= fraction
+    keep[0] = keep[-1] = True
+    return Labelled(rec.points[keep], rec.labels[keep], rec.time_s[keep], rec.fps,
+                    f"{rec.name} with {100 * fraction:g} % of frames dropped")
+
+
+def cut(rec: Labelled, start_s: float) -> Labelled:
+    """The recording from ``start_s`` on (a camera started late)."""
+    keep = rec.time_s >= start_s - 1e-9
+    return Labelled(rec.points[keep], rec.labels[keep], rec.time_s[keep] - start_s, rec.fps,
+                    f"{rec.name} from {start_s:.2f} s")
+
+
+def _mid(rec: Labelled, a: str, b: str) -> float:
+    return (rec.boundary_s(a) + rec.boundary_s(b)) / 2
+
+
+def _before_turn(rec: Labelled) -> float:
+    """The last walk-out instant before the labelled turn."""
+    return rec.boundary_s("turn_start") - 1.0 / rec.fps
+
+
+#: Sensor axes of a Kinect (x lateral, y up, z depth along the walkway).
+LATERAL, DEPTH = np.array([1.0, 0.0, 0.0]), np.array([0.0, 0.0, 1.0])
+
+#: The robustness families of ``scripts/evaluate_tug.py --families``: name to the change
+#: made to a dev trial (recorded by a Kinect looking along the walkway). ``seed`` varies the
+#: random parts per trial.
+FAMILIES: dict[str, Callable[[Labelled, int], Labelled]] = {
+    "unchanged": lambda r, s: r,
+    "pitched +10 deg": lambda r, s: rotated(r, LATERAL, 10.0),
+    "pitched -10 deg": lambda r, s: rotated(r, LATERAL, -10.0),
+    "rolled +10 deg": lambda r, s: rotated(r, DEPTH, 10.0),
+    "rolled -10 deg": lambda r, s: rotated(r, DEPTH, -10.0),
+    "2 s stop before the turn": lambda r, s: with_stop(r, _before_turn(r), 2.0, seed=s),
+    "10 s stop before the turn": lambda r, s: with_stop(r, _before_turn(r), 10.0, seed=s),
+    "5 s stop mid-walk out": lambda r, s: with_stop(r, _mid(r, "standing", "turn_start"), 5.0,
+                                                   seed=s),
+    "5 s stop mid-walk back": lambda r, s: with_stop(r, _mid(r, "turn_end", "approach"), 5.0,
+                                                    seed=s),
+    "0.5x speed": lambda r, s: retimed(r, 0.5),
+    "2x speed": lambda r, s: retimed(r, 2.0),
+    "60 fps": lambda r, s: resampled(r, 60.0),
+    "2 cm noise": lambda r, s: with_noise(r, 0.02, seed=s),
+    "10 % frames dropped": lambda r, s: with_drops(r, 0.10, seed=s),
+    "starts mid-rise": lambda r, s: cut(r, _mid(r, "start", "standing")),
+}

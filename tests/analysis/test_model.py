@@ -1,0 +1,84 @@
+"""The TUG model file: what it holds, a round trip, and every malformed field named."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+
+from analysis.channels import CHANNELS
+from analysis.errors import ModelFileError
+from analysis.events import BOUNDARIES, DETECTORS
+from analysis.model import FORMAT, SHIPPED_MODEL, VERSION, TugModel
+from analysis.voting import LAGS_S
+
+
+def test_the_shipped_model_says_what_it_was_fitted_on(model):
+    assert model.fps == 30.0
+    assert set(model.voters) == set(BOUNDARIES)
+    assert set(model.offsets_s) == {d for names in DETECTORS.values() for d in names}
+    assert set(model.tempo_reference_s) == {"rise", "sit", "bout"}
+    assert model.fitted_on["data"] == "tug_kinect_dev.npz"
+    assert model.fitted_on["trials"] == 35
+    assert len(model.fitted_on["sha256"]) == 64
+    assert all(v.coef.shape == (len(CHANNELS) * len(LAGS_S),) for v in model.voters.values())
+
+
+def test_round_trip(model, tmp_path):
+    path = tmp_path / "m.json"
+    model.save(path)
+    back = TugModel.load(path)
+    assert back.offsets_s == pytest.approx(model.offsets_s, abs=1e-4)
+    assert back.tempo_reference_s == pytest.approx(model.tempo_reference_s, abs=1e-4)
+    assert back.fitted_on == model.fitted_on
+    for name, v in model.voters.items():
+        np.testing.assert_allclose(back.voters[name].coef, v.coef, atol=1e-6)
+        assert back.voters[name].radius_s == v.radius_s
+    assert not (tmp_path / "m.json.tmp").exists()
+
+
+def _edit(data: dict, path: str, value: object) -> dict:
+    out = json.loads(json.dumps(data))
+    *keys, last = path.split(".")
+    node = out
+    for k in keys:
+        node = node[k]
+    if value is KeyError:
+        del node[last]
+    else:
+        node[last] = value
+    return out
+
+
+@pytest.mark.parametrize(("path", "value", "message"), [
+    ("format", "x", r"not a TUG model file \(format must be 'iaso-tug-model'\)"),
+    ("version", 1, r"model version 1; this software reads version 2"),
+    ("fps", -3, r"fps must be positive"),
+    ("offsets_s", KeyError, r"missing or malformed field 'offsets_s'"),
+    ("offsets_s.head_moves", "soon", r"missing or malformed field"),
+    ("offsets_s.wobble", 0.1, r"offsets_s has unknown detector\(s\) \['wobble'\]"),
+    ("tempo_reference_s.rise", 0.0, r"tempo_reference_s must give positive durations"),
+    ("voters.channels", ["x"], r"voters\.channels/lags_s differ"),
+    ("voters.boundaries.lunch", {}, r"voters\.boundaries must be named by"),
+    ("voters.boundaries.start.coef", [1.0], r"voters\.boundaries\.start: mean, scale and coef "
+                                            r"must be 144 finite numbers"),
+    ("voters.boundaries.start.radius_s", -1,
+     r"voters\.boundaries\.start: intercept_s must be finite and radius_s positive"),
+], ids=lambda x: x if isinstance(x, str) else None)
+def test_malformed_fields_are_named(model, tmp_path, path, value, message):
+    bad = tmp_path / "bad.json"
+    bad.write_text(json.dumps(_edit(model.to_dict(), path, value)))
+    with pytest.raises(ModelFileError, match=rf"^{bad}: {message}"):
+        TugModel.load(bad)
+
+
+def test_unreadable_files(tmp_path):
+    with pytest.raises(ModelFileError, match=r"cannot read the TUG model"):
+        TugModel.load(tmp_path / "missing.json")
+    (tmp_path / "x.json").write_text("{")
+    with pytest.raises(ModelFileError, match=r"x\.json: not valid JSON"):
+        TugModel.load(tmp_path / "x.json")
+    assert SHIPPED_MODEL.name == "tug_model.json"
+    assert json.loads(SHIPPED_MODEL.read_text())["format"] == FORMAT
+    assert json.loads(SHIPPED_MODEL.read_text())["version"] == VERSION

@@ -1,0 +1,69 @@
+"""Standing stops found, slow movements not taken for them; the tempo of a slowed trial."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from analysis.features import compute_signals
+from analysis.pauses import PauseRule, find_pauses, runs
+from analysis.segmentation import Params, find_bouts
+from analysis.tempo import TEMPO_RANGE, movement_durations, tempo_factor
+from analysis.variations import Labelled, retimed
+from tests.analysis import synthetic as syn
+
+FPS = 30.0
+Z = np.array([0.0, 0.0, 1.0])
+
+
+def _pauses(pts: np.ndarray) -> list[tuple[float, float]]:
+    return [(a / FPS, b / FPS) for a, b in runs(find_pauses(compute_signals(pts, Z, FPS)))]
+
+
+@pytest.mark.parametrize("stop_s", [1.5, 10.0])
+def test_a_stop_before_the_turn_is_one_pause_of_its_length(stop_s):
+    pts, track = syn.recording(stop_before_turn_s=stop_s)
+    (a, b), = _pauses(pts)
+    turn = track.boundaries[0]["turn_start"]
+    assert a == pytest.approx(turn - stop_s, abs=0.15)
+    assert b == pytest.approx(turn, abs=0.15)
+
+
+def test_walking_turning_rising_and_sitting_hold_no_pause():
+    pts, _ = syn.recording((1, -1))
+    assert _pauses(pts) == []
+    # twice as slow: still moving (0.5 m/s walks, 90 deg/s turns)
+    slow, _ = syn.recording(slow=2.0)
+    assert _pauses(slow) == []
+
+
+def test_a_short_stand_is_no_pause_and_the_rule_is_in_physical_units():
+    pts, _ = syn.recording(pause_s=0.8)
+    assert _pauses(pts) == []
+    assert len(_pauses(syn.recording(pause_s=1.5)[0])) == 1
+    sig = compute_signals(syn.recording(pause_s=1.5)[0], Z, FPS)
+    assert not find_pauses(sig, PauseRule(min_s=2.0)).any()
+
+
+@pytest.mark.parametrize("speed", [0.5, 2.0])
+def test_the_tempo_of_a_trial_played_slower_or_faster(speed):
+    pts, track = syn.recording()
+    rec = Labelled.regular(pts, track.labels, FPS)
+
+    def durations(r: Labelled) -> dict[str, float]:
+        sig = compute_signals(r.points, Z, FPS)
+        return movement_durations(sig, find_bouts(sig, Params()))
+
+    ref = durations(rec)
+    assert set(ref) == {"rise", "sit", "bout"}
+    assert tempo_factor(ref, ref) == 1.0
+    assert tempo_factor(durations(retimed(rec, speed)), ref) == pytest.approx(1 / speed,
+                                                                                rel=0.05)
+
+
+def test_tempo_factor_bounds_and_nothing_to_compare():
+    assert tempo_factor({}, {"rise": 1.0}) == 1.0
+    assert tempo_factor({"rise": 100.0}, {"rise": 1.0}) == TEMPO_RANGE[1]
+    # the median of the log ratios: one odd movement does not move it
+    assert tempo_factor({"rise": 2.0, "sit": 2.2, "bout": 9.0},
+                        {"rise": 1.0, "sit": 1.0, "bout": 1.0}) == pytest.approx(2.2)

@@ -1,0 +1,88 @@
+"""The variations of labelled recordings do what they say, and keep the labels true."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from analysis.evaluation import boundary_frames
+from analysis.variations import (
+    FAMILIES,
+    Labelled,
+    cut,
+    resampled,
+    retimed,
+    rotated,
+    with_drops,
+    with_noise,
+    with_stop,
+)
+from tests.analysis import synthetic as syn
+
+FPS = 30.0
+
+
+@pytest.fixture(scope="module")
+def rec() -> Labelled:
+    pts, track = syn.recording()
+    return Labelled.regular(pts, np.asarray(track.labels) % 6, FPS, "synthetic")
+
+
+def test_rotation_keeps_the_body_and_turns_it(rec):
+    r = rotated(rec, [1, 0, 0], 90.0)
+    np.testing.assert_allclose(r.points[..., 1], -rec.points[..., 2], atol=1e-12)
+    np.testing.assert_allclose(r.points[..., 2], rec.points[..., 1], atol=1e-12)
+    assert (r.labels == rec.labels).all()
+
+
+@pytest.mark.parametrize("speed", [0.5, 2.0])
+def test_retimed_stretches_time_and_labels_alike(rec, speed):
+    r = retimed(rec, speed)
+    assert r.time_s[-1] == pytest.approx(rec.time_s[-1] / speed, abs=1 / FPS)
+    for name in ("standing", "turn_end", "seated"):
+        assert r.boundary_s(name) == pytest.approx(rec.boundary_s(name) / speed, abs=1 / FPS)
+    # the pelvis passes the same places
+    k = round(len(r.labels) / 2)
+    src = round(k * speed)
+    np.testing.assert_allclose(r.points[k], rec.points[src], atol=0.05)
+
+
+def test_resampled_at_60_fps(rec):
+    r = resampled(rec, 60.0)
+    assert r.fps == 60.0 and len(r.labels) == 2 * len(rec.labels) - 1
+    np.testing.assert_allclose(r.points[::2], rec.points, atol=1e-12)
+    assert r.boundary_s("turn_start") == pytest.approx(rec.boundary_s("turn_start"),
+                                                       abs=1 / 60)
+
+
+def test_a_stop_is_inserted_still_and_labelled_as_the_phase_it_interrupts(rec):
+    at = rec.boundary_s("turn_start") - 1 / FPS
+    r = with_stop(rec, at, 5.0, ramp_s=0.5, sway_m=0.005)
+    assert r.time_s[-1] == pytest.approx(rec.time_s[-1] + 5.5, abs=1 / FPS)
+    # the turn starts once the person speeds up again: after the ramp down (0.25 s longer
+    # than walking), the stop, and the first frame of the ramp up
+    shift = r.boundary_s("turn_start") - rec.boundary_s("turn_start")
+    assert 5.25 < shift < 5.5
+    assert r.boundary_s("standing") == pytest.approx(rec.boundary_s("standing"), abs=1 / FPS)
+    still = (r.time_s > at + 0.3) & (r.time_s < at + 5.2)
+    assert (r.labels[still] == 2).all()  # walk out
+    pelvis = r.points[still, 23]
+    assert np.ptp(pelvis, axis=0).max() < 0.05  # a few millimetres of sway, no walking
+
+
+def test_noise_drops_and_cut(rec):
+    n = with_noise(rec, 0.02, seed=1)
+    assert np.nanstd(n.points - rec.points) == pytest.approx(0.02, rel=0.05)
+    d = with_drops(rec, 0.1, seed=1)
+    assert len(d.labels) == pytest.approx(0.9 * len(rec.labels), rel=0.05)
+    assert d.time_s[0] == 0.0 and d.time_s[-1] == rec.time_s[-1]
+    c = cut(rec, 2.8)
+    assert c.time_s[0] == pytest.approx(0.0, abs=1e-9)
+    assert "start" not in boundary_frames(c.labels) and c.labels[0] == 1
+
+
+def test_every_family_keeps_all_six_boundaries_but_the_cut_one(rec):
+    for name, change in FAMILIES.items():
+        b = boundary_frames(change(rec, 0).labels)
+        expected = {"standing", "turn_start", "turn_end", "approach", "seated"}
+        assert set(b) == (expected if name == "starts mid-rise" else {"start", *expected}), name
