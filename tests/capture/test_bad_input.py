@@ -149,7 +149,7 @@ def tiny_disk():
 def test_disk_full_mid_take_keeps_what_was_written(capsys, tiny_disk, demo_video):
     out = tiny_disk / "take"
     rc, line = _run(capsys, "record", "--source", demo_video, "--out", str(out))
-    assert rc == 2 and "No space left on device" in line
+    assert rc == 74 and "No space left on device" in line  # a failed write (iaso.errors)
     t = csvio.read_pose3d(out / "pose3d.csv")  # what was recorded still parses
     assert len(t) > 0 and np.isfinite(t.points[:, 23]).any()
 

@@ -78,7 +78,7 @@ def test_iaso_tug_runs_on_the_single_camera_session(office, tmp_path):
     _, out = office
     assert main(["-q", "tug", str(out), "--out", str(tmp_path / "tug")]) == 0
     result = json.loads((tmp_path / "tug" / "tug.json").read_text())
-    assert result["up_axis"] == "+z" and result["trials"]
+    assert result["up_axis_hint"] == "+z" and result["trials"]
 
 
 def _session(folder: Path, width: int = 640, height: int = 480) -> Path:
