@@ -101,6 +101,7 @@ class App:
 
     def _destroy(self) -> None:
         self.closed = True
+        self.recorder.close_estimators()
         for w in self.replays:
             if not w._closed:
                 w.close()

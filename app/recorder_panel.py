@@ -63,6 +63,8 @@ class RecorderPanel(ttk.LabelFrame):
             self.table.column(col, width=width, anchor=tk.E if col != "#0" else tk.W)
         self.table.grid(row=7, column=0, columnspan=3, sticky="ew")
         self.job: RecordingJob | None = None
+        #: pose graphs kept loaded between takes, so "Start recording" begins at once
+        self.estimators = None
         self.slot: LatestInstant | None = None
         self.last_session: Path | None = None
         self._up_axis = "+z"
@@ -98,10 +100,11 @@ class RecorderPanel(ttk.LabelFrame):
                 raise UsageError(f"session name {name!r}: expected a plain folder name")
             target = self.folder() / name
             self.slot = LatestInstant()
+            settings = self._settings()
             self.job = RecordingJob(specs, calibration=self.sources.calibration(),
-                                    folder=target, settings=self._settings(),
-                                    listeners=[self.slot],
-                                    publish=bool(self.publish_var.get()))
+                                    folder=target, settings=settings, listeners=[self.slot],
+                                    publish=bool(self.publish_var.get()),
+                                    estimators=self.warm_estimators(settings.pose, len(specs)))
         except IasoError as err:
             self.status_bar.error(str(err), title="Cannot start recording")
             return
@@ -151,6 +154,8 @@ class RecorderPanel(ttk.LabelFrame):
                 self.table.insert("", tk.END, iid=iid, text=c.name, values=values)
 
     def _finished(self, job: RecordingJob) -> None:
+        if self.estimators is not None:
+            self.estimators.recycle()  # reset and warm again in the background
         self.button.configure(text="Start recording", state=tk.NORMAL)
         self.last_session = job.folder
         if job.error is not None:
@@ -161,6 +166,22 @@ class RecorderPanel(ttk.LabelFrame):
                                  f"({s.status})")
         self.name_var.set(session_name())
         self.on_finished(job.folder)
+
+    def warm_estimators(self, pose, n: int):
+        """The kept pose estimators, made anew when the model or the number of cameras
+        grew (`capture.pose.WarmEstimators`; they load on threads of their own)."""
+        from capture.pose import WarmEstimators
+
+        if self.estimators is None or not self.estimators.fits(pose, n):
+            if self.estimators is not None:
+                self.estimators.close()
+            self.estimators = WarmEstimators(pose, n)
+        return self.estimators
+
+    def close_estimators(self) -> None:
+        if self.estimators is not None:
+            self.estimators.close()
+            self.estimators = None
 
     def wait_stopped(self, then: Callable[[], None]) -> None:
         """Stop the take, keep Tk alive until its files are closed, then call ``then``."""

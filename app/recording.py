@@ -22,11 +22,13 @@ class RecordingJob:
 
     def __init__(self, specs: list[str], *, calibration: Path | None, folder: Path,
                  settings: PipelineSettings, listeners: list | None = None,
-                 publish: bool = False):
+                 publish: bool = False, estimators=None):
         """``publish``: also send posture, position and skeleton as ROS 2 topics over DDS
-        (`robot.publisher`, default domain and ``/iaso`` prefix)."""
+        (`robot.publisher`, default domain and ``/iaso`` prefix); ``estimators``: warm pose
+        estimators kept by the app between takes (`capture.pose.WarmEstimators`)."""
         self.specs, self.calibration, self.folder = list(specs), calibration, Path(folder)
         self.publish = publish
+        self.estimators = estimators
         self.settings = settings
         self.listeners = list(listeners or [])
         self.pipeline: Pipeline | None = None
@@ -55,7 +57,8 @@ class RecordingJob:
                 publisher = open_publisher(rig, latency=latency)
                 listeners.append(publisher.on_instant)
             self.pipeline = Pipeline(self.specs, rig=rig, settings=self.settings,
-                                     folder=self.folder, listeners=listeners, latency=latency)
+                                     folder=self.folder, listeners=listeners, latency=latency,
+                                     estimators=self.estimators)
             if self._stop_requested.is_set():
                 self.pipeline.stop()
             try:

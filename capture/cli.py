@@ -170,15 +170,27 @@ def settings_from_args(args: argparse.Namespace):
 
 
 def run_record(args: argparse.Namespace) -> int:
+    from capture.pose import WarmEstimators
+
+    settings = settings_from_args(args)
+    check_single_camera_flags(args)
+    # the pose graphs load on their own threads from now on, while the rest is imported
+    # and the cameras open (start-up, see capture.pipeline)
+    estimators = WarmEstimators(settings.pose, len(args.source))
+    try:
+        return _record(args, settings, estimators)
+    finally:
+        estimators.close()
+
+
+def _record(args: argparse.Namespace, settings, estimators) -> int:
     from calibration.toml_io import load_rig
     from capture.latency import LatencyMeter
     from capture.pipeline import Pipeline
     from capture.status import StatusLine
     from capture.summary import print_summary
 
-    settings = settings_from_args(args)
     rig = load_rig(args.calibration) if args.calibration else None
-    check_single_camera_flags(args)
     intrinsics = load_rig(args.intrinsics) if args.intrinsics else None
     latency = LatencyMeter()
     with ExitStack() as stack:
@@ -190,7 +202,7 @@ def run_record(args: argparse.Namespace) -> int:
         pipe = Pipeline(args.source, rig=rig, intrinsics=intrinsics,
                         intrinsics_source=str(args.intrinsics), settings=settings,
                         folder=args.out, listeners=[x.on_instant for x in extras],
-                        latency=latency)
+                        latency=latency, estimators=estimators)
         previous = {s: signal.signal(s, lambda *_: pipe.stop()) for s in (signal.SIGINT,
                                                                           signal.SIGTERM)}
         # -q: warnings and errors only; -v: the latencies too

@@ -45,7 +45,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from capture.fusion import Fused, Fuser
-from capture.latency import LatencyMeter
+from capture.latency import LatencyMeter, log_startup
 from capture.pose import PoseResult
 from capture.quality import TakeQuality
 from capture.recorder import SessionRecorder
@@ -289,6 +289,8 @@ class TakeConsumer:
         if self.sync is None:
             raise RuntimeError("TakeConsumer.start(pairing) must come before the first view")
         cam = sample.camera
+        if not any(self.received):
+            log_startup(log, "first view")
         self.received[cam] += 1
         if self.latency is not None:
             self.latency.record("pose", sample.t_capture_s, sample.t_pose_s)
@@ -419,6 +421,7 @@ class TakeConsumer:
             self.first_time_s = group.time_s
             # when the take's first instant came out (start-up time, for a benchmark or a log)
             self.info.extra["first_instant_unix"] = time.time()
+            log_startup(log, "first instant")
         self.last_time_s = group.time_s
         t_fused = self.clock()
         if self.latency is not None:

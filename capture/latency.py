@@ -19,6 +19,7 @@ publisher's thread), so no lock is needed.
 
 from __future__ import annotations
 
+import os
 import statistics
 from collections import deque
 
@@ -56,3 +57,23 @@ class LatencyMeter:
                               "p95": round(h.quantile(0.95), 1), "max": round(h.max, 1),
                               "n": h.n}
         return out
+
+
+def process_age_s() -> float | None:
+    """Seconds since this process started (from ``/proc``, 10 ms steps); None where there
+    is no ``/proc``. For the start-up lines of ``iaso -v record``."""
+    try:
+        with open("/proc/self/stat", encoding="ascii") as f:
+            start_ticks = int(f.read().rsplit(")", 1)[1].split()[19])  # field 22, starttime
+        with open("/proc/uptime", encoding="ascii") as f:
+            uptime_s = float(f.read().split()[0])
+        return uptime_s - start_ticks / os.sysconf("SC_CLK_TCK")
+    except (OSError, ValueError, IndexError):
+        return None
+
+
+def log_startup(logger, what: str) -> None:
+    """A debug line: ``start-up: <what> 1.23 s after the command``."""
+    age = process_age_s()
+    if age is not None:
+        logger.debug("start-up: %s %.2f s after the command", what, age)

@@ -27,13 +27,14 @@ from capture.fusion import (
     check_frame_size,
     match_rig,
 )
-from capture.latency import LatencyMeter
-from capture.pose import PoseSettings
+from capture.latency import LatencyMeter, log_startup
+from capture.pose import PoseSettings, WarmEstimators
 from capture.producer import LocalProducer, ProducerSettings
 from capture.recorder import RecorderOptions, SessionRecorder, prepare_folder
+from iaso.errors import IasoError
 from iaso.rig import Rig
 from iaso.session import SessionInfo, SourceInfo
-from iaso.sources import FrameSource, open_source
+from iaso.sources import FrameSource, open_source, source_kind
 
 __all__ = ["POSTURE_COLUMNS", "CameraStatus", "Instant", "Pipeline", "PipelineSettings",
            "RunSummary"]
@@ -85,14 +86,64 @@ class RunSummary:
     info: SessionInfo
 
 
+class _PostureOnThread:
+    """The live posture classifier, its model read and fitted on a thread of its own while
+    the pose graphs load and the cameras open (``after``: called first on that thread, the
+    graphs' loading, which must not share the interpreter with the model's imports). A take
+    read from files waits for it at its first instant; a live one does not (``wait=False``):
+    its first instants, if the model is not ready yet, are ``unknown``, as a live labeller's
+    are until it decides. Set ``up_axis`` (the session's) before the first instant."""
+
+    def __init__(self, *, wait: bool = True, after=None):
+        self.wait = wait
+        self.up_axis = SINGLE_UP_AXIS
+        self._model = None
+        self._classifier = None
+        self._error: BaseException | None = None
+        self._thread = threading.Thread(target=self._build, args=(after,),
+                                        name="posture-model", daemon=True)
+        self._thread.start()
+
+    def _build(self, after) -> None:
+        try:
+            if after is not None:
+                after()
+            from classifier.model import default_model
+
+            self._model = default_model()
+            log_startup(log, "posture model ready")
+        except Exception as err:  # raised again on the consumer's thread, at its first use
+            self._error = err
+
+    def update(self, points, t_s: float) -> tuple[str, float]:
+        if self._classifier is None:
+            if not self.wait and self._thread.is_alive():
+                return "unknown", float("nan")
+            self._thread.join()
+            if self._error is not None:
+                raise self._error
+            from classifier.live import LivePostureClassifier
+
+            self._classifier = LivePostureClassifier(self._model, up_axis=self.up_axis)
+        return self._classifier.update(points, t_s)
+
+
 class Pipeline:
-    """One take from ``specs`` (``--source`` values), optionally recorded into ``folder``."""
+    """One take from ``specs`` (``--source`` values), optionally recorded into ``folder``.
+
+    Start-up: the pose graphs load (``estimators``, or its own `WarmEstimators`), the
+    cameras open and the posture model is fitted, all at once, before the first frame.
+    ``estimators``: warm pose estimators to use when they fit the settings and the number
+    of sources (the command line starts them first thing; the app keeps them between takes
+    and recycles them after each); the caller closes them.
+    """
 
     def __init__(self, specs: list[str], *, rig: Rig | None = None,
                  intrinsics: Rig | None = None, intrinsics_source: str = "--intrinsics",
                  settings: PipelineSettings | None = None, folder: Path | None = None,
                  listeners: list[Callable[[Instant], None]] | None = None,
                  latency: LatencyMeter | None = None,
+                 estimators: WarmEstimators | None = None,
                  clock: Callable[[], float] = time.monotonic):
         if not specs:
             raise ValueError("at least one source is required")
@@ -106,6 +157,7 @@ class Pipeline:
         self.stop_event = threading.Event()
         #: where the take's stages' latencies go (`capture.latency`); a publisher adds its own
         self.latency = latency if latency is not None else LatencyMeter()
+        self.estimators = estimators
         self.sources: list[FrameSource] = []
         self.producer: LocalProducer | None = None
         self.consumer: TakeConsumer | None = None
@@ -124,17 +176,52 @@ class Pipeline:
                 for cam, src in enumerate(self.sources)]
 
     def run(self) -> RunSummary:
-        with contextlib.ExitStack() as stack:
-            t0 = self.clock()
-            offsets = self.settings.time_offsets_s or (0.0,) * len(self.specs)
-            for cam, spec in enumerate(self.specs):
-                src = open_source(spec, cam, clock=self.clock, fps=self.settings.image_fps,
-                                  time_offset_s=offsets[cam])
-                stack.enter_context(src)
+        st, n = self.settings, len(self.specs)
+        own = self.estimators is None or not self.estimators.fits(st.pose, n)
+        estimators = WarmEstimators(st.pose, n) if own else self.estimators
+        posture = None
+        if st.classify:
+            live = st.realtime or any(source_kind(s) == "device" for s in self.specs)
+            posture = _PostureOnThread(wait=not live, after=estimators.wait)
+        try:
+            with contextlib.ExitStack() as stack:
+                self._open_sources(stack)
+                rig = self._prepare_rig()
+                return self._run_opened(rig, estimators, posture)
+        finally:
+            if own:
+                estimators.close()
+
+    def _open_sources(self, stack: contextlib.ExitStack) -> None:
+        """Open every source at once (a camera device can take a second); the first error
+        is raised once the others are open (and closed again by ``stack``)."""
+        offsets = self.settings.time_offsets_s or (0.0,) * len(self.specs)
+        sources = [open_source(spec, cam, clock=self.clock, fps=self.settings.image_fps,
+                               time_offset_s=offsets[cam]) for cam, spec in enumerate(self.specs)]
+        errors: list[IasoError | None] = [None] * len(sources)
+
+        def open_one(cam: int) -> None:
+            try:
+                sources[cam].open()
+            except IasoError as err:
+                errors[cam] = err
+
+        threads = [threading.Thread(target=open_one, args=(cam,), name=f"open-{cam}")
+                   for cam in range(len(sources))]
+        for t in threads:
+            t.start()
+        for t in threads:
+            t.join()
+        t0 = self.clock()
+        for src, err in zip(sources, errors, strict=True):
+            if err is None:
+                stack.callback(src.close)
                 src.set_clock_origin(t0)
-                self.sources.append(src)
-            rig = self._prepare_rig()
-            return self._run_opened(rig)
+        for err in errors:
+            if err is not None:
+                raise err
+        self.sources = sources
+        log_startup(log, "sources open")
 
     def _prepare_rig(self) -> Rig | None:
         if self.rig is None:
@@ -203,13 +290,6 @@ class Pipeline:
             return self.settings.sync_tolerance_s
         return 0.5 / max(s.fps for s in self.sources)
 
-    def _posture(self, up_axis: str):
-        if not self.settings.classify:
-            return None
-        from classifier.live import LivePostureClassifier
-
-        return LivePostureClassifier(up_axis=up_axis)
-
     def _copy_sources(self) -> dict[int, FrameSource]:
         """Video files read to their end: their stream is copied into the session, every
         frame of it (read as fast as possible, each has its ``pose2d`` row; paced
@@ -221,11 +301,13 @@ class Pipeline:
         return {cam: s for cam, s in enumerate(self.sources)
                 if s.kind == "video" and not s.live and getattr(s, "copyable", False)}
 
-    def _run_opened(self, rig: Rig | None) -> RunSummary:
+    def _run_opened(self, rig: Rig | None, estimators: WarmEstimators,
+                    classifier: _PostureOnThread | None) -> RunSummary:
         st = self.settings
         single = self._single_camera() if rig is None else None
         info = self._session_info(rig, single)
-        classifier = self._posture(info.up_axis)
+        if classifier is not None:
+            classifier.up_axis = info.up_axis
         recorder = None
         if self.folder is not None:
             prepare_folder(self.folder, overwrite=st.overwrite)
@@ -237,7 +319,7 @@ class Pipeline:
         self.producer = LocalProducer(
             self.sources, ProducerSettings(realtime=st.realtime, max_frames=st.max_frames,
                                            pose=st.pose),
-            self.stop_event)
+            self.stop_event, estimators)
         live = self.producer.live
         self.consumer = TakeConsumer(
             info, fuser=single or Fuser(rig, len(self.sources),

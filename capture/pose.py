@@ -9,7 +9,11 @@ it in place, and is refused before that (MediaPipe would download it). A user-su
 
 from __future__ import annotations
 
+import importlib
 import logging
+import sys
+import threading
+import types
 from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
@@ -19,7 +23,7 @@ import numpy as np
 import numpy.typing as npt
 
 from capture.pose_models import DEFAULT_MODEL, MODELS, check_model, require_model
-from iaso.errors import InputFileError, UsageError, require_unit
+from iaso.errors import IasoError, InputFileError, UsageError, require_unit
 from iaso.skeleton import N_LANDMARKS
 
 log = logging.getLogger(__name__)
@@ -76,6 +80,36 @@ def empty_result() -> PoseResult:
     return PoseResult(nan, nan.copy())
 
 
+class _Deferred(types.ModuleType):
+    """Stands in for a module with no submodules (in `sys.modules`) until one of its
+    attributes is used, then imports the real one and hands on the attribute."""
+
+    def __getattr__(self, name: str):
+        if name.startswith("__"):
+            raise AttributeError(name)
+        with _DEFER_LOCK:
+            if sys.modules.get(self.__name__) is self:
+                del sys.modules[self.__name__]
+        return getattr(importlib.import_module(self.__name__), name)
+
+
+_DEFER_LOCK = threading.Lock()
+
+
+def _defer_pyplot() -> None:
+    """MediaPipe's solutions package imports its drawing helpers, which import
+    ``matplotlib.pyplot`` at once: half of MediaPipe's import time (1.2 s instead of 2.4 s,
+    measured on the loaded 2-core development machine), for drawing nothing here does.
+    Until some code uses pyplot, a stand-in takes its place (its first attribute used
+    imports the real one), so a take starts sooner."""
+    with _DEFER_LOCK:
+        if "matplotlib.pyplot" in sys.modules or "mediapipe" in sys.modules:
+            return
+        import matplotlib
+
+        matplotlib.pyplot = sys.modules["matplotlib.pyplot"] = _Deferred("matplotlib.pyplot")
+
+
 class PoseEstimator:
     """One MediaPipe pose tracker for one camera (use as a context manager).
 
@@ -119,6 +153,7 @@ class PoseEstimator:
                     f"{s.task_model}: not a MediaPipe pose .task model ({err})"
                 ) from err
             return
+        _defer_pyplot()
         from mediapipe.python.solutions import pose as mp_pose
 
         if s.model != DEFAULT_MODEL:
@@ -135,6 +170,18 @@ class PoseEstimator:
             if res is not None:
                 res.close()
         self._solution = self._landmarker = None
+
+    def reset(self) -> None:
+        """Forget the take so far (tracking, landmark smoothing), keeping the loaded graph."""
+        if self._solution is not None:
+            self._solution.reset()
+        elif self._landmarker is not None:
+            self.close()
+            self.open()
+
+    def warm_up(self) -> None:
+        """Run once on a blank frame: the first run initialises the graph's inference."""
+        self.estimate(np.zeros((64, 64, 3), np.uint8))
 
     def estimate(self, image: npt.NDArray[np.uint8], time_s: float = 0.0, *,
                  channels: str = "bgr") -> PoseResult:
@@ -165,6 +212,83 @@ class PoseEstimator:
         kp = np.array([(lm.x * w, lm.y * h, lm.visibility) for lm in out.pose_landmarks[0]])
         world = np.array([(lm.x, lm.y, lm.z) for lm in out.pose_world_landmarks[0]])
         return PoseResult(kp, world)
+
+
+def _log_startup(what: str) -> None:
+    from capture.latency import log_startup
+
+    log_startup(log, what)
+
+
+class WarmEstimators:
+    """``n`` pose estimators opened and warmed up (`PoseEstimator.warm_up`) on threads of
+    their own as soon as this is made, so the MediaPipe graphs load while the cameras open
+    and the rest of a take starts (their inference runs outside the interpreter lock);
+    `get` waits for one. The desktop app keeps one between takes: `recycle` resets and warms
+    each estimator again in the background after a take, so the next starts at once.
+    """
+
+    def __init__(self, settings: PoseSettings, n: int):
+        self.settings, self.n = settings, n
+        self._estimators: list[PoseEstimator | None] = [None] * n
+        self._errors: list[IasoError | None] = [None] * n
+        self._threads: list[threading.Thread] = []
+        self._start(self._open)
+
+    def _start(self, job) -> None:
+        self._threads = [threading.Thread(target=job, args=(i,), name=f"pose-warm-{i}",
+                                          daemon=True) for i in range(self.n)]
+        for t in self._threads:
+            t.start()
+
+    def _open(self, i: int) -> None:
+        est = PoseEstimator(self.settings)
+        try:
+            est.open()
+            _log_startup(f"pose graph {i} open")
+            est.warm_up()
+            _log_startup(f"pose graph {i} warm")
+        except IasoError as err:
+            est.close()
+            self._errors[i] = err
+            return
+        self._estimators[i] = est
+
+    def _recycle(self, i: int) -> None:
+        est = self._estimators[i]
+        if est is not None:
+            est.reset()
+            est.warm_up()
+
+    def get(self, i: int) -> PoseEstimator:
+        """Estimator ``i``, once opened and warm; its opening error (`IasoError`) if any."""
+        self._threads[i].join()
+        if self._errors[i] is not None:
+            raise self._errors[i]
+        return self._estimators[i]
+
+    def wait(self) -> None:
+        """Until every estimator is open and warm (or failed)."""
+        for t in self._threads:
+            t.join()
+
+    def fits(self, settings: PoseSettings, n: int) -> bool:
+        """These estimators serve a take of ``n`` cameras with ``settings``."""
+        return settings == self.settings and n <= self.n
+
+    def recycle(self) -> None:
+        """After a take: reset and warm every estimator again, in the background."""
+        for t in self._threads:
+            t.join()
+        self._start(self._recycle)
+
+    def close(self) -> None:
+        for t in self._threads:
+            t.join()
+        for est in self._estimators:
+            if est is not None:
+                est.close()
+        self._estimators = [None] * self.n
 
 
 @dataclass(frozen=True)

@@ -13,6 +13,7 @@ with `TakeConsumer.finish` (``failed`` when anything raised, the error then re-r
 
 from __future__ import annotations
 
+import logging
 import queue
 import threading
 import time
@@ -20,11 +21,13 @@ from dataclasses import dataclass, field
 
 from capture.consumer import Pairing, TakeConsumer
 from capture.frameset import LatestFrames
-from capture.pose import PoseSettings
+from capture.latency import log_startup
+from capture.pose import PoseSettings, WarmEstimators
 from capture.workers import EndOfStream, InlineFrames, PoseWorker, SourceReader
 from iaso.session import SessionStatus
 from iaso.sources import FrameSource
 
+log = logging.getLogger(__name__)
 FPS_WINDOW = 30  # recent pose results per camera the status line's fps is measured over
 MODEL_READY_TIMEOUT_S = 60.0
 
@@ -35,6 +38,7 @@ class ProducerSettings:
 
     realtime : pace files at their frame rate and drop frames like a live camera.
     max_frames : files read as fast as possible stop after this many frames each.
+    pose : the estimators' settings (when the producer opens its own).
     """
 
     realtime: bool = False
@@ -43,13 +47,15 @@ class ProducerSettings:
 
 
 class LocalProducer:
-    """The local cameras of one take (``sources`` opened, in session order)."""
+    """The local cameras of one take (``sources`` opened, in session order); ``estimators``
+    the warm pose estimators to use (None: open and close its own)."""
 
     def __init__(self, sources: list[FrameSource], settings: ProducerSettings,
-                 stop: threading.Event):
+                 stop: threading.Event, estimators: WarmEstimators | None = None):
         self.sources = sources
         self.settings = settings
         self.stop = stop
+        self.estimators = estimators
         self.live = settings.realtime or any(s.live for s in sources)
         self.readers: list[SourceReader | InlineFrames] = []
         self.workers: list[PoseWorker] = []
@@ -61,6 +67,9 @@ class LocalProducer:
     def take(self, consumer: TakeConsumer, pairing: Pairing) -> SessionStatus:
         """Run the take into ``consumer`` (paired by ``pairing``) and finish it; its status."""
         status = SessionStatus.FAILED  # whatever escapes below ends the take failed
+        own = self.estimators is None
+        if own:
+            self.estimators = WarmEstimators(self.settings.pose, len(self.sources))
         try:
             if self.live:
                 self.board = LatestFrames(len(self.sources), pairing.tolerance_s)
@@ -75,28 +84,33 @@ class LocalProducer:
                 t.join(timeout=10)
             for cam, src in enumerate(consumer.info.sources):
                 src.drops = self.drops(cam)
+            if own:
+                self.estimators.close()
             consumer.finish(status)
         return status
 
     def _start(self) -> None:
         st = self.settings
+        go = threading.Event()  # live sources start once the models are loaded
         for src in self.sources:
             if self.board is not None:
                 self.readers.append(SourceReader(src, self.board, self.stop,
-                                                 realtime=st.realtime))
+                                                 realtime=st.realtime, go=go))
                 frames = self.board.slot(src.camera)
             else:
                 frames = InlineFrames(src, st.max_frames)
                 self.readers.append(frames)
             self.workers.append(PoseWorker(src.camera, frames, self.results, self.stop,
-                                           st.pose))
+                                           self.estimators))
         self._threads = [t for t in (*self.workers, *self.readers)
                          if isinstance(t, threading.Thread)]
         for t in self._threads:
-            if isinstance(t, SourceReader):  # live sources start once the models are loaded
-                for w in self.workers:
-                    w.ready.wait(timeout=MODEL_READY_TIMEOUT_S)
             t.start()
+        if self.board is not None:
+            for w in self.workers:
+                w.ready.wait(timeout=MODEL_READY_TIMEOUT_S)
+            log_startup(log, "pose graphs ready")
+            go.set()
 
     def _feed(self, consumer: TakeConsumer) -> SessionStatus:
         wait_s = consumer.pairing.wait_s

@@ -17,10 +17,8 @@ import threading
 import time
 from dataclasses import dataclass
 
-import numpy as np
-
 from capture.consumer import Sample
-from capture.pose import PoseEstimator, PoseSettings
+from capture.pose import WarmEstimators
 from iaso.errors import IasoError
 from iaso.frames import Frame
 from iaso.sources import FrameSource
@@ -56,29 +54,36 @@ class SourceReader(threading.Thread):
     cameras' frames stay frames of the same moments, which the pose workers then pair."""
 
     def __init__(self, source: FrameSource, frames, stop: threading.Event, *,
-                 realtime: bool = False):
+                 realtime: bool = False, go: threading.Event | None = None):
+        """``go``: frames are handed on from when it is set (the pose graphs are ready); a
+        paced file has its first frame decoded before."""
         super().__init__(name=f"reader-{source.camera}", daemon=True)
         self.source, self.frames, self.stop = source, frames, stop
         self.realtime = realtime
+        self.go = go
         self.read_count = 0
 
     def run(self) -> None:
         error = None
-        t_start = time.monotonic()
         paced = self.realtime and not self.source.live
         try:
-            while not self.stop.is_set():
+            frame = self.source.read() if paced else None
+            while self.go is not None and not self.go.wait(0.1):
+                if self.stop.is_set():
+                    return
+            if not paced:
                 frame = self.source.read()
-                if frame is None:
-                    break
+            t_start, t_first = time.monotonic(), frame.time_s if frame is not None else 0.0
+            while frame is not None and not self.stop.is_set():
                 self.read_count += 1
                 if paced:
-                    delay = t_start + frame.time_s - time.monotonic()
+                    delay = t_start + frame.time_s - t_first - time.monotonic()
                     if delay > 0:
                         time.sleep(delay)
                     frame = dataclasses.replace(frame, t_capture_s=self.source.clock(),
                                                 unix_time_s=time.time())
                 self.frames.put(frame)
+                frame = self.source.read()
         except IasoError as err:
             error = err
             log.error("%s", err)
@@ -108,37 +113,43 @@ class InlineFrames:
 
 
 class PoseWorker(threading.Thread):
-    """Runs one `PoseEstimator` over a camera's frames (`capture.frameset.CameraSlot` fed by
-    a `SourceReader`, or `InlineFrames`: anything with ``get(timeout)``)."""
+    """Runs camera ``camera``'s `PoseEstimator` (from ``estimators``, warm) over its frames
+    (`capture.frameset.CameraSlot` fed by a `SourceReader`, or `InlineFrames`: anything with
+    ``get(timeout)``). An estimator that could not be opened ends the camera's stream with
+    its error."""
 
-    def __init__(self, camera: int, frames, results: queue.Queue,
-                 stop: threading.Event, settings: PoseSettings):
+    def __init__(self, camera: int, frames, results: queue.Queue, stop: threading.Event,
+                 estimators: WarmEstimators):
         super().__init__(name=f"pose-{camera}", daemon=True)
         self.camera, self.frames, self.results, self.stop = camera, frames, results, stop
-        self.settings = settings
+        self.estimators = estimators
         self.processed = 0
         self.busy_s = 0.0
         #: Set once the model is loaded and has run once, so live sources can start then.
         self.ready = threading.Event()
 
     def run(self) -> None:
-        with PoseEstimator(self.settings) as estimator:
-            estimator.estimate(np.zeros((64, 64, 3), np.uint8))  # first run initialises
+        try:
+            estimator = self.estimators.get(self.camera)
+        except IasoError as err:  # the take ends with it (one line, from the command)
+            _put(self.results, EndOfStream(self.camera, err), self.stop)
+            return
+        finally:
             self.ready.set()
-            while not self.stop.is_set():
-                try:
-                    item = self.frames.get(timeout=0.1)
-                except queue.Empty:
-                    continue
-                if isinstance(item, EndOfStream):
-                    _put(self.results, item, self.stop)
-                    return
-                t = time.perf_counter()
-                pose = estimator.estimate(item.image, item.time_s, channels=item.channels)
-                self.busy_s += time.perf_counter() - t
-                self.processed += 1
-                sample = Sample(item.camera, item.index, item.time_s, item.unix_time_s,
-                                pose.keypoints, pose.world, item.size, item.t_capture_s,
-                                time.monotonic(), item)
-                if not _put(self.results, sample, self.stop):
-                    return
+        while not self.stop.is_set():
+            try:
+                item = self.frames.get(timeout=0.1)
+            except queue.Empty:
+                continue
+            if isinstance(item, EndOfStream):
+                _put(self.results, item, self.stop)
+                return
+            t = time.perf_counter()
+            pose = estimator.estimate(item.image, item.time_s, channels=item.channels)
+            self.busy_s += time.perf_counter() - t
+            self.processed += 1
+            sample = Sample(item.camera, item.index, item.time_s, item.unix_time_s,
+                            pose.keypoints, pose.world, item.size, item.t_capture_s,
+                            time.monotonic(), item)
+            if not _put(self.results, sample, self.stop):
+                return

@@ -18,7 +18,6 @@ import math
 
 import numpy as np
 import numpy.typing as npt
-from scipy.signal import butter, sosfiltfilt
 
 from iaso.errors import UsageError
 
@@ -156,6 +155,8 @@ def butterworth_zero_phase(points: FloatArray, fps: float, cutoff_hz: float = 6.
         raise UsageError(f"order must be at least 1, got {order}")
     correction = (2.0 ** 0.5 - 1.0) ** (1.0 / (2 * order))
     design_hz = min(cutoff_hz / correction, 0.99 * fps / 2)
+    from scipy.signal import butter  # here: a live take (One-Euro only) never imports it
+
     sos = butter(order, design_hz, btype="low", fs=fps, output="sos")
     flat = x.reshape(x.shape[0], -1)
     out = flat.copy()
@@ -171,5 +172,7 @@ def butterworth_zero_phase(points: FloatArray, fps: float, cutoff_hz: float = 6.
 
 
 def _filt(sos: FloatArray, block: FloatArray) -> FloatArray:
+    from scipy.signal import sosfiltfilt
+
     padlen = min(3 * (2 * len(sos) + 1), block.shape[0] - 1)
     return sosfiltfilt(sos, block, axis=0, padlen=padlen)

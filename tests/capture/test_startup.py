@@ -1,0 +1,42 @@
+"""Start-up of a take: what a live take imports, and the clock it is measured on."""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+import time
+
+from capture.latency import process_age_s
+
+CHECK = """
+import sys
+from capture.pose import PoseEstimator
+est = PoseEstimator()
+est.open()
+assert type(sys.modules["matplotlib.pyplot"]).__name__ == "_Deferred", "pyplot was imported"
+assert "scipy.signal" not in sys.modules, "scipy.signal was imported"
+import capture.pipeline, classifier.live  # everything a live take imports
+assert "scipy.signal" not in sys.modules, "scipy.signal was imported by the take"
+import matplotlib.pyplot as plt
+fig, ax = plt.subplots()  # the first use imports the real pyplot
+from matplotlib.backends.backend_agg import FigureCanvasAgg
+assert type(sys.modules["matplotlib.pyplot"]).__name__ == "module"
+est.close()
+print("ok")
+"""
+
+
+def test_a_live_take_imports_neither_pyplot_nor_scipy_signal_until_used():
+    out = subprocess.run([sys.executable, "-c", CHECK], capture_output=True, text=True,
+                         env={"GLOG_minloglevel": "2", "MPLBACKEND": "Agg",
+                              "PATH": "/usr/bin:/bin"}, timeout=120)
+    assert out.returncode == 0 and out.stdout.strip() == "ok", out.stderr[-2000:]
+
+
+def test_the_process_age_counts_from_the_command():
+    age = process_age_s()
+    assert age is not None and 0 < age < time.monotonic() + 1
+    child = subprocess.run([sys.executable, "-c", "from capture.latency import process_age_s;"
+                            "print(process_age_s())"], capture_output=True, text=True,
+                           timeout=60)
+    assert 0 <= float(child.stdout) < 30  # a fresh process is young
