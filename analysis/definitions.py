@@ -49,9 +49,10 @@ STATUS_DEFINITIONS: dict[str, str] = {
     "seen": "found in the recording, with at least 1 s of sitting before the start and "
             "after the seated boundary",
     "estimated": "put at the recording's first (or last) frame because the recording "
-                 "begins mid-rise (or ends before the person is seated), or found with less "
-                 "than 1 s of sitting around it; a total time with an estimated start or "
-                 "end is a lower bound ('at least')",
+                 "begins mid-rise (or ends before the person is seated): the total time is "
+                 "then a lower bound ('at least'); or found with less than 0.5 s of sitting "
+                 "before the start (0.3 s after the seated boundary), too little to be sure "
+                 "the movement had not begun (or ended)",
     "missing": "not found; the phases on either side are left unlabelled",
 }
 

@@ -96,6 +96,9 @@ class Trial:
     end_frame: int  # exclusive
     status: dict[str, str] = field(default_factory=dict)
     notes: list[str] = field(default_factory=list)
+    #: The start is the recording's first frame (the rise began before it) or seated its
+    #: last (the person sat down after it): the total time is a lower bound.
+    cut_by_recording: bool = False
 
     @property
     def has_total(self) -> bool:
@@ -105,8 +108,8 @@ class Trial:
 
     @property
     def total_is_lower_bound(self) -> bool:
-        """True when the start or the seated boundary is only estimated."""
-        return ESTIMATED in (self.status.get("start"), self.status.get("seated"))
+        """True when the recording cuts the trial (see ``cut_by_recording``)."""
+        return self.cut_by_recording
 
 
 @dataclass
@@ -224,7 +227,7 @@ def _levels(sig: TugSignals) -> tuple[float, float]:
 
 def _edges(bounds: dict[str, int | None], bout: Bout, first: bool, last: bool,
            sig: TugSignals, params: Params, tempo: float
-           ) -> tuple[dict[str, int | None], dict[str, str], list[str], bool]:
+           ) -> tuple[dict[str, int | None], dict[str, str], list[str], bool, bool]:
     """Boundaries at the recording's edges, and the status of every boundary.
 
     The first trial starts at the recording's first frame when the recording holds no
@@ -235,8 +238,9 @@ def _edges(bounds: dict[str, int | None], bout: Bout, first: bool, last: bool,
     recording's end when the recording ends before the person sits (the boundaries not
     reached are missing), or with less than ``min_rest_after_s`` of sitting and no seated
     boundary in it; a seated boundary found with less than ``min_rest_after_s`` recorded
-    after it is estimated. Returns the boundaries, their status, notes, and whether the
-    recording ends before the trial does. Durations are the recording's own: canonical
+    after it is estimated. Returns the boundaries, their status, notes, whether the
+    recording cuts the trial at either end (the total time is then a lower bound) and
+    whether it ends before the trial does. Durations are the recording's own: canonical
     seconds times ``tempo``.
     """
     n, fps = len(sig), sig.fps / tempo
@@ -246,10 +250,11 @@ def _edges(bounds: dict[str, int | None], bout: Bout, first: bool, last: bool,
     h = sig.height_rel
     sitting = h < sit + 0.25 * (stand - sit)
     start = bounds["start"]
+    first_cut = False
     if first:
         seated_s = sitting[:bout.rise if start is None else start].sum() / fps
         if seated_s < 0.2 or start is None:
-            bounds["start"], status["start"] = 0, ESTIMATED
+            bounds["start"], status["start"], first_cut = 0, ESTIMATED, True
             if seated_s < 0.2 and bout.rise == 0 and h[0] >= stand - 0.1 * (stand - sit):
                 bounds["standing"], status["standing"] = 0, ESTIMATED
                 notes.append("the recording starts with the person already up: the start "
@@ -275,7 +280,7 @@ def _edges(bounds: dict[str, int | None], bout: Bout, first: bool, last: bool,
             status["seated"] = ESTIMATED
             notes.append(f"only {after_s:.1f} s recorded after sitting down: the person may "
                          "not have settled")
-    return bounds, status, notes, cut
+    return bounds, status, notes, first_cut or cut, cut
 
 
 def _trial_phases(bounds: dict[str, int | None], n: int) -> list[tuple[str, int, int]]:
@@ -350,8 +355,8 @@ def segment(sig: TugSignals, model: TugModel, params: Params | None = None,
     bouts = find_bouts(sig, params)
     for k, bout in enumerate(bouts):
         found = after_stops(boundaries(sig, bout, model, params), stops, sig.fps, params)
-        bounds, status, notes, cut = _edges(found, bout, k == 0, k == len(bouts) - 1, sig,
-                                            params, tempo)
+        bounds, status, notes, cut_any, cut = _edges(found, bout, k == 0, k == len(bouts) - 1,
+                                                     sig, params, tempo)
         phases = _trial_phases(bounds, n)
         problems = _problems(bounds, bout, cut)
         if cut and bout.turn < 0:
@@ -365,7 +370,7 @@ def segment(sig: TugSignals, model: TugModel, params: Params | None = None,
             codes[a:b] = PHASE_CODE[name]
         complete = not problems and all(f is not None for f in bounds.values())
         trials.append(Trial(len(trials), bout, bounds, phases, complete, problems, lo, hi,
-                            status, notes))
+                            status, notes, cut_any))
     return Segmentation(codes, trials)
 
 

@@ -108,7 +108,8 @@ def fit_voter(chans: Sequence[FloatArray], frames: Sequence[int], fps: float,
 def vote(v: Voter, chans: FloatArray, anchor: int, fps: float) -> int:
     """Median vote of the frames within ``v.radius_s`` of ``anchor``, moved at most
     ``v.radius_s / 2`` from it (a model learned on one kind of recording may only correct
-    the rules, not overrule them, on another).
+    the rules, not overrule them, on another). Near the recording's edges the lagged
+    signals are held at the first or last frame, as they were in training.
 
     Parameters
     ----------
