@@ -253,6 +253,26 @@ def walk_gait(heel: FloatArray, toe: FloatArray, fps: float, lo: int,
     return out
 
 
+#: Ranges of human gait, walking or shuffling (per walk: cadence, step length and width,
+#: double support, stance share): a figure outside them says the sensor lost the feet, not
+#: how the person walks.
+PLAUSIBLE = {"cadence_steps_per_min": (30.0, 200.0), "step_length_m": (0.05, 1.2),
+             "step_width_m": (0.0, 0.6), "double_support_percent": (0.0, 70.0),
+             "stance_percent": (45.0, 90.0)}
+
+
+def implausible(walk: dict[str, object]) -> list[str]:
+    """The figures of a `walk_gait` result outside `PLAUSIBLE`, each as ``name value``
+    (per side as ``side.name value``)."""
+    out = []
+    for key, (lo, hi) in PLAUSIBLE.items():
+        for where, figures in (("", walk), *((f"{s}.", walk.get(s)) for s in SIDES)):
+            v = figures.get(key) if isinstance(figures, dict) else None
+            if isinstance(v, (int, float)) and not lo <= v <= hi:
+                out.append(f"{where}{key} {v:g}")
+    return out
+
+
 def feet(points: FloatArray) -> tuple[FloatArray, FloatArray]:
     """Heels and toes (N, 2, 3) of landmarks (N, 33, 3), left then right: the heel, or the
     ankle where the heel is missing (a Kinect skeleton has no heel), and the foot index."""
@@ -265,9 +285,15 @@ def feet(points: FloatArray) -> tuple[FloatArray, FloatArray]:
 
 def gait_parameters(heel: FloatArray, toe: FloatArray, fps: float,
                     walks: dict[str, tuple[int, int]]) -> dict[str, dict[str, object]]:
-    """`walk_gait` of each named walk interval (e.g. ``{"walk_out": (lo, hi)}``)."""
+    """`walk_gait` of each named walk interval (e.g. ``{"walk_out": (lo, hi)}``), with the
+    figures outside the range of human gait listed under ``implausible``."""
     heel, toe = np.asarray(heel, dtype=float), np.asarray(toe, dtype=float)
     if heel.shape != toe.shape or heel.ndim != 3 or heel.shape[1:] != (2, 3):
         raise ValueError(f"heel and toe must have shape (N, 2, 3), got {heel.shape} and "
                          f"{toe.shape}")
-    return {name: walk_gait(heel, toe, fps, lo, hi) for name, (lo, hi) in walks.items()}
+    out = {}
+    for name, (lo, hi) in walks.items():
+        walk = walk_gait(heel, toe, fps, lo, hi)
+        walk["implausible"] = implausible(walk)
+        out[name] = walk
+    return out

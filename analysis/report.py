@@ -226,10 +226,15 @@ def _gait_html(gait: dict[str, Any]) -> str:
                 cells += [f"<td>{_fmt((g.get(s) or {}).get(side_key))}</td>"
                           for s in ("left", "right")]
         body.append(f"<tr><td>{label}</td>{''.join(cells)}</tr>")
+    odd = [f"{w.replace('_', ' ')}: {', '.join(gait[w].get('implausible') or [])}"
+           for w in walks if gait[w].get("implausible")]
+    warn = ("<p class='warnings'>Outside the range of human gait, so the sensor lost the "
+            f"feet there, not a way of walking: {html.escape('; '.join(odd))}.</p>"
+            if odd else "")
     return ("<h3>Gait</h3><table><tr><th></th>" + head + "</tr><tr><td></td>" + sides
-            + "</tr>" + "".join(body) + "</table><p><small>Heel strikes and toe-offs from "
-            "the feet's speed (the ankle stands in for a heel the skeleton lacks); "
-            "definitions in docs/gait.md.</small></p>")
+            + "</tr>" + "".join(body) + "</table>" + warn + "<p><small>Heel strikes and "
+            "toe-offs from the feet's speed (the ankle stands in for a heel the skeleton "
+            "lacks); definitions in docs/gait.md.</small></p>")
 
 
 def _definitions_html(data: dict[str, Any]) -> str:
@@ -283,7 +288,8 @@ def render_html(data: dict[str, Any], figs: list[tuple[str, Figure]]) -> str:
         "table{border-collapse:collapse;margin:0.5em 1em 0.5em 0;display:inline-table;"
         "vertical-align:top}td,th{border:1px solid #bbb;padding:3px 8px;text-align:left}"
         "img{max-width:100%}.estimated{background:#fff3c4}.missing{background:#f8d0d0}"
-        ".warnings li{color:#a33}.total{font-size:1.2em}dt{font-weight:bold;margin-top:.4em}"
+        ".warnings li,p.warnings{color:#a33}.total{font-size:1.2em}"
+        "dt{font-weight:bold;margin-top:.4em}"
         "</style></head><body><h1>Timed Up and Go</h1>"
         f"{_recording_html(data)}{trials}<h2>Plots</h2>"
         "<p><small>Dashed lines: boundaries estimated at the recording's edge.</small></p>"

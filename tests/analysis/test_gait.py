@@ -96,7 +96,7 @@ def test_two_walks_are_measured_apart_and_standing_still_has_no_steps():
     heel, toe, _ = synthetic_walk()
     still = np.repeat(heel[:1], 60, axis=0), np.repeat(toe[:1], 60, axis=0)
     out = gait_parameters(*still, FPS, {"walk_out": (0, 60)})["walk_out"]
-    assert out == {"steps": 0}
+    assert out == {"steps": 0, "implausible": []}
     # the same walk twice, the second going on from where the first ended (4.8 m on)
     heel2, toe2, _ = synthetic_walk(origin=(1.0 + 4.8 * np.cos(np.radians(30)),
                                             -2.0 + 4.8 * np.sin(np.radians(30))))
@@ -108,3 +108,17 @@ def test_two_walks_are_measured_apart_and_standing_still_has_no_steps():
 def test_bad_shapes_are_refused():
     with pytest.raises(ValueError, match=r"shape \(N, 2, 3\)"):
         gait_parameters(np.zeros((5, 3)), np.zeros((5, 3)), FPS, {})
+
+
+def test_figures_outside_human_gait_are_named():
+    """A sensor that loses the feet (a Kinect seeing a back) gives cadences no one walks at:
+    they are listed, so the report can say the figure is the sensor's, not the gait's."""
+    from analysis.gait import implausible
+
+    walk = {"steps": 9, "cadence_steps_per_min": 415.4, "step_width_m": 0.2,
+            "double_support_percent": 20.0,
+            "left": {"step_length_m": 0.003, "stance_percent": 60.0},
+            "right": {"step_length_m": 0.5, "stance_percent": 95.0}}
+    assert implausible(walk) == ["cadence_steps_per_min 415.4", "left.step_length_m 0.003",
+                                 "right.stance_percent 95"]
+    assert implausible({"steps": 0}) == []
