@@ -10,8 +10,9 @@ bone lengths the take has shown so far, and the floor estimated so far:
 
 * until the feet have rested long enough to fit one, a provisional floor: the trunk's mean
   direction as up, through the lowest foot landmark seen;
-* every ``refit_s`` of the take, `monocular.floor.fit_floor` on the instants kept (at most
-  ``history_s``, decimated to ``history_fps``), and the room frame follows it from then on.
+* every ``refit_s`` of the take (less often once it settles), `monocular.floor.fit_floor`
+  on the instants kept (at most ``history_s``, decimated to ``history_fps``), and the room
+  frame follows it from then on.
 
 `iaso process` fits the floor and the skeleton on the whole take afterwards; what was written
 live says in ``session.json`` that it used the floor as it was known at each instant.
@@ -58,6 +59,8 @@ _BA = np.array([_J[int(a)] for a, _ in FIT_BONES])
 _BB = np.array([_J[int(b)] for _, b in FIT_BONES])
 _LH, _RH = _J[int(Landmark.LEFT_HIP)], _J[int(Landmark.RIGHT_HIP)]
 _WA = np.array([int(a) for a, _ in FIT_BONES])
+#: The longest a settled live floor waits before it is fitted again (seconds of take).
+MAX_REFIT_S = 30.0
 _WB = np.array([int(b) for _, b in FIT_BONES])
 
 
@@ -95,6 +98,11 @@ def fit_frame(xy: FloatArray, weights: FloatArray, placed: FloatArray, root_z: f
               s: FitSettings, iterations: int = 3) -> FloatArray:
     """One instant's skeleton (J = len(FIT_LANDMARKS), camera frame).
 
+    Live, the 2D landmarks are taken as exact: each joint stays on its viewing ray (through
+    the placed point where MediaPipe did not see it) and only its distance ``z`` is solved
+    for, J unknowns: the terms of `monocular.skeleton_fit` (b)-(d) and, for (e), the
+    position a constant-velocity prediction expects. Gauss-Newton with soft-L1 weights.
+
     Parameters
     ----------
     xy : ndarray of shape (J, 2): normalised image coordinates (NaN: unseen).
@@ -111,53 +119,41 @@ def fit_frame(xy: FloatArray, weights: FloatArray, placed: FloatArray, root_z: f
     ndarray of shape (J, 3); the placed points where the frame cannot be fitted.
     """
     J = len(FIT_LANDMARKS)
-    obs = np.isfinite(xy).all(-1) & (weights > 0)
-    on_ray = np.concatenate([np.where(obs[:, None], xy, 0.0), np.ones((J, 1))], axis=1) \
-        * placed[:, 2:3]
-    X = np.where(obs[:, None], on_ray, placed)
-    if not np.isfinite(X).all() or not math.isfinite(root_z):
+    seen = np.isfinite(xy).all(-1) & (weights > 0)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        ray = np.where(seen[:, None], np.column_stack([np.nan_to_num(xy), np.ones(J)]),
+                       placed / placed[:, 2:3])
+    z = placed[:, 2].copy()
+    if not (np.isfinite(ray).all() and np.isfinite(z).all() and math.isfinite(root_z)):
         return placed
-    w_img = np.sqrt(np.where(obs, weights, 0.0)) * root_z / s.image_m
-    xy0 = np.nan_to_num(xy)
     rel_prior = placed[:, 2] - 0.5 * (placed[_LH, 2] + placed[_RH, 2])
     pred_sd = max(s.accel_m_s2 * dt_s ** 2, 1e-4)
     B = len(lengths)
-    rows = 2 * J + B + J + 1 + (3 * J if prediction is not None else 0)
+    hips = np.zeros(J)
+    hips[[_LH, _RH]] = 0.5
+    D = (np.eye(J) - hips[None, :]) / s.depth_m  # (c): z_j - pelvis
+    blocks = [D, hips[None, :] / s.root_m]  # (d): the pelvis's distance
+    fixed = np.concatenate([np.zeros(B), -rel_prior / s.depth_m, [-root_z / s.root_m]])
+    if prediction is not None:  # (e): r_j z_j - prediction_j, three rows a joint
+        P = np.zeros((3 * J, J))
+        P[np.arange(3 * J), np.repeat(np.arange(J), 3)] = ray.ravel() / pred_sd
+        blocks.append(P)
+        fixed = np.concatenate([fixed, -prediction.ravel() / pred_sd])
+    linear = np.vstack(blocks)
+    rows_b = np.arange(B)
     for _ in range(iterations):
-        r = np.zeros(rows)
-        A = np.zeros((rows, 3 * J))
-        z = X[:, 2]
-        for axis in (0, 1):  # image terms
-            k = axis * J + np.arange(J)
-            r[k] = w_img * (X[:, axis] / z - xy0[:, axis])
-            A[k, 3 * np.arange(J) + axis] = w_img / z
-            A[k, 3 * np.arange(J) + 2] = -w_img * X[:, axis] / z ** 2
-        d = X[_BA] - X[_BB]  # bone terms
+        d = ray[_BA] * z[_BA, None] - ray[_BB] * z[_BB, None]  # (b) bones
         n = np.linalg.norm(d, axis=1)
-        u = d / np.maximum(n, 1e-9)[:, None] / s.bone_m
-        k = 2 * J + np.arange(B)
-        r[k] = (n - lengths) / s.bone_m
-        for c in range(3):
-            A[k, 3 * _BA + c] += u[:, c]
-            A[k, 3 * _BB + c] -= u[:, c]
-        k = 2 * J + B + np.arange(J)  # depth relative to the pelvis
-        r[k] = (z - 0.5 * (z[_LH] + z[_RH]) - rel_prior) / s.depth_m
-        A[k, 3 * np.arange(J) + 2] += 1.0 / s.depth_m
-        A[k, 3 * _LH + 2] -= 0.5 / s.depth_m
-        A[k, 3 * _RH + 2] -= 0.5 / s.depth_m
-        k0 = 2 * J + B + J  # the pelvis's distance
-        r[k0] = (0.5 * (z[_LH] + z[_RH]) - root_z) / s.root_m
-        A[k0, [3 * _LH + 2, 3 * _RH + 2]] = 0.5 / s.root_m
-        if prediction is not None:
-            k = k0 + 1 + np.arange(3 * J)
-            r[k] = (X - prediction).ravel() / pred_sd
-            A[k, np.arange(3 * J)] = 1.0 / pred_sd
+        u = d / np.maximum(n, 1e-9)[:, None]
+        A = np.vstack([np.zeros((B, J)), linear])
+        A[rows_b, _BA] = (u * ray[_BA]).sum(axis=1) / s.bone_m  # one of each end a row
+        A[rows_b, _BB] = -(u * ray[_BB]).sum(axis=1) / s.bone_m
+        r = np.concatenate([(n - lengths) / s.bone_m, linear @ z]) + fixed
         wt = 1.0 / np.sqrt(1.0 + (r / s.loss_scale) ** 2)  # soft-L1 weights
         Aw = A * wt[:, None]
         H = Aw.T @ A
-        step = -np.linalg.solve(H + 1e-6 * np.diag(np.diag(H) + 1e-9), Aw.T @ r)
-        X = X + step.reshape(J, 3)
-    return X
+        z = z - np.linalg.solve(H + 1e-9 * np.eye(J), Aw.T @ r)
+    return ray * z[:, None]
 
 
 class _Lengths:
@@ -203,6 +199,7 @@ class LiveMonocular:
                                                           * self.s.history_fps)))
         self._last_kept = -math.inf
         self._last_refit = -math.inf
+        self._refit_every = self.s.refit_s
         self._root: float | None = None
         self._root_v = 0.0
         self._root_t = -math.inf
@@ -290,11 +287,13 @@ class LiveMonocular:
                                   kept[feet], np.nan)  # hidden feet are no contacts
             self._history.append(kept)
             self._last_kept = time_s
-        if self.room is None or time_s - self._last_refit >= self.s.refit_s:
+        if self.room is None or time_s - self._last_refit >= self._refit_every:
             self._last_refit = time_s
             self._refit()
 
     def _refit(self) -> None:
+        """Fit the floor again; once a fit barely moves it (1 deg, 1 cm), the next comes twice
+        as late (at most every ``MAX_REFIT_S``): a settled floor costs next to nothing."""
         pts = np.stack(self._history)
         try:
             floor = fit_floor(pts, self.s.history_fps, self.s.floor)
@@ -305,6 +304,11 @@ class LiveMonocular:
             if floor is None:
                 return
         else:
+            old = None if self.provisional else self.floor
+            settled = old is not None and abs(old.offset_m - floor.offset_m) < 0.01 and \
+                float(old.normal @ floor.normal) > math.cos(math.radians(1.0))
+            self._refit_every = min(2 * self._refit_every, MAX_REFIT_S) if settled \
+                else self.s.refit_s
             self.provisional = False
             self.floor_fits += 1
         self.floor = floor

@@ -30,7 +30,7 @@ def _run(depth_noise_m=0.0):
 
 def test_an_exact_take_live_ends_on_the_fitted_floor_where_the_person_was():
     live, room, out = _run()
-    assert not live.provisional and live.floor_fits >= 5
+    assert not live.provisional and live.floor_fits >= 3
     assert live.floor.camera_height_m == pytest.approx(1.1 - 0.03, abs=0.03)
     late = slice(len(out) // 2, None)  # after the floor has been fitted a few times
     offset = 1.1 - live.floor.camera_height_m
