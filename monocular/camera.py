@@ -21,6 +21,10 @@ from monocular import DEFAULT_FIELD_OF_VIEW_DEG
 
 #: Relative 1-sigma uncertainty of an assumed focal length (the spread above).
 ASSUMED_FOCAL_UNCERTAINTY = 0.25
+#: Relative 1-sigma uncertainty of the body's scale, and so of every distance and speed one
+#: camera measures: MediaPipe's world landmarks are an average-sized body (the pose2sim
+#: demo's subject was placed 6-9 % too close by each of its four cameras).
+BODY_SCALE_UNCERTAINTY = 0.08
 
 
 @dataclass(frozen=True)
@@ -40,6 +44,19 @@ class MonoCamera:
     def focal_uncertainty(self) -> float:
         """Relative 1-sigma uncertainty of the focal length (0 when measured)."""
         return ASSUMED_FOCAL_UNCERTAINTY if self.assumed else 0.0
+
+    @property
+    def distance_uncertainty(self) -> float:
+        """Relative 1-sigma uncertainty of distances and speeds measured with this camera:
+        the body's scale and, for assumed intrinsics, the focal length (which scales the
+        distances along the view)."""
+        return math.hypot(BODY_SCALE_UNCERTAINTY, self.focal_uncertainty)
+
+    def uncertainty(self) -> dict:
+        """JSON-ready: the relative uncertainties (``quality.monocular`` of a session)."""
+        return {"distance_uncertainty_rel": round(self.distance_uncertainty, 3),
+                "body_scale_uncertainty_rel": BODY_SCALE_UNCERTAINTY,
+                "focal_uncertainty_rel": self.focal_uncertainty}
 
     def to_dict(self) -> dict:
         """JSON-ready description for ``session.json``."""

@@ -318,7 +318,7 @@ class LiveMonocular:
         """JSON-ready: the floor the take ended with and how it was found."""
         return {"floor": self.floor.summary() if self.floor is not None else None,
                 "floor_provisional": self.provisional, "floor_fits": self.floor_fits,
-                "intrinsics": self.camera.to_dict()}
+                "intrinsics": self.camera.to_dict(), **self.camera.uncertainty()}
 
 
 def _provisional(points: FloatArray, s: FloorSettings) -> Floor | None:

@@ -13,7 +13,6 @@ warning; both go to ``session.json``.
 
 from __future__ import annotations
 
-import math
 import warnings
 from dataclasses import dataclass, field
 
@@ -41,10 +40,6 @@ from triangulation.gaps import fill_gaps
 
 FloatArray = npt.NDArray[np.float64]
 
-#: Relative 1-sigma uncertainty of the body's scale, and so of every distance and speed:
-#: MediaPipe's world landmarks are an average-sized body (the pose2sim demo's subject was
-#: placed 6-9 % too close by all four cameras).
-BODY_SCALE_UNCERTAINTY = 0.08
 CAMERA_UP_AXIS = "-y"
 ROOM_UP_AXIS = "+z"
 
@@ -114,12 +109,6 @@ class MonocularResult:
     relabelled: npt.NDArray[np.bool_]
     warnings: tuple[str, ...] = ()
 
-    @property
-    def distance_uncertainty(self) -> float:
-        """Relative 1-sigma uncertainty of distances and speeds in the room: the body's
-        scale and, with assumed intrinsics, the focal length (distances along the view)."""
-        return math.hypot(BODY_SCALE_UNCERTAINTY, self.camera.focal_uncertainty)
-
     def summary(self) -> dict:
         """JSON-ready figures for ``session.json`` (``quality.monocular``)."""
         limb = [int(j) for j in LIMB_JOINTS]
@@ -134,9 +123,7 @@ class MonocularResult:
             "reprojection_px": {"median": _r(np.median(rep)) if rep.size else None,
                                 "p90": _r(np.percentile(rep, 90)) if rep.size else None},
             "floor": self.floor.summary() if self.floor is not None else None,
-            "distance_uncertainty_rel": _r(self.distance_uncertainty, 3),
-            "body_scale_uncertainty_rel": BODY_SCALE_UNCERTAINTY,
-            "focal_uncertainty_rel": self.camera.focal_uncertainty,
+            **self.camera.uncertainty(),
             "warnings": list(self.warnings),
         }
 

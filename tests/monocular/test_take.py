@@ -71,7 +71,7 @@ def test_assumed_intrinsics_are_said_and_scale_distances_along_the_view():
     cam, room, kp, wl = _take()
     got = process_monocular(kp, wl, assumed_camera("cam0", cam.size, 80.0), FPS)
     assert any("intrinsics are assumed" in w for w in got.warnings)
-    assert got.distance_uncertainty > 0.2
+    assert got.camera.distance_uncertainty > 0.2
     # 80 deg gives a shorter focal length than the true one (1100 px): the person is placed
     # nearer by the ratio of the two, the heights barely change
     f = got.camera.camera.matrix[0, 0]
