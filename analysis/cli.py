@@ -79,6 +79,11 @@ def run_tug(args: argparse.Namespace) -> int:
         log.info("%s: no up axis given (no session.json beside it, no --up); the vertical "
                  "found from the body is used", csv_path)
     data = result_dict(result, str(csv_path), table.frame, model, str(model_path))
+    if info is not None:  # a single camera's distances are less certain (#16)
+        from analysis.uncertainty import add_uncertainty, single_camera_uncertainty
+
+        add_uncertainty(data, single_camera_uncertainty(info.quality.get("monocular")),
+                        info.warnings)
     write_outputs(args.out, data, row_phases(result), table.frame, times)
     paths = write_report(args.out, data, result, pdf=args.pdf)
     for t in data["trials"]:
