@@ -87,7 +87,8 @@ class RecorderPanel(ttk.LabelFrame):
         except (tk.TclError, ValueError) as err:
             raise UsageError("stop after frames: expected a whole number") from err
         return PipelineSettings(realtime=bool(self.realtime_var.get()),
-                                max_frames=n if n > 0 else None)
+                                max_frames=n if n > 0 else None,
+                                field_of_view_deg=self.sources.field_of_view_deg())
 
     def start(self) -> None:
         """Start a take into ``folder()/name`` from the chosen sources."""
@@ -104,7 +105,8 @@ class RecorderPanel(ttk.LabelFrame):
             self.job = RecordingJob(specs, calibration=self.sources.calibration(),
                                     folder=target, settings=settings, listeners=[self.slot],
                                     publish=bool(self.publish_var.get()),
-                                    estimators=self.warm_estimators(settings.pose, len(specs)))
+                                    estimators=self.warm_estimators(settings.pose, len(specs)),
+                                    intrinsics=self.sources.intrinsics())
         except IasoError as err:
             self.status_bar.error(str(err), title="Cannot start recording")
             return
@@ -137,7 +139,8 @@ class RecorderPanel(ttk.LabelFrame):
     def _preview(self, job: RecordingJob, instant) -> None:
         if not self._sized and job.pipeline is not None and job.pipeline.sources:
             self.preview.reset([s.size for s in job.pipeline.sources])
-            self._up_axis = job.pipeline.rig.up_axis if job.pipeline.rig else SINGLE_UP_AXIS
+            consumer = job.pipeline.consumer
+            self._up_axis = consumer.info.up_axis if consumer is not None else SINGLE_UP_AXIS
             self._sized = True
         self.preview.show(render_instant(instant, self._up_axis, CAMERA_BOX))
 
@@ -162,8 +165,9 @@ class RecorderPanel(ttk.LabelFrame):
             self.status_bar.error(f"recording stopped: {job.error}", title="Recording failed")
         elif job.summary is not None:
             s = job.summary
+            warned = "".join(f"; {w}" for w in s.info.warnings)
             self.status_bar.info(f"saved {s.folder}: {s.frames_3d} frames in {s.wall_s:.1f} s "
-                                 f"({s.status})")
+                                 f"({s.status}){warned}")
         self.name_var.set(session_name())
         self.on_finished(job.folder)
 

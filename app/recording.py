@@ -22,11 +22,13 @@ class RecordingJob:
 
     def __init__(self, specs: list[str], *, calibration: Path | None, folder: Path,
                  settings: PipelineSettings, listeners: list | None = None,
-                 publish: bool = False, estimators=None):
+                 publish: bool = False, estimators=None, intrinsics: Path | None = None):
         """``publish``: also send posture, position and skeleton as ROS 2 topics over DDS
         (`robot.publisher`, default domain and ``/iaso`` prefix); ``estimators``: warm pose
-        estimators kept by the app between takes (`capture.pose.WarmEstimators`)."""
+        estimators kept by the app between takes (`capture.pose.WarmEstimators`);
+        ``intrinsics``: a single camera's intrinsics TOML (without a calibration)."""
         self.specs, self.calibration, self.folder = list(specs), calibration, Path(folder)
+        self.intrinsics = intrinsics
         self.publish = publish
         self.estimators = estimators
         self.settings = settings
@@ -49,6 +51,7 @@ class RecordingJob:
             from capture.latency import LatencyMeter
 
             rig = load_rig(self.calibration) if self.calibration else None
+            intr = load_rig(self.intrinsics) if self.intrinsics else None
             listeners = list(self.listeners)
             latency = LatencyMeter()
             if self.publish:
@@ -56,8 +59,10 @@ class RecordingJob:
 
                 publisher = open_publisher(rig, latency=latency)
                 listeners.append(publisher.on_instant)
-            self.pipeline = Pipeline(self.specs, rig=rig, settings=self.settings,
-                                     folder=self.folder, listeners=listeners, latency=latency,
+            self.pipeline = Pipeline(self.specs, rig=rig, intrinsics=intr,
+                                     intrinsics_source=str(self.intrinsics),
+                                     settings=self.settings, folder=self.folder,
+                                     listeners=listeners, latency=latency,
                                      estimators=self.estimators)
             if self._stop_requested.is_set():
                 self.pipeline.stop()

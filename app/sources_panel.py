@@ -1,4 +1,5 @@
-"""Choosing what to record: cameras that open, video files, and the calibration."""
+"""Choosing what to record: cameras that open, video files, and the calibration (or, for
+one camera, its intrinsics and what its result can be trusted for)."""
 
 from __future__ import annotations
 
@@ -10,8 +11,18 @@ import tkinter as tk
 from pathlib import Path
 from tkinter import filedialog, ttk
 
+from iaso.errors import UsageError
+from monocular import DEFAULT_FIELD_OF_VIEW_DEG
+
 log = logging.getLogger(__name__)
 VIDEO_TYPES = [("Videos", "*.mp4 *.avi *.mov *.mkv *.webm"), ("All files", "*")]
+#: What a single-camera take can and cannot be trusted for (figures of
+#: scripts/evaluate_monocular.py and the single-camera tests; see README).
+SINGLE_CAMERA_TRUST = (
+    "One camera, no calibration needed: timings, sit/stand and the walking path are "
+    "measured; joint angles are approximate (knee flexion about 15 deg RMS against four "
+    "calibrated cameras); distances and speeds are at the scale of the body, about 8 % "
+    "uncertain, 26 % without the camera's intrinsics (iaso calibrate intrinsics).")
 
 
 def device_indices() -> list[int]:
@@ -65,6 +76,23 @@ class SourcesPanel(ttk.LabelFrame):
         self.calibration_button = ttk.Button(self, text="Calibration…", state=tk.DISABLED,
                                              command=self._calibration_dialog)
         self.calibration_button.grid(row=3, column=3, sticky="ew")
+        self.single = ttk.Frame(self)  # one camera: its lens, and what to trust
+        self.single.grid(row=4, column=0, columnspan=4, sticky="ew", pady=(4, 0))
+        self.intrinsics_var = tk.StringVar(self, value="")
+        ttk.Label(self.single, text="intrinsics").grid(row=0, column=0, sticky="w")
+        ttk.Entry(self.single, textvariable=self.intrinsics_var, width=26).grid(
+            row=0, column=1, sticky="ew")
+        ttk.Button(self.single, text="Intrinsics…", command=self._intrinsics_dialog).grid(
+            row=0, column=2, sticky="ew")
+        self.fov_var = tk.DoubleVar(self, value=DEFAULT_FIELD_OF_VIEW_DEG)
+        ttk.Label(self.single, text="else field of view (deg)").grid(row=1, column=0,
+                                                                     columnspan=2, sticky="w")
+        ttk.Spinbox(self.single, from_=20, to=160, increment=5, width=6,
+                    textvariable=self.fov_var).grid(row=1, column=2, sticky="e")
+        ttk.Label(self.single, text=SINGLE_CAMERA_TRUST, wraplength=330, justify=tk.LEFT,
+                  foreground="#555").grid(row=2, column=0, columnspan=3, sticky="w",
+                                          pady=(2, 0))
+        self.single.columnconfigure(1, weight=1)
         self.columnconfigure(0, weight=1)
         self._scan_result: list[int] | None = None
 
@@ -139,6 +167,28 @@ class SourcesPanel(ttk.LabelFrame):
         state = tk.DISABLED if self.single_var.get() else tk.NORMAL
         self.calibration_entry.configure(state=state)
         self.calibration_button.configure(state=state)
+        if self.single_var.get():
+            self.single.grid()
+        else:
+            self.single.grid_remove()
+
+    def intrinsics(self) -> Path | None:
+        """The single camera's intrinsics TOML, when one is chosen (and in single mode)."""
+        text = self.intrinsics_var.get().strip()
+        return Path(text) if self.single_var.get() and text else None
+
+    def field_of_view_deg(self) -> float:
+        """The single camera's assumed field of view (used without intrinsics)."""
+        try:
+            return float(self.fov_var.get())
+        except (tk.TclError, ValueError) as err:
+            raise UsageError("field of view: expected a number of degrees") from err
+
+    def _intrinsics_dialog(self) -> None:
+        path = filedialog.askopenfilename(parent=self, title="Camera intrinsics (TOML)",
+                                          filetypes=[("Intrinsics", "*.toml"), ("All", "*")])
+        if path:
+            self.intrinsics_var.set(path)
 
     def _calibration_dialog(self) -> None:
         path = filedialog.askopenfilename(parent=self, title="Calibration (TOML)",

@@ -191,3 +191,40 @@ def test_keyboard_through_xdotool(tk_root, xdisplay, tmp_path):
                                                               "DISPLAY": xdisplay})
     pump(tk_root, timeout_s=0.2)
     assert win.timeline.index == 9
+
+
+def test_one_camera_is_a_first_class_choice(tk_root, xdisplay, demo, tmp_path):
+    """Single camera (no calibration): the lens choice and what to trust are shown; the take
+    is in its room frame (z up), said in session.json and the status line."""
+    from app.sources_panel import SINGLE_CAMERA_TRUST
+
+    root = tk_root
+    app = App(root, tmp_path)
+    app.sources.add_spec(str(demo / "videos" / "cam03.mp4"))
+    assert app.sources.single_var.get()  # one camera is the default
+    app.sources.fov_var.set(59.0)  # the demo's portrait frames, across their 1920 px
+    app.recorder.max_frames_var.set(FRAMES)
+    app.recorder.name_var.set("one")
+    pump(root, timeout_s=0.3)
+    assert app.sources.single.winfo_ismapped()
+    labels = [w.cget("text") for w in app.sources.single.winfo_children()
+              if w.winfo_class() == "TLabel"]
+    assert SINGLE_CAMERA_TRUST in labels
+    app.recorder.button.invoke()
+    assert pump(root, lambda: app.recorder.job.done and app.recorder.button.cget("text")
+                == "Start recording", timeout_s=240), "recording did not finish"
+    info = read_session_info(tmp_path / "one")
+    assert info.mode == "single" and info.up_axis == "+z"
+    assert info.world_frame.startswith("room frame from one camera")
+    assert info.settings["intrinsics"]["assumed"] and "59 deg" in info.settings["intrinsics"][
+        "source"]
+    assert "intrinsics are assumed" in app.status.cget("text")
+    shot = tmp_path / "app_single_camera.png"
+    _screenshot(xdisplay, shot, root)
+    _keep_screenshot(shot)
+    app.sources.single_var.set(False)
+    app.sources._single_changed()
+    pump(root, timeout_s=0.2)
+    assert not app.sources.single.winfo_ismapped()
+    app.close()
+    pump(root, timeout_s=0.5)
