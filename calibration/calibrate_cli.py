@@ -206,10 +206,14 @@ def run_intrinsics(args: argparse.Namespace) -> int:
 
 
 def _first_frame(spec: str):
+    """The source's first frame in OpenCV's BGR (the coverage image is drawn on it)."""
+    import cv2
+
     from calibration.frames import FrameSource
 
     with FrameSource(spec, max_frames=1) as src:
-        return next((fr.image for fr in src), None)
+        image = next((fr.image for fr in src), None)
+    return None if image is None else cv2.cvtColor(image, cv2.COLOR_RGB2BGR)
 
 
 def _print_intrinsics(result, found) -> None:

@@ -63,12 +63,13 @@ class Detection:
 
 
 def to_gray(image: npt.NDArray[np.uint8]) -> npt.NDArray[np.uint8]:
-    return image if image.ndim == 2 else cv2.cvtColor(image, cv2.COLOR_BGR2GRAY)
+    return image if image.ndim == 2 else cv2.cvtColor(image, cv2.COLOR_RGB2GRAY)
 
 
 def detect(board: Board, image: npt.NDArray[np.uint8], frame: int = 0,
            name: str = "") -> Detection | None:
-    """Find ``board`` in ``image`` (BGR or grey); None when it is not there."""
+    """Find ``board`` in ``image`` (RGB, as `calibration.frames` reads it, or grey); None
+    when it is not there."""
     gray = to_gray(image)
     if board.kind == "chessboard":
         found = _detect_chessboard(board, gray)

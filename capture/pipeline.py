@@ -293,13 +293,14 @@ class Pipeline:
     def _copy_sources(self) -> dict[int, FrameSource]:
         """Video files read to their end: their stream is copied into the session, every
         frame of it (read as fast as possible, each has its ``pose2d`` row; paced
-        ``--realtime``, the rows name the frames that were estimated). A take cut short by a
+        ``--realtime``, the rows name the frames that were estimated), where a copy decodes
+        to exactly the frames read (`capture.recorder` decides). A take cut short by a
         frame or time limit re-encodes instead, so that its video ends where its rows end."""
         st = self.settings
         if st.max_frames is not None or st.duration_s is not None:
             return {}
         return {cam: s for cam, s in enumerate(self.sources)
-                if s.kind == "video" and not s.live and getattr(s, "copyable", False)}
+                if s.kind == "video" and not s.live}
 
     def _run_opened(self, rig: Rig | None, estimators: WarmEstimators,
                     classifier: _PostureOnThread | None) -> RunSummary:

@@ -17,7 +17,7 @@ from pathlib import Path
 
 import numpy as np
 
-from capture.video import StreamCopy, VideoWriter
+from capture.video import FILE_CRF, StreamCopy, VideoWriter, encode_frames
 from iaso import csvio
 from iaso.errors import RecordingError, UsageError
 from iaso.session import (
@@ -83,7 +83,9 @@ class RecorderOptions:
     extra_columns: tuple[str, ...] = ()
     #: Cameras whose source is a video file read whole: their ``camN.mp4`` is a copy of the
     #: file's compressed stream (`capture.video.StreamCopy`) fed by the source's demuxer,
-    #: instead of its decoded frames encoded again. Camera -> `VideoFileSource`.
+    #: instead of its decoded frames encoded again, when the copy decodes to exactly the
+    #: frames read (`iaso.videofile.VideoFileSource.copy_refusal`; else they are encoded).
+    #: Camera -> `VideoFileSource`.
     copy_sources: dict = field(default_factory=dict)
 
 
@@ -118,14 +120,23 @@ class SessionRecorder:
 
     def _open_video(self, cam: int, size: tuple[int, int], rate: float) -> None:
         source = self.options.copy_sources.get(cam)
+        crf = None
         if source is not None:
-            copy = StreamCopy(self.folder / video_name(cam), source.stream)
-            source.packet_sink = copy.write
-            self._copies[cam] = copy
-            # the copy starts with the file's first frame, at the file's media time 0
-            self.info.sources[cam].video_start_s = float(source.time_offset_s)
-            return
-        vt = _VideoThread(VideoWriter(self.folder / video_name(cam), size, rate), maxsize=2)
+            refusal = source.copy_refusal()
+            if refusal is None:
+                copy = StreamCopy(self.folder / video_name(cam), source.stream)
+                source.packet_sink = copy.write
+                self._copies[cam] = copy
+                # the copy starts with the file's first frame, at the file's media time 0
+                self.info.sources[cam].video_start_s = float(source.time_offset_s)
+                self.info.sources[cam].video = "copy"
+                return
+            log.info("%s: its frames are encoded into %s, not copied: %s", source.spec,
+                     video_name(cam), refusal)
+            crf = FILE_CRF
+        vt = _VideoThread(VideoWriter(self.folder / video_name(cam), size, rate,
+                                      **({} if crf is None else {"crf": crf})), maxsize=2)
+        self.info.sources[cam].video = "encoded"
         vt.start()
         self._video[cam] = vt
 
@@ -178,9 +189,10 @@ class SessionRecorder:
             vt.join()
             if vt.error is not None:
                 errors.append(vt.error)
-        for copy in self._copies.values():
+        for cam, copy in self._copies.items():
             try:
                 copy.close()
+                self._encode_repaired(cam)
             except RecordingError as err:
                 errors.append(err)
         for w in [*self._pose2d, getattr(self, "_pose3d", None)]:
@@ -192,6 +204,24 @@ class SessionRecorder:
                 errors.append(err if isinstance(err, RecordingError) else RecordingError(str(err)))
         return errors
 
+    def _encode_repaired(self, cam: int) -> None:
+        """A copied file that turned out damaged (frames the reader skipped or dropped):
+        its copy would show them, so ``camN.mp4`` is made again from the frames read, as
+        they were read (the decoder is deterministic), one clean stream every player
+        decodes alike."""
+        source = self.options.copy_sources[cam]
+        if not source.frames_lost:
+            return
+        log.warning("%s: %d frames could not be read (damaged file); writing %s again from "
+                    "the %d that were", source.spec, source.frames_lost, video_name(cam),
+                    source.frames_read)
+        path = self.folder / video_name(cam)
+        first_s = encode_frames(source.spec, path, source.frames_read, source.fps,
+                                time_offset_s=source.time_offset_s)
+        if first_s is not None:
+            self.info.sources[cam].video_start_s = first_s
+        self.info.sources[cam].video = "encoded"
+
     def close(self, status: str) -> None:
         """Finish every file, then write the final ``session.json``; raises the first write
         error after everything that could be closed is closed."""
@@ -200,6 +230,8 @@ class SessionRecorder:
         self.info.frames_3d = self._pose3d.rows
         for cam, src in enumerate(self.info.sources):
             src.frames = self._pose2d_rows[cam]
+        for cam, source in self.options.copy_sources.items():
+            self.info.sources[cam].frames_lost = source.frames_lost
         try:
             write_session_info(self.folder, self.info)
         except RecordingError as err:

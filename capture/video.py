@@ -26,6 +26,9 @@ CONTAINER_OPTIONS = {
     "flush_packets": "1",
 }
 TIME_BASE = Fraction(1, 90000)  # the MPEG clock: exact for 30, 60, 25, 50 fps
+#: Quality of a video file's frames encoded again (when its stream cannot be copied): near
+#: the source's, since ``iaso process`` estimates the pose on them again.
+FILE_CRF = 18
 
 
 class VideoWriter:
@@ -151,3 +154,27 @@ class StreamCopy:
                 raise RecordingError(f"{self.path}: video write failed ({err})") from err
             finally:
                 self._container = None
+
+
+def encode_frames(spec: str, path: Path, n_frames: int, fps: float, *,
+                  time_offset_s: float = 0.0) -> float | None:
+    """Encode the first ``n_frames`` frames of video file ``spec``, as `iaso.videofile` reads
+    them (same frames, same times plus ``time_offset_s``), into ``path`` (replaced once
+    complete). Returns the first frame's time (the session's ``video_start_s``), None when
+    there were no frames."""
+    import os
+
+    from iaso.videofile import VideoFileSource
+
+    tmp = path.with_name(path.stem + ".encoding" + path.suffix)
+    first_s = None
+    with VideoFileSource(spec, 0, time_offset_s=time_offset_s) as src, \
+            VideoWriter(tmp, src.size, fps, crf=FILE_CRF) as writer:
+        while src.frames_read < n_frames and (frame := src.read()) is not None:
+            first_s = frame.time_s if first_s is None else first_s
+            writer.write(frame.image, frame.time_s, frame.channels)
+    try:
+        os.replace(tmp, path)
+    except OSError as err:
+        raise RecordingError(f"{path}: cannot write ({err.strerror})") from err
+    return first_s

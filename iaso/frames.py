@@ -19,8 +19,8 @@ class Frame:
     t_capture_s : ``time.monotonic()`` when the frame was grabbed.
     unix_time_s : wall-clock time when the frame was grabbed.
     image : ndarray of shape (H, W, 3), uint8, read-only (copied before crossing threads).
-    channels : the image's channel order, "bgr" (OpenCV sources) or "rgb" (video files,
-        decoded by PyAV into what MediaPipe takes).
+    channels : the image's channel order: "rgb" from every `iaso.sources` source (what
+        MediaPipe takes); "bgr" only for images made elsewhere with OpenCV.
     """
 
     camera: int
@@ -29,7 +29,7 @@ class Frame:
     t_capture_s: float
     unix_time_s: float
     image: npt.NDArray[np.uint8]
-    channels: str = "bgr"
+    channels: str = "rgb"
 
     @property
     def size(self) -> tuple[int, int]:

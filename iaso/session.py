@@ -73,6 +73,11 @@ class SourceInfo:
     #: Session time of the first frame of ``camN.mp4``: MP4 players start a video at 0, so
     #: frame k of the file is at ``video_start_s + its time in the file``.
     video_start_s: float = 0.0
+    #: How ``camN.mp4`` holds the frames: "copy" (a video file's stream, unchanged),
+    #: "encoded" (the frames read, encoded as H.264) or "" (no video written).
+    video: str = ""
+    #: Frames of the source that could not be read (a damaged video file's).
+    frames_lost: int = 0
 
 
 @dataclass

@@ -1,8 +1,14 @@
 """Frame sources: a camera device, a video file or an image folder/glob, behind one interface.
 
-``open_source(spec)`` picks the kind: an integer is a device index, an existing folder or a
-pattern with ``*`` is a set of images, anything else is a video file. Sources are context
-managers; ``read()`` returns the next `Frame` or None at the end.
+The one frame reader of the project: capture (``iaso record``, ``iaso process``) and
+calibration (``iaso calibrate``) read through it, so they see the same pixels in the same
+channel order, RGB (what MediaPipe takes; OpenCV's BGR is converted once, here). Video files
+are decoded by PyAV (`iaso.videofile`), cameras read and images decoded by OpenCV.
+
+``open_source(spec)`` picks the kind: an integer is a device index, an existing folder, a
+pattern with ``*`` or an image file is a set of images, anything else is a video file.
+Sources are context managers; ``read()`` returns the next `Frame` or None at the end,
+``skip()`` passes over one without converting it.
 """
 
 from __future__ import annotations
@@ -31,7 +37,7 @@ class FrameSource(ABC):
 
     kind: str = ""
     live: bool = False
-    channels: str = "bgr"  # the images' channel order: "bgr" (OpenCV) or "rgb" (PyAV)
+    channels: str = "rgb"  # the images' channel order (every source converts to RGB)
 
     def __init__(self, spec: str, camera: int, clock: Callable[[], float] = time.monotonic):
         self.spec = spec
@@ -63,6 +69,24 @@ class FrameSource(ABC):
     @abstractmethod
     def _grab(self) -> tuple[np.ndarray, float | None] | None:
         """Next image and its media time (None: use index / fps); None at the end."""
+
+    @property
+    def frames_read(self) -> int:
+        """Frames delivered so far (read or skipped)."""
+        return self._index
+
+    @property
+    def frames_lost(self) -> int:
+        """Frames of the source that could not be delivered (a damaged video's, see
+        `iaso.videofile.VideoFileSource.frames_lost`); 0 for cameras and images."""
+        return 0
+
+    def skip(self) -> bool:
+        """Pass over the next frame without converting it; False at the end."""
+        if self._grab() is None:
+            return False
+        self._index += 1
+        return True
 
     def read(self) -> Frame | None:
         got = self._grab()
@@ -98,7 +122,7 @@ def open_device(index: int) -> cv2.VideoCapture:
 
 
 class DeviceSource(FrameSource):
-    """A camera device (``/dev/videoN`` on Linux), read with OpenCV (BGR frames)."""
+    """A camera device (``/dev/videoN`` on Linux), read with OpenCV (converted to RGB)."""
 
     kind = "device"
     live = True
@@ -135,15 +159,30 @@ class DeviceSource(FrameSource):
     def _grab(self):
         if self._first is not None:
             img, self._first = self._first, None
-            return img, None
-        ok, img = self._cap.read()
-        if not ok or img is None:
-            raise CameraError(f"camera {self.spec}: stopped delivering frames")
-        return img, None
+        else:
+            ok, img = self._cap.read()
+            if not ok or img is None:
+                raise self._stopped()
+        return cv2.cvtColor(img, cv2.COLOR_BGR2RGB), None
+
+    def _stopped(self) -> CameraError:
+        """The error of a camera that stopped mid-take: which one, when, after how much."""
+        t = self.clock() - self._t0
+        return CameraError(f"camera {self.spec}: stopped delivering frames at {t:.1f} s of "
+                           f"the take, after {self._index} frames")
+
+    def skip(self) -> bool:
+        if self._first is not None:
+            self._first = None
+        elif not self._cap.grab():
+            raise self._stopped()
+        self._index += 1
+        return True
 
 
 class ImageFolderSource(FrameSource):
-    """Images from a folder (sorted by name) or a glob pattern, at ``fps`` (default 30)."""
+    """Images from a folder (sorted by name), a glob pattern or one image file, at ``fps``
+    (default 30); decoded by OpenCV, converted to RGB."""
 
     kind = "images"
 
@@ -153,20 +192,19 @@ class ImageFolderSource(FrameSource):
         self._files: list[Path] = []
 
     def open(self) -> None:
-        p = Path(self.spec)
-        if p.is_dir():
-            files = sorted(f for f in p.iterdir() if f.suffix.lower() in IMAGE_SUFFIXES)
-        else:
-            files = sorted(Path(f) for f in glob.glob(self.spec)
-                           if Path(f).suffix.lower() in IMAGE_SUFFIXES)
-        if not files:
-            raise InputFileError(f"{self.spec}: no images ({', '.join(IMAGE_SUFFIXES)}) found")
+        files = image_paths(self.spec)
         first = cv2.imread(str(files[0]))
         if first is None:
-            raise InputFileError(f"{files[0]}: cannot be read as an image")
+            raise InputFileError(f"{files[0]}: cannot be read as an image (corrupt or "
+                                 "unsupported)")
         self.size = (first.shape[1], first.shape[0])
         self.frame_count = len(files)
         self._files = files
+
+    @property
+    def files(self) -> list[Path]:
+        """The images, in the order they are read."""
+        return list(self._files)
 
     def close(self) -> None:
         self._files = []
@@ -177,20 +215,45 @@ class ImageFolderSource(FrameSource):
         f = self._files[self._index]
         img = cv2.imread(str(f))
         if img is None:
-            raise InputFileError(f"{f}: cannot be read as an image")
+            raise InputFileError(f"{f}: cannot be read as an image (missing, corrupt or "
+                                 "unsupported)")
         if (img.shape[1], img.shape[0]) != self.size:
             raise InputFileError(
                 f"{f}: image is {img.shape[1]}x{img.shape[0]}, expected "
                 f"{self.size[0]}x{self.size[1]} like {self._files[0].name}"
             )
-        return img, None
+        return cv2.cvtColor(img, cv2.COLOR_BGR2RGB), None
+
+    def skip(self) -> bool:
+        if self._index >= len(self._files):
+            return False
+        self._index += 1
+        return True
+
+
+def image_paths(spec: str) -> list[Path]:
+    """The sorted images of a folder, a glob (``~`` expanded) or a single image file;
+    `InputFileError` when there are none."""
+    path = Path(spec)
+    if path.is_dir():
+        found = [p for p in path.iterdir() if p.suffix.lower() in IMAGE_SUFFIXES]
+    elif path.is_file():
+        found = [path] if path.suffix.lower() in IMAGE_SUFFIXES else []
+    else:
+        found = [Path(p) for p in glob.glob(os.path.expanduser(spec))
+                 if Path(p).suffix.lower() in IMAGE_SUFFIXES]
+    if not found:
+        raise InputFileError(f"{spec}: no images ({', '.join(IMAGE_SUFFIXES)}) found")
+    return sorted(found)
 
 
 def source_kind(spec: str) -> str:
-    """"device", "images" or "video" for a ``--source`` value."""
+    """"device", "images" or "video" for a ``--source`` value: a number is a device, a
+    folder, a pattern or an image file is images, anything else a video file."""
     if spec.isdigit():
         return "device"
-    if os.path.isdir(spec) or any(c in spec for c in "*?["):
+    if os.path.isdir(spec) or any(c in spec for c in "*?[") or \
+            Path(spec).suffix.lower() in IMAGE_SUFFIXES:
         return "images"
     return "video"
 

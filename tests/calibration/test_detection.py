@@ -10,7 +10,7 @@ import pytest
 
 from calibration.boards import parse_board, render_board
 from calibration.detection import canonical_order, detect, detect_frames, diagnose
-from calibration.frames import FrameSource, source_kind
+from calibration.frames import Frame, FrameSource, source_kind
 from iaso.errors import BoardNotFoundError, CalibrationError, InputFileError
 
 
@@ -95,10 +95,13 @@ def test_images_of_different_sizes(tmp_path):
     board, frame = _scene("chessboard:9x6:20", scale=0.8)
     cv2.imwrite(str(tmp_path / "a.png"), frame)
     cv2.imwrite(str(tmp_path / "b.png"), cv2.resize(frame, (640, 360)))
-    with FrameSource(str(tmp_path)) as src, pytest.raises(
-            CalibrationError, match=r"images of different sizes: a\.png is 1280x720 but b\.png "
-                                    r"is 640x360"):
+    with FrameSource(str(tmp_path)) as src, pytest.raises(  # the reader's own check
+            InputFileError, match=r"b\.png: image is 640x360, expected 1280x720 like a\.png"):
         detect_frames(board, src, str(tmp_path))
+    frames = [Frame(0, "a.png", frame), Frame(1, "b.png", cv2.resize(frame, (640, 360)))]
+    with pytest.raises(CalibrationError, match=r"images of different sizes: a\.png is "
+                                               r"1280x720 but b\.png is 640x360"):
+        detect_frames(board, frames, str(tmp_path))
 
 
 def test_sources(tmp_path):
@@ -108,5 +111,5 @@ def test_sources(tmp_path):
     with pytest.raises(InputFileError, match="no images"):
         list(FrameSource(str(tmp_path / "*.png")))
     (tmp_path / "bad.png").write_bytes(b"not a png")
-    with pytest.raises(InputFileError, match="cannot read image"):
+    with pytest.raises(InputFileError, match="cannot be read as an image"):
         list(FrameSource(str(tmp_path)))

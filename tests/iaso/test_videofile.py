@@ -1,4 +1,5 @@
-"""Video files through PyAV: RGB frames equal to OpenCV's, media times, damaged tails."""
+"""Video files through PyAV: RGB frames equal to OpenCV's, media times, damaged tails and
+middles, edit lists, B-frames, variable frame rate, rotation, streams not starting on a keyframe."""
 
 from __future__ import annotations
 
@@ -7,7 +8,16 @@ import logging
 import numpy as np
 
 from iaso.videofile import VideoFileSource, frames_rgb
-from tests.videos import TIMES, opencv_frames, striped_video
+from tests.videos import (
+    TIMES,
+    damaged,
+    encoded_video,
+    frame_numbers,
+    opencv_frames,
+    read_all,
+    remuxed,
+    striped_video,
+)
 
 
 def test_frames_are_rgb_with_opencvs_pixels_and_media_times(tmp_path):
@@ -37,3 +47,76 @@ def test_a_damaged_tail_ends_the_stream_where_readable_frames_end(tmp_path, capl
     assert 30 <= n < 90  # fragments up to the cut play; nothing raised
 
 
+
+
+def test_an_edit_list_hides_its_frames_as_players_do(tmp_path):
+    """The phone case: pts -10 ... 89 with an edit list; 90 frames are shown, from 0 s."""
+    path = encoded_video(tmp_path / "phone.mp4", 100, first_pts=-10,
+                         options={"use_editlist": "1"})
+    images, times, src = read_all(path)
+    assert len(images) == 90 and src.hidden_frames == 10 and src.frames_lost == 0
+    assert frame_numbers(images, 100) == list(range(10, 100))
+    np.testing.assert_allclose(times, np.arange(90) / 30, atol=1e-6)
+    assert src.copy_refusal() == "an edit list hides 10 of its coded frames"
+
+
+def test_b_frames_and_variable_frame_rate_come_in_presentation_order_at_their_times(tmp_path):
+    times_s = np.cumsum(np.random.default_rng(1).uniform(0.01, 0.06, 60))
+    times_s -= times_s[0]
+    for path in (encoded_video(tmp_path / "b.mp4", 60, bframes=3),
+                 encoded_video(tmp_path / "vfr.mp4", 60, bframes=2, times_s=times_s)):
+        images, times, src = read_all(path)
+        assert frame_numbers(images, 60) == list(range(60)) and src.frames_lost == 0
+        want = times_s if "vfr" in path.name else np.arange(60) / 30
+        np.testing.assert_allclose(times, want, atol=1e-4)
+        assert src.copy_refusal() is None
+
+
+def test_rotation_metadata_turns_frames_upright(tmp_path):
+    path = encoded_video(tmp_path / "portrait.mp4", 10, rotation_deg=90)
+    images, _, src = read_all(path)
+    assert src.size == (48, 64) and images[0].shape == (64, 48, 3)
+    assert frame_numbers(images, 10, rotation_deg=90) == list(range(10))
+    assert "rotation metadata" in src.copy_refusal()
+    np.testing.assert_array_equal(  # OpenCV's frame turned the same way
+        images[3], np.rot90(opencv_frames(path)[3][:, :, ::-1], 1))
+
+
+def test_a_stream_not_starting_on_a_keyframe_starts_at_its_first_keyframe(tmp_path):
+    whole = encoded_video(tmp_path / "whole.mp4", 90, gop=30)
+    cut = remuxed(whole, tmp_path / "cut.mp4", skip_packets=7)  # frames 7..29 need frame 0
+    images, _, src = read_all(cut)
+    assert frame_numbers(images, 90) == list(range(30, 90))
+    assert src.frames_lost == 23 and src.copy_refusal() == "it does not start on a keyframe"
+
+
+def test_damaged_packets_are_skipped_and_counted(tmp_path):
+    whole = encoded_video(tmp_path / "whole.mp4", 300, bframes=2)
+    bad = damaged(whole, tmp_path / "bad.mp4")  # a fifth of the bytes, from a third in
+    images, times, src = read_all(bad)
+    # frames before and after the damage are all there, in order, at their own times (in
+    # between, what the decoder makes of what is left, at those frames' times)
+    numbers = np.round(times * 30).astype(int)
+    np.testing.assert_allclose(times, numbers / 30, atol=1e-6)
+    assert np.all(np.diff(numbers) > 0)
+    assert list(numbers[:80]) == list(range(80)) and list(numbers[-30:]) == list(range(270, 300))
+    assert frame_numbers(images[:80] + images[-30:], 300) == [*range(80), *range(270, 300)]
+    assert 200 < len(images) < 300 and src.frames_lost == 300 - len(images)
+
+
+def test_a_frame_whose_time_does_not_increase_is_dropped(tmp_path):
+    whole = encoded_video(tmp_path / "whole.mp4", 60, gop=1)
+    # packet 40 stamped with packet 39's time (a corrupt source's time stamps)
+    dup = remuxed(whole, tmp_path / "dup.mp4",
+                  pts_dts=lambda k: ((k + 1 if k != 40 else 40) * 512, k * 512))
+    images, times, src = read_all(dup)
+    assert frame_numbers(images, 60) == [k for k in range(60) if k != 40]
+    assert src.frames_lost == 1 and np.all(np.diff(times) > 0)
+
+
+def test_skip_passes_over_frames_without_changing_what_follows(tmp_path):
+    path = encoded_video(tmp_path / "v.mp4", 10)
+    with VideoFileSource(str(path), 0) as src:
+        assert src.skip() and src.skip()
+        f = src.read()
+    assert f.index == 2 and frame_numbers([f.image], 10) == [2]
