@@ -34,6 +34,8 @@ from capture.quality import world_landmarks_result
 from capture.recorder import RecorderOptions, SessionRecorder, prepare_folder
 from iaso import csvio
 from iaso.errors import InputFileError, UsageError
+from iaso.lock import SessionLock
+from iaso.privacy import secure_files
 from iaso.progress import Report, no_progress
 from iaso.rig import Rig
 from iaso.session import (
@@ -85,11 +87,14 @@ class ProcessResult:
     folder: Path
     frames: int
     quality: dict
+    #: True when the take had been interrupted: these frames are what it left.
+    recovered: bool = False
 
     def __str__(self) -> str:
         q = self.quality
         rep = (q.get("reprojection_px") or {}).get("limb") or {}
-        parts = [f"processed {self.folder}: {self.frames} frames"]
+        parts = [f"processed {self.folder}: {self.frames} frames"
+                 + (" recovered from an interrupted take" if self.recovered else "")]
         if rep.get("median") is not None:
             parts.append(f"reprojection (limb joints) median {rep['median']:.1f} px, "
                          f"p90 {rep['p90']:.1f} px")
@@ -161,9 +166,18 @@ def process_session(folder: str | os.PathLike[str], *, cutoff_hz: float | None =
     ``intrinsics`` (a `monocular.camera.MonoCamera`), else the ones it was recorded with,
     else the field-of-view default (flagged in ``session.json``).
     """
-    pose = PoseSettings(model=pose_model)
     folder = Path(folder)
-    info = read_session_info(folder)
+    info = read_session_info(folder)  # an interrupted take is marked so here
+    with SessionLock(folder, "iaso process"):
+        return _process_locked(folder, info, cutoff_hz=cutoff_hz, max_gap_s=max_gap_s,
+                               calibration=calibration,
+                               calibration_cameras=calibration_cameras, pose_model=pose_model,
+                               progress=progress, intrinsics=intrinsics)
+
+
+def _process_locked(folder: Path, info: SessionInfo, *, cutoff_hz, max_gap_s, calibration,
+                    calibration_cameras, pose_model, progress, intrinsics) -> ProcessResult:
+    pose = PoseSettings(model=pose_model)
     specs = [folder / video_name(s.index) for s in info.sources]
     for p in specs:
         if not p.is_file():
@@ -221,9 +235,18 @@ def process_session(folder: str | os.PathLike[str], *, cutoff_hz: float | None =
     if camera is not None:
         info.quality.pop("reprojection_px")
         info.quality["monocular"] = mono
+    if info.status == SessionStatus.INTERRUPTED:
+        info.quality["processed"]["recovered"] = {
+            "frames_3d": int(t.size), "duration_s": round(float(t[-1] - t[0]), 3),
+            "video_frames": [int(np.isfinite(c).sum()) for c in np.stack(collector.captured_s,
+                                                                          axis=1)]}
     info.frames_3d = int(t.size)
+    info.duration_s = float(t[-1] - t[0])
     write_session_info(folder, info)
-    return ProcessResult(folder, int(t.size), info.quality)
+    secure_files([folder / RAW_FILE, folder / POSE3D_FILE, folder / ANGLES_FILE,
+                  *(folder / pose2d_name(s.index) for s in info.sources)])
+    return ProcessResult(folder, int(t.size), info.quality,
+                         recovered=info.status == SessionStatus.INTERRUPTED)
 
 
 def _write_angles(work: Path, table: csvio.Pose3DTable, up_axis: str,

@@ -11,15 +11,22 @@ Layout (N = 0, 1, ... in the order of the ``--source`` flags)::
 
 from __future__ import annotations
 
+import contextlib
 import json
+import logging
 import os
+import sys
 from dataclasses import asdict, dataclass, field
+from datetime import datetime, timezone
 from enum import Enum
 from pathlib import Path
 from typing import Any
 
-from iaso import __version__
+from iaso import __version__, lock
 from iaso.errors import InputFileError, RecordingError
+from iaso.privacy import Access, access_from_environment
+
+log = logging.getLogger(__name__)
 
 SESSION_FILE = "session.json"
 POSE3D_FILE = "pose3d.csv"
@@ -46,6 +53,18 @@ class SessionStatus(str, Enum):
 
     def __str__(self) -> str:
         return self.value
+
+    @classmethod
+    def parse(cls, text: str, where: str = SESSION_FILE) -> SessionStatus:
+        """The status written as ``text`` (also the ``complete (stopped ...)`` of older
+        versions, which meant stopped); `InputFileError` for anything else."""
+        try:
+            return cls(text)
+        except ValueError:
+            if str(text).startswith("complete (stopped"):
+                return cls.STOPPED
+            raise InputFileError(f"{where}: status must be one of "
+                                 f"{', '.join(s.value for s in cls)}, got {text!r}") from None
 
 
 def video_name(cam: int) -> str:
@@ -100,6 +119,8 @@ class SessionInfo:
     calibration: dict[str, Any] | None = None
     calibration_file: str | None = None
     status: str = SessionStatus.RECORDING.value  # a `SessionStatus` value
+    #: Why the take ended so: what failed, what stopped it, how it was found interrupted.
+    status_reason: str = ""
     frames_3d: int = 0
     duration_s: float = 0.0
     settings: dict[str, Any] = field(default_factory=dict)
@@ -125,23 +146,43 @@ class SessionInfo:
             raise InputFileError(
                 f"{where}: up_axis must be one of {', '.join(UP_AXES)}, got {info.up_axis!r}"
             )
+        info.status = SessionStatus.parse(info.status, where).value
         return info
 
 
-def write_session_info(folder: Path, info: SessionInfo) -> None:
-    """Write ``session.json`` atomically (temporary file + rename), so a crash never leaves
-    a half-written description."""
+def write_session_info(folder: Path, info: SessionInfo, access: Access | None = None) -> None:
+    """Write ``session.json`` atomically (temporary file, flushed to the disk, then renamed),
+    so a crash or power loss never leaves a half-written description, and no temporary file
+    stays behind when the write fails (a full disk). The file gets ``access``'s mode
+    (`iaso.privacy`; default: from the environment)."""
     folder = Path(folder)
+    access = access or access_from_environment()
     tmp = folder / (SESSION_FILE + ".tmp")
+    data = (json.dumps(info.to_dict(), indent=2, allow_nan=False) + "\n").encode()
     try:
-        tmp.write_text(json.dumps(info.to_dict(), indent=2, allow_nan=False) + "\n")
+        fd = os.open(tmp, os.O_WRONLY | os.O_CREAT | os.O_TRUNC, access.file_mode)
+        try:
+            os.fchmod(fd, access.file_mode)
+            view = memoryview(data)
+            while view:
+                view = view[os.write(fd, view):]
+            os.fsync(fd)
+        finally:
+            os.close(fd)
         os.replace(tmp, folder / SESSION_FILE)
     except OSError as err:
+        with contextlib.suppress(OSError):
+            tmp.unlink(missing_ok=True)
         raise RecordingError(f"{folder / SESSION_FILE}: cannot write ({err.strerror})") from err
 
 
-def read_session_info(folder: str | os.PathLike[str]) -> SessionInfo:
-    """Read ``session.json`` of a session folder; `InputFileError` if it is not a session."""
+def read_session_info(folder: str | os.PathLike[str], *, mark: bool = True) -> SessionInfo:
+    """Read ``session.json`` of a session folder; `InputFileError` if it is not a session.
+
+    A session still ``recording`` whose lock no live writer holds (`iaso.lock`) was cut off
+    (killed, crashed, power lost): it is said (a warning) and, with ``mark``, marked
+    ``interrupted`` in ``session.json`` with how it was found, and a ``session.json.tmp``
+    its writer left is removed."""
     folder = Path(folder)
     path = folder / SESSION_FILE
     if not folder.is_dir():
@@ -152,7 +193,31 @@ def read_session_info(folder: str | os.PathLike[str]) -> SessionInfo:
         data = json.loads(path.read_text(encoding="utf-8"))
     except (OSError, ValueError) as err:
         raise InputFileError(f"{path}: not valid JSON ({err})") from err
-    return SessionInfo.from_dict(data, where=str(path))
+    info = SessionInfo.from_dict(data, where=str(path))
+    if info.status == SessionStatus.RECORDING and lock.holder(folder) is None:
+        _mark_interrupted(folder, info, mark)
+    return info
+
+
+def _mark_interrupted(folder: Path, info: SessionInfo, mark: bool) -> None:
+    command = " ".join(["iaso", *sys.argv[1:2]]) if sys.argv and sys.argv[0] else "iaso"
+    when = datetime.now(timezone.utc).isoformat(timespec="seconds")
+    info.status = SessionStatus.INTERRUPTED.value
+    info.status_reason = ("the take ended without closing its files (killed, crashed or power "
+                          f"lost): found still recording with no writer by {command} at {when}")
+    said = (f"{folder}: the take was interrupted (still 'recording', but nothing is writing "
+            "it: killed, crashed or power lost); its files hold what was written until then")
+    if not mark:
+        log.warning("%s", said)
+        return
+    try:
+        write_session_info(folder, info)
+    except RecordingError as err:
+        log.warning("%s; cannot mark it interrupted (%s)", said, err)
+        return
+    with contextlib.suppress(OSError):
+        (folder / (SESSION_FILE + ".tmp")).unlink(missing_ok=True)
+    log.warning("%s; marked interrupted", said)
 
 
 def resolve_pose3d(path: str | os.PathLike[str]) -> tuple[Path, SessionInfo | None]:

@@ -3,6 +3,9 @@
 from __future__ import annotations
 
 import os
+import shutil
+import subprocess
+import uuid
 from pathlib import Path
 
 import pytest
@@ -70,3 +73,26 @@ def _demo_landmarks(demo: Path, model: str):
     from capture.samples import demo_videos
 
     return estimate_videos(demo_videos(demo), PoseSettings(model=model))
+
+
+@pytest.fixture
+def small_disk():
+    """``small_disk("2m")``: a tmpfs of that size, to fill a disk for real (needs root; the
+    test is skipped where it cannot be mounted). Unmounted after the test."""
+    mounted = []
+
+    def mount(size: str) -> Path:
+        mnt = Path("/tmp") / f"iaso-full-{uuid.uuid4().hex[:8]}"
+        mnt.mkdir()
+        proc = subprocess.run(["mount", "-t", "tmpfs", "-o", f"size={size}", "tmpfs", str(mnt)],
+                              capture_output=True, check=False)
+        if proc.returncode != 0:
+            mnt.rmdir()
+            pytest.skip("cannot mount a small tmpfs here (needs root) to fill a disk")
+        mounted.append(mnt)
+        return mnt
+
+    yield mount
+    for mnt in mounted:
+        subprocess.run(["umount", str(mnt)], check=False)
+        shutil.rmtree(mnt, ignore_errors=True)

@@ -98,7 +98,7 @@ def test_tug_on_a_session_folder_takes_up_axis_and_fps_from_it(tmp_path, capsys)
     _write(session / "pose3d.csv", as_y_down, posture=["sit"] * len(pts), fps=60.0)
     write_session_info(session, SessionInfo(
         sources=[], mode="single", world_frame="hips", up_axis="-y", start_unix=0.0,
-        start_iso="2026-01-01T00:00:00Z"))
+        start_iso="2026-01-01T00:00:00Z", status="complete"))
     out = tmp_path / "out"
     code, err = _run(capsys, str(session), "--out", str(out))
     assert code == 0, err

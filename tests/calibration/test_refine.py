@@ -149,7 +149,8 @@ def test_cli_reads_sessions_by_camera_name(scene, turned, tmp_path, capsys):
     order = [2, 0, 3, 1]  # the session lists the cameras in another order than the rig
     sources = [SourceInfo(i, f"cam{c}", "video", f"cam{c}.mp4", 30.0, 1280, 720,
                           N_FRAMES) for i, c in enumerate(order)]
-    write_session_info(folder, SessionInfo(sources, "multi", "synthetic", "+z", 0.0, ""))
+    write_session_info(folder, SessionInfo(sources, "multi", "synthetic", "+z", 0.0, "",
+                                           status="complete"))
     for i, c in enumerate(order):  # each camera's clock a little off the others
         _write_pose2d(folder / pose2d_name(i), kp[c], start_s=0.004 * i)
     out = tmp_path / "refined.toml"

@@ -2,9 +2,7 @@
 
 from __future__ import annotations
 
-import shutil
 import subprocess
-import uuid
 from pathlib import Path
 
 import numpy as np
@@ -132,17 +130,8 @@ def test_csv_writer_on_a_full_disk():
 
 
 @pytest.fixture
-def tiny_disk():
-    mnt = Path("/tmp") / f"iaso-full-{uuid.uuid4().hex[:8]}"
-    mnt.mkdir()
-    proc = subprocess.run(["mount", "-t", "tmpfs", "-o", "size=600k", "tmpfs", str(mnt)],
-                          capture_output=True, check=False)
-    if proc.returncode != 0:
-        mnt.rmdir()
-        pytest.skip("cannot mount a small tmpfs here (needs root) to fill a disk")
-    yield mnt
-    subprocess.run(["umount", str(mnt)], check=False)
-    shutil.rmtree(mnt, ignore_errors=True)
+def tiny_disk(small_disk):
+    return small_disk("600k")
 
 
 @pytest.mark.slow

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import json
 import os
 import signal
 import subprocess
@@ -61,8 +62,11 @@ def test_kill_9_mid_take(demo, tmp_path):
         proc.wait(timeout=30)
     assert proc.returncode == -signal.SIGKILL
 
-    info = read_session_info(out)
-    assert info.status == "recording"  # the take never closed, and says so
+    assert json.loads((out / "session.json").read_text())["status"] == "recording"
+    info = read_session_info(out)  # the next command to open it says so, and marks it
+    assert info.status == "interrupted" and "no writer" in info.status_reason
+    assert json.loads((out / "session.json").read_text())["status"] == "interrupted"
+    assert not (out / "session.json.tmp").exists()
     t3 = csvio.read_pose3d(out / "pose3d.csv")
     assert len(t3) >= 15
     for cam in (0, 1):

@@ -74,7 +74,7 @@ def test_session_folder_up_axis_from_session_json_and_out_copy(tmp_path, capsys)
     write_pose3d(folder / "pose3d.csv", table)
     info = SessionInfo(sources=[SourceInfo(0, "cam0", "video", "x.mp4", FPS, 640, 480)],
                        mode="multi", world_frame="calibration", up_axis="+z", start_unix=0.0,
-                       start_iso="1970-01-01T00:00:00+00:00")
+                       start_iso="1970-01-01T00:00:00+00:00", status="complete")
     write_session_info(folder, info)
     original = (folder / "pose3d.csv").read_text()
     out = tmp_path / "labelled.csv"

@@ -40,5 +40,5 @@ def write_session(folder: Path, points: np.ndarray, *, mode: str = "multi",
     write_session_info(folder, SessionInfo(
         sources=sources, mode=mode, world_frame="floor" if mode == "multi" else "hips",
         up_axis=up_axis, start_unix=1.7e9, start_iso="2026-01-01T00:00:00Z", frames_3d=n,
-        duration_s=n / fps))
+        duration_s=n / fps, status="complete"))
     return folder
