@@ -27,8 +27,8 @@ from typing import Any
 
 import numpy as np
 import tomli_w
-from scipy.spatial.transform import Rotation
 
+from calibration import validation
 from iaso.errors import CalibrationError, RecordingError
 from iaso.rig import Camera, Rig
 from iaso.session import UP_AXES
@@ -38,16 +38,16 @@ if sys.version_info >= (3, 11):
 else:  # pragma: no cover - Python 3.10 on the Jetson
     import tomli as tomllib
 
-_DIST_LENGTHS = (4, 5, 8, 12, 14)
-
-
-def _matrix(where: str, value: Any, rows: int, cols: int) -> np.ndarray:
+def _numbers(where: str, value: Any, want: tuple[int, ...] | None = None) -> np.ndarray:
+    """``value`` as a float array (of shape ``want``), finite; `CalibrationError` naming
+    ``where`` for text, ragged lists, a wrong shape, NaN or infinity."""
+    if isinstance(value, (str, bool, dict)):
+        raise CalibrationError(f"{where} must be numbers, got {value!r}")
     try:
         arr = np.asarray(value, dtype=np.float64)
-    except (TypeError, ValueError) as err:
+    except (TypeError, ValueError, OverflowError) as err:
         raise CalibrationError(f"{where} must be numbers, got {value!r}") from err
-    want = (rows,) if cols == 0 else (rows, cols)
-    if arr.shape != want:
+    if want is not None and arr.shape != want:
         shape = "x".join(str(s) for s in arr.shape) or "a scalar"
         raise CalibrationError(f"{where} must be {'x'.join(map(str, want))}, got {shape}")
     if not np.isfinite(arr).all():
@@ -56,28 +56,32 @@ def _matrix(where: str, value: Any, rows: int, cols: int) -> np.ndarray:
 
 
 def camera_from_dict(data: dict[str, Any], where: str) -> Camera:
-    """Build a `Camera` from one ``[cam_N]`` table; ``where`` prefixes every message."""
+    """Build a `Camera` from one ``[cam_N]`` table; ``where`` prefixes every message, and
+    every value is checked (`calibration.validation`)."""
     for key in ("size", "matrix"):
         if key not in data:
             raise CalibrationError(f"{where}.{key} is missing")
-    size = _matrix(f"{where}.size", data["size"], 2, 0)
-    if (size <= 0).any() or (size != np.round(size)).any():
-        raise CalibrationError(f"{where}.size must be two positive integers [width, height]")
-    K = _matrix(f"{where}.matrix", data["matrix"], 3, 3)
-    if K[0, 0] <= 0 or K[1, 1] <= 0:
-        raise CalibrationError(f"{where}.matrix must have positive focal lengths")
-    dist = np.asarray(data.get("distortions", [0.0] * 5), dtype=np.float64).reshape(-1)
-    if dist.size not in _DIST_LENGTHS:
-        raise CalibrationError(
-            f"{where}.distortions must have 4, 5, 8, 12 or 14 values, got {dist.size}"
-        )
-    rot = np.asarray(data.get("rotation", [0.0, 0.0, 0.0]), dtype=np.float64)
-    if rot.shape == (3, 3):  # some tools write the matrix instead of the Rodrigues vector
-        rot = Rotation.from_matrix(rot).as_rotvec()
-    rot = _matrix(f"{where}.rotation", rot, 3, 0)
-    trans = _matrix(f"{where}.translation", data.get("translation", [0.0, 0.0, 0.0]), 3, 0)
-    name = str(data.get("name", where.split("[")[-1].rstrip("]")))
-    return Camera(name, (int(size[0]), int(size[1])), K, dist, rot, trans)
+    size = validation.check_size(_numbers(f"{where}.size", data["size"], (2,)), f"{where}.size")
+    K = _numbers(f"{where}.matrix", data["matrix"], (3, 3))
+    validation.check_matrix(K, size, f"{where}.matrix")
+    dist = _numbers(f"{where}.distortions", data.get("distortions", [0.0] * 5)).reshape(-1)
+    validation.check_distortions(dist, f"{where}.distortions")
+    rot = _numbers(f"{where}.rotation", data.get("rotation", [0.0, 0.0, 0.0]))
+    if rot.shape not in ((3,), (3, 3)):  # some tools write the matrix, not the vector
+        raise CalibrationError(f"{where}.rotation must be 3 (a rotation vector) or 3x3 (a "
+                               f"rotation matrix), got {'x'.join(map(str, rot.shape))}")
+    rot = validation.rotation_vector(rot, f"{where}.rotation")
+    trans = _numbers(f"{where}.translation", data.get("translation", [0.0, 0.0, 0.0]), (3,))
+    validation.check_translation(trans, f"{where}.translation")
+    fisheye = data.get("fisheye", False)
+    if not isinstance(fisheye, bool):
+        raise CalibrationError(f"{where}.fisheye must be true or false, got {fisheye!r}")
+    if fisheye:
+        raise CalibrationError(f"{where}.fisheye = true: fisheye lenses are not supported "
+                               "(calibrate with OpenCV's pinhole model and distortions)")
+    name = validation.check_name(data.get("name", where.split("[")[-1].rstrip("]")),
+                                 f"{where}.name")
+    return Camera(name, size, K, dist, rot, trans)
 
 
 def rig_from_dict(data: dict[str, Any], where: str) -> Rig:
@@ -90,13 +94,19 @@ def rig_from_dict(data: dict[str, Any], where: str) -> Rig:
         if not isinstance(data[k], dict):
             raise CalibrationError(f"{where}: [{k}] must be a table")
         cams.append(camera_from_dict(data[k], f"{where}: [{k}]"))
-    meta = dict(data.get("metadata", {}))
-    up = str(meta.pop("up_axis", "+z"))
+    validation.check_unique_names([c.name for c in cams], keys, where)
+    meta = data.get("metadata", {})
+    if not isinstance(meta, dict):
+        raise CalibrationError(f"{where}: metadata must be a [metadata] table, got {meta!r}")
+    meta = dict(meta)
+    up = meta.pop("up_axis", "+z")
     if up not in UP_AXES:
         raise CalibrationError(
             f"{where}: [metadata].up_axis must be one of {', '.join(UP_AXES)}, got {up!r}"
         )
-    world = str(meta.pop("world_frame", "unspecified"))
+    world = meta.pop("world_frame", "unspecified")
+    if not isinstance(world, str):
+        raise CalibrationError(f"{where}: [metadata].world_frame must be text, got {world!r}")
     return Rig(cams, world_frame=world, up_axis=up, metadata=meta)
 
 
