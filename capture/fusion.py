@@ -48,6 +48,15 @@ def match_rig(rig: Rig, names: list[str],
         if len(wanted) != len(names):
             raise UsageError(f"--calibration-cameras names {len(wanted)} cameras for "
                              f"{len(names)} sources")
+        twice = sorted({w for w in wanted if list(wanted).count(w) > 1})
+        if twice:
+            raise UsageError(f"--calibration-cameras names {', '.join(twice)} more than once; "
+                             "each source is one calibration camera")
+    elif twice := sorted({n for n in names if names.count(n) > 1 and n in known}):
+        # a/cam01.mp4 and b/cam01.mp4 would both be calibration camera cam01: never guess
+        raise UsageError(f"sources {', '.join(twice)} share a name; say which calibration "
+                         f"camera each is with --calibration-cameras (it has "
+                         f"{', '.join(known)})")
     elif all(n in known for n in names):
         wanted = names
     elif len(known) == len(names):
