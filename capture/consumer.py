@@ -25,8 +25,9 @@ Hook points, for code that extends a take:
   once (queue the work, as `robot.publisher.Publisher` does).
 - `finish` is the one way a take ends, also when it fails: pending instants are emitted,
   the quality is computed and the recorder closed with the given `iaso.session.SessionStatus`
-  (``failed`` when finishing itself fails). A producer that catches an error in any of its
-  threads calls ``finish(SessionStatus.FAILED)`` and re-raises.
+  and its reason (``failed`` when finishing itself fails). A producer that catches an error
+  in any of its threads calls ``finish(SessionStatus.FAILED, failure_reason(err))`` and
+  re-raises; one that stops at a limit gives `TakeConsumer.limit_reason`.
 
 Nothing grows with the take's length: the quality and the latencies are accumulated
 (`capture.quality`, `capture.latency`), and a listener that needs every instant
@@ -51,7 +52,7 @@ from capture.quality import TakeQuality
 from capture.recorder import SessionRecorder
 from capture.sync import Group, Synchronizer
 from iaso.frames import Frame
-from iaso.session import SessionInfo, SessionStatus
+from iaso.session import SessionInfo, SessionStatus, failure_reason
 from iaso.skeleton import N_LANDMARKS
 from triangulation.time_align import LiveAligner, max_gap_for
 
@@ -347,16 +348,24 @@ class TakeConsumer:
             self._flush()
         return True
 
-    def finish(self, status: SessionStatus) -> dict:
+    @property
+    def limit_reason(self) -> str:
+        """The ``status_reason`` of a take `step` ended at its limit."""
+        lim = self.limits
+        if lim.max_frames is not None and self.frames + len(self._pending) >= lim.max_frames:
+            return f"frame limit reached ({lim.max_frames} instants)"
+        return f"duration limit reached ({lim.duration_s:g} s)"
+
+    def finish(self, status: SessionStatus, reason: str = "") -> dict:
         """End the take: emit what is pending, complete ``info`` (frames, duration, views
-        per camera, unpaired, quality) and close the recorder with ``status`` (``failed``
-        if emitting or closing fails; the error is raised after everything is closed).
-        Returns the quality dict."""
+        per camera, unpaired, quality) and close the recorder with ``status`` and its
+        ``reason`` (``failed`` if emitting or closing fails; the error is raised after
+        everything is closed). Returns the quality dict."""
         error: BaseException | None = None
         try:
             self._flush()
         except Exception as err:  # the take still closes, and says it failed
-            error, status = err, SessionStatus.FAILED
+            error, status, reason = err, SessionStatus.FAILED, failure_reason(err)
         info = self.info
         info.frames_3d = self.frames
         info.duration_s = self.last_time_s - self.first_time_s if self.frames else 0.0
@@ -373,9 +382,9 @@ class TakeConsumer:
         info.quality = quality
         try:
             if self.recorder is not None:
-                self.recorder.close(str(status))
+                self.recorder.close(status, reason)
             else:
-                info.status = str(status)
+                info.status, info.status_reason = str(status), reason
         except Exception as err:
             error = error or err
         if error is not None:

@@ -24,7 +24,7 @@ from capture.frameset import LatestFrames
 from capture.latency import log_startup
 from capture.pose import PoseSettings, WarmEstimators
 from capture.workers import EndOfStream, InlineFrames, PoseWorker, SourceReader
-from iaso.session import SessionStatus
+from iaso.session import STOPPED_ON_REQUEST, SessionStatus, failure_reason
 from iaso.sources import FrameSource
 
 log = logging.getLogger(__name__)
@@ -65,8 +65,10 @@ class LocalProducer:
         self._threads: list[threading.Thread] = []
 
     def take(self, consumer: TakeConsumer, pairing: Pairing) -> SessionStatus:
-        """Run the take into ``consumer`` (paired by ``pairing``) and finish it; its status."""
-        status = SessionStatus.FAILED  # whatever escapes below ends the take failed
+        """Run the take into ``consumer`` (paired by ``pairing``) and finish it; its status.
+        Any exception, in any thread of the take, ends it ``failed`` with the reason, and is
+        raised here."""
+        status, reason = SessionStatus.FAILED, ""  # whatever escapes below ends it failed
         own = self.estimators is None
         if own:
             self.estimators = WarmEstimators(self.settings.pose, len(self.sources))
@@ -75,18 +77,22 @@ class LocalProducer:
                 self.board = LatestFrames(len(self.sources), pairing.tolerance_s)
             consumer.start(pairing, self.board.coming if self.board is not None else None)
             self._start()
-            status = self._feed(consumer)
+            status, reason = self._feed(consumer)
         except KeyboardInterrupt:
-            status = SessionStatus.STOPPED
+            status, reason = SessionStatus.STOPPED, STOPPED_ON_REQUEST
+        except BaseException as err:
+            reason = failure_reason(err)
+            raise
         finally:
             self.stop.set()
             for t in self._threads:
                 t.join(timeout=10)
             for cam, src in enumerate(consumer.info.sources):
                 src.drops = self.drops(cam)
+                src.frames_lost = self.sources[cam].frames_lost
             if own:
                 self.estimators.close()
-            consumer.finish(status)
+            consumer.finish(status, reason)
         return status
 
     def _start(self) -> None:
@@ -112,18 +118,18 @@ class LocalProducer:
             log_startup(log, "pose graphs ready")
             go.set()
 
-    def _feed(self, consumer: TakeConsumer) -> SessionStatus:
+    def _feed(self, consumer: TakeConsumer) -> tuple[SessionStatus, str]:
         wait_s = consumer.pairing.wait_s
         poll_s = wait_s / 2 if wait_s else None  # a live instant's wait runs out in time
         while not consumer.finished:
             if self.stop.is_set():
-                return SessionStatus.STOPPED
+                return SessionStatus.STOPPED, STOPPED_ON_REQUEST
             try:
                 item = self.results.get(timeout=poll_s if poll_s and consumer.waiting
                                         else 0.1)
             except queue.Empty:
                 if not consumer.step():
-                    return SessionStatus.STOPPED
+                    return SessionStatus.STOPPED, consumer.limit_reason
                 continue
             if isinstance(item, EndOfStream):
                 consumer.end(item.camera)
@@ -134,8 +140,8 @@ class LocalProducer:
                 consumer.add(item)
             # after an end too: the other cameras' views waiting for this one are decided now
             if not consumer.step(caught_up=self.results.empty()):
-                return SessionStatus.STOPPED
-        return SessionStatus.COMPLETE
+                return SessionStatus.STOPPED, consumer.limit_reason
+        return SessionStatus.COMPLETE, ""
 
     def _stamp(self, cam: int) -> None:
         window = self._stamps[cam]

@@ -325,8 +325,6 @@ class SessionRecorder:
         self.info.frames_3d = self._pose3d.rows
         for cam, src in enumerate(self.info.sources):
             src.frames = self._pose2d_rows[cam]
-        for cam, source in self.options.copy_sources.items():
-            self.info.sources[cam].frames_lost = source.frames_lost
         try:
             write_session_info(self.folder, self.info, self.access)
             secure_files(self._files(), self.access)

@@ -12,11 +12,13 @@ def summary_lines(summary: RunSummary) -> list[str]:
     info = summary.info
     q = info.quality or {}
     fps = summary.frames_3d / summary.wall_s if summary.wall_s > 0 else 0.0
-    lines = [f"take {summary.status}: {summary.frames_3d} 3D frames in {summary.wall_s:.1f} s "
-             f"({fps:.1f} fps), mode {info.mode}, up {info.up_axis}"]
+    why = f" ({info.status_reason})" if info.status_reason else ""
+    lines = [f"take {summary.status}{why}: {summary.frames_3d} 3D frames in "
+             f"{summary.wall_s:.1f} s ({fps:.1f} fps), mode {info.mode}, up {info.up_axis}"]
     for s in info.sources:
+        lost = f", {s.frames_lost} could not be read (damaged file)" if s.frames_lost else ""
         lines.append(f"  cam{s.index} {s.name}: {s.frames} frames, {s.drops} dropped, "
-                     f"{s.unpaired} unpaired, {s.width}x{s.height} @ {s.fps:.1f} fps")
+                     f"{s.unpaired} unpaired{lost}, {s.width}x{s.height} @ {s.fps:.1f} fps")
     rep = (q.get("reprojection_px") or {}).get("limb") or {}
     if rep.get("median") is not None:
         lines.append(f"  reprojection (limb joints, views kept): median {rep['median']:.1f} px, "

@@ -67,6 +67,20 @@ class SessionStatus(str, Enum):
                                  f"{', '.join(s.value for s in cls)}, got {text!r}") from None
 
 
+#: ``status_reason`` of a take stopped on request (Ctrl-C, SIGTERM, the app's stop button).
+STOPPED_ON_REQUEST = "stopped on request (Ctrl-C, a stop signal or the app's stop button)"
+
+
+def failure_reason(err: BaseException) -> str:
+    """``status_reason`` of a take ``err`` ended: the project's own one-line message, or the
+    exception's type and text for anything else (a bug)."""
+    from iaso.errors import IasoError
+
+    if isinstance(err, IasoError):
+        return str(err)
+    return f"{type(err).__name__}: {err} (an internal error)"
+
+
 def video_name(cam: int) -> str:
     return f"cam{cam}.mp4"
 

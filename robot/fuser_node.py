@@ -23,7 +23,13 @@ from capture.fusion import Fuser
 from capture.latency import LatencyMeter
 from capture.recorder import RecorderOptions, SessionRecorder, prepare_folder
 from iaso.rig import Rig
-from iaso.session import SessionInfo, SessionStatus, SourceInfo
+from iaso.session import (
+    STOPPED_ON_REQUEST,
+    SessionInfo,
+    SessionStatus,
+    SourceInfo,
+    failure_reason,
+)
 from robot import msgs
 from robot.convert import CameraSample
 from robot.dds import DdsLink
@@ -122,18 +128,21 @@ class FuserNode:
             classifier=classifier, recorder=recorder, listeners=self.listeners,
             limits=Limits(max_frames=st.max_frames), eager=True, latency=self.latency,
             clock=self.clock)
-        status = SessionStatus.FAILED  # whatever escapes below ends the take failed
+        status, reason = SessionStatus.FAILED, ""  # whatever escapes below ends it failed
         try:
             reader = RawReader(self.link.reader(KEYPOINTS_TOPIC, Keypoints2D,
                                                 depth=KEYPOINTS_DEPTH), Keypoints2D)
-            status = self._loop(reader)
+            status, reason = self._loop(reader)
         except KeyboardInterrupt:
-            status = SessionStatus.STOPPED
+            status, reason = SessionStatus.STOPPED, STOPPED_ON_REQUEST
+        except BaseException as err:
+            reason = failure_reason(err)
+            raise
         finally:
-            self._finish(status)
+            self._finish(status, reason)
         return FuserSummary(self.frames, self.info.status, self.info)
 
-    def _loop(self, reader: RawReader) -> SessionStatus:
+    def _loop(self, reader: RawReader) -> tuple[SessionStatus, str]:
         st, consumer = self.settings, self.consumer
         while not self.stop_event.is_set():
             messages = reader.take()
@@ -144,12 +153,12 @@ class FuserNode:
             for cam in self.intake.newly_silent(now):
                 consumer.end(cam)
             if not consumer.step(caught_up=True):
-                return SessionStatus.STOPPED
+                return SessionStatus.STOPPED, consumer.limit_reason
             if st.until_end and self.intake.all_done and consumer.finished:
-                return SessionStatus.COMPLETE
+                return SessionStatus.COMPLETE, ""
             if not messages:
                 time.sleep(POLL_S)
-        return SessionStatus.STOPPED
+        return SessionStatus.STOPPED, STOPPED_ON_REQUEST
 
     def _event(self, ev, now: float) -> None:
         if ev.kind is Kind.FRAME:
@@ -182,7 +191,7 @@ class FuserNode:
         consumer.add(Sample(cam, sample.frame_index, sample.time_s, sample.unix_time_s,
                             sample.keypoints, sample.world, sample.size, t_capture, now))
 
-    def _finish(self, status: SessionStatus) -> None:
+    def _finish(self, status: SessionStatus, reason: str = "") -> None:
         sync = self.consumer.sync
         self.info.extra["robot"].update({
             "silent": [c.name for c in self.intake.cameras if c.silent],
@@ -190,4 +199,4 @@ class FuserNode:
             "dropped": {c.name: c.dropped for c in self.intake.cameras if c.dropped},
             "unknown_cameras": dict(self.intake.foreign),
             "late_frames": sum(sync.stats.late) if sync is not None else 0})
-        self.consumer.finish(status)
+        self.consumer.finish(status, reason)

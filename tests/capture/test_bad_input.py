@@ -12,7 +12,8 @@ from calibration.importers import qualisys
 from calibration.toml_io import save_rig
 from iaso import csvio
 from iaso.cli import main
-from iaso.errors import RecordingError
+from iaso.errors import EXIT_IO, RecordingError
+from iaso.session import read_session_info
 
 
 def _run(capsys, *argv):
@@ -138,9 +139,12 @@ def tiny_disk(small_disk):
 def test_disk_full_mid_take_keeps_what_was_written(capsys, tiny_disk, demo_video):
     out = tiny_disk / "take"
     rc, line = _run(capsys, "record", "--source", demo_video, "--out", str(out))
-    assert rc == 74 and "No space left on device" in line  # a failed write (iaso.errors)
+    assert rc == EXIT_IO and "No space left on device" in line  # a failed write
     t = csvio.read_pose3d(out / "pose3d.csv")  # what was recorded still parses
     assert len(t) > 0 and np.isfinite(t.points[:, 23]).any()
+    info = read_session_info(out)  # and says it failed, and why (it used to say recording)
+    assert info.status == "failed" and "No space left on device" in info.status_reason
+    assert not (out / "session.json.tmp").exists() and not (out / "session.lock").exists()
 
 
 def test_truncated_csv_keeps_complete_rows(tmp_path):
