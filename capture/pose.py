@@ -23,7 +23,7 @@ import numpy as np
 import numpy.typing as npt
 
 from capture.pose_models import DEFAULT_MODEL, MODELS, check_model, require_model
-from iaso.errors import IasoError, InputFileError, UsageError, require_unit
+from iaso.errors import InputFileError, UsageError, require_unit
 from iaso.skeleton import N_LANDMARKS
 
 log = logging.getLogger(__name__)
@@ -231,7 +231,7 @@ class WarmEstimators:
     def __init__(self, settings: PoseSettings, n: int):
         self.settings, self.n = settings, n
         self._estimators: list[PoseEstimator | None] = [None] * n
-        self._errors: list[IasoError | None] = [None] * n
+        self._errors: list[Exception | None] = [None] * n
         self._threads: list[threading.Thread] = []
         self._start(self._open)
 
@@ -248,7 +248,7 @@ class WarmEstimators:
             _log_startup(f"pose graph {i} open")
             est.warm_up()
             _log_startup(f"pose graph {i} warm")
-        except IasoError as err:
+        except Exception as err:  # any: `get` raises it, the take ends with it
             est.close()
             self._errors[i] = err
             return
@@ -261,7 +261,7 @@ class WarmEstimators:
             est.warm_up()
 
     def get(self, i: int) -> PoseEstimator:
-        """Estimator ``i``, once opened and warm; its opening error (`IasoError`) if any."""
+        """Estimator ``i``, once opened and warm; its opening error if any."""
         self._threads[i].join()
         if self._errors[i] is not None:
             raise self._errors[i]

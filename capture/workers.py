@@ -5,7 +5,9 @@ only the newest frames are kept, the others dropped and counted, so no frame wai
 worker: its camera's newest frame -> MediaPipe -> results queue. Files read offline need no
 reader thread: the pose worker reads them itself (`InlineFrames`), which never drops and
 saves a thread hand-off per frame. All stop on one shared stop event; the end of a stream
-(or its error) travels as a marker.
+(or its error) travels as a marker. Any exception in a thread (a model that does not
+load, a bug) ends that thread's stream with it as the error, so the take fails with it
+instead of waiting for ever.
 """
 
 from __future__ import annotations
@@ -31,7 +33,7 @@ class EndOfStream:
     """Marker: camera ``camera`` ended; ``error`` is set when it ended by failing."""
 
     camera: int
-    error: IasoError | None = None
+    error: BaseException | None = None
 
 
 def _put(q: queue.Queue, item, stop: threading.Event) -> bool:
@@ -87,6 +89,8 @@ class SourceReader(threading.Thread):
         except IasoError as err:
             error = err
             log.error("%s", err)
+        except Exception as err:  # any other: the take fails with it, never waits for ever
+            error = err
         self.frames.end(EndOfStream(self.source.camera, error))
 
 
@@ -105,6 +109,8 @@ class InlineFrames:
             frame = self.source.read()
         except IasoError as err:
             log.error("%s", err)
+            return EndOfStream(self.source.camera, err)
+        except Exception as err:  # any other: the take fails with it
             return EndOfStream(self.source.camera, err)
         if frame is None:
             return EndOfStream(self.source.camera)
@@ -131,11 +137,17 @@ class PoseWorker(threading.Thread):
     def run(self) -> None:
         try:
             estimator = self.estimators.get(self.camera)
-        except IasoError as err:  # the take ends with it (one line, from the command)
+        except Exception as err:  # the take ends with it (one line, from the command)
             _put(self.results, EndOfStream(self.camera, err), self.stop)
             return
         finally:
-            self.ready.set()
+            self.ready.set()  # never keep the live readers waiting for a worker that failed
+        try:
+            self._estimate(estimator)
+        except Exception as err:  # a bug in estimating: end the take with it, never hang
+            _put(self.results, EndOfStream(self.camera, err), self.stop)
+
+    def _estimate(self, estimator) -> None:
         while not self.stop.is_set():
             try:
                 item = self.frames.get(timeout=0.1)
