@@ -18,9 +18,9 @@ single-camera session takes in ``iaso process``. Printed per camera and overall:
 * joint angles (`kinematics.angles`): knee and hip flexion and trunk inclination on the
   demo, elbow flexion and shoulder flexion/abduction on caliscope: RMSE in degrees, before
   (MediaPipe's world landmarks as ``iaso process`` kept them, low-passed) and after;
-* why, for the angles: the same camera's own 2D landmarks at the reference's depths (what
-  no depth estimate from one camera can beat), and the placed world landmarks on those 2D
-  rays (MediaPipe's depth kept, its 2D replaced).
+* why, for the angles: the same camera's own 2D landmarks (left and right as the path put
+  them back) at the reference's depths (what no depth estimate from one camera can beat),
+  and at MediaPipe's placed depths (MediaPipe's depth kept, its 2D replaced).
 
 Honesty: the fit's settings (`monocular.skeleton_fit.FitSettings`) were chosen on the
 demo's cam01 only; cam02-cam04 and the caliscope recording are held out (the "held-out"
@@ -48,6 +48,7 @@ from iaso.rig import Camera, Rig
 from iaso.skeleton import LIMB_JOINTS
 from monocular.camera import MonoCamera
 from monocular.evaluation import Distances, angle_errors, pelvis, rigid_alignment, rmse
+from monocular.labels import mirror
 from monocular.take import MonocularResult, process_monocular
 from triangulation.filters import butterworth_zero_phase
 from triangulation.offline import process_offline
@@ -177,8 +178,10 @@ def evaluate(take: Take) -> dict:
         after = _camera_frame(result)
         cutoff = min(6.0, 0.45 * take.fps)
         before = butterworth_zero_phase(take.world[c], take.fps, cutoff)
-        placed = result.placement.apply(take.world[c])
-        uv = cam.undistort_points(take.keypoints[c][..., :2])
+        # the 2D and world landmarks as the path used them (left and right put back)
+        world = mirror(take.world[c], result.relabelled)
+        placed = result.placement.apply(world)
+        uv = cam.undistort_points(mirror(take.keypoints[c], result.relabelled)[..., :2])
         rays = np.concatenate([uv, np.ones((*uv.shape[:2], 1))], -1) @ np.linalg.inv(
             cam.matrix).T
         ceiling = butterworth_zero_phase(rays * ref_cam[..., 2:3], take.fps, cutoff)
