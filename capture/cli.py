@@ -46,6 +46,9 @@ def register(sub: argparse._SubParsersAction) -> None:
     rec.add_argument("--realtime", action="store_true",
                      help="pace files at their frame rate and drop frames like a live camera")
     rec.add_argument("--fps", type=positive_float, help="frame rate of image-folder sources")
+    rec.add_argument("--loop", action="store_true",
+                     help="play video files and image folders again at their end (an endless "
+                     "camera, with --realtime; stop with Ctrl-C, --duration or --max-frames)")
     rec.add_argument("--min-detection-confidence", type=unit_float, default=0.5)
     rec.add_argument("--min-tracking-confidence", type=unit_float, default=0.5)
     rec.add_argument("--min-visibility", type=unit_float, default=0.5,
@@ -164,6 +167,7 @@ def settings_from_args(args: argparse.Namespace):
                           min_tracking_confidence=args.min_tracking_confidence,
                           model=args.pose_model, task_model=args.task_model),
         calibration_cameras=names, image_fps=args.fps, overwrite=args.overwrite,
+        loop=args.loop,
         room_frame=not args.hip_centred, intrinsics_camera=args.intrinsics_camera,
         field_of_view_deg=args.fov_deg,
     )

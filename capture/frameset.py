@@ -51,7 +51,9 @@ class LatestFrames:
 
     def __init__(self, n_cameras: int, tolerance_s: float, clock=time.monotonic):
         self.n, self.tolerance_s, self.clock = n_cameras, tolerance_s, clock
-        self._cond = threading.Condition()
+        self._lock = threading.Lock()
+        #: one condition per camera's worker, so a frame wakes only the worker it is for
+        self._ready = [threading.Condition(self._lock) for _ in range(n_cameras)]
         self._frames: list[deque[Frame]] = [deque() for _ in range(n_cameras)]
         self._ended: list[EndOfStream | None] = [None] * n_cameras
         self._set_aside: list[Frame | None] = [None] * n_cameras
@@ -65,10 +67,9 @@ class LatestFrames:
     def put(self, frame: Frame) -> None:
         """A reader's new frame (never waits; the oldest kept frame goes if it must)."""
         cam = frame.camera
-        with self._cond:
+        with self._lock:
             if abs(frame.time_s - self._set_s[cam]) <= self.tolerance_s:
                 self._aside(cam, frame)  # the frame of a set opened before it came
-                self._cond.notify_all()
                 return
             if frame.time_s > self._set_s[cam]:
                 self._set_s[cam] = -math.inf
@@ -77,13 +78,14 @@ class LatestFrames:
                 frames.popleft()
                 self.dropped[cam] += 1
             frames.append(frame)
-            self._cond.notify_all()
+            self._ready[cam].notify()
 
     def end(self, marker: EndOfStream) -> None:
         """Camera ``marker.camera`` ended (its worker gets the marker after its frames)."""
-        with self._cond:
+        with self._lock:
             self._ended[marker.camera] = marker
-            self._cond.notify_all()
+            for ready in self._ready:  # a worker may be waiting for this camera's worker
+                ready.notify()
 
     def coming(self, camera: int) -> tuple[float, ...]:
         """Times of camera ``camera``'s views still to come (if not delivered already): the
@@ -97,7 +99,7 @@ class LatestFrames:
         """The frame worker ``camera`` should estimate now (its previous one is done; see
         the module notes), or the end marker; `queue.Empty` after ``timeout`` without."""
         t_end = None if timeout is None else self.clock() + timeout
-        with self._cond:
+        with self._lock:
             self._done(camera)
             while True:
                 aside = self._set_aside[camera]
@@ -117,7 +119,7 @@ class LatestFrames:
                     if left <= 0:
                         raise queue.Empty
                     wait = min(wait, left)
-                self._cond.wait(None if wait == math.inf else wait)
+                self._ready[camera].wait(None if wait == math.inf else wait)
 
     def slot(self, camera: int) -> CameraSlot:
         """What camera ``camera``'s pose worker reads (a queue-like ``get``)."""
@@ -132,7 +134,9 @@ class LatestFrames:
             mean = self._busy_s[camera]
             self._busy_s[camera] = took if mean == 0 else (1 - _EMA) * mean + _EMA * took
             self._busy_since[camera] = None
-            self._cond.notify_all()  # a worker may be waiting for this one
+            for other, ready in enumerate(self._ready):  # one may be waiting for this one
+                if other != camera:
+                    ready.notify()
 
     def _wait_for_others(self, camera: int) -> float:
         """How long to wait for busy workers expected to finish soon (0: open a set now)."""
@@ -172,7 +176,6 @@ class LatestFrames:
         for _ in range(k + 1):
             frames.popleft()
         self.dropped[camera] += k
-        self._cond.notify_all()
         return self._start(camera, frame)
 
     def _aside(self, camera: int, frame: Frame) -> None:
@@ -180,6 +183,7 @@ class LatestFrames:
             self.dropped[camera] += 1  # an older set its worker never got to
         self._set_aside[camera] = frame
         self._set_s[camera] = -math.inf
+        self._ready[camera].notify()
 
     def _start(self, camera: int, frame: Frame) -> Frame:
         self._taken_s[camera] = frame.time_s

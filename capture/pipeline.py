@@ -16,6 +16,7 @@ import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from datetime import datetime, timezone
+from functools import partial
 from pathlib import Path
 
 from calibration.toml_io import rig_to_dict
@@ -28,6 +29,7 @@ from capture.fusion import (
     match_rig,
 )
 from capture.latency import LatencyMeter, log_startup
+from capture.looped import LoopedSource
 from capture.pose import PoseSettings, WarmEstimators
 from capture.producer import LocalProducer, ProducerSettings
 from capture.recorder import RecorderOptions, SessionRecorder, prepare_folder
@@ -58,6 +60,7 @@ class PipelineSettings:
     image_fps: float | None = None
     overwrite: bool = False
     time_offsets_s: tuple[float, ...] | None = None  # added to each video source's times
+    loop: bool = False  # video files and image folders start again at their end
     #: without a calibration: camera 0 in its room frame (`capture.single_camera`), with
     #: the ``intrinsics`` given to `Pipeline` (this camera of them, else the one named like
     #: the source) or a pinhole of ``field_of_view_deg`` (default
@@ -196,8 +199,13 @@ class Pipeline:
         """Open every source at once (a camera device can take a second); the first error
         is raised once the others are open (and closed again by ``stack``)."""
         offsets = self.settings.time_offsets_s or (0.0,) * len(self.specs)
-        sources = [open_source(spec, cam, clock=self.clock, fps=self.settings.image_fps,
-                               time_offset_s=offsets[cam]) for cam, spec in enumerate(self.specs)]
+
+        def make(cam: int) -> FrameSource:
+            return open_source(self.specs[cam], cam, clock=self.clock,
+                               fps=self.settings.image_fps, time_offset_s=offsets[cam])
+
+        sources = [LoopedSource(partial(make, cam)) if self.settings.loop else make(cam)
+                   for cam in range(len(self.specs))]
         errors: list[IasoError | None] = [None] * len(sources)
 
         def open_one(cam: int) -> None:

@@ -90,6 +90,9 @@ def _register_camera(nsub) -> None:
     cam.add_argument("--max-frames", type=positive_int, metavar="N")
     cam.add_argument("--duration", type=positive_float, metavar="S")
     cam.add_argument("--fps", type=positive_float, help="frame rate of image-folder sources")
+    cam.add_argument("--loop", action="store_true",
+                     help="play a video file or image folder again at its end (an endless "
+                     "camera, with --realtime)")
     cam.add_argument("--min-detection-confidence", type=unit_float, default=0.5)
     cam.add_argument("--min-tracking-confidence", type=unit_float, default=0.5)
     cam.add_argument("--pose-model", choices=tuple(MODELS), default=DEFAULT_MODEL,
@@ -140,7 +143,7 @@ def run_camera(args: argparse.Namespace) -> int:
 
     settings = PipelineSettings(
         realtime=args.realtime, max_frames=args.max_frames, duration_s=args.duration,
-        smooth=False, classify=False, write_video=False, image_fps=args.fps,
+        smooth=False, classify=False, write_video=False, image_fps=args.fps, loop=args.loop,
         pose=PoseSettings(min_detection_confidence=args.min_detection_confidence,
                           min_tracking_confidence=args.min_tracking_confidence,
                           model=args.pose_model, task_model=args.task_model))

@@ -71,15 +71,15 @@ class SendThread(threading.Thread):
     ``submit`` never waits: jobs go into a bounded deque, and when it is full the oldest job
     is dropped (counted); a job submitted with a ``key`` replaces the unsent job of that key
     instead (one pending job per key: the newest instant, the newest phase). While jobs keep
-    coming (within `STREAM_S` of the last one) the thread polls every `POLL_S`, so the caller
-    only appends; the caller takes no lock then.
+    coming (within `STREAM_S` of the last one) the thread polls every `POLL_S` (a job waits
+    1 ms on average), so the caller only appends; the caller takes no lock then.
     A `queue.Queue`, or waking the thread through an event for each job, made the caller wait
     for the GIL the woken thread took: about 1 ms per call on average on the pipeline thread,
     against 0.1 ms polling (benchmarks/bench_publish.py). Idle, the thread sleeps on an event
     and costs nothing.
     """
 
-    POLL_S = 0.005
+    POLL_S = 0.002
     STREAM_S = 0.5
     IDLE_WAIT_S = 0.1
 
