@@ -38,6 +38,12 @@ class LoopedSource:
         self._offset_s = 0.0
         self._first_s: float | None = None
         self._last_s: float | None = None
+        self._lost_before = 0  # frames lost in the passes before this one
+
+    @property
+    def frames_lost(self) -> int:
+        """Frames the file could not deliver, over all passes so far."""
+        return self._lost_before + self.source.frames_lost
 
     @property
     def name(self) -> str:
@@ -79,6 +85,7 @@ class LoopedSource:
         if frame is None:
             if self._last_s is None:
                 return None
+            self._lost_before += self.source.frames_lost
             self.source.close()
             self.source = self._make()
             self.source.open()

@@ -21,7 +21,7 @@ def test_an_image_folder_plays_again_and_again_timed_on(tmp_path):
     np.testing.assert_allclose([f.time_s for f in frames], np.arange(8) / 30.0, atol=1e-9)
     assert [int(f.image[0, 0, 0]) for f in frames] == [0, 40, 80] * 2 + [0, 40]
     assert src.passes == 2 and src.size == (12, 8) and src.frame_count is None
-    assert src.name == tmp_path.name and not src.copyable
+    assert src.name == tmp_path.name and not src.copyable and src.frames_lost == 0
 
 
 def test_a_camera_cannot_loop():
