@@ -12,10 +12,10 @@ frames are handed out as *sets*:
   camera's frame within the pairing tolerance of T is set aside for that camera's worker
   (taken at once if it is free, when it is free otherwise), or, if it has not come yet (its
   reader a little late), set aside when it comes;
-- before opening a set, a free worker waits for the other workers that are about to finish
-  (expected within half its own estimation time, from their recent ones), so that the next
-  set includes them: workers of equal speed run in step, each about as often as it could
-  alone, and a worker that fell out of step is brought back into it.
+- before opening a set, a free worker waits for the other workers to finish the frames they
+  are estimating (a worker far later than its usual estimation time is not waited for), so
+  the workers run in step: each set's views are estimated together from its newest moment
+  and every one of them pairs.
 
 No thread here: readers call `LatestFrames.put`, workers `LatestFrames.take`, under one
 lock. `LatestFrames.coming` tells the pairing which moment a camera's worker is estimating
@@ -36,6 +36,9 @@ from iaso.frames import Frame
 KEEP = 4  # newest frames kept per camera
 BEHIND_PERIODS = 3  # a camera this many frame periods behind the others still sets the set
 _EMA = 0.2  # weight of the newest estimation time in a worker's running mean
+HUNG_FACTOR = 3.0  # a worker busy this many times its mean estimation time is not waited for
+MIN_WAIT_S = 0.05  # ... nor less than this
+FIRST_ESTIMATE_S = 1.0  # a worker's first estimation (no mean yet) is waited for this long
 
 
 class LatestFrames:
@@ -139,15 +142,22 @@ class LatestFrames:
                     ready.notify()
 
     def _wait_for_others(self, camera: int) -> float:
-        """How long to wait for busy workers expected to finish soon (0: open a set now)."""
-        now, limit = self.clock(), 0.5 * self._busy_s[camera]
+        """How long to wait for the other busy workers (0: open a set now).
+
+        A set opens only when no other worker is estimating: every worker then starts on
+        the same, newest moment, so every view pairs (a worker that ran ahead would open
+        sets whose other views are never estimated: instants of one view, no 3D, and
+        older frames for the slower worker). On two cores two workers in step lose
+        nothing: the one waiting leaves its core to the other. A worker much later than
+        its usual time (`HUNG_FACTOR`, a hang) is not waited for any longer."""
+        now = self.clock()
         wait = 0.0
         for other, since in enumerate(self._busy_since):
             if other == camera or since is None or self._ended[other] is not None:
                 continue
-            left = since + self._busy_s[other] - now
-            if 0 < left <= limit:
-                wait = max(wait, left)
+            mean = self._busy_s[other]
+            cap = HUNG_FACTOR * mean if mean > 0 else FIRST_ESTIMATE_S
+            wait = max(wait, since + max(cap, MIN_WAIT_S) - now)
         return wait
 
     def _open_set(self, camera: int) -> Frame:

@@ -94,3 +94,38 @@ def test_the_end_marker_comes_after_the_frames():
     assert board.take(0).index == 0
     assert isinstance(board.take(0), EndOfStream)
     assert isinstance(board.take(0, timeout=0.01), EndOfStream)
+
+
+def test_workers_whose_estimation_times_vary_stay_in_step():
+    """Estimation times that vary from frame to frame (8-20 ms, and one in ten 45 ms, as
+    on a loaded machine), cameras at 120 fps: the workers still estimate the same moments,
+    so every view pairs (a worker that ran ahead left views that paired with nothing)."""
+    board = LatestFrames(2, 0.5 / 120)
+    taken: dict[int, list[int]] = {0: [], 1: []}
+    rng = np.random.default_rng(7)
+    pauses = rng.uniform(0.008, 0.020, size=(2, 400))
+    pauses[rng.random((2, 400)) < 0.1] = 0.045
+
+    def worker(cam):
+        while True:
+            item = board.take(cam, timeout=2.0)
+            if isinstance(item, EndOfStream):
+                return
+            taken[cam].append(item.index)
+            time.sleep(pauses[cam, len(taken[cam]) % 400])  # estimating
+
+    threads = [threading.Thread(target=worker, args=(c,)) for c in (0, 1)]
+    for t in threads:
+        t.start()
+    t0 = time.monotonic()
+    for k in range(240):
+        for cam in (0, 1):
+            board.put(_frame(cam, k, k / 120))
+        time.sleep(max(0.0, t0 + (k + 1) / 120 - time.monotonic()))
+    for cam in (0, 1):
+        board.end(EndOfStream(cam))
+    for t in threads:
+        t.join(timeout=5)
+    same = set(taken[0]) & set(taken[1])
+    assert len(taken[0]) > 40 and len(taken[1]) > 40
+    assert len(same) >= 0.95 * max(len(taken[0]), len(taken[1]))
