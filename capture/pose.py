@@ -81,11 +81,12 @@ def empty_result() -> PoseResult:
 
 
 class _Deferred(types.ModuleType):
-    """Stands in for a module with no submodules (in `sys.modules`) until one of its
-    attributes is used, then imports the real one and hands on the attribute."""
+    """Stands in for a module (in `sys.modules`) until one of its attributes is used, then
+    imports the real one and hands on the attribute. Standing in for a package, the import
+    of one of its submodules (which asks for ``__path__``) imports the real package too."""
 
     def __getattr__(self, name: str):
-        if name.startswith("__"):
+        if name.startswith("__") and name != "__path__":
             raise AttributeError(name)
         with _DEFER_LOCK:
             if sys.modules.get(self.__name__) is self:
@@ -99,15 +100,22 @@ _DEFER_LOCK = threading.Lock()
 def _defer_pyplot() -> None:
     """MediaPipe's solutions package imports its drawing helpers, which import
     ``matplotlib.pyplot`` at once: half of MediaPipe's import time (1.2 s instead of 2.4 s,
-    measured on the loaded 2-core development machine), for drawing nothing here does.
-    Until some code uses pyplot, a stand-in takes its place (its first attribute used
-    imports the real one), so a take starts sooner."""
+    measured on the loaded 2-core development machine), for drawing nothing here does;
+    ``import matplotlib`` alone was still 0.6 s of the 2.1 s a take imported before its
+    first instant. Until some code uses matplotlib, stand-ins take the places of the
+    package and of pyplot (the first attribute used imports the real one), so a take
+    starts sooner and a live take never imports matplotlib."""
     with _DEFER_LOCK:
         if "matplotlib.pyplot" in sys.modules or "mediapipe" in sys.modules:
             return
-        import matplotlib
-
-        matplotlib.pyplot = sys.modules["matplotlib.pyplot"] = _Deferred("matplotlib.pyplot")
+        pyplot = _Deferred("matplotlib.pyplot")
+        if "matplotlib" not in sys.modules:
+            package = _Deferred("matplotlib")
+            package.pyplot = pyplot  # ``import matplotlib.pyplot as plt`` takes it from here
+            sys.modules["matplotlib"] = package
+        else:
+            sys.modules["matplotlib"].pyplot = pyplot
+        sys.modules["matplotlib.pyplot"] = pyplot
 
 
 class PoseEstimator:

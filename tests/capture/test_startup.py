@@ -14,9 +14,16 @@ from capture.pose import PoseEstimator
 est = PoseEstimator()
 est.open()
 assert type(sys.modules["matplotlib.pyplot"]).__name__ == "_Deferred", "pyplot was imported"
+assert type(sys.modules["matplotlib"]).__name__ == "_Deferred", "matplotlib was imported"
 assert "scipy.signal" not in sys.modules, "scipy.signal was imported"
 import capture.pipeline, classifier.live  # everything a live take imports
 assert "scipy.signal" not in sys.modules, "scipy.signal was imported by the take"
+assert type(sys.modules["matplotlib"]).__name__ == "_Deferred", "the take imported matplotlib"
+from matplotlib.colors import to_rgb  # a submodule first: the real package comes
+assert to_rgb("red") == (1.0, 0.0, 0.0)
+assert type(sys.modules["matplotlib"]).__name__ == "module"
+import matplotlib
+matplotlib.use("Agg")
 import matplotlib.pyplot as plt
 fig, ax = plt.subplots()  # the first use imports the real pyplot
 from matplotlib.backends.backend_agg import FigureCanvasAgg
