@@ -111,9 +111,9 @@ class _PostureOnThread:
         try:
             if after is not None:
                 after()
-            from classifier.model import default_model
+            from classifier.model import default_neighbours
 
-            self._model = default_model()
+            self._model = default_neighbours()  # the default model, without scikit-learn
             log_startup(log, "posture model ready")
         except Exception as err:  # raised again on the consumer's thread, at its first use
             self._error = err

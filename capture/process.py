@@ -323,9 +323,9 @@ def _use_calibration(info, calibration: Rig, folder: Path,
 
 
 def _posture_model():
-    from classifier.model import default_model
+    from classifier.model import default_neighbours
 
-    return default_model()
+    return default_neighbours()
 
 
 def _posture_columns(points: np.ndarray, time_s: np.ndarray, up_axis: str,

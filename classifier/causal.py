@@ -12,13 +12,18 @@ live mode, so both give the same labels.
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 import numpy as np
 import numpy.typing as npt
 
-from classifier.knn import STANDING, UNKNOWN, PostureKNN
 from classifier.movement_trigger import MovementTrigger, class_levels
+from classifier.neighbours import STANDING, UNKNOWN
 from classifier.plausibility import PlausibilityGuard
 from classifier.temporal import CausalStabilizer, StabilityParams
+
+if TYPE_CHECKING:  # the estimator imports scikit-learn; a live take uses `Neighbours`
+    from classifier.knn import PostureKNN
 
 
 class CausalLabeller:

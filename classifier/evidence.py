@@ -8,11 +8,16 @@ into ``unknown``. The estimator itself (`classifier.knn.PostureKNN`) always answ
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 import numpy as np
 import numpy.typing as npt
 
 from classifier.features import FEATURE_NAMES
-from classifier.knn import CLASSES, SITTING, STANDING, PostureKNN
+from classifier.neighbours import CLASSES, SITTING, STANDING
+
+if TYPE_CHECKING:  # the estimator imports scikit-learn; a live take uses `Neighbours`
+    from classifier.knn import PostureKNN
 
 FloatArray = npt.NDArray[np.float64]
 

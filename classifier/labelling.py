@@ -2,15 +2,19 @@
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 import numpy as np
 import numpy.typing as npt
 
 from classifier.causal import CausalLabeller
 from classifier.evidence import posture_evidence
 from classifier.features import posture_features
-from classifier.knn import PostureKNN
 from classifier.temporal import StabilityParams, stabilize_offline
 from iaso.progress import Report, no_progress
+
+if TYPE_CHECKING:  # the estimator imports scikit-learn; a live take uses `Neighbours`
+    from classifier.knn import PostureKNN
 
 
 def label_recording(

@@ -9,14 +9,19 @@ Example
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 import numpy as np
 import numpy.typing as npt
 
 from classifier.causal import CausalLabeller
 from classifier.evidence import posture_evidence
 from classifier.features import posture_features, up_vector
-from classifier.knn import PostureKNN
 from classifier.temporal import StabilityParams
+
+if TYPE_CHECKING:  # the estimator imports scikit-learn; a live take uses `Neighbours`
+    from classifier.knn import PostureKNN
+    from classifier.neighbours import Neighbours
 
 
 class LivePostureClassifier:
@@ -24,9 +29,10 @@ class LivePostureClassifier:
 
     Parameters
     ----------
-    model : PostureKNN or None, default None
+    model : PostureKNN, Neighbours or None, default None
         A fitted classifier (`classifier.model.load_model`); None loads the default model
-        shipped with the package (fitted once, here, not at import).
+        shipped with the package (fitted once, here, not at import; as
+        `classifier.neighbours.Neighbours`, without importing scikit-learn).
     up_axis : str, default "+z"
         Up axis of the frames' coordinates (``session.json`` ``up_axis``): ``"+z"`` for
         calibrated sessions, ``"-y"`` for single-camera MediaPipe world landmarks.
@@ -56,14 +62,14 @@ class LivePostureClassifier:
     """
 
     def __init__(
-        self, model: PostureKNN | None = None, up_axis: str = "+z",
+        self, model: PostureKNN | Neighbours | None = None, up_axis: str = "+z",
         params: StabilityParams | None = None,
     ) -> None:
         up_vector(up_axis)  # validates
         if model is None:
-            from classifier.model import default_model
+            from classifier.model import default_neighbours
 
-            model = default_model()
+            model = default_neighbours()
         self.model = model
         self.up_axis = up_axis
         self._labeller = CausalLabeller(model, params)

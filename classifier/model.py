@@ -16,15 +16,18 @@ import os
 from dataclasses import dataclass
 from importlib import resources
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 import numpy.typing as npt
 
 from classifier.evidence import posture_evidence
 from classifier.features import FEATURE_NAMES
-from classifier.knn import CLASSES, PostureKNN
+from classifier.neighbours import CLASSES, Neighbours
 from iaso.errors import InputFileError, RecordingError
+
+if TYPE_CHECKING:  # the estimator imports scikit-learn, which a live take never needs
+    from classifier.knn import PostureKNN
 
 MODEL_FORMAT = "iaso-posture-model"
 MODEL_VERSION = 2
@@ -134,7 +137,7 @@ def edit_samples(samples: SampleTable, **params: Any) -> SampleTable:
         others = samples.subset(~mine)
         if not set(CLASSES) <= set(others.labels):
             continue
-        model = PostureKNN(**params).fit(others.features, others.labels)
+        model = Neighbours(**params).fit(others.features, others.labels)
         p = posture_evidence(model, samples.features[mine])[0]
         agree = np.where(samples.labels[mine] == CLASSES[1], p >= 0.5, p < 0.5)
         keep[np.flatnonzero(mine)[~agree & ~np.isnan(p)]] = False
@@ -144,16 +147,28 @@ def edit_samples(samples: SampleTable, **params: Any) -> SampleTable:
 def train(samples: SampleTable, *, edit: bool = True, **params: Any) -> PostureKNN:
     """Fit a `PostureKNN` (keyword parameters as its constructor's) on a sample table,
     after `edit_samples` unless ``edit`` is False."""
-    if not set(CLASSES) <= set(samples.labels):
-        raise InputFileError("sample table needs both sitting and standing rows")
-    if edit:
-        samples = edit_samples(samples, **params)
+    from classifier.knn import PostureKNN
+
+    samples = _training_rows(samples, edit, params)
     return PostureKNN(**params).fit(samples.features, samples.labels)
 
 
 def default_model() -> PostureKNN:
     """The default classifier, fitted on the shipped sample table."""
     return train(default_samples())
+
+
+def default_neighbours() -> Neighbours:
+    """The default classifier as `default_model`, built without scikit-learn: what a live
+    take labels with (the same answers, `classifier.neighbours`)."""
+    samples = _training_rows(default_samples(), True, {})
+    return Neighbours().fit(samples.features, samples.labels)
+
+
+def _training_rows(samples: SampleTable, edit: bool, params: dict) -> SampleTable:
+    if not set(CLASSES) <= set(samples.labels):
+        raise InputFileError("sample table needs both sitting and standing rows")
+    return edit_samples(samples, **params) if edit else samples
 
 
 def save_model(path: str | os.PathLike[str], model: PostureKNN) -> None:
@@ -201,6 +216,8 @@ def load_model(path: str | os.PathLike[str]) -> PostureKNN:
         params = dict(doc["params"])
         if sorted(set(y)) != list(CLASSES):
             raise ValueError(f"labels must be both of {', '.join(CLASSES)}")
+        from classifier.knn import PostureKNN
+
         return PostureKNN(**params).fit(X.reshape(len(y), len(FEATURE_NAMES)), y)
     except (KeyError, TypeError, ValueError) as err:
         raise InputFileError(f"{path}: malformed posture model ({err})") from err

@@ -25,12 +25,16 @@ from __future__ import annotations
 
 from collections import deque
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
 import numpy.typing as npt
 
 from classifier.features import FEATURE_NAMES
-from classifier.knn import SITTING, STANDING, PostureKNN
+from classifier.neighbours import SITTING, STANDING
+
+if TYPE_CHECKING:  # the estimator imports scikit-learn; a live take uses `Neighbours`
+    from classifier.knn import PostureKNN
 
 FloatArray = npt.NDArray[np.float64]
 #: Features followed: knee flexion and pelvis height.

@@ -27,8 +27,8 @@ from dataclasses import dataclass, field, replace
 import numpy as np
 import numpy.typing as npt
 
-from classifier.knn import SITTING, STANDING, UNKNOWN
 from classifier.movement_trigger import MovementParams
+from classifier.neighbours import SITTING, STANDING, UNKNOWN
 from classifier.plausibility import PlausibilityParams
 
 FloatArray = npt.NDArray[np.float64]

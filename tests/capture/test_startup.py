@@ -18,6 +18,8 @@ assert type(sys.modules["matplotlib"]).__name__ == "_Deferred", "matplotlib was 
 assert "scipy.signal" not in sys.modules, "scipy.signal was imported"
 import capture.pipeline, classifier.live  # everything a live take imports
 assert "scipy.signal" not in sys.modules, "scipy.signal was imported by the take"
+classifier.live.LivePostureClassifier(up_axis="+z")  # the default model, fitted
+assert "sklearn" not in sys.modules, "the live posture model imported scikit-learn"
 assert type(sys.modules["matplotlib"]).__name__ == "_Deferred", "the take imported matplotlib"
 from matplotlib.colors import to_rgb  # a submodule first: the real package comes
 assert to_rgb("red") == (1.0, 0.0, 0.0)
@@ -33,7 +35,7 @@ print("ok")
 """
 
 
-def test_a_live_take_imports_neither_pyplot_nor_scipy_signal_until_used():
+def test_a_live_take_imports_neither_pyplot_nor_scipy_signal_nor_sklearn_until_used():
     out = subprocess.run([sys.executable, "-c", CHECK], capture_output=True, text=True,
                          env={"GLOG_minloglevel": "2", "MPLBACKEND": "Agg",
                               "PATH": "/usr/bin:/bin"}, timeout=120)

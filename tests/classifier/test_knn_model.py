@@ -206,3 +206,18 @@ def test_sample_table_errors():
         parse_samples(head + "sitting,1,x,3,4,5,6\n", "x.csv")
     with pytest.raises(InputFileError, match="both sitting and standing"):
         train(parse_samples(head + "sitting,1,2,3,4,5,6\n", "x.csv"))
+
+
+def test_the_live_default_model_answers_as_the_estimator_to_the_last_bit():
+    """A live take labels with `Neighbours` (no scikit-learn); the estimator delegates to
+    the same arithmetic, so both give identical probabilities and distances."""
+    from classifier.model import default_model, default_neighbours, default_samples
+
+    est, nb = default_model(), default_neighbours()
+    X = default_samples().features
+    X = np.vstack([X, np.where(np.arange(X.shape[1]) % 2, np.nan, X[:50])])  # NaN features
+    p_est, d_est = est.assess(X)
+    p_nb, d_nb = nb.assess(X)
+    np.testing.assert_array_equal(p_est, p_nb)
+    np.testing.assert_array_equal(d_est, d_nb)
+    assert list(nb.classes_) == list(est.classes_) and nb.samples_.shape == est.samples_.shape
