@@ -11,7 +11,6 @@ from dataclasses import dataclass, field
 import cv2
 import numpy as np
 import numpy.typing as npt
-from scipy.spatial.transform import Rotation
 
 from iaso import dlt
 
@@ -55,10 +54,13 @@ class Camera:
     @property
     def rotation_matrix(self) -> FloatArray:
         """R of shape (3, 3), world to camera (converted once per rotation: live
-        triangulation asks for it several times a frame)."""
+        triangulation asks for it several times a frame). OpenCV's Rodrigues formula, the
+        same matrix as ``scipy.spatial.transform.Rotation.from_rotvec`` to 1e-14 at every
+        angle (tests/iaso/test_rig.py), without importing scipy.spatial and scipy.sparse
+        into a live take (0.7 s of CPU on the loaded development machine)."""
         key = self.rotation.tobytes()
         if self._rotation[0] != key:
-            self._rotation = (key, Rotation.from_rotvec(self.rotation).as_matrix())
+            self._rotation = (key, cv2.Rodrigues(self.rotation)[0])
         return self._rotation[1].copy()
 
     @property

@@ -20,6 +20,9 @@ import capture.pipeline, classifier.live  # everything a live take imports
 assert "scipy.signal" not in sys.modules, "scipy.signal was imported by the take"
 classifier.live.LivePostureClassifier(up_axis="+z")  # the default model, fitted
 assert "sklearn" not in sys.modules, "the live posture model imported scikit-learn"
+from iaso.rig import Camera
+Camera("c", (640, 480), [[500, 0, 320], [0, 500, 240], [0, 0, 1]], rotation=[0.1, 2, 0]).projection
+assert "scipy.spatial" not in sys.modules, "the camera model imported scipy.spatial"
 assert type(sys.modules["matplotlib"]).__name__ == "_Deferred", "the take imported matplotlib"
 from matplotlib.colors import to_rgb  # a submodule first: the real package comes
 assert to_rgb("red") == (1.0, 0.0, 0.0)
