@@ -11,8 +11,6 @@ from typing import Any
 
 import numpy as np
 import numpy.typing as npt
-from matplotlib.backends.backend_agg import FigureCanvasAgg
-from matplotlib.figure import Figure
 
 from analysis.definitions import (
     BOUNDARY_DEFINITIONS,
@@ -27,7 +25,12 @@ from analysis.metrics import ankle_separation, step_frames, turn_angle_deg
 from analysis.segmentation import PHASE_CODE, PHASES
 from analysis.signals import derivative
 from analysis.tug import TugResult
+from iaso import lazy
 from iaso.errors import RecordingError
+
+lazy.real("matplotlib")  # a process that ran MediaPipe holds a stand-in (iaso.lazy)
+from matplotlib.backends.backend_agg import FigureCanvasAgg  # noqa: E402
+from matplotlib.figure import Figure  # noqa: E402
 
 REPORT_FILE = "report.html"
 PDF_FILE = "report.pdf"

@@ -9,11 +9,9 @@ it in place, and is refused before that (MediaPipe would download it). A user-su
 
 from __future__ import annotations
 
-import importlib
 import logging
 import sys
 import threading
-import types
 from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
@@ -23,6 +21,7 @@ import numpy as np
 import numpy.typing as npt
 
 from capture.pose_models import DEFAULT_MODEL, MODELS, check_model, require_model
+from iaso import lazy
 from iaso.errors import InputFileError, UsageError, require_unit
 from iaso.skeleton import N_LANDMARKS
 
@@ -80,42 +79,16 @@ def empty_result() -> PoseResult:
     return PoseResult(nan, nan.copy())
 
 
-class _Deferred(types.ModuleType):
-    """Stands in for a module (in `sys.modules`) until one of its attributes is used, then
-    imports the real one and hands on the attribute. Standing in for a package, the import
-    of one of its submodules (which asks for ``__path__``) imports the real package too."""
-
-    def __getattr__(self, name: str):
-        if name.startswith("__") and name != "__path__":
-            raise AttributeError(name)
-        with _DEFER_LOCK:
-            if sys.modules.get(self.__name__) is self:
-                del sys.modules[self.__name__]
-        return getattr(importlib.import_module(self.__name__), name)
-
-
-_DEFER_LOCK = threading.Lock()
-
-
-def _defer_pyplot() -> None:
+def _defer_unused_imports() -> None:
     """MediaPipe's solutions package imports its drawing helpers, which import
-    ``matplotlib.pyplot`` at once: half of MediaPipe's import time (1.2 s instead of 2.4 s,
-    measured on the loaded 2-core development machine), for drawing nothing here does;
-    ``import matplotlib`` alone was still 0.6 s of the 2.1 s a take imported before its
-    first instant. Until some code uses matplotlib, stand-ins take the places of the
-    package and of pyplot (the first attribute used imports the real one), so a take
-    starts sooner and a live take never imports matplotlib."""
-    with _DEFER_LOCK:
-        if "matplotlib.pyplot" in sys.modules or "mediapipe" in sys.modules:
-            return
-        pyplot = _Deferred("matplotlib.pyplot")
-        if "matplotlib" not in sys.modules:
-            package = _Deferred("matplotlib")
-            package.pyplot = pyplot  # ``import matplotlib.pyplot as plt`` takes it from here
-            sys.modules["matplotlib"] = package
-        else:
-            sys.modules["matplotlib"].pyplot = pyplot
-        sys.modules["matplotlib.pyplot"] = pyplot
+    ``matplotlib.pyplot`` at once, and ``import mediapipe`` imports its Tasks API, which
+    only ``--task-model`` uses: CPU time of importing MediaPipe's pose solution 1.0-1.5 s,
+    0.5-0.6 s with matplotlib left out, 0.3-0.4 s with both (three runs each, loaded
+    development machine). `iaso.lazy` stand-ins take their places until something uses
+    them, so a take starts sooner and a live take imports none of them."""
+    if "mediapipe" in sys.modules:
+        return
+    lazy.defer("matplotlib", "matplotlib.pyplot", "mediapipe.tasks", "mediapipe.tasks.python")
 
 
 class PoseEstimator:
@@ -141,6 +114,7 @@ class PoseEstimator:
     def open(self) -> None:
         s = self.settings
         if s.task_model is not None:
+            lazy.real("mediapipe.tasks.python")
             from mediapipe.tasks.python import BaseOptions
             from mediapipe.tasks.python.vision import (
                 PoseLandmarker,
@@ -161,7 +135,7 @@ class PoseEstimator:
                     f"{s.task_model}: not a MediaPipe pose .task model ({err})"
                 ) from err
             return
-        _defer_pyplot()
+        _defer_unused_imports()
         from mediapipe.python.solutions import pose as mp_pose
 
         if s.model != DEFAULT_MODEL:

@@ -13,8 +13,9 @@ import sys
 from capture.pose import PoseEstimator
 est = PoseEstimator()
 est.open()
-assert type(sys.modules["matplotlib.pyplot"]).__name__ == "_Deferred", "pyplot was imported"
-assert type(sys.modules["matplotlib"]).__name__ == "_Deferred", "matplotlib was imported"
+assert type(sys.modules["matplotlib.pyplot"]).__name__ == "Deferred", "pyplot was imported"
+assert type(sys.modules["matplotlib"]).__name__ == "Deferred", "matplotlib was imported"
+assert type(sys.modules["mediapipe.tasks"]).__name__ == "Deferred", "mediapipe.tasks imported"
 assert "scipy.signal" not in sys.modules, "scipy.signal was imported"
 import capture.pipeline, classifier.live  # everything a live take imports
 assert "scipy.signal" not in sys.modules, "scipy.signal was imported by the take"
@@ -23,8 +24,9 @@ assert "sklearn" not in sys.modules, "the live posture model imported scikit-lea
 from iaso.rig import Camera
 Camera("c", (640, 480), [[500, 0, 320], [0, 500, 240], [0, 0, 1]], rotation=[0.1, 2, 0]).projection
 assert "scipy.spatial" not in sys.modules, "the camera model imported scipy.spatial"
-assert type(sys.modules["matplotlib"]).__name__ == "_Deferred", "the take imported matplotlib"
-from matplotlib.colors import to_rgb  # a submodule first: the real package comes
+assert type(sys.modules["matplotlib"]).__name__ == "Deferred", "the take imported matplotlib"
+import analysis.report  # the TUG report brings the real matplotlib (iaso.lazy.real)
+from matplotlib.colors import to_rgb
 assert to_rgb("red") == (1.0, 0.0, 0.0)
 assert type(sys.modules["matplotlib"]).__name__ == "module"
 import matplotlib
@@ -33,6 +35,13 @@ import matplotlib.pyplot as plt
 fig, ax = plt.subplots()  # the first use imports the real pyplot
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 assert type(sys.modules["matplotlib.pyplot"]).__name__ == "module"
+from iaso import lazy
+lazy.real("mediapipe.tasks.python")  # as --task-model does before using the Tasks API
+from mediapipe.tasks.python.vision import PoseLandmarker, RunningMode
+assert RunningMode.VIDEO and PoseLandmarker.create_from_options
+import mediapipe as mp
+assert mp.tasks.vision.PoseLandmarker is PoseLandmarker
+assert type(sys.modules["mediapipe.tasks"]).__name__ == "module"
 est.close()
 print("ok")
 """
