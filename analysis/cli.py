@@ -64,12 +64,14 @@ def run_tug(args: argparse.Namespace) -> int:
     from analysis.tug import analyse
     from iaso.csvio import read_pose3d
     from iaso.session import resolve_pose3d
+    from iaso.units import require_metres
 
     csv_path, info = resolve_pose3d(args.input)
     up = args.up or (info.up_axis if info else None)
     model_path = getattr(args, "model", None) or SHIPPED_MODEL
     model = TugModel.load(model_path)
     table = read_pose3d(csv_path)
+    require_metres(table.points, str(csv_path))
     times = row_times(table.time_s, len(table), args.fps, str(csv_path))
     posture = table.extra.get("posture")
     result = analyse(table.points, times, up, model, str(csv_path), posture)

@@ -18,6 +18,7 @@ from classifier.labelling import label_recording
 from iaso.csvio import read_pose3d
 from iaso.errors import InputFileError, RecordingError
 from iaso.progress import Report
+from iaso.units import require_metres
 
 POSTURE_COLUMNS = ("posture", "posture_confidence")
 #: Features without which no frame can be classified (see `classifier.evidence`).
@@ -50,6 +51,7 @@ def classify_csv(
     """
     path = Path(csv_path)
     table = read_pose3d(path)
+    require_metres(table.points, str(path))
     feats = posture_features(table.points, up_axis)
     if len(table) and np.isnan(feats[:, REQUIRED_FEATURE]).all():
         raise InputFileError(f"{path}: no frame has the landmarks posture needs ({_NEEDED})")

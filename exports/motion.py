@@ -17,6 +17,7 @@ import numpy.typing as npt
 from iaso import csvio
 from iaso.errors import InputFileError, UsageError
 from iaso.session import POSE3D_FILE, UP_AXES, SessionInfo, read_session_info
+from iaso.units import require_metres
 
 FloatArray = npt.NDArray[np.float64]
 TARGET_AXES = ("y", "z", "session")
@@ -72,6 +73,7 @@ def load_motion(folder: str | os.PathLike[str]) -> Motion:
     if len(table) == 0 or not np.isfinite(table.points).any():
         raise InputFileError(f"{path}: no 3D landmarks to export ({len(table)} rows, none "
                              "with a landmark)")
+    require_metres(table.points, str(path))
     fallback = info.sources[0].fps if info.sources else 30.0
     return Motion(folder, table.points, table.time_s, frame_rate_hz(table.time_s, fallback),
                   info)

@@ -16,6 +16,7 @@ from iaso import csvio
 from iaso.errors import InputFileError
 from iaso.session import pose2d_name, resolve_pose3d
 from iaso.skeleton import N_LANDMARKS
+from iaso.units import require_metres
 from kinematics.angles import angle_confidence, joint_angles
 from kinematics.confidence import views_confidence, visibility_confidence
 from kinematics.table import ANGLES_FILE, AnglesTable, write_angles
@@ -65,6 +66,7 @@ def session_angles(folder: str | os.PathLike[str]) -> AnglesTable:
         raise InputFileError(f"{folder}: not a session folder (no session.json beside "
                              f"{csv_path.name})")
     pose = csvio.read_pose3d(csv_path)
+    require_metres(pose.points, str(csv_path))
     conf = None
     if info.mode == "single":
         conf = visibility_confidence(_visibility_at(csv_path.parent, pose.time_s))

@@ -19,6 +19,7 @@ import numpy.typing as npt
 from iaso import csvio
 from iaso.errors import InputFileError
 from iaso.session import SessionInfo, pose2d_name, resolve_pose3d, video_name
+from iaso.units import require_metres
 from kinematics.angles import joint_angles
 from replay.timeline import clean_times, map_frames
 from replay.view3d import to_z_up
@@ -152,6 +153,7 @@ def load_session(path: str | os.PathLike[str], *, phases: Path | None = None,
     table = csvio.read_pose3d(csv_path)
     if len(table) == 0:
         raise InputFileError(f"{csv_path}: no frames to replay")
+    require_metres(table.points, str(csv_path))
     up = up_axis or (info.up_axis if info else "+z")
     fps = _fps(info, table.time_s)
     times = clean_times(table.time_s, fps)

@@ -22,6 +22,7 @@ from iaso import csvio
 from iaso.errors import InputFileError, RecordingError, UsageError
 from iaso.progress import Report, no_progress
 from iaso.session import POSE3D_FILE, read_session_info
+from iaso.units import require_metres
 from robot import convert
 from robot.dds import DEFAULT_TOPIC_PREFIX, check_topic_prefix
 from robot.publisher import frame_id_for
@@ -62,6 +63,7 @@ def session_messages(folder: Path, distro: str = "galactic") -> Iterator[tuple[s
     table = csvio.read_pose3d(folder / POSE3D_FILE)
     if len(table) == 0:
         raise InputFileError(f"{folder / POSE3D_FILE}: no frames to export")
+    require_metres(table.points, str(folder / POSE3D_FILE))
     frame_id = frame_id_for(info.world_frame if info.mode == "multi" else None)
     unix = _unix_times(table, info.start_unix)
     postures = table.extra.get("posture")
