@@ -30,6 +30,7 @@ from analysis.errors import ModelFileError
 from analysis.events import BOUNDARIES, DETECTORS
 from analysis.tempo import MOVEMENTS
 from analysis.voting import LAGS_S, Voter, voter_from_dict, voter_to_dict
+from iaso.privacy import output_file
 
 #: Format name and version of the file; a file of another version is refused.
 FORMAT = "iaso-tug-model"
@@ -108,10 +109,9 @@ class TugModel:
     def save(self, path: str | os.PathLike[str]) -> None:
         """Write the model (aside, then renamed over ``path``)."""
         path = Path(path)
-        tmp = path.with_name(path.name + ".tmp")
         try:
-            tmp.write_text(json.dumps(self.to_dict(), indent=1) + "\n", encoding="utf-8")
-            os.replace(tmp, path)
+            with output_file(path) as tmp:
+                tmp.write_text(json.dumps(self.to_dict(), indent=1) + "\n", encoding="utf-8")
         except OSError as err:
             raise ModelFileError(f"{path}: cannot write the model ({err.strerror})") from err
 

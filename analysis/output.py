@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import csv
 import json
-import os
 from pathlib import Path
 from typing import Any
 
@@ -26,6 +25,7 @@ from analysis.timebase import to_rows
 from analysis.tug import TugResult
 from iaso import __version__
 from iaso.errors import RecordingError
+from iaso.privacy import make_output_dir, output_file
 
 JSON_FILE = "tug.json"
 PHASES_FILE = "tug_phases.csv"
@@ -103,19 +103,17 @@ def row_phases(result: TugResult) -> list[str]:
 def write_outputs(out_dir: Path, data: dict[str, Any], phases: list[str],
                   frames: npt.ArrayLike, times: npt.ArrayLike) -> None:
     """Write ``tug.json`` and ``tug_phases.csv`` (``frame,time_s,phase`` per recorded row)
-    into ``out_dir``, each written aside and renamed."""
-    out_dir = Path(out_dir)
+    into ``out_dir``, each written aside and renamed, private (`iaso.privacy`)."""
+    out_dir = make_output_dir(out_dir)
     try:
-        out_dir.mkdir(parents=True, exist_ok=True)
-        tmp = out_dir / (JSON_FILE + ".tmp")
-        tmp.write_text(json.dumps(data, indent=2, allow_nan=False) + "\n", encoding="utf-8")
-        os.replace(tmp, out_dir / JSON_FILE)
-        tmp = out_dir / (PHASES_FILE + ".tmp")
-        with open(tmp, "w", newline="", encoding="utf-8") as fh:
+        with output_file(out_dir / JSON_FILE) as tmp:
+            tmp.write_text(json.dumps(data, indent=2, allow_nan=False) + "\n",
+                           encoding="utf-8")
+        with output_file(out_dir / PHASES_FILE) as tmp, \
+                open(tmp, "w", newline="", encoding="utf-8") as fh:
             w = csv.writer(fh, lineterminator="\n")
             w.writerow(["frame", "time_s", "phase"])
             for f, t, p in zip(np.asarray(frames), np.asarray(times), phases, strict=True):
                 w.writerow([int(f), f"{float(t):.4f}", p])
-        os.replace(tmp, out_dir / PHASES_FILE)
     except OSError as err:
         raise RecordingError(f"{out_dir}: cannot write the TUG outputs ({err.strerror})") from err

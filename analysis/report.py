@@ -27,6 +27,7 @@ from analysis.signals import derivative
 from analysis.tug import TugResult
 from iaso import lazy
 from iaso.errors import RecordingError
+from iaso.privacy import make_output_dir, output_file
 
 lazy.real("matplotlib")  # a process that ran MediaPipe holds a stand-in (iaso.lazy)
 from matplotlib.backends.backend_agg import FigureCanvasAgg  # noqa: E402
@@ -301,16 +302,19 @@ def render_html(data: dict[str, Any], figs: list[tuple[str, Figure]]) -> str:
 
 def write_report(out_dir: Path, data: dict[str, Any], result: TugResult,
                  pdf: bool = False) -> list[Path]:
-    """Write ``report.html`` (and ``report.pdf``); returns the paths written."""
+    """Write ``report.html`` (its figures inside it) and ``report.pdf``, private
+    (`iaso.privacy`); returns the paths written."""
     figs = figures(result)
-    paths = [Path(out_dir) / REPORT_FILE]
+    out_dir = make_output_dir(out_dir)
+    paths = [out_dir / REPORT_FILE]
     try:
-        paths[0].write_text(render_html(data, figs), encoding="utf-8")
+        with output_file(paths[0]) as tmp:
+            tmp.write_text(render_html(data, figs), encoding="utf-8")
         if pdf:
             from matplotlib.backends.backend_pdf import PdfPages
 
-            paths.append(Path(out_dir) / PDF_FILE)
-            with PdfPages(paths[1]) as doc:
+            paths.append(out_dir / PDF_FILE)
+            with output_file(paths[1]) as tmp, PdfPages(tmp) as doc:
                 doc.savefig(_summary_figure(data))
                 for _, fig in figs:
                     doc.savefig(fig)

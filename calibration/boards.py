@@ -28,6 +28,7 @@ import numpy as np
 import numpy.typing as npt
 
 from iaso.errors import UsageError
+from iaso.privacy import make_output_dir, output_file
 
 if sys.version_info >= (3, 11):
     import tomllib
@@ -293,11 +294,12 @@ def save_board(board: Board, path: str | Path, *, dpi: int = 300) -> Path:
     image = Image.fromarray(render_board(board, dpi=dpi))
     dpi = board_dpi(board, dpi)
     try:
-        path.parent.mkdir(parents=True, exist_ok=True)
-        if suffix == ".pdf":
-            image.save(path, "PDF", resolution=dpi)
-        else:
-            image.save(path, dpi=(dpi, dpi))
+        make_output_dir(path.parent)
+        with output_file(path) as tmp:
+            if suffix == ".pdf":
+                image.save(tmp, "PDF", resolution=dpi)
+            else:
+                image.save(tmp, "PNG", dpi=(dpi, dpi))
     except OSError as err:
         from iaso.errors import RecordingError
 

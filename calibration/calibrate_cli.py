@@ -11,8 +11,9 @@ import math
 import time
 from pathlib import Path
 
-from iaso.errors import UsageError
+from iaso.errors import RecordingError, UsageError
 from iaso.paths import CALIBRATION_DIR
+from iaso.privacy import make_output_dir, output_file
 
 log = logging.getLogger(__name__)
 SRC_HELP = "camera index, video file, image folder or quoted glob"
@@ -199,8 +200,10 @@ def run_intrinsics(args: argparse.Namespace) -> int:
     save_rig(rig, out)
     cover = args.coverage or out.with_name(f"{out.stem}_{name}_coverage.png")
     background = _first_frame(spec) if kind != "device" else None
-    cover.parent.mkdir(parents=True, exist_ok=True)
-    cv2.imwrite(str(cover), coverage_image(result, background))
+    make_output_dir(cover.parent)
+    with output_file(cover) as tmp:  # drawn on the room's first frame: private
+        if not cv2.imwrite(str(tmp), coverage_image(result, background)):
+            raise RecordingError(f"{cover}: cannot write the coverage image")
     print(f"wrote {out} ({name}) and coverage image {cover}")
     return 0
 

@@ -30,6 +30,7 @@ import tomli_w
 
 from calibration import validation
 from iaso.errors import CalibrationError, RecordingError
+from iaso.privacy import make_output_dir, output_file
 from iaso.rig import Camera, Rig
 from iaso.session import UP_AXES
 
@@ -156,11 +157,10 @@ def rig_to_dict(rig: Rig) -> dict[str, Any]:
 def save_rig(rig: Rig, path: str | os.PathLike[str]) -> Path:
     """Write a rig as TOML (temporary file + rename). Returns the path written."""
     path = Path(path)
+    make_output_dir(path.parent)
     try:
-        path.parent.mkdir(parents=True, exist_ok=True)
-        tmp = path.with_name(path.name + ".tmp")
-        tmp.write_text(tomli_w.dumps(rig_to_dict(rig)), encoding="utf-8")
-        os.replace(tmp, path)
+        with output_file(path) as tmp:
+            tmp.write_text(tomli_w.dumps(rig_to_dict(rig)), encoding="utf-8")
     except OSError as err:
         raise RecordingError(f"{path}: cannot write calibration ({err.strerror})") from err
     return path

@@ -166,6 +166,9 @@ def install_heavy(source: Path | None = None, cache_dir: Path | None = None) -> 
         partial = target.with_name(target.name + ".partial")
         try:
             shutil.copyfile(model, partial)
+            # a public model beside the wheel's, not a recording: readable by every user
+            # of the installation like the rest of it (iaso runs under a private umask)
+            os.chmod(partial, 0o644)
             os.replace(partial, target)
         except OSError as err:
             raise InputFileError(f"{target}: cannot write the model ({err})") from err

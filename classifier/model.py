@@ -25,6 +25,7 @@ from classifier.evidence import posture_evidence
 from classifier.features import FEATURE_NAMES
 from classifier.neighbours import CLASSES, Neighbours
 from iaso.errors import InputFileError, RecordingError
+from iaso.privacy import output_file
 
 if TYPE_CHECKING:  # the estimator imports scikit-learn, which a live take never needs
     from classifier.knn import PostureKNN
@@ -62,7 +63,7 @@ def write_samples(path: str | os.PathLike[str], table: SampleTable) -> None:
     """Write a sample table as CSV (``recording,frame,label,<features>``; empty = NaN)."""
     path = Path(path)
     try:
-        with open(path, "w", newline="", encoding="utf-8") as fh:
+        with output_file(path) as tmp, open(tmp, "w", newline="", encoding="utf-8") as fh:
             w = csv.writer(fh, lineterminator="\n")
             w.writerow([*SAMPLE_META, *FEATURE_NAMES])
             for i in range(len(table)):
@@ -182,7 +183,8 @@ def save_model(path: str | os.PathLike[str], model: PostureKNN) -> None:
         "samples": [[None if math.isnan(v) else round(float(v), 6) for v in row] for row in X],
     }
     try:
-        path.write_text(json.dumps(doc, separators=(",", ":")) + "\n", encoding="utf-8")
+        with output_file(path) as tmp:
+            tmp.write_text(json.dumps(doc, separators=(",", ":")) + "\n", encoding="utf-8")
     except OSError as err:
         raise RecordingError(f"{path}: cannot write model ({err.strerror})") from err
 

@@ -17,6 +17,7 @@ from classifier.knn import PostureKNN
 from classifier.labelling import label_recording
 from iaso.csvio import read_pose3d
 from iaso.errors import InputFileError, RecordingError
+from iaso.privacy import output_file
 from iaso.progress import Report
 from iaso.units import require_metres
 
@@ -82,10 +83,8 @@ def _write_columns(src: Path, dst: Path, labels: npt.NDArray[np.str_],
         if i < len(labels):  # a final row cut short by a crash is not in the table
             row[cols[0]] = str(labels[i])
             row[cols[1]] = f"{conf[i]:.3f}"
-    tmp = dst.with_name(dst.name + ".tmp")
     try:
-        with open(tmp, "w", newline="", encoding="utf-8") as fh:
+        with output_file(dst) as tmp, open(tmp, "w", newline="", encoding="utf-8") as fh:
             csv.writer(fh, lineterminator="\n").writerows([header, *body])
-        os.replace(tmp, dst)
     except OSError as err:
         raise RecordingError(f"{dst}: cannot write ({err.strerror})") from err

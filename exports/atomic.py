@@ -1,4 +1,5 @@
-"""Write a file aside and rename it into place only when it is complete."""
+"""Write a file aside and rename it into place only when it is complete, private
+(`iaso.privacy.output_file`)."""
 
 from __future__ import annotations
 
@@ -8,12 +9,14 @@ from contextlib import contextmanager
 from pathlib import Path
 
 from iaso.errors import RecordingError, UsageError
+from iaso.privacy import output_file
 
 
 @contextmanager
 def atomic_path(path: str | os.PathLike[str]) -> Iterator[Path]:
     """Yield a temporary path beside ``path``; rename it to ``path`` if the block ends
-    normally, delete it otherwise.
+    normally, delete it otherwise. The file is ``0600`` (or the clinic group's ``0660``)
+    whatever the umask.
 
     Raises
     ------
@@ -28,12 +31,8 @@ def atomic_path(path: str | os.PathLike[str]) -> Iterator[Path]:
         raise UsageError(f"{path}: is a folder, expected a file name")
     if not path.parent.is_dir():
         raise UsageError(f"{path}: folder {path.parent} does not exist")
-    tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
     try:
-        try:
+        with output_file(path) as tmp:
             yield tmp
-            os.replace(tmp, path)
-        except OSError as err:
-            raise RecordingError(f"{path}: cannot write ({err.strerror})") from err
-    finally:
-        tmp.unlink(missing_ok=True)
+    except OSError as err:
+        raise RecordingError(f"{path}: cannot write ({err.strerror})") from err

@@ -10,6 +10,8 @@ log lines are kept off stderr (`iaso.native_logs`). Errors derived from `IasoErr
 one line on stderr and their exit code, an ``OSError`` nobody wrapped exits `EXIT_IO`, and
 anything else is a bug: one line, `EXIT_INTERNAL`, the traceback with ``-v`` (exit codes:
 `iaso.errors`). Long offline work draws a progress bar (`iaso.progress.for_command`).
+Every command runs under the umask `iaso.privacy` asks for (``077`` unless a clinic group
+shares the recordings): nothing it writes is readable by other users.
 """
 
 from __future__ import annotations
@@ -108,8 +110,11 @@ def main(argv: Sequence[str] | None = None) -> int:
 
 def run(args: argparse.Namespace) -> int:
     """The command's handler; every failure becomes one line and its exit code."""
+    from iaso.privacy import access_from_environment, umask_for
+
     try:
-        return int(args.func(args) or 0)
+        with umask_for(access_from_environment()):  # whatever a library writes: private
+            return int(args.func(args) or 0)
     except IasoError as err:
         sys.stderr.write(f"iaso: error: {err}\n")
         return err.exit_code

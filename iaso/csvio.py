@@ -321,14 +321,14 @@ def read_pose2d(path: str | os.PathLike[str]) -> Pose2DTable:
 
 
 def write_pose3d(path: str | os.PathLike[str], table: Pose3DTable) -> None:
-    """Write a whole table (offline rewrite); goes through a temporary file and a rename."""
-    path = Path(path)
-    tmp = path.with_name(path.name + ".tmp")
+    """Write a whole table (offline rewrite); goes through a private temporary file and a
+    rename (`iaso.privacy.output_file`)."""
+    from iaso.privacy import output_file
+
     names = list(table.extra)
-    with CsvWriter(tmp, pose3d_columns(names)) as w:
+    with output_file(path) as tmp, CsvWriter(tmp, pose3d_columns(names)) as w:
         for i in range(len(table)):
             w.write(pose3d_row(
                 table.frame[i], table.time_s[i], table.unix_time[i], table.points[i],
                 table.err_px[i], table.ncams[i], [table.extra[n][i] for n in names],
             ))
-    os.replace(tmp, path)

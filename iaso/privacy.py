@@ -1,12 +1,19 @@
-"""Who may read a recording: its user only by default, or one clinic group.
+"""Who may read what the project writes: its user only by default, or one clinic group.
 
-Sessions hold videos of patients' faces and bodies. Session folders are made ``0700`` and the
-files written into them ``0600``, whatever the umask. Where a clinic's staff share one account
+Sessions hold videos of patients' faces and bodies, and everything made from them (TUG
+reports, posture labels, angles, exports, replays, blurred videos, calibrations and their
+coverage images) is about a patient too. So every folder the project creates is ``0700`` and
+every file it writes ``0600``, whatever the umask. Where a clinic's staff share one account
 group, set ``IASO_SESSION_GROUP`` to that group (in the robot's service file, a login profile
-or ``/etc/environment``): session folders are then ``2770`` (set-group-ID, so everything
-created inside belongs to the group) and files ``0660``, owned by that group. The ``iaso``
-command and the app also write everything else (reports, exports, calibrations) under the
-matching umask (``077``, or ``007`` with a group).
+or ``/etc/environment``): folders are then ``2770`` (set-group-ID, so everything created
+inside belongs to the group) and files ``0660``, owned by that group.
+
+Writers use `output_file` (a file written aside, given its mode and renamed into place) and
+`make_output_dir` (the folders it creates; an existing folder the user named keeps its own
+mode) or, for a session folder, `make_session_dir` (restricted even when it exists);
+`secure_files` and `secure_tree` restrict what a library wrote itself. The ``iaso`` command
+and the app also run under the matching umask (``077``, or ``007`` with a group:
+`umask_for`), so even a library's own temporary files are never readable by others.
 """
 
 from __future__ import annotations
@@ -86,6 +93,60 @@ def make_session_dir(folder: Path, access: Access | None = None) -> Path:
         raise RecordingError(f"{folder}: output folder is not writable ({err.strerror})") \
             from err
     return folder
+
+
+def make_output_dir(folder: str | os.PathLike[str], access: Access | None = None) -> Path:
+    """Create ``folder`` and its missing parents, each with ``access``'s folder mode and
+    group whatever the umask; folders that exist already keep theirs (a folder the user
+    chose, such as their home). `RecordingError` when one cannot be made.
+    """
+    access = access or access_from_environment()
+    folder = Path(folder)
+    missing = [p for p in (folder, *folder.parents) if not p.exists()]
+    for level in reversed(missing):
+        try:
+            level.mkdir(mode=0o700)
+            _restrict(level, access.dir_mode, access)
+        except FileExistsError:
+            continue  # made meanwhile by another writer: theirs
+        except OSError as err:
+            raise RecordingError(f"{level}: cannot create folder ({err.strerror})") from err
+    return folder
+
+
+@contextlib.contextmanager
+def output_file(path: str | os.PathLike[str], access: Access | None = None) -> Iterator[Path]:
+    """Write ``path`` whole and private: yield a temporary file beside it, already created
+    with ``access``'s mode (so it is never readable by others, whatever the umask) and
+    ending in the same suffix (libraries that choose a format by it still do); when the
+    block ends normally it is given ``access``'s mode and group and renamed over ``path``,
+    otherwise deleted.
+
+    An ``OSError`` is raised as it is: the caller names what it was writing.
+    """
+    access = access or access_from_environment()
+    path = Path(path)
+    tmp = path.with_name(f".{path.stem}.{os.getpid()}.tmp{path.suffix}")
+    try:
+        os.close(os.open(tmp, os.O_WRONLY | os.O_CREAT | os.O_TRUNC, access.file_mode))
+        yield tmp
+        _restrict(tmp, access.file_mode, access)
+        os.replace(tmp, path)
+    finally:
+        with contextlib.suppress(OSError):
+            tmp.unlink(missing_ok=True)
+
+
+def secure_tree(folder: str | os.PathLike[str], access: Access | None = None) -> None:
+    """Give ``folder``, the folders inside it and their files ``access``'s modes and group
+    (a folder a library wrote itself, e.g. a rosbag2)."""
+    access = access or access_from_environment()
+    folder = Path(folder)
+    try:
+        for path in (folder, *sorted(folder.rglob("*"))):
+            _restrict(path, access.dir_mode if path.is_dir() else access.file_mode, access)
+    except OSError as err:
+        raise RecordingError(f"{folder}: cannot restrict access ({err.strerror})") from err
 
 
 def secure_files(paths: Iterable[Path], access: Access | None = None) -> None:

@@ -18,6 +18,7 @@ import numpy as np
 import numpy.typing as npt
 
 from iaso.errors import InputFileError, RecordingError
+from iaso.privacy import output_file
 from kinematics.angles import ANGLE_NAMES, N_ANGLES
 
 FloatArray = npt.NDArray[np.float64]
@@ -64,22 +65,18 @@ class AnglesTable:
 def write_angles(path: str | os.PathLike[str], table: AnglesTable) -> None:
     """Write ``table`` to ``path`` (temporary file + rename); `RecordingError` if it cannot."""
     path = Path(path)
-    tmp = path.with_name(path.name + ".tmp")
     k = table.degrees.shape[1]
     line = ",".join(["%d", "%.6f", *["%.2f"] * (2 * k)]) + "\n"
     rows = np.column_stack([table.frame, table.time_s, table.degrees, table.confidence])
     try:
-        with open(tmp, "w", encoding="utf-8", newline="") as fh:
+        with output_file(path) as tmp, open(tmp, "w", encoding="utf-8", newline="") as fh:
             fh.write(",".join(angles_columns()) + "\n")
             # "%.2f" writes NaN as "nan"; the file's missing value is an empty cell
             fh.writelines((line % tuple(r)).replace("nan", "") for r in rows)
             fh.flush()
             os.fsync(fh.fileno())
-        os.replace(tmp, path)
     except OSError as err:
         raise RecordingError(f"{path}: cannot write ({err.strerror})") from err
-    finally:
-        tmp.unlink(missing_ok=True)
 
 
 def read_angles(path: str | os.PathLike[str]) -> AnglesTable:

@@ -10,6 +10,7 @@ import numpy as np
 from PIL import Image, ImageDraw, ImageFont
 
 from iaso.errors import RecordingError, UsageError
+from iaso.privacy import make_output_dir, output_file
 from iaso.progress import Report, no_progress
 from replay.angles_text import angle_lines
 from replay.render_pil import camera_panel, phase_strip, render_3d
@@ -114,6 +115,7 @@ def export(data: ReplayData, out: Path, *, start_s: float | None = None,
     if suffix not in (".mp4", ".gif"):
         raise UsageError(f"--export {out}: the file must end in .mp4 or .gif")
     frames = frame_range(data, start_s, end_s)
+    make_output_dir(out.parent)
     with ExitStack() as stack:
         videos: list[VideoFrames | None] = []
         for cam in data.cameras:
@@ -123,9 +125,12 @@ def export(data: ReplayData, out: Path, *, start_s: float | None = None,
             box = (round(height * cam.size[0] / max(1, cam.size[1])), height)
             videos.append(stack.enter_context(VideoFrames(cam.video_path, box)))
         comp = FrameComposer(data, videos, height=height)
-        if suffix == ".mp4":
-            return _write_mp4(comp, frames, out, _fps(data), progress or no_progress)
-        return _write_gif(comp, frames, out, _fps(data), progress or no_progress)
+        write = _write_mp4 if suffix == ".mp4" else _write_gif
+        try:
+            with output_file(out) as tmp:  # private, and whole or not at all
+                return write(comp, frames, tmp, _fps(data), progress or no_progress)
+        except OSError as err:
+            raise RecordingError(f"{out}: cannot write ({err.strerror or err})") from err
 
 
 def _write_mp4(comp: FrameComposer, frames: range, out: Path, fps: float,
@@ -137,7 +142,7 @@ def _write_mp4(comp: FrameComposer, frames: range, out: Path, fps: float,
         for n, i in enumerate(frames, 1):
             rgb = np.asarray(comp.compose(i))
             writer.write(rgb[..., ::-1], float(comp.data.time_s[i] - t0))
-            progress(n, len(frames), f"rendering {out.name}")
+            progress(n, len(frames), "rendering")
     return len(frames)
 
 
@@ -148,7 +153,7 @@ def _write_gif(comp: FrameComposer, frames: range, out: Path, fps: float,
     images = []
     for i in chosen:
         images.append(comp.compose(i))
-        progress(len(images), len(chosen), f"rendering {out.name}")
+        progress(len(images), len(chosen), "rendering")
     t = comp.data.time_s
     durations = [max(20, round(1000 * dt)) for dt in np.diff(t[chosen])]
     durations.append(max(20, round(1000 * step / fps)))

@@ -20,6 +20,7 @@ import numpy as np
 
 from iaso import csvio
 from iaso.errors import InputFileError, RecordingError, UsageError
+from iaso.privacy import secure_tree
 from iaso.progress import Report, no_progress
 from iaso.session import POSE3D_FILE, read_session_info
 from iaso.units import require_metres
@@ -129,5 +130,6 @@ def export_rosbag(session: Path, out: Path, *, topic_prefix: str = DEFAULT_TOPIC
                     (progress or no_progress)(written, 0, f"messages into {out.name}")
     except OSError as err:
         raise RecordingError(f"{out}: cannot write the bag ({err.strerror})") from err
+    secure_tree(out)  # a patient's take: private like the session it comes from
     return counts
 

@@ -20,17 +20,24 @@ from scipy.spatial.transform import Rotation
 
 from calibration.toml_io import camera_from_dict
 from iaso.errors import CalibrationError, RecordingError
+from iaso.privacy import make_output_dir, output_file
 from iaso.rig import Camera, Rig, estimate_up_axis
 
 
 def write(rig: Rig, path: str | os.PathLike[str]) -> Path:
     """Write ``rig`` with ``cv::FileStorage`` (YAML, or XML if the name ends in .xml)."""
     path = Path(path)
+    make_output_dir(path.parent)
     try:
-        path.parent.mkdir(parents=True, exist_ok=True)
+        with output_file(path) as tmp:
+            _write_storage(rig, tmp, path)
     except OSError as err:
-        raise RecordingError(f"{path}: cannot create folder ({err.strerror})") from err
-    fs = cv2.FileStorage(str(path), cv2.FILE_STORAGE_WRITE)
+        raise RecordingError(f"{path}: cannot write ({err.strerror})") from err
+    return path
+
+
+def _write_storage(rig: Rig, tmp: Path, path: Path) -> None:
+    fs = cv2.FileStorage(str(tmp), cv2.FILE_STORAGE_WRITE)
     if not fs.isOpened():
         raise RecordingError(f"{path}: cannot write OpenCV calibration file")
     fs.write("camera_count", len(rig))
@@ -48,7 +55,6 @@ def write(rig: Rig, path: str | os.PathLike[str]) -> Path:
         fs.write("T", c.translation.reshape(3, 1))
         fs.endWriteStruct()
     fs.release()
-    return path
 
 
 def _mat(node: Any, where: str) -> np.ndarray:
