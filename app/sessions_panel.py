@@ -1,5 +1,7 @@
 """The recordings under a folder: open one in the replay, re-process it offline (``iaso
-process``, with the full or the heavy pose model), or run the TUG analysis on it."""
+process``, with the full or the heavy pose model), run the TUG analysis on it, or export its
+videos with the faces blurred for sharing (``iaso export video --blur-faces``, into the
+folder `shared_folder` names beside the session)."""
 
 from __future__ import annotations
 
@@ -20,6 +22,12 @@ log = logging.getLogger(__name__)
 COLUMNS = (("start", "started", 150), ("mode", "mode", 60), ("cams", "cameras", 65),
            ("frames", "frames", 60), ("duration", "duration", 70), ("status", "status", 140),
            ("processed", "processed", 75), ("tug", "TUG", 45))
+
+
+def shared_folder(session: Path) -> Path:
+    """Where the app writes a session's videos with faces blurred: beside the session (not
+    inside it, where a new take over the old would find them)."""
+    return session.parent / f"{session.name}_faces_blurred"
 
 
 def analysis_available() -> bool:
@@ -98,6 +106,9 @@ class SessionsPanel(ttk.Frame):
         self.analyse_button.pack(side=tk.LEFT, padx=4)
         self.analyse_note = ttk.Label(bar, foreground="#606060")
         self.analyse_note.pack(side=tk.LEFT, padx=4)
+        self.share_button = ttk.Button(bar, text="Export for sharing (faces blurred)",
+                                       command=self.share_selected)
+        self.share_button.pack(side=tk.LEFT, padx=4)
         if not analysis_available():
             self.analyse_button.configure(state=tk.DISABLED)
             self.analyse_note.configure(text="TUG analysis is not installed in this build")
@@ -175,6 +186,30 @@ class SessionsPanel(ttk.Frame):
             return f"TUG analysis written to {path} (tug.json, report.html)"
 
         self._in_background(path, self.analyse_button, "analysing", "TUG analysis", job)
+
+    def share_selected(self) -> None:
+        """Write the selected session's videos with the faces blurred (``iaso export video
+        SESSION --out SESSION_faces_blurred --blur-faces``) on a thread."""
+        path = self.selected()
+        if path is None:
+            self.status_bar.error("select a recording first", dialog=False)
+            return
+        if self.busy(path):
+            self.status_bar.error(f"{path}: still being recorded; stop the take first",
+                                  title="Export for sharing")
+            return
+
+        def job() -> str:
+            from replay.blurred import export_blurred
+
+            done = export_blurred(path, shared_folder(path))
+            hidden = sum(v.found["unknown"] for v in done)
+            note = f" ({hidden} frames with no face known near were blurred whole)" \
+                if hidden else ""
+            return f"faces blurred: {len(done)} videos in {shared_folder(path)}{note}"
+
+        self._in_background(path, self.share_button, "blurring the faces of",
+                            "Export for sharing", job)
 
     def _in_background(self, path: Path, button: ttk.Button, doing: str, title: str,
                        job: Callable[[], str]) -> None:

@@ -1,6 +1,6 @@
 """The ``iaso export`` command family: ``trc``, ``c3d`` and ``mot`` here. Higher packages
 add their formats from their own ``register`` through `export_formats` (``rosbag`` from
-``robot.cli``), so this module imports none of them."""
+``robot.cli``, ``video`` from ``replay.cli``), so this module imports none of them."""
 
 from __future__ import annotations
 

@@ -1,4 +1,6 @@
-"""``iaso replay SESSION``: the replay window, or ``--export`` to a video file headless."""
+"""``iaso replay SESSION``: the replay window, or ``--export`` to a video file headless; and
+``iaso export video SESSION --blur-faces`` (the camera videos with faces hidden, added to
+``iaso export`` here: it writes with capture's video writer)."""
 
 from __future__ import annotations
 
@@ -26,6 +28,41 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--up", choices=UP_AXES,
                    help="up axis of the data (default: from session.json, else +z)")
     p.set_defaults(func=run_replay)
+    _register_video_export(sub)
+
+
+def _register_video_export(sub: argparse._SubParsersAction) -> None:
+    from exports.cli import export_formats
+
+    esub = export_formats(sub)
+    if esub is None:  # exports not in this build
+        return
+    v = esub.add_parser("video", help="the camera videos with faces blurred, for sharing",
+                        description="Write a session's camera videos with the tracked "
+                        "person's face hidden (from the face landmarks of pose2d_camN.csv), "
+                        "frame for frame, as DIR/camN_faces_blurred.mp4.")
+    v.add_argument("session", type=Path, help="session folder")
+    v.add_argument("--out", type=Path, required=True, metavar="DIR", help="output folder")
+    v.add_argument("--blur-faces", action="store_true",
+                   help="hide the face (required: the unblurred videos are the session's "
+                   "own camN.mp4)")
+    v.add_argument("--camera", type=int, action="append", metavar="N",
+                   help="only camera N (repeat; default: every camera)")
+    v.set_defaults(func=run_export_video)
+
+
+def run_export_video(args: argparse.Namespace) -> int:
+    if not args.blur_faces:
+        raise UsageError("iaso export video writes videos for sharing and needs --blur-faces "
+                         f"(the unblurred videos are {args.session}/camN.mp4)")
+    from iaso.progress import for_command
+    from replay.blurred import export_blurred
+
+    with for_command(args.quiet) as bar:
+        done = export_blurred(args.session, args.out, cameras=args.camera, progress=bar)
+    for video in done:
+        print(video.summary())
+    return 0
 
 
 def run_replay(args: argparse.Namespace) -> int:

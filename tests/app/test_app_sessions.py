@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from app.main import App
-from app.sessions_panel import analysis_available
+from app.sessions_panel import analysis_available, list_sessions
 from iaso import csvio
 from iaso.session import SessionInfo, read_session_info, write_session_info
 from tests.app.conftest import pump
@@ -256,3 +256,33 @@ def test_process_offline_from_the_recordings_tab(tk_root, tmp_path, demo, demo_r
                 timeout_s=60)
     msg = f"{bare / 'cam0.mp4'}: raw video missing; cannot re-process this session"
     assert app.status.cget("text") == msg and _dialog_texts(app) == [msg]
+
+
+@pytest.mark.slow
+def test_export_for_sharing_blurs_the_faces_beside_the_session(tk_root, tmp_path, demo):
+    """The Recordings tab's export writes the take's video with the face blurred into
+    SESSION_faces_blurred (frame for frame, private), which is not listed as a session."""
+    import stat
+
+    from app.sessions_panel import shared_folder
+    from iaso.cli import main
+    from iaso.videofile import frames_rgb
+
+    take = tmp_path / "take"
+    assert main(["record", "--source", str(demo / "videos" / "cam01.mp4"), "--out", str(take),
+                 "--max-frames", "20", "--no-classify", "-q"]) == 0
+    app = App(tk_root, tmp_path)
+    app.notebook.select(1)
+    app.sessions.select(take)
+    app.sessions.share_button.invoke()
+    assert app.sessions.share_button.instate(["disabled"])
+    assert pump(tk_root, lambda: app.sessions.share_button.instate(["!disabled"]),
+                timeout_s=120)
+    out = shared_folder(take)
+    assert app.status.cget("text") == f"faces blurred: 1 videos in {out}"
+    video = out / "cam0_faces_blurred.mp4"
+    assert stat.S_IMODE(video.stat().st_mode) == 0o600
+    blurred, source = frames_rgb(video), frames_rgb(take / "cam0.mp4")
+    assert len(blurred) == len(source) == 20
+    assert np.abs(blurred[10].astype(float) - source[10]).mean() > 0.5  # the face changed
+    assert [p for p, _ in list_sessions(tmp_path)] == [take]
