@@ -254,3 +254,21 @@ def test_every_writer_is_private_under_umask_000(session, demo, tmp_path, tug_po
         os.umask(old)
     assert len(_modes(out)) == 10
     _private(out)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("umask", [0o000], indirect=True)
+def test_a_real_take_and_everything_made_from_it_is_private(demo, tmp_path, umask, capsys):
+    """``iaso record`` of the demo's cam01 into a new folder, then ``process`` and ``export
+    video --blur-faces``, all under umask 000: nothing readable by others."""
+    take = tmp_path / "sessions" / "take"
+    assert main(["record", "--source", str(demo / "videos" / "cam01.mp4"), "--out", str(take),
+                 "--max-frames", "30", "--no-classify", "-q"]) == 0, capsys.readouterr().err
+    assert main(["process", str(take), "-q"]) == 0, capsys.readouterr().err
+    assert main(["export", "video", str(take), "--out", str(tmp_path / "sessions" / "shared"),
+                 "--blur-faces"]) == 0, capsys.readouterr().err
+    names = set(_modes(tmp_path / "sessions"))
+    assert {"take/cam0.mp4", "take/pose2d_cam0.csv", "take/pose3d.csv", "take/pose3d_raw.csv",
+            "take/angles.csv", "take/session.json", "shared/cam0_faces_blurred.mp4"} <= names
+    _private(tmp_path / "sessions")
+    assert _mode(tmp_path / "sessions") == 0o700
