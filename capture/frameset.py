@@ -213,4 +213,7 @@ class CameraSlot:
         self.frames, self.camera = frames, camera
 
     def get(self, timeout: float | None = None) -> Frame | EndOfStream:
-        return self.frames.take(self.camera, timeout)
+        """The frame to estimate, its image made now (on the worker's thread, outside the
+        lock: the frames no worker takes are never converted)."""
+        item = self.frames.take(self.camera, timeout)
+        return item.materialised() if isinstance(item, Frame) else item

@@ -128,10 +128,10 @@ class _BreaksAt(VideoFileSource):
         super().__init__(spec, camera)
         self.at = at
 
-    def _grab(self):
+    def _next_frame(self):  # under every read, converted at once or deferred
         if self._index == self.at:
             raise RuntimeError("driver crashed")
-        return super()._grab()
+        return super()._next_frame()
 
 
 @pytest.mark.parametrize("realtime", [False, True])  # read by the pose worker / a reader thread
