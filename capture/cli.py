@@ -153,9 +153,18 @@ def _calibration_cameras(args: argparse.Namespace) -> tuple[str, ...] | None:
     return tuple(n.strip() for n in args.calibration_cameras.split(",") if n.strip())
 
 
-def settings_from_args(args: argparse.Namespace):
-    from capture.pipeline import PipelineSettings
+def pose_settings_from_args(args: argparse.Namespace):
     from capture.pose import PoseSettings
+
+    return PoseSettings(min_detection_confidence=args.min_detection_confidence,
+                        min_tracking_confidence=args.min_tracking_confidence,
+                        model=args.pose_model, task_model=args.task_model)
+
+
+def settings_from_args(args: argparse.Namespace, pose=None):
+    """The take's `capture.pipeline.PipelineSettings` (``pose``: its pose settings, when
+    already made)."""
+    from capture.pipeline import PipelineSettings
 
     names = _calibration_cameras(args)
     return PipelineSettings(
@@ -163,9 +172,7 @@ def settings_from_args(args: argparse.Namespace):
         sync_tolerance_s=args.sync_tolerance_ms / 1000 if args.sync_tolerance_ms else None,
         min_visibility=args.min_visibility, smooth=not args.no_smooth,
         classify=not args.no_classify, write_video=not args.no_video,
-        pose=PoseSettings(min_detection_confidence=args.min_detection_confidence,
-                          min_tracking_confidence=args.min_tracking_confidence,
-                          model=args.pose_model, task_model=args.task_model),
+        pose=pose if pose is not None else pose_settings_from_args(args),
         calibration_cameras=names, image_fps=args.fps, overwrite=args.overwrite,
         loop=args.loop,
         room_frame=not args.hip_centred, intrinsics_camera=args.intrinsics_camera,
@@ -176,13 +183,13 @@ def settings_from_args(args: argparse.Namespace):
 def run_record(args: argparse.Namespace) -> int:
     from capture.pose import WarmEstimators
 
-    settings = settings_from_args(args)
     check_single_camera_flags(args)
-    # the pose graphs load on their own threads from now on, while the rest is imported
-    # and the cameras open (start-up, see capture.pipeline)
-    estimators = WarmEstimators(settings.pose, len(args.source))
+    pose = pose_settings_from_args(args)
+    # the pose graphs load on their own threads from now on, while the rest (the pipeline
+    # first) is imported and the cameras open (start-up, see capture.pipeline)
+    estimators = WarmEstimators(pose, len(args.source))
     try:
-        return _record(args, settings, estimators)
+        return _record(args, settings_from_args(args, pose), estimators)
     finally:
         estimators.close()
 
