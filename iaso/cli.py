@@ -17,6 +17,7 @@ shares the recordings): nothing it writes is readable by other users.
 from __future__ import annotations
 
 import argparse
+import errno
 import importlib
 import logging
 import re
@@ -24,7 +25,7 @@ import sys
 from collections.abc import Sequence
 
 from iaso import __version__
-from iaso.errors import EXIT_INTERNAL, EXIT_IO, IasoError
+from iaso.errors import EXIT_INTERNAL, EXIT_IO, EXIT_USAGE, IasoError, name_too_long
 from iaso.native_logs import filtered_native_stderr
 from iaso.session import UP_AXES
 
@@ -122,6 +123,9 @@ def run(args: argparse.Namespace) -> int:
         sys.stderr.write("iaso: interrupted\n")
         return 130
     except OSError as err:
+        if err.errno == errno.ENAMETOOLONG:
+            sys.stderr.write(f"iaso: error: {name_too_long(err.filename)}\n")
+            return EXIT_USAGE
         where = f"{err.filename}: " if err.filename else ""
         sys.stderr.write(f"iaso: error: {where}{err.strerror or err}\n")
         return EXIT_IO

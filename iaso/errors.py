@@ -11,7 +11,8 @@ code  name                   when
 0                            done
 2     `EXIT_USAGE`           a bad flag or argument, or bad input: a missing, corrupt or
                              malformed file, a camera that cannot be opened, an output
-                             path that is taken or whose folder does not exist
+                             path that is taken, whose folder does not exist or whose
+                             name is longer than the file system allows
                              (`UsageError`, `InputFileError`, `CalibrationError`,
                              `CameraError`); argparse's own errors too
 74    `EXIT_IO`              writing failed: permission denied, disk full, the device
@@ -59,6 +60,17 @@ def require_unit(settings: object, names: tuple[str, ...]) -> None:
         value = getattr(settings, name)
         if not 0.0 <= value <= 1.0:
             raise UsageError(f"{name} must be between 0 and 1, got {value}")
+
+
+#: What file systems allow, for `name_too_long`'s message (Linux's NAME_MAX and PATH_MAX).
+NAME_MAX_BYTES, PATH_MAX_BYTES = 255, 4096
+
+
+def name_too_long(path: object) -> UsageError:
+    """The `UsageError` for an output path the file system refuses as too long
+    (``ENAMETOOLONG``): a bad argument, not a failed write."""
+    return UsageError(f"{path}: name too long (a file or folder name may have at most "
+                      f"{NAME_MAX_BYTES} bytes, a path {PATH_MAX_BYTES}); choose a shorter one")
 
 
 class InputFileError(IasoError):

@@ -19,12 +19,13 @@ and the app also run under the matching umask (``077``, or ``007`` with a group:
 from __future__ import annotations
 
 import contextlib
+import errno
 import os
 from collections.abc import Iterable, Iterator, Mapping
 from dataclasses import dataclass
 from pathlib import Path
 
-from iaso.errors import RecordingError, UsageError
+from iaso.errors import RecordingError, UsageError, name_too_long
 
 GROUP_ENV = "IASO_SESSION_GROUP"
 
@@ -83,13 +84,16 @@ def umask_for(access: Access) -> Iterator[None]:
 
 def make_session_dir(folder: Path, access: Access | None = None) -> Path:
     """Create ``folder`` (and its parents) and give it ``access``'s mode and group, whatever
-    the umask; `RecordingError` when it cannot be made or restricted."""
+    the umask; `RecordingError` when it cannot be made or restricted, `UsageError` when its
+    name is longer than the file system allows."""
     access = access or access_from_environment()
     folder = Path(folder)
     try:
         folder.mkdir(parents=True, exist_ok=True)
         _restrict(folder, access.dir_mode, access)
     except OSError as err:
+        if err.errno == errno.ENAMETOOLONG:
+            raise name_too_long(folder) from err
         raise RecordingError(f"{folder}: output folder is not writable ({err.strerror})") \
             from err
     return folder
@@ -98,11 +102,15 @@ def make_session_dir(folder: Path, access: Access | None = None) -> Path:
 def make_output_dir(folder: str | os.PathLike[str], access: Access | None = None) -> Path:
     """Create ``folder`` and its missing parents, each with ``access``'s folder mode and
     group whatever the umask; folders that exist already keep theirs (a folder the user
-    chose, such as their home). `RecordingError` when one cannot be made.
+    chose, such as their home). `RecordingError` when one cannot be made, `UsageError`
+    when a name in it is longer than the file system allows.
     """
     access = access or access_from_environment()
     folder = Path(folder)
-    missing = [p for p in (folder, *folder.parents) if not p.exists()]
+    try:
+        missing = [p for p in (folder, *folder.parents) if not p.exists()]
+    except OSError as err:  # a name longer than the file system allows
+        raise _cannot_create(folder, err) from err
     for level in reversed(missing):
         try:
             level.mkdir(mode=0o700)
@@ -110,8 +118,16 @@ def make_output_dir(folder: str | os.PathLike[str], access: Access | None = None
         except FileExistsError:
             continue  # made meanwhile by another writer: theirs
         except OSError as err:
-            raise RecordingError(f"{level}: cannot create folder ({err.strerror})") from err
+            raise _cannot_create(level, err) from err
     return folder
+
+
+def _cannot_create(folder: Path, err: OSError) -> UsageError | RecordingError:
+    """A name the file system finds too long is a bad argument (exit 2); the rest a failed
+    write."""
+    if err.errno == errno.ENAMETOOLONG:
+        return name_too_long(folder)
+    return RecordingError(f"{folder}: cannot create folder ({err.strerror})")
 
 
 @contextlib.contextmanager

@@ -203,6 +203,18 @@ def test_usage_errors(tmp_path, capsys):
     assert code == 0, err
 
 
+def test_a_300_character_out_name_is_one_line_exit_2(tmp_path, capsys):
+    pts, _ = syn.recording((1,))
+    csv_path = _write(tmp_path / "walk.csv", pts)
+    out = tmp_path / ("o" * 300)
+    code, err = _run(capsys, str(csv_path), "--up", "+z", "--out", str(out))
+    assert code == 2
+    assert err.splitlines()[-1] == (f"iaso: error: {out}: name too long (a file or folder "
+                                    "name may have at most 255 bytes, a path 4096); choose a "
+                                    "shorter one")
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["walk.csv"]
+
+
 def test_a_bad_model_file_is_one_line(tmp_path, capsys):
     pts, _ = syn.recording((1,))
     csv_path = _write(tmp_path / "walk.csv", pts)

@@ -61,11 +61,14 @@ def test_exit_codes_tell_bad_input_from_failed_writes_from_bugs(capsys):
     assert run(_namespace(raises(RecordingError("take/cam0.mp4: write failed")))) == EXIT_IO
     assert run(_namespace(raises(OSError(28, "No space left on device", "take/p.csv")))) \
         == EXIT_IO == 74
+    assert run(_namespace(raises(OSError(36, "File name too long", "o" * 300)))) == EXIT_USAGE
     assert run(_namespace(raises(KeyError("cam9")))) == EXIT_INTERNAL == 70
     lines = capsys.readouterr().err.splitlines()
     assert lines == ["iaso: error: --fps must be positive",
                      "iaso: error: take/cam0.mp4: write failed",
                      "iaso: error: take/p.csv: No space left on device",
+                     f"iaso: error: {'o' * 300}: name too long (a file or folder name may have "
+                     "at most 255 bytes, a path 4096); choose a shorter one",
                      "iaso: internal error: KeyError: 'cam9' (a bug; 'iaso -v ...' prints where)"]
     assert run(_namespace(raises(KeyError("cam9")), verbose=1)) == EXIT_INTERNAL
     assert "Traceback (most recent call last)" in capsys.readouterr().err

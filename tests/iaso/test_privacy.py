@@ -17,8 +17,15 @@ import pytest
 
 from iaso.cli import main
 from iaso.csvio import read_pose3d
-from iaso.errors import RecordingError
-from iaso.privacy import GROUP_ENV, Access, make_output_dir, output_file, secure_tree
+from iaso.errors import RecordingError, UsageError
+from iaso.privacy import (
+    GROUP_ENV,
+    Access,
+    make_output_dir,
+    make_session_dir,
+    output_file,
+    secure_tree,
+)
 from tests.analysis import synthetic as syn
 from tests.kinematics.sessions import write_session
 
@@ -98,6 +105,16 @@ def test_a_folder_that_cannot_be_made_is_one_line(tmp_path):
     (tmp_path / "file").write_text("x")
     with pytest.raises(RecordingError, match=r"file/sub: cannot create folder \(Not a "):
         make_output_dir(tmp_path / "file" / "sub")
+
+
+@pytest.mark.parametrize("make", [make_output_dir, make_session_dir])
+def test_a_folder_name_too_long_is_bad_input_not_a_failed_write(tmp_path, make):
+    long = tmp_path / ("x" * 300)
+    with pytest.raises(UsageError, match=r"x{300}/take: name too long \(a file or folder name may "
+                                         r"have at most 255 bytes, a path 4096\); choose a "
+                                         r"shorter one$"):
+        make(long / "take")
+    assert list(tmp_path.iterdir()) == []
 
 
 def test_a_clinic_group_gets_group_modes(tmp_path):
