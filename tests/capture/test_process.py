@@ -67,6 +67,33 @@ def test_process_without_videos_is_refused(processed, tmp_path, capsys):
     assert "cam0.mp4: raw video missing" in capsys.readouterr().err
 
 
+def test_process_of_a_take_left_recording_marks_it_interrupted_and_says_what_it_recovered(
+        processed, tmp_path, capsys):
+    """A killed take's session.json still says "recording" (no writer holds its lock): it
+    used to stay so for ever, even after a successful iaso process."""
+    out, _ = processed
+    copy = tmp_path / "killed"
+    copy.mkdir()
+    for name in ("cam0.mp4", "cam1.mp4", "pose2d_cam0.csv", "pose2d_cam1.csv", "pose3d.csv"):
+        (copy / name).write_bytes((out / name).read_bytes())
+    info = json.loads((out / "session.json").read_text())
+    info["status"] = "recording"
+    info.pop("status_reason", None)
+    (copy / "session.json").write_text(json.dumps(info))
+    capsys.readouterr()
+    assert main(["process", str(copy)]) == 0
+    cap = capsys.readouterr()
+    assert f"processed {copy}: 60 frames recovered from an interrupted take" in cap.out
+    assert f"{copy}: the take was interrupted" in cap.err and "marked interrupted" in cap.err
+    after = json.loads((copy / "session.json").read_text())
+    assert after["status"] == "interrupted"
+    assert "found still recording with no writer" in after["status_reason"]
+    assert after["quality"]["processed"]["recovered"]["frames_3d"] == 60
+    assert after["quality"]["processed"]["recovered"]["video_frames"] == [60, 60]
+    assert len(csvio.read_pose3d(copy / "pose3d.csv")) == 60
+    assert not (copy / "session.json.tmp").exists() and not (copy / ".process").exists()
+
+
 def test_process_with_another_calibration_triangulates_with_it(processed, demo_rig_file,
                                                                tmp_path, capsys):
     import shutil
