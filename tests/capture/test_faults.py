@@ -12,10 +12,12 @@ from __future__ import annotations
 
 import argparse
 import os
+import re
 import subprocess
 import sys
 import threading
 
+import cv2
 import numpy as np
 import pytest
 
@@ -25,8 +27,9 @@ from capture.producer import LocalProducer, ProducerSettings
 from capture.recorder import RecorderOptions, SessionRecorder, prepare_folder
 from iaso import cli, csvio
 from iaso.cli import main
-from iaso.errors import EXIT_INTERNAL, EXIT_USAGE
+from iaso.errors import EXIT_INTERNAL, EXIT_USAGE, CameraError
 from iaso.session import SessionInfo, SourceInfo, read_session_info
+from iaso.sources import DeviceSource
 from iaso.videofile import VideoFileSource
 from tests.videos import damaged, encoded_video
 
@@ -154,6 +157,45 @@ def test_an_exception_in_a_source_thread_fails_the_take(tmp_path, clip, realtime
     info = read_session_info(out)
     assert info.status == "failed"
     assert info.status_reason == "RuntimeError: driver crashed (an internal error)"
+    assert len(csvio.read_pose2d(out / "pose2d_cam0.csv")) <= 30
+
+
+class _UnpluggedAt(DeviceSource):
+    """A camera device read by OpenCV whose frames stop after ``frames`` (unplugged): its
+    capture is OpenCV's of a clip that long, since the test machine has no camera."""
+
+    def __init__(self, frames: int, tmp_path):
+        super().__init__("0", 0)
+        self._file = encoded_video(tmp_path / "camera.mp4", frames, size=(160, 120))
+
+    def open(self) -> None:
+        self._cap = cv2.VideoCapture(str(self._file))
+        ok, self._first = self._cap.read()
+        assert ok
+        self.size, self.fps = (160, 120), 30.0
+
+
+def test_a_camera_that_stops_delivering_mid_take_fails_it_naming_the_camera_and_time(
+        tmp_path):
+    out = tmp_path / "take"
+    src = _UnpluggedAt(30, tmp_path)
+    src.open()
+    info = SessionInfo(sources=[SourceInfo(0, "0", "device", "0", src.fps, *src.size)],
+                       mode="single", world_frame="test", up_axis="-y", start_unix=0.0,
+                       start_iso="")
+    prepare_folder(out)
+    recorder = SessionRecorder(out, info, [src.size], [src.fps],
+                               RecorderOptions(write_video=False))
+    consumer = TakeConsumer(info, fuser=None, recorder=recorder)
+    producer = LocalProducer([src], ProducerSettings(realtime=True), threading.Event())
+    result = _in_thread(lambda: producer.take(consumer, Pairing(0.5 / src.fps, src.fps,
+                                                                live=True)))
+    src.close()
+    assert isinstance(result.get("error"), CameraError), result
+    assert re.fullmatch(r"camera 0: stopped delivering frames at \d+\.\d s of the take, after "
+                        r"30 frames", str(result["error"]))
+    info = read_session_info(out)
+    assert info.status == "failed" and info.status_reason == str(result["error"])
     assert len(csvio.read_pose2d(out / "pose2d_cam0.csv")) <= 30
 
 
