@@ -199,6 +199,33 @@ def test_a_camera_that_stops_delivering_mid_take_fails_it_naming_the_camera_and_
     assert len(csvio.read_pose2d(out / "pose2d_cam0.csv")) <= 30
 
 
+def test_two_iaso_record_started_together_into_one_folder_give_one_take(tmp_path, clip):
+    """Both used to print "take complete", with one pose3d.csv of interleaved rows. Two real
+    processes: one records, the other is refused in one line (exit 2), whichever order the
+    lock decides; the take left is one whole take."""
+    out = tmp_path / "take"
+    env = dict(os.environ, GLOG_minloglevel="2")
+    cmd = [sys.executable, "-m", "iaso", "record", "--source", str(clip), "--out", str(out),
+           "--no-classify", "-q"]
+    procs = [subprocess.Popen(cmd, env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                              text=True) for _ in range(2)]
+    said = [p.communicate(timeout=HANG_S) for p in procs]
+    codes = sorted(p.returncode for p in procs)
+    assert codes == [0, EXIT_USAGE], said
+    refused = next(err for p, (_, err) in zip(procs, said, strict=True) if p.returncode)
+    lines = [ln for ln in refused.splitlines() if ln.startswith("iaso")]
+    assert len(lines) == 1 and "Traceback" not in refused
+    assert re.fullmatch(rf"iaso: error: {re.escape(str(out))}: (another take is being written "
+                        r"into it \(iaso record, pid \d+ .*\); choose another --out or wait "
+                        r"for it to end|already holds a session; choose another --out or pass "
+                        r"--overwrite)", lines[0])
+    info = read_session_info(out)
+    assert info.status == "complete" and info.frames_3d == 60
+    rows = csvio.read_pose3d(out / "pose3d.csv")
+    assert list(rows.frame) == list(range(60))  # one take's rows, none interleaved
+    assert list(csvio.read_pose2d(out / "pose2d_cam0.csv").frame) == list(range(60))
+
+
 def test_a_damaged_source_is_read_past_the_damage_and_the_loss_said(capsys, tmp_path):
     """200 kB of bad bytes mid-file used to end the take at 47 % with exit 0 and one
     warning; now every frame that decodes is recorded and the loss is in session.json."""
