@@ -45,8 +45,9 @@ def _noise_frame(k: int, size=(64, 48)) -> np.ndarray:
 
 def encoded_video(path, n: int = 100, *, first_pts: int = 0, rate: int = 30, bframes: int = 0,
                   gop: int = 30, times_s=None, rotation_deg: int = 0, size=(64, 48),
-                  options: dict | None = None, fragmented: bool = False):
-    """An H.264 MP4 written with PyAV the way other tools write theirs.
+                  options: dict | None = None, fragmented: bool = False, images=None):
+    """An H.264 MP4 written with PyAV the way other tools write theirs: ``n`` noise frames
+    (`frame_numbers` reads their numbers back), or ``images`` (RGB, of one size) when given.
 
     ``first_pts`` < 0 with ``options={"use_editlist": "1"}``: the phone case, an edit list
     hiding the first ``-first_pts`` coded frames (decoders show ``n + first_pts``).
@@ -58,6 +59,8 @@ def encoded_video(path, n: int = 100, *, first_pts: int = 0, rate: int = 30, bfr
 
     import av
 
+    if images is not None:
+        n, size = len(images), (images[0].shape[1], images[0].shape[0])
     opts = dict(options or {})
     if fragmented:
         opts["movflags"] = "frag_keyframe+empty_moov+default_base_moof"
@@ -71,7 +74,8 @@ def encoded_video(path, n: int = 100, *, first_pts: int = 0, rate: int = 30, bfr
     if rotation_deg:
         s.set_display_rotation(rotation_deg)
     for k in range(n):
-        f = av.VideoFrame.from_ndarray(_noise_frame(k, size), format="rgb24")
+        img = _noise_frame(k, size) if images is None else images[k]
+        f = av.VideoFrame.from_ndarray(img, format="rgb24")
         f.pts = k + first_pts if times_s is None else round(times_s[k] * 90000)
         for p in s.encode(f):
             c.mux(p)

@@ -67,6 +67,40 @@ def test_process_without_videos_is_refused(processed, tmp_path, capsys):
     assert "cam0.mp4: raw video missing" in capsys.readouterr().err
 
 
+def test_a_phone_video_is_processed_in_step_with_its_rows(demo, tmp_path):
+    """#20's phone case end to end: the demo's first 60 frames (half size) as a phone writes
+    them at 60 fps, an edit list hiding the first 10. iaso process used to estimate the hidden
+    frames too and shift every result by them (its knee angles then correlated 0.03 with the
+    truth); now the take's rows and the processed rows are the 50 shown frames, at the same
+    times, and the processed 2D landmarks lie where the live ones did, frame by frame."""
+    import cv2
+
+    from tests.videos import encoded_video, opencv_frames
+
+    frames = opencv_frames(demo / "videos" / "cam01.mp4")[:60]
+    images = [cv2.resize(im, (544, 960))[:, :, ::-1] for im in frames]
+    phone = encoded_video(tmp_path / "phone.mp4", first_pts=-10, rate=60,
+                          options={"use_editlist": "1"}, images=images)
+    out = tmp_path / "take"
+    assert main(["record", "--source", str(phone), "--out", str(out), "--no-classify",
+                 "-q"]) == 0
+    live2d = csvio.read_pose2d(out / "pose2d_cam0.csv")
+    live3d = csvio.read_pose3d(out / "pose3d.csv")
+    assert main(["process", str(out), "-q"]) == 0
+    done2d = csvio.read_pose2d(out / "pose2d_cam0.csv")
+    done3d = csvio.read_pose3d(out / "pose3d.csv")
+    assert list(live2d.frame) == list(done2d.frame) == list(range(50))
+    assert len(live3d) == len(done3d) == 50
+    np.testing.assert_allclose(done3d.time_s, live3d.time_s, atol=1e-6)
+    np.testing.assert_allclose(done2d.time_s, live2d.time_s, atol=1e-6)
+    limbs = slice(11, 29)
+    in_step = np.nanmedian(np.abs(done2d.keypoints[:, limbs, :2]
+                                  - live2d.keypoints[:, limbs, :2]))
+    shifted = np.nanmedian(np.abs(done2d.keypoints[10:, limbs, :2]
+                                  - live2d.keypoints[:-10, limbs, :2]))
+    assert in_step < 3.0 and in_step < 0.3 * shifted, (in_step, shifted)
+
+
 def test_process_of_a_take_left_recording_marks_it_interrupted_and_says_what_it_recovered(
         processed, tmp_path, capsys):
     """A killed take's session.json still says "recording" (no writer holds its lock): it
