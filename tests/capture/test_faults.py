@@ -13,9 +13,11 @@ from __future__ import annotations
 import argparse
 import os
 import re
+import signal
 import subprocess
 import sys
 import threading
+import time
 
 import cv2
 import numpy as np
@@ -224,6 +226,39 @@ def test_two_iaso_record_started_together_into_one_folder_give_one_take(tmp_path
     rows = csvio.read_pose3d(out / "pose3d.csv")
     assert list(rows.frame) == list(range(60))  # one take's rows, none interleaved
     assert list(csvio.read_pose2d(out / "pose2d_cam0.csv").frame) == list(range(60))
+
+
+def test_a_take_stopped_by_its_frame_limit_or_ctrl_c_says_stopped_and_why(tmp_path):
+    """#20 item 2: 'stopped' (Ctrl-C, --max-frames, --duration) is not 'complete', and the
+    reason is beside it. Real processes: a 20 s realtime take sent SIGINT once its rows
+    start, and one cut at 20 instants."""
+    from iaso.session import STOPPED_ON_REQUEST
+
+    long = encoded_video(tmp_path / "long.mp4", 600, size=(160, 120))
+    code, line = _iaso("record", "--source", long, "--out", tmp_path / "cut", "--max-frames",
+                       20, "--no-classify", "-q")
+    assert code == 0 and line == ""
+    info = read_session_info(tmp_path / "cut")
+    assert info.status == "stopped" and info.status_reason == "frame limit reached (20 instants)"
+    assert len(csvio.read_pose3d(tmp_path / "cut" / "pose3d.csv")) == 20
+
+    out = tmp_path / "ctrl-c"
+    env = dict(os.environ, GLOG_minloglevel="2")
+    proc = subprocess.Popen([sys.executable, "-m", "iaso", "record", "--realtime", "--source",
+                             str(long), "--out", str(out), "--no-classify", "-q"], env=env,
+                            stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+    deadline = time.monotonic() + HANG_S
+    while not (out / "pose3d.csv").is_file() or len(
+            (out / "pose3d.csv").read_text().splitlines()) < 5:
+        assert proc.poll() is None and time.monotonic() < deadline, proc.stderr
+        time.sleep(0.05)
+    proc.send_signal(signal.SIGINT)
+    _, err = proc.communicate(timeout=HANG_S)
+    assert proc.returncode == 0 and "Traceback" not in err
+    info = read_session_info(out)
+    assert info.status == "stopped" and info.status_reason == STOPPED_ON_REQUEST
+    rows = csvio.read_pose3d(out / "pose3d.csv")
+    assert 5 <= len(rows) == info.frames_3d < 600
 
 
 def test_a_damaged_source_is_read_past_the_damage_and_the_loss_said(capsys, tmp_path):
