@@ -27,7 +27,7 @@ def _rows(path):
         return 0
 
 
-def _long_video(src, dst, seconds=8.0):
+def _long_video(src, dst, seconds=20.0):
     """The 1.7 s demo clip played back and forth, half size, so a take lasts long enough."""
     cap = cv2.VideoCapture(str(src))
     frames = []
@@ -43,20 +43,31 @@ def _long_video(src, dst, seconds=8.0):
     return dst
 
 
-def test_kill_9_mid_take(demo, tmp_path):
+@pytest.fixture(scope="module")
+def videos(demo, tmp_path_factory):
+    """Two 20 s videos: a realtime take of them lasts 20 s however loaded the machine (the
+    kill must land while it runs; at 8 s a loaded machine's take could end first)."""
+    folder = tmp_path_factory.mktemp("long")
+    return [_long_video(demo / "videos" / f"cam0{i}.mp4", folder / f"cam0{i}.mp4")
+            for i in (1, 2)]
+
+
+# Killed at three points (after 15, 30 and 45 rows of pose3d.csv: about 4 fps when loaded,
+# up to 20 fps idle), so a point where one file is mid-write is not a lucky miss.
+@pytest.mark.parametrize("rows_before_kill", [15, 30, 45])
+def test_kill_9_mid_take(videos, tmp_path, rows_before_kill):
     out = tmp_path / "take"
-    videos = [_long_video(demo / "videos" / f"cam0{i}.mp4", tmp_path / f"cam0{i}.mp4")
-              for i in (1, 2)]
     env = dict(os.environ, GLOG_minloglevel="2")
     cmd = [sys.executable, "-m", "iaso.cli", "record", "--realtime",
            "--source", str(videos[0]), "--source", str(videos[1]), "--out", str(out)]
     proc = subprocess.Popen(cmd, env=env, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
     try:
         deadline = time.monotonic() + 120
-        while _rows(out / "pose3d.csv") < 15 and time.monotonic() < deadline:
+        while _rows(out / "pose3d.csv") < rows_before_kill and time.monotonic() < deadline:
             assert proc.poll() is None, "recording ended before it could be killed"
             time.sleep(0.05)
         time.sleep(1.2)  # let at least one one-second video fragment close
+        assert proc.poll() is None, "recording ended before it could be killed"
         os.kill(proc.pid, signal.SIGKILL)
     finally:
         proc.wait(timeout=30)
@@ -68,7 +79,7 @@ def test_kill_9_mid_take(demo, tmp_path):
     assert json.loads((out / "session.json").read_text())["status"] == "interrupted"
     assert not (out / "session.json.tmp").exists()
     t3 = csvio.read_pose3d(out / "pose3d.csv")
-    assert len(t3) >= 15
+    assert len(t3) >= rows_before_kill
     for cam in (0, 1):
         t2 = csvio.read_pose2d(out / f"pose2d_cam{cam}.csv")
         cap = cv2.VideoCapture(str(out / f"cam{cam}.mp4"))
