@@ -98,4 +98,6 @@ def test_kill_9_mid_take(videos, tmp_path, rows_before_kill):
         assert inside.sum() >= 10
         np.testing.assert_allclose(np.asarray(times)[t2.frame[inside]], t2.time_s[inside],
                                    atol=1e-3)
-        assert abs(t2.time_s[-1] - times[-1]) < 1.0
+        # the video loses under a second of what the rows had (it may run ahead of them:
+        # a loaded machine's pose estimation falls behind the video copy, losing nothing)
+        assert times[-1] > t2.time_s[-1] - 1.0
