@@ -372,6 +372,12 @@ class TakeConsumer:
         for cam, src in enumerate(info.sources):
             src.frames = self.received[cam]
             src.unpaired = self.sync.stats.unpaired[cam] if self.sync is not None else 0
+            lost = getattr(src, "frames_lost", 0)
+            if lost and not any(w.startswith(f"{src.name}: ") for w in info.warnings):
+                # complete, but not the whole source: said where a reader of the session
+                # (the app's list, a data officer) looks, not only in the summary line
+                info.warnings.append(f"{src.name}: {lost} frames could not be read "
+                                     "(damaged file); the take holds the others")
         quality = self.quality.summary() if self.quality is not None else {}
         if callable(extra := getattr(self.fuser, "quality", None)):  # a fuser's own figures
             quality.update(extra())

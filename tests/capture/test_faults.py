@@ -275,6 +275,8 @@ def test_a_damaged_source_is_read_past_the_damage_and_the_loss_said(capsys, tmp_
     assert cam.frames_lost == 300 - cam.frames and cam.video == "encoded"
     assert f"{cam.frames} frames, 0 dropped, 0 unpaired, {cam.frames_lost} could not be read " \
            "(damaged file)" in said
+    assert f"{cam.name}: {cam.frames_lost} frames could not be read (damaged file); the " \
+           "take holds the others" in info.warnings  # beside the single camera's own
 
 
 @pytest.mark.parametrize("how", ["garbage", "truncated"])
