@@ -87,8 +87,8 @@ class PostureKNN(ClassifierMixin, BaseEstimator):
         X : array of shape (n_queries, n_features) -> ndarray of shape (n_queries,
         n_classes), columns as `classes_`, rows summing to 1.
         """
-        Z = self._standardized(X)
-        return self._nb.proba(self._nb.squared_distances(Z))
+        Z = self._standardized(X)  # first: it says when the estimator is not fitted
+        return self._nb.scored(Z, self._nb.proba)[0]
 
     def predict(self, X: npt.ArrayLike) -> npt.NDArray:
         """The most probable class of each query, shape (n_queries,)."""
@@ -103,14 +103,14 @@ class PostureKNN(ClassifierMixin, BaseEstimator):
         n_classes), columns as `classes_`; inf where a query shares no feature with them.
         """
         Z = self._standardized(X)
-        return self._nb.class_distance(self._nb.squared_distances(Z))
+        return self._nb.scored(Z, self._nb.class_distance)[0]
 
     def assess(self, X: npt.ArrayLike) -> tuple[FloatArray, FloatArray]:
         """`predict_proba` and `class_distance` from one distance computation (the live
         labeller wants both every frame)."""
         Z = self._standardized(X)
-        d2 = self._nb.squared_distances(Z)
-        return self._nb.proba(d2), self._nb.class_distance(d2)
+        proba, dist = self._nb.scored(Z, self._nb.proba, self._nb.class_distance)
+        return proba, dist
 
     def _standardized(self, X: npt.ArrayLike) -> FloatArray:
         check_is_fitted(self)

@@ -23,6 +23,10 @@ STANDING = "standing"
 UNKNOWN = "unknown"
 CLASSES: tuple[str, str] = (SITTING, STANDING)
 WEIGHTS = ("distance", "uniform")
+#: Queries whose distances to every sample are held at once. A whole recording's (queries,
+#: samples) matrices would grow with it: 23 kB a query and several alive at once with the
+#: shipped 2,870 samples, 0.1 MB a frame of ``iaso classify`` and ``iaso process``.
+QUERY_CHUNK = 256
 
 
 class Neighbours:
@@ -67,12 +71,25 @@ class Neighbours:
     def predict_proba(self, X: FloatArray) -> FloatArray:
         """Weighted share of each class among the ``n_neighbors`` nearest samples, shape
         (n_queries, n_classes)."""
-        return self.proba(self.squared_distances(self.standardized(X)))
+        return self.scored(self.standardized(X), self.proba)[0]
 
     def assess(self, X: FloatArray) -> tuple[FloatArray, FloatArray]:
         """`predict_proba` and `class_distance` from one distance computation."""
-        d2 = self.squared_distances(self.standardized(X))
-        return self.proba(d2), self.class_distance(d2)
+        proba, dist = self.scored(self.standardized(X), self.proba, self.class_distance)
+        return proba, dist
+
+    def scored(self, Z: FloatArray, *scores) -> list[FloatArray]:
+        """Each of ``scores`` (squared distances (n, n_samples) -> (n, n_classes)) of every
+        standardized query ``Z`` (n_queries, n_features), from the distances of
+        `QUERY_CHUNK` queries at a time."""
+        # one arithmetic for all the queries, as when they were done at once
+        complete = self._complete and not np.isnan(Z).any()
+        out = [np.empty((Z.shape[0], len(self.classes_))) for _ in scores]
+        for lo in range(0, Z.shape[0], QUERY_CHUNK):
+            d2 = self.squared_distances(Z[lo:lo + QUERY_CHUNK], complete)
+            for o, score in zip(out, scores, strict=True):
+                o[lo:lo + d2.shape[0]] = score(d2)
+        return out
 
     def standardized(self, X: FloatArray) -> FloatArray:
         return (np.asarray(X, dtype=np.float64) - self.mean_) / self.scale_
@@ -99,10 +116,13 @@ class Neighbours:
             out[:, c] = np.sqrt(np.partition(d2[:, rows], k - 1, axis=1)[:, :k]).mean(axis=1)
         return out
 
-    def squared_distances(self, Z: FloatArray) -> FloatArray:
+    def squared_distances(self, Z: FloatArray, complete: bool | None = None) -> FloatArray:
         """Squared distances (n_queries, n_samples) over the features both sides have,
-        scaled to the full feature count (as scikit-learn's ``nan_euclidean``)."""
-        if self._complete and not np.isnan(Z).any():  # the usual case: one product
+        scaled to the full feature count (as scikit-learn's ``nan_euclidean``);
+        ``complete``: neither side misses a feature (None: found out)."""
+        if complete is None:
+            complete = self._complete and not np.isnan(Z).any()
+        if complete:  # the usual case: one product
             sq = (Z**2).sum(axis=1)[:, None] + self._sq_norms - 2.0 * Z @ self._filled.T
             return np.maximum(sq, 0.0)
         zq = np.nan_to_num(Z)

@@ -81,6 +81,46 @@ def test_the_temporal_layer_abstains_on_poses_showing_too_little():
         posture_evidence(PostureKNN().fit(X, np.where(y == "sitting", "a", "b")), q)
 
 
+def _queries(n, seed=1):
+    """``n`` poses between the clusters, a quarter of them missing features."""
+    rng = np.random.default_rng(seed)
+    q = rng.uniform([0, 0, 0, 0, 0, 0.4], [100, 100, 95, 20, 20, 1.0], (n, 6))
+    q[rng.random((n, 6)) < 0.05] = np.nan
+    return q
+
+
+@pytest.mark.parametrize("with_nan", [False, True])
+def test_many_queries_are_scored_in_chunks_as_in_one_pass(monkeypatch, with_nan):
+    """A recording longer than `QUERY_CHUNK` frames gets, bit for bit, the answers all its
+    queries at once gave (their (queries, samples) distances held together, 0.1 MB a
+    frame): the same arithmetic per query, complete or not; and the class distances are
+    scikit-learn's ``nan_euclidean`` ones."""
+    from sklearn.metrics.pairwise import nan_euclidean_distances
+
+    from classifier import neighbours
+
+    model = default_model()
+    X = _queries(3 * neighbours.QUERY_CHUNK + 17)
+    if not with_nan:
+        X = np.nan_to_num(X, nan=50.0)
+    chunked = model.assess(X)
+    live = model._nb  # the live takes' and iaso process's form, without scikit-learn
+    chunked_live = live.assess(X)
+    monkeypatch.setattr(neighbours, "QUERY_CHUNK", 10**9)
+    whole = model.assess(X)
+    for got, want in zip(chunked_live, whole, strict=True):
+        np.testing.assert_array_equal(got, want)
+    for got, want in zip(chunked, whole, strict=True):
+        np.testing.assert_array_equal(got, want)
+    np.testing.assert_array_equal(model.predict_proba(X), whole[0])
+    np.testing.assert_array_equal(model.class_distance(X), whole[1])
+    d = nan_euclidean_distances((X - model.mean_) / model.scale_, model.samples_)
+    k = model.n_neighbors
+    for c, rows in enumerate(live._class_rows):
+        ref = np.sort(d[:, rows], axis=1)[:, :k].mean(axis=1)
+        np.testing.assert_allclose(chunked[1][:, c], ref, rtol=1e-6, atol=1e-9)
+
+
 @parametrize_with_checks([PostureKNN(), PostureKNN(n_neighbors=3, weights="uniform")])
 def test_scikit_learn_estimator_checks(estimator, check):
     """All of ``check_estimator``'s checks (54 in scikit-learn 1.9); the array-API one skips
