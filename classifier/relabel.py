@@ -4,7 +4,6 @@ it was."""
 from __future__ import annotations
 
 import csv
-import io
 import os
 from pathlib import Path
 
@@ -70,21 +69,34 @@ def classify_csv(
 
 def _write_columns(src: Path, dst: Path, labels: npt.NDArray[np.str_],
                    conf: npt.NDArray[np.float64]) -> None:
-    rows = list(csv.reader(io.StringIO(src.read_text(encoding="utf-8"))))
-    header = rows[0]
-    cols = []
-    for name in POSTURE_COLUMNS:
-        if name not in header:
-            header.append(name)
-        cols.append(header.index(name))
-    body = [r for r in rows[1:] if r]
-    for i, row in enumerate(body):
-        row.extend([""] * (len(header) - len(row)))
-        if i < len(labels):  # a final row cut short by a crash is not in the table
-            row[cols[0]] = str(labels[i])
-            row[cols[1]] = f"{conf[i]:.3f}"
+    """Copy ``src`` to ``dst`` (atomically, through `iaso.privacy.output_file`) row by row,
+    with the posture columns (appended if absent) set from ``labels`` and ``conf``; every
+    other cell as it was. One row is held at a time: a long recording's cells as Python
+    strings (~60 B each, 235 a row) would cost more than its arrays."""
     try:
-        with output_file(dst) as tmp, open(tmp, "w", newline="", encoding="utf-8") as fh:
-            csv.writer(fh, lineterminator="\n").writerows([header, *body])
+        fin = open(src, encoding="utf-8")  # noqa: SIM115 - closed by the with below
+    except OSError as err:
+        raise InputFileError(f"{src}: cannot read ({err.strerror})") from err
+    try:
+        with fin, output_file(dst) as tmp, open(tmp, "w", newline="", encoding="utf-8") as fh:
+            rows = csv.reader(fin)
+            header = next(rows)
+            cols = []
+            for name in POSTURE_COLUMNS:
+                if name not in header:
+                    header.append(name)
+                cols.append(header.index(name))
+            out = csv.writer(fh, lineterminator="\n")
+            out.writerow(header)
+            i = 0
+            for row in rows:
+                if not row:
+                    continue
+                row.extend([""] * (len(header) - len(row)))
+                if i < len(labels):  # a final row cut short by a crash is not in the table
+                    row[cols[0]] = str(labels[i])
+                    row[cols[1]] = f"{conf[i]:.3f}"
+                out.writerow(row)
+                i += 1
     except OSError as err:
         raise RecordingError(f"{dst}: cannot write ({err.strerror})") from err
