@@ -58,28 +58,48 @@ RAW_FILE = "pose3d_raw.csv"
 
 
 class _Collector:
-    """Gathers every instant's 2D and world landmarks for the batch step."""
+    """Gathers every instant's 2D and world landmarks for the batch step in blocks of
+    `BLOCK` instants (a take's instants as Python objects cost ~3.6 kB each, and stacking
+    them made a second copy); `arrays` moves the blocks into the take's arrays one by
+    one, so a take is held about once."""
+
+    BLOCK = 1024
 
     def __init__(self, n: int):
         self.n = n
-        self.time_s: list[float] = []
-        self.unix: list[float] = []
-        self.kp: list[np.ndarray] = []
-        self.world: list[np.ndarray] = []
-        self.captured_s: list[np.ndarray] = []  # per instant, each camera's frame time
+        self.count = 0
+        #: per block: time_s and unix time (B, 2); keypoints and world (B, C, 2, 33, 3);
+        #: each camera's frame time (B, C)
+        self._blocks: list[tuple[np.ndarray, np.ndarray, np.ndarray]] = []
 
     def __call__(self, inst: Instant) -> None:
-        kp = np.full((self.n, N_LANDMARKS, 3), np.nan)
-        world = np.full((self.n, N_LANDMARKS, 3), np.nan)
-        captured = np.full(self.n, np.nan)
+        i = self.count % self.BLOCK
+        if i == 0:
+            self._blocks.append((np.full((self.BLOCK, 2), np.nan),
+                                 np.full((self.BLOCK, self.n, 2, N_LANDMARKS, 3), np.nan),
+                                 np.full((self.BLOCK, self.n), np.nan)))
+        time, views, captured = self._blocks[-1]
         for cam, s in inst.samples.items():
-            kp[cam], world[cam] = s.keypoints, s.world
-            captured[cam] = s.time_s
-        self.captured_s.append(captured)
-        self.time_s.append(inst.time_s)
-        self.unix.append(inst.unix_time_s)
-        self.kp.append(kp)
-        self.world.append(world)
+            views[i, cam, 0], views[i, cam, 1] = s.keypoints, s.world
+            captured[i, cam] = s.time_s
+        time[i] = inst.time_s, inst.unix_time_s
+        self.count += 1
+
+    def arrays(self) -> tuple[np.ndarray, ...]:
+        """(time_s (F,), unix time (F,), keypoints (C, F, 33, 3), world (C, F, 33, 3),
+        captured (C, F)) of the instants so far; the collector is left empty."""
+        f, c = self.count, self.n
+        time, captured = np.empty((f, 2)), np.empty((c, f))
+        kp, world = np.empty((c, f, N_LANDMARKS, 3)), np.empty((c, f, N_LANDMARKS, 3))
+        for lo in range(0, f, self.BLOCK):
+            b_time, b_views, b_captured = self._blocks.pop(0)
+            hi = min(f, lo + self.BLOCK)
+            time[lo:hi] = b_time[:hi - lo]
+            kp[:, lo:hi] = b_views[:hi - lo, :, 0].transpose(1, 0, 2, 3)
+            world[:, lo:hi] = b_views[:hi - lo, :, 1].transpose(1, 0, 2, 3)
+            captured[:, lo:hi] = b_captured[:hi - lo].T
+        self.count = 0
+        return time[:, 0].copy(), time[:, 1].copy(), kp, world, captured
 
 
 @dataclass
@@ -200,22 +220,19 @@ def _process_locked(folder: Path, info: SessionInfo, *, cutoff_hz, max_gap_s, ca
                                name="posture-model", daemon=True)
     builder.start()
     _estimate(specs, info, rig, work, pose, collector, progress or no_progress)
-    if not collector.time_s:
+    if not collector.count:
         raise InputFileError(f"{folder}: videos hold no frames")
-    t = np.array(collector.time_s)
+    t, unix, kp, world, captured = collector.arrays()
     fps = 1.0 / float(np.median(np.diff(t))) if t.size > 1 else info.sources[0].fps
-    kp = np.stack(collector.kp, axis=1)
-    world = np.stack(collector.world, axis=1)
     timing = None
     if rig is not None:
-        kp, world, timing = _align_in_time(np.stack(collector.captured_s, axis=1), kp, world,
-                                           t, fps)
+        kp, world, timing = _align_in_time(captured, kp, world, t, fps)
     if camera is not None:
         tri, final, mono = _single_camera_3d(info, camera, kp, world, fps, cutoff_hz,
                                              max_gap_s, str(specs[0]))
     else:
         tri, final = _offline_3d(rig, kp, world, fps, cutoff_hz, max_gap_s, min_vis)
-    table = csvio.Pose3DTable(np.arange(t.size), t, np.array(collector.unix), tri.points,
+    table = csvio.Pose3DTable(np.arange(t.size), t, unix, tri.points,
                               tri.err_px, tri.ncams)
     csvio.write_pose3d(work / RAW_FILE, table)
     table.points = final
@@ -238,8 +255,7 @@ def _process_locked(folder: Path, info: SessionInfo, *, cutoff_hz, max_gap_s, ca
     if info.status == SessionStatus.INTERRUPTED:
         info.quality["processed"]["recovered"] = {
             "frames_3d": int(t.size), "duration_s": round(float(t[-1] - t[0]), 3),
-            "video_frames": [int(np.isfinite(c).sum()) for c in np.stack(collector.captured_s,
-                                                                          axis=1)]}
+            "video_frames": [int(np.isfinite(c).sum()) for c in captured]}
     info.frames_3d = int(t.size)
     info.duration_s = float(t[-1] - t[0])
     write_session_info(folder, info)
@@ -279,7 +295,7 @@ def _estimate(specs: list[Path], info: SessionInfo, rig: Rig | None, work: Path,
                                    [s.fps for s in sources], RecorderOptions(write_video=False))
         what = f"pose ({pose.name} model)"
         consumer = TakeConsumer(work_info, fuser=None, recorder=recorder, listeners=[
-            collector, lambda _: progress(len(collector.time_s), total, what)])
+            collector, lambda _: progress(collector.count, total, what)])
         fps = max(s.fps for s in sources)
         status = LocalProducer(sources, ProducerSettings(pose=pose),
                                threading.Event()).take(consumer, Pairing(0.5 / fps, fps, False))
