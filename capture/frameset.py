@@ -213,7 +213,4 @@ class CameraSlot:
         self.frames, self.camera = frames, camera
 
     def get(self, timeout: float | None = None) -> Frame | EndOfStream:
-        """The frame to estimate, its image made now (on the worker's thread, outside the
-        lock: the frames no worker takes are never converted)."""
-        item = self.frames.take(self.camera, timeout)
-        return item.materialised() if isinstance(item, Frame) else item
+        return self.frames.take(self.camera, timeout)

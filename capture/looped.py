@@ -78,10 +78,10 @@ class LoopedSource:
         self._origin = t0
         self.source.set_clock_origin(t0)
 
-    def read(self, *, deferred: bool = False) -> Frame | None:
+    def read(self) -> Frame | None:
         """The next frame, the first again (timed on) after the last; None only when the
-        file holds no frame (``deferred``: as `iaso.sources.FrameSource.read`)."""
-        frame = self.source.read(deferred=deferred)
+        file holds no frame."""
+        frame = self.source.read()
         if frame is None:
             if self._last_s is None:
                 return None
@@ -93,7 +93,7 @@ class LoopedSource:
                 self.source.set_clock_origin(self._origin)
             self._offset_s = self._last_s + 1.0 / self.fps
             self.passes += 1
-            frame = self.source.read(deferred=deferred)
+            frame = self.source.read()
             if frame is None:
                 return None
         if self._first_s is None:

@@ -18,7 +18,6 @@ import queue
 import threading
 import time
 from dataclasses import dataclass
-from functools import partial
 
 from capture.consumer import Sample
 from capture.pose import WarmEstimators
@@ -70,13 +69,12 @@ class SourceReader(threading.Thread):
         error = None
         paced = self.realtime and not self.source.live
         try:
-            read = partial(self.source.read, deferred=True)  # converted when taken
-            frame = read() if paced else None
+            frame = self.source.read() if paced else None
             while self.go is not None and not self.go.wait(0.1):
                 if self.stop.is_set():
                     return
             if not paced:
-                frame = read()
+                frame = self.source.read()
             t_start, t_first = time.monotonic(), frame.time_s if frame is not None else 0.0
             while frame is not None and not self.stop.is_set():
                 self.read_count += 1
@@ -87,7 +85,7 @@ class SourceReader(threading.Thread):
                     frame = dataclasses.replace(frame, t_capture_s=self.source.clock(),
                                                 unix_time_s=time.time())
                 self.frames.put(frame)
-                frame = read()
+                frame = self.source.read()
         except IasoError as err:
             error = err
             log.error("%s", err)

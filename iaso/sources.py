@@ -70,15 +70,6 @@ class FrameSource(ABC):
     def _grab(self) -> tuple[np.ndarray, float | None] | None:
         """Next image and its media time (None: use index / fps); None at the end."""
 
-    def _grab_deferred(self) -> tuple[Callable[[], np.ndarray], float | None] | None:
-        """As `_grab`, the image not converted yet: what converts it (sources whose
-        conversion to RGB is worth deferring override this)."""
-        got = self._grab()
-        if got is None:
-            return None
-        image, media_t = got
-        return (lambda: image), media_t
-
     @property
     def frames_read(self) -> int:
         """Frames delivered so far (read or skipped)."""
@@ -97,11 +88,8 @@ class FrameSource(ABC):
         self._index += 1
         return True
 
-    def read(self, *, deferred: bool = False) -> Frame | None:
-        """The next frame, None at the end. ``deferred``: its image is made only when
-        `iaso.frames.Frame.materialised` is called (a live take converts only the frames
-        its pose workers take; decoding itself is never deferred)."""
-        got = self._grab_deferred() if deferred else self._grab()
+    def read(self) -> Frame | None:
+        got = self._grab()
         if got is None:
             return None
         image, media_t = got
@@ -110,14 +98,10 @@ class FrameSource(ABC):
             time_s = t_cap - self._t0
         else:
             time_s = media_t if media_t is not None else self._index / self.fps
-        if deferred:
-            frame = Frame(self.camera, self._index, float(time_s), t_cap, time.time(), None,
-                          self.channels, convert=image, deferred_size=self.size)
-        else:
-            image = np.ascontiguousarray(image)
-            image.flags.writeable = False
-            frame = Frame(self.camera, self._index, float(time_s), t_cap, time.time(), image,
-                          self.channels)
+        image = np.ascontiguousarray(image)
+        image.flags.writeable = False
+        frame = Frame(self.camera, self._index, float(time_s), t_cap, time.time(), image,
+                      self.channels)
         self._index += 1
         return frame
 
@@ -180,15 +164,6 @@ class DeviceSource(FrameSource):
             if not ok or img is None:
                 raise self._stopped()
         return cv2.cvtColor(img, cv2.COLOR_BGR2RGB), None
-
-    def _grab_deferred(self):
-        if self._first is not None:
-            img, self._first = self._first, None
-        else:
-            ok, img = self._cap.read()
-            if not ok or img is None:
-                raise self._stopped()
-        return (lambda: cv2.cvtColor(img, cv2.COLOR_BGR2RGB)), None
 
     def _stopped(self) -> CameraError:
         """The error of a camera that stopped mid-take: which one, when, after how much."""

@@ -245,29 +245,16 @@ class VideoFileSource(FrameSource):
         return True
 
     def _grab(self):
-        got = self._grab_deferred()
-        if got is None:
-            return None
-        convert, media_t = got
-        return convert(), media_t
-
-    def _grab_deferred(self):
-        """The next decoded frame, its conversion to RGB (and turn, for rotation metadata)
-        left for later: the decoded picture is its own reference-counted buffer, safe to
-        convert on another thread while decoding goes on (tests/iaso/test_videofile.py)."""
         got = self._next_frame()
         if got is None:
             return None
         frame, pts = got
-        turns = self.rotation_deg // 90
-
-        def convert() -> np.ndarray:
-            image = frame.to_ndarray(format="rgb24")
-            return np.rot90(image, turns) if turns else image
-
+        image = frame.to_ndarray(format="rgb24")
+        if self.rotation_deg:
+            image = np.rot90(image, self.rotation_deg // 90)
         if pts is None:
-            return convert, self._index / self.fps + self.time_offset_s
-        return convert, float((pts - self._start) * frame.time_base) + self.time_offset_s
+            return image, self._index / self.fps + self.time_offset_s
+        return image, float((pts - self._start) * frame.time_base) + self.time_offset_s
 
     def _sink_held(self) -> None:
         """At the end: packets still held for a sink set late reach it."""

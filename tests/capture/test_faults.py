@@ -133,10 +133,10 @@ class _BreaksAt(VideoFileSource):
         super().__init__(spec, camera)
         self.at = at
 
-    def _next_frame(self):  # under every read, converted at once or deferred
+    def _grab(self):
         if self._index == self.at:
             raise RuntimeError("driver crashed")
-        return super()._next_frame()
+        return super()._grab()
 
 
 @pytest.mark.parametrize("realtime", [False, True])  # read by the pose worker / a reader thread

@@ -120,34 +120,3 @@ def test_skip_passes_over_frames_without_changing_what_follows(tmp_path):
         assert src.skip() and src.skip()
         f = src.read()
     assert f.index == 2 and frame_numbers([f.image], 10) == [2]
-
-
-def test_deferred_frames_converted_on_another_thread_later_are_the_same_pixels(tmp_path):
-    """A live take's reader decodes every frame but converts only those a pose worker takes,
-    on the worker's thread, while decoding goes on: B-frames, and rotation metadata."""
-    import queue
-    import threading
-
-    for path in (encoded_video(tmp_path / "b.mp4", 40, bframes=3),
-                 encoded_video(tmp_path / "r.mp4", 12, rotation_deg=90)):
-        eager, _, _ = read_all(path)
-        got: queue.Queue = queue.Queue()
-        out: dict[int, np.ndarray] = {}
-
-        def worker(got=got, out=out):
-            while (frame := got.get()) is not None:
-                if frame.index % 3 == 0:  # the others are dropped, never converted
-                    out[frame.index] = frame.materialised().image
-
-        t = threading.Thread(target=worker)
-        t.start()
-        with VideoFileSource(str(path), 0) as src:
-            while (frame := src.read(deferred=True)) is not None:
-                assert frame.image is None and frame.size == src.size
-                got.put(frame)
-        got.put(None)
-        t.join()
-        assert sorted(out) == list(range(0, len(eager), 3))
-        for k, image in out.items():
-            np.testing.assert_array_equal(image, eager[k])
-            assert not image.flags.writeable
