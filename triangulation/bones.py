@@ -29,15 +29,27 @@ LIMB_BONES: tuple[tuple[Landmark, Landmark], ...] = (
 )
 
 
+#: Frames whose running medians are taken at once: `np.nanmedian` copies every window
+#: (window x the frame's values), 50 kB a frame for a 21-frame window of 33 landmarks, so a
+#: long take is done a block at a time (the same medians, memory bounded).
+MEDIAN_BLOCK = 512
+
+
 def running_median(points: FloatArray, window: int) -> FloatArray:
     """Centred NaN-ignoring running median along axis 0; points (F, ...) -> same shape."""
+    points = np.asarray(points)
     half = window // 2
     pad = [(half, half)] + [(0, 0)] * (points.ndim - 1)
     padded = np.pad(points, pad, constant_values=np.nan)
-    windows = np.lib.stride_tricks.sliding_window_view(padded, window, axis=0)
+    out = np.empty(points.shape, dtype=np.result_type(points.dtype, np.float64))
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", RuntimeWarning)  # all-NaN windows give NaN
-        return np.nanmedian(windows, axis=-1)
+        for start in range(0, points.shape[0], MEDIAN_BLOCK):
+            stop = min(points.shape[0], start + MEDIAN_BLOCK)
+            windows = np.lib.stride_tricks.sliding_window_view(
+                padded[start:stop + 2 * half], window, axis=0)
+            out[start:stop] = np.nanmedian(windows, axis=-1)
+    return out
 
 
 def bone_lengths(points: FloatArray, bones=LIMB_BONES) -> FloatArray:

@@ -7,12 +7,11 @@ start and end of the recording stay NaN (nothing is invented where the data say 
 
 from __future__ import annotations
 
-import warnings
-
 import numpy as np
 import numpy.typing as npt
 
 from iaso.errors import UsageError
+from triangulation.bones import running_median
 
 FloatArray = npt.NDArray[np.float64]
 
@@ -102,12 +101,7 @@ def reject_spikes(points: FloatArray, window: int = 9, max_deviation_m: float = 
         raise UsageError(f"window must be an odd number >= 3, got {window}")
     if not max_deviation_m > 0:
         raise UsageError(f"max_deviation_m must be positive, got {max_deviation_m}")
-    half = window // 2
-    padded = np.pad(x, ((half, half), (0, 0), (0, 0)), constant_values=np.nan)
-    windows = np.lib.stride_tricks.sliding_window_view(padded, window, axis=0)
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore", RuntimeWarning)  # all-NaN windows give NaN
-        median = np.nanmedian(windows, axis=-1)
+    median = running_median(x, window)  # a block of frames at a time: memory bounded
     deviation = np.linalg.norm(x - median, axis=-1)
     rejected = np.isfinite(deviation) & (deviation > max_deviation_m)
     out = x.copy()

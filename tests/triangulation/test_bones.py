@@ -37,3 +37,20 @@ def test_refuses_bad_settings():
         reject_bone_outliers(p, window=2)
     with pytest.raises(ValueError, match="shape"):
         reject_bone_outliers(p[:, :10])
+
+
+def test_running_median_of_a_long_take_is_taken_in_blocks_with_the_same_values(monkeypatch):
+    """The medians of a take longer than a block equal the one-pass medians exactly,
+    NaN windows included (memory: `MEDIAN_BLOCK` frames at a time)."""
+    import numpy as np
+
+    import triangulation.bones as bones
+
+    rng = np.random.default_rng(5)
+    pts = rng.normal(size=(1300, 33, 3))
+    pts[rng.random(pts.shape[:2]) < 0.2] = np.nan
+    pts[400:430] = np.nan  # a whole window without a value
+    blocked = bones.running_median(pts, 21)
+    monkeypatch.setattr(bones, "MEDIAN_BLOCK", 10_000)
+    np.testing.assert_array_equal(blocked, bones.running_median(pts, 21))
+    assert blocked.shape == pts.shape and np.isnan(blocked[415]).all()
