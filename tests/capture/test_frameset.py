@@ -21,6 +21,37 @@ def _frame(cam: int, k: int, t: float) -> Frame:
     return Frame(cam, k, t, t, t, np.zeros((2, 2, 3), np.uint8))
 
 
+def _two_workers_at_120_fps(board: LatestFrames, estimate_s, start_s=(0.0, 0.0),
+                            frames: int = 240) -> dict[int, list[Frame]]:
+    """Two cameras at 120 fps feeding ``board`` for ``frames`` frames, each with a worker
+    taking from it and estimating for ``estimate_s(cam, n)`` seconds (its n-th frame),
+    starting after ``start_s[cam]``: what each worker took."""
+    taken: dict[int, list[Frame]] = {0: [], 1: []}
+
+    def worker(cam):
+        time.sleep(start_s[cam])
+        while True:
+            item = board.take(cam, timeout=2.0)
+            if isinstance(item, EndOfStream):
+                return
+            taken[cam].append(item)
+            time.sleep(estimate_s(cam, len(taken[cam])))  # estimating
+
+    threads = [threading.Thread(target=worker, args=(c,)) for c in (0, 1)]
+    for t in threads:
+        t.start()
+    t0 = time.monotonic()
+    for k in range(frames):
+        for cam in (0, 1):
+            board.put(_frame(cam, k, k / 120))
+        time.sleep(max(0.0, t0 + (k + 1) / 120 - time.monotonic()))
+    for cam in (0, 1):
+        board.end(EndOfStream(cam))
+    for t in threads:
+        t.join(timeout=5)
+    return taken
+
+
 def test_a_free_worker_takes_the_newest_frame_and_the_others_are_dropped():
     board = LatestFrames(1, 0.5 / FPS)
     for k in range(5):
@@ -55,29 +86,7 @@ def test_every_frame_is_estimated_or_dropped_and_workers_fall_into_step():
     starting 5 ms after the first: the first waits for it and from then on they estimate
     the same moments."""
     board = LatestFrames(2, 0.5 / 120)
-    taken: dict[int, list[Frame]] = {0: [], 1: []}
-
-    def worker(cam):
-        time.sleep(0.005 * cam)
-        while True:
-            item = board.take(cam, timeout=2.0)
-            if isinstance(item, EndOfStream):
-                return
-            taken[cam].append(item)
-            time.sleep(0.012)  # estimating
-
-    threads = [threading.Thread(target=worker, args=(c,)) for c in (0, 1)]
-    for t in threads:
-        t.start()
-    t0 = time.monotonic()
-    for k in range(240):  # two seconds at 120 fps
-        for cam in (0, 1):
-            board.put(_frame(cam, k, k / 120))
-        time.sleep(max(0.0, t0 + (k + 1) / 120 - time.monotonic()))
-    for cam in (0, 1):
-        board.end(EndOfStream(cam))
-    for t in threads:
-        t.join(timeout=5)
+    taken = _two_workers_at_120_fps(board, lambda cam, n: 0.012, start_s=(0.0, 0.005))
     for cam in (0, 1):
         got = [f.index for f in taken[cam]]
         assert got == sorted(got) and len(set(got)) == len(got)
@@ -101,31 +110,12 @@ def test_workers_whose_estimation_times_vary_stay_in_step():
     on a loaded machine), cameras at 120 fps: the workers still estimate the same moments,
     so every view pairs (a worker that ran ahead left views that paired with nothing)."""
     board = LatestFrames(2, 0.5 / 120)
-    taken: dict[int, list[int]] = {0: [], 1: []}
     rng = np.random.default_rng(7)
     pauses = rng.uniform(0.008, 0.020, size=(2, 400))
     pauses[rng.random((2, 400)) < 0.1] = 0.045
 
-    def worker(cam):
-        while True:
-            item = board.take(cam, timeout=2.0)
-            if isinstance(item, EndOfStream):
-                return
-            taken[cam].append(item.index)
-            time.sleep(pauses[cam, len(taken[cam]) % 400])  # estimating
-
-    threads = [threading.Thread(target=worker, args=(c,)) for c in (0, 1)]
-    for t in threads:
-        t.start()
-    t0 = time.monotonic()
-    for k in range(240):
-        for cam in (0, 1):
-            board.put(_frame(cam, k, k / 120))
-        time.sleep(max(0.0, t0 + (k + 1) / 120 - time.monotonic()))
-    for cam in (0, 1):
-        board.end(EndOfStream(cam))
-    for t in threads:
-        t.join(timeout=5)
+    got = _two_workers_at_120_fps(board, lambda cam, n: pauses[cam, n % 400])
+    taken = {cam: [f.index for f in frames] for cam, frames in got.items()}
     same = set(taken[0]) & set(taken[1])
     assert len(taken[0]) > 40 and len(taken[1]) > 40
     assert len(same) >= 0.95 * max(len(taken[0]), len(taken[1]))
