@@ -126,6 +126,25 @@ def test_an_exception_in_a_listener_fails_the_take_exits_70_and_keeps_its_rows(c
     assert 20 <= len(csvio.read_pose3d(out / "pose3d.csv")) <= 21  # up to the instant
 
 
+def _one_source_take(src, out, realtime: bool, *, name: str, kind: str, spec: str) -> dict:
+    """A single-camera take of ``src`` (opened here) recorded into ``out`` without video,
+    through the real producer and consumer on a thread: its result (``error`` if any)."""
+    src.open()
+    info = SessionInfo(sources=[SourceInfo(0, name, kind, spec, src.fps, *src.size)],
+                       mode="single", world_frame="test", up_axis="-y",
+                       start_unix=0.0, start_iso="")
+    prepare_folder(out)
+    recorder = SessionRecorder(out, info, [src.size], [src.fps],
+                               RecorderOptions(write_video=False))
+    consumer = TakeConsumer(info, fuser=None, recorder=recorder)
+    producer = LocalProducer([src], ProducerSettings(realtime=realtime), threading.Event())
+    try:
+        return _in_thread(lambda: producer.take(consumer, Pairing(0.5 / src.fps, src.fps,
+                                                                  live=realtime)))
+    finally:
+        src.close()
+
+
 class _BreaksAt(VideoFileSource):
     """A video file whose reading raises a non-project error at frame ``at`` (a driver bug)."""
 
@@ -143,18 +162,7 @@ class _BreaksAt(VideoFileSource):
 def test_an_exception_in_a_source_thread_fails_the_take(tmp_path, clip, realtime):
     out = tmp_path / "take"
     src = _BreaksAt(str(clip), 0, at=30)
-    src.open()
-    info = SessionInfo(sources=[SourceInfo(0, "clip", "video", str(clip), src.fps, *src.size)],
-                       mode="single", world_frame="test", up_axis="-y", start_unix=0.0,
-                       start_iso="")
-    prepare_folder(out)
-    recorder = SessionRecorder(out, info, [src.size], [src.fps],
-                               RecorderOptions(write_video=False))
-    consumer = TakeConsumer(info, fuser=None, recorder=recorder)
-    producer = LocalProducer([src], ProducerSettings(realtime=realtime), threading.Event())
-    result = _in_thread(lambda: producer.take(consumer, Pairing(0.5 / src.fps, src.fps,
-                                                                live=realtime)))
-    src.close()
+    result = _one_source_take(src, out, realtime, name="clip", kind="video", spec=str(clip))
     assert isinstance(result["error"], RuntimeError)
     info = read_session_info(out)
     assert info.status == "failed"
@@ -181,18 +189,7 @@ def test_a_camera_that_stops_delivering_mid_take_fails_it_naming_the_camera_and_
         tmp_path):
     out = tmp_path / "take"
     src = _UnpluggedAt(30, tmp_path)
-    src.open()
-    info = SessionInfo(sources=[SourceInfo(0, "0", "device", "0", src.fps, *src.size)],
-                       mode="single", world_frame="test", up_axis="-y", start_unix=0.0,
-                       start_iso="")
-    prepare_folder(out)
-    recorder = SessionRecorder(out, info, [src.size], [src.fps],
-                               RecorderOptions(write_video=False))
-    consumer = TakeConsumer(info, fuser=None, recorder=recorder)
-    producer = LocalProducer([src], ProducerSettings(realtime=True), threading.Event())
-    result = _in_thread(lambda: producer.take(consumer, Pairing(0.5 / src.fps, src.fps,
-                                                                live=True)))
-    src.close()
+    result = _one_source_take(src, out, True, name="0", kind="device", spec="0")
     assert isinstance(result.get("error"), CameraError), result
     assert re.fullmatch(r"camera 0: stopped delivering frames at \d+\.\d s of the take, after "
                         r"30 frames", str(result["error"]))
