@@ -372,7 +372,7 @@ class TakeConsumer:
         for cam, src in enumerate(info.sources):
             src.frames = self.received[cam]
             src.unpaired = self.sync.stats.unpaired[cam] if self.sync is not None else 0
-            lost = getattr(src, "frames_lost", 0)
+            lost = src.frames_lost
             if lost and not any(w.startswith(f"{src.name}: ") for w in info.warnings):
                 # complete, but not the whole source: said where a reader of the session
                 # (the app's list, a data officer) looks, not only in the summary line
