@@ -149,17 +149,25 @@ class SessionsPanel(ttk.Frame):
             return
         self.open_replay(path)
 
+    def _selected_not_recording(self, title: str):
+        """The selected session, or None (said in the status bar) when nothing is selected
+        or it is still being recorded (``title``: the action, for the message)."""
+        path = self.selected()
+        if path is None:
+            self.status_bar.error("select a recording first", dialog=False)
+            return None
+        if self.busy(path):
+            self.status_bar.error(f"{path}: still being recorded; stop the take first",
+                                  title=title)
+            return None
+        return path
+
     def process_selected(self) -> None:
         """Re-process the selected session offline (``iaso process SESSION --pose-model
         MODEL``) on a thread: every frame of its videos through MediaPipe again, batch
         triangulation, gap filling, smoothing; the table and the replay then show it."""
-        path = self.selected()
+        path = self._selected_not_recording("Process offline")
         if path is None:
-            self.status_bar.error("select a recording first", dialog=False)
-            return
-        if self.busy(path):
-            self.status_bar.error(f"{path}: still being recorded; stop the take first",
-                                  title="Process offline")
             return
         model = self.model_var.get()
 
@@ -190,13 +198,8 @@ class SessionsPanel(ttk.Frame):
     def share_selected(self) -> None:
         """Write the selected session's videos with the faces blurred (``iaso export video
         SESSION --out SESSION_faces_blurred --blur-faces``) on a thread."""
-        path = self.selected()
+        path = self._selected_not_recording("Export for sharing")
         if path is None:
-            self.status_bar.error("select a recording first", dialog=False)
-            return
-        if self.busy(path):
-            self.status_bar.error(f"{path}: still being recorded; stop the take first",
-                                  title="Export for sharing")
             return
 
         def job() -> str:
