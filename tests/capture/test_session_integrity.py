@@ -116,17 +116,22 @@ def test_overwrite_removes_every_file_of_the_old_take_first(tmp_path):
     assert len(info.sources) == 1 and info.frames_3d == 3
 
 
-@pytest.mark.parametrize("umask", [0o000, 0o022, 0o077])
-def test_sessions_are_private_whatever_the_umask(tmp_path, monkeypatch, umask):
-    monkeypatch.delenv(GROUP_ENV, raising=False)
+def _complete_take_under_umask(out, umask: int):
+    """A complete take recorded into ``out`` with the process's umask set to ``umask``."""
     old = os.umask(umask)
     try:
-        rec = _open(tmp_path / "take")
+        rec = _open(out)
         _write(rec)
         rec.close(SessionStatus.COMPLETE)
     finally:
         os.umask(old)
-    out = tmp_path / "take"
+    return out
+
+
+@pytest.mark.parametrize("umask", [0o000, 0o022, 0o077])
+def test_sessions_are_private_whatever_the_umask(tmp_path, monkeypatch, umask):
+    monkeypatch.delenv(GROUP_ENV, raising=False)
+    out = _complete_take_under_umask(tmp_path / "take", umask)
     assert stat.S_IMODE(out.stat().st_mode) == 0o700
     files = sorted(out.iterdir())
     assert [p.name for p in files] == ["cam0.mp4", "pose2d_cam0.csv", "pose3d.csv", SESSION_FILE]
@@ -138,14 +143,7 @@ def test_a_clinic_group_shares_sessions(tmp_path, monkeypatch):
 
     group = grp.getgrgid(os.getegid()).gr_name  # a group this user is in
     monkeypatch.setenv(GROUP_ENV, group)
-    old = os.umask(0o022)
-    try:
-        rec = _open(tmp_path / "take")
-        _write(rec)
-        rec.close(SessionStatus.COMPLETE)
-    finally:
-        os.umask(old)
-    out = tmp_path / "take"
+    out = _complete_take_under_umask(tmp_path / "take", 0o022)
     assert stat.S_IMODE(out.stat().st_mode) == 0o2770  # set-group-ID: new files the group's
     for p in out.iterdir():
         assert stat.S_IMODE(p.stat().st_mode) == 0o660 and p.stat().st_gid == os.getegid()
