@@ -28,8 +28,9 @@ from triangulation.swaps import SWAP_GROUPS
 _PERM = np.asarray(MIRROR_PERMUTATION)
 
 
-def relabel_by_continuity(raw: RobustResult, window: int = 21,
-                          ratio: float = 0.5) -> tuple[RobustResult, npt.NDArray[np.bool_]]:
+def relabel_by_continuity(raw: RobustResult, window: int = 21, ratio: float = 0.5, *,
+                          in_place: bool = False
+                          ) -> tuple[RobustResult, npt.NDArray[np.bool_]]:
     """Mirror the labels of undecidable (tied) swap decisions that break the trajectory.
 
     Parameters
@@ -41,6 +42,8 @@ def relabel_by_continuity(raw: RobustResult, window: int = 21,
     ratio : float
         Mirrored labels are taken when their distance to that median is below ``ratio``
         times the distance of the labels as they are.
+    in_place : bool
+        Relabel ``raw``'s own arrays (a long take is not copied); the result shares them.
 
     Returns
     -------
@@ -68,19 +71,26 @@ def relabel_by_continuity(raw: RobustResult, window: int = 21,
         flipped[g] = tie[g] & (ok.sum(axis=1) >= 2) & (d_mirror < ratio * d_same)
     if not flipped.any():
         return raw, flipped
-    return _apply(raw, flipped), flipped
+    return _apply(raw, flipped, in_place), flipped
 
 
-def _apply(raw: RobustResult, flipped: npt.NDArray[np.bool_]) -> RobustResult:
+def _apply(raw: RobustResult, flipped: npt.NDArray[np.bool_], in_place: bool = False
+           ) -> RobustResult:
     """Permute the landmark axis of every per-landmark array where ``flipped`` (G, F)."""
-    perm_fl = np.tile(np.arange(len(_PERM)), (raw.points.shape[0], 1))  # (F, 33)
+    frames = np.flatnonzero(flipped.any(axis=0))
+    perm_fl = np.tile(np.arange(len(_PERM)), (frames.size, 1))  # (frames, 33)
     for g, group in enumerate(SWAP_GROUPS.values()):
-        perm_fl[np.ix_(flipped[g], group)] = _PERM[group]
-    rows = np.arange(perm_fl.shape[0])[:, None]
-    changes = {name: getattr(raw, name)[rows, perm_fl]
-               for name in ("points", "err_px", "ncams", "single_view")}
-    changes.update({name: getattr(raw, name)[:, rows, perm_fl]
-                    for name in ("view_err_px", "used")})
+        perm_fl[np.ix_(flipped[g, frames], group)] = _PERM[group]
+    rows = frames[:, None]
+    changes = {}
+    for name, axis in (("points", 0), ("err_px", 0), ("ncams", 0), ("single_view", 0),
+                       ("view_err_px", 1), ("used", 1)):
+        a = getattr(raw, name) if in_place else getattr(raw, name).copy()
+        if axis == 0:
+            a[frames] = a[rows, perm_fl]
+        else:
+            a[:, frames] = a[:, rows, perm_fl]
+        changes[name] = a
     parts = raw.swapped_parts ^ flipped[:, None, :]
     changes["swapped_parts"] = parts
     changes["swapped"] = parts.any(axis=0)

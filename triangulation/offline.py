@@ -19,8 +19,9 @@ from triangulation.bones import reject_bone_outliers
 from triangulation.continuity import relabel_by_continuity
 from triangulation.filters import butterworth_zero_phase
 from triangulation.gaps import fill_gaps, reject_spikes
-from triangulation.refine import RefineSettings, refine_points
+from triangulation.refine import RefineSettings, refine_in_windows
 from triangulation.robust import RobustResult, RobustSettings, triangulate_robust
+from triangulation.swaps import apply_swaps
 
 FloatArray = npt.NDArray[np.float64]
 
@@ -149,14 +150,21 @@ def refine_take(rig: Rig, keypoints: FloatArray, raw: RobustResult, points: Floa
     ``raw`` (swap-corrected keypoints (C, F, 33, 3)) -> points (F, 33, 3).
 
     Only landmarks still equal to ``raw.points`` keep their views; interpolated or replaced
-    ones are held by smoothness and bone lengths alone.
+    ones are held by smoothness and bone lengths alone. The views are swap-corrected and
+    undistorted one window at a time (a long take's keypoints are not copied).
     """
     observed = (points == raw.points).all(-1)
-    kp = raw.unswapped(np.asarray(keypoints, dtype=np.float64))
-    und = rig.undistort(kp[..., :2])
-    weights = np.nan_to_num(kp[..., 2])
-    return refine_points(rig.projections(), points, raw.used & observed[None], und, weights,
-                         fps, settings)
+    kp = np.asarray(keypoints, dtype=np.float64)
+    swapped = raw.swapped_parts
+
+    def views(a: int, b: int) -> tuple[FloatArray, FloatArray]:
+        window = kp[:, a:b]
+        if swapped is not None and swapped[:, :, a:b].any():
+            window = apply_swaps(window, swapped[:, :, a:b])
+        return rig.undistort(window[..., :2]), np.nan_to_num(window[..., 2])
+
+    return refine_in_windows(rig.projections(), np.asarray(points, dtype=np.float64),
+                             raw.used & observed[None], views, fps, settings)
 
 
 def process_offline(rig: Rig, keypoints: FloatArray, world: FloatArray | None, fps: float,
@@ -181,10 +189,22 @@ def process_offline(rig: Rig, keypoints: FloatArray, world: FloatArray | None, f
     if not fps > 0:
         raise UsageError(f"fps must be positive, got {fps}")
     s = settings or OfflineSettings()
-    raw = triangulate_robust(rig, keypoints, world, s.robust)
+    return process_triangulated(rig, keypoints, triangulate_robust(rig, keypoints, world,
+                                                                   s.robust), fps, s)
+
+
+def process_triangulated(rig: Rig, keypoints: FloatArray, raw: RobustResult, fps: float,
+                         settings: OfflineSettings | None = None) -> OfflineResult:
+    """The steps of `process_offline` after its robust triangulation ``raw`` of
+    ``keypoints`` (C, F, 33, 3): a caller holding a long take can let the world landmarks
+    go in between. ``raw`` is taken over: its arrays are relabelled in place (the result's
+    ``raw``)."""
+    if not fps > 0:
+        raise UsageError(f"fps must be positive, got {fps}")
+    s = settings or OfflineSettings()
     relabelled = None
     if s.relabel_window is not None:
-        raw, relabelled = relabel_by_continuity(raw, s.relabel_window)
+        raw, relabelled = relabel_by_continuity(raw, s.relabel_window, in_place=True)
     kept, spikes = reject_outliers(raw.points, fps, s, raw.single_view)
     if s.refine is None:
         points, gap = fill_and_smooth(kept, fps, s)

@@ -25,6 +25,7 @@ each window keeps its centre part.
 from __future__ import annotations
 
 import warnings
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
@@ -264,14 +265,28 @@ def refine_points(projections: FloatArray, points: FloatArray, used: BoolArray,
         raise ValueError(f"expected points (F, L, 3), used and weights (C, F, L), points_2d "
                          f"(C, F, L, 2) with C = {C}; got {pts.shape}, {u.shape}, {w.shape}, "
                          f"{x.shape}")
+    return refine_in_windows(P, pts, u, lambda a, b: (x[:, a:b], w[:, a:b]), fps, s,
+                             bones=bones, symmetric=symmetric)
+
+
+def refine_in_windows(projections: FloatArray, points: FloatArray, used: BoolArray,
+                      views: Callable[[int, int], tuple[FloatArray, FloatArray]], fps: float,
+                      settings: RefineSettings | None = None, *, bones=REFINE_BONES,
+                      symmetric: bool = True) -> FloatArray:
+    """`refine_points` with the views made one window at a time: ``views(a, b)`` returns
+    the undistorted pixels (C, b - a, L, 2) and weights (C, b - a, L) of frames a to b, so a
+    long take's pixels need not be held twice (checked arrays, as `refine_points` makes)."""
+    s = settings or RefineSettings()
     if not fps > 0:
         raise UsageError(f"fps must be positive, got {fps}")
+    F = points.shape[0]
     step = max(1, round(s.window_s * fps))
     margin = round(s.overlap_s * fps)
-    out = np.full_like(pts, np.nan)
+    out = np.full_like(points, np.nan)
     for lo in range(0, F, step):
         hi = min(F, lo + step)
         a, b = max(0, lo - margin), min(F, hi + margin)
-        sol = _solve_window(P, pts[a:b], u[:, a:b], x[:, a:b], w[:, a:b], s, bones, symmetric)
+        x, w = views(a, b)
+        sol = _solve_window(projections, points[a:b], used[:, a:b], x, w, s, bones, symmetric)
         out[lo:hi] = sol[lo - a:hi - a]
     return out

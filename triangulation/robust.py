@@ -46,6 +46,8 @@ from triangulation.swaps import SWAP_GROUPS, apply_swaps, detect_swaps, pinhole_
 
 #: Cap, in multiples of ``max_reprojection_px``, on one view's error in a subset's support.
 SUPPORT_CAP = 6.0
+#: Frames per pass of `triangulate_robust` (bounds its memory on long takes).
+FRAMES_PER_BLOCK = 1000
 #: Points per consensus batch (6 pair subsets x 4 cameras x this many stay ~100 MB).
 CONSENSUS_CHUNK = 100_000
 FloatArray = npt.NDArray[np.float64]
@@ -124,13 +126,14 @@ class RobustResult(Triangulated):
                                           strict=True)}
 
 
-def _check_inputs(rig: Rig, keypoints: FloatArray, world: FloatArray | None):
+def _check_inputs(rig: Rig, keypoints: FloatArray, world: npt.ArrayLike | None):
+    """Keypoints as float64 and world as given (float32 is converted block by block)."""
     kp = check_keypoints(rig, keypoints, N_LANDMARKS)
     if len(rig) < 2:
         raise ValueError(f"robust triangulation needs at least 2 cameras, the rig has {len(rig)}")
     if world is None:
         return kp, None
-    wl = np.asarray(world, dtype=np.float64)
+    wl = world if isinstance(world, np.ndarray) else np.asarray(world, dtype=np.float64)
     if wl.shape != kp.shape:
         raise ValueError(f"world must have the shape of keypoints {kp.shape}, got {wl.shape}")
     return kp, wl
@@ -216,7 +219,8 @@ def triangulate_robust(rig: Rig, keypoints: FloatArray, world: FloatArray | None
     keypoints : ndarray of shape (C, F, 33, 3)
         Pixel x, pixel y, visibility per camera; NaN where a camera saw no person.
     world : ndarray of shape (C, F, 33, 3), optional
-        MediaPipe world landmarks per camera; needed to fill joints seen by one camera.
+        MediaPipe world landmarks per camera (float64, or float32 as MediaPipe gives them);
+        needed to fill joints seen by one camera.
     settings : RobustSettings, optional
     previous : ndarray of shape (33, 3), optional
         Points of the frame before the first one (live use): lets continuity decide which of
@@ -227,9 +231,53 @@ def triangulate_robust(rig: Rig, keypoints: FloatArray, world: FloatArray | None
     RobustResult
         points (F, 33, 3) metres, err_px (F, 33), ncams (F, 33), view_err_px (C, F, 33),
         used (C, F, 33), swapped (C, F), single_view (F, 33), camera_names.
+
+    A long take is triangulated `FRAMES_PER_BLOCK` frames at a time (its working arrays
+    cost ~25 kB a frame for two cameras); each block hands the next the labels its last
+    frame ended with, so the result is the one of a single pass.
     """
     s = settings or RobustSettings()
     kp, wl = _check_inputs(rig, keypoints, world)
+    F, L = kp.shape[1:3]
+    if F <= FRAMES_PER_BLOCK:
+        return _robust_block(rig, kp, None if wl is None else wl.astype(np.float64, copy=False),
+                             s, previous)
+    out = _empty_result(rig, F, L)
+    carry = previous
+    for lo in range(0, F, FRAMES_PER_BLOCK):
+        labels = np.full((L, 3), np.nan)
+        block = slice(lo, lo + FRAMES_PER_BLOCK)
+        part = _robust_block(rig, kp[:, block],
+                             None if wl is None else wl[:, block].astype(np.float64), s, carry,
+                             labels)
+        for name, axis in _FRAME_AXIS.items():
+            index = (slice(None),) * axis + (block,)
+            getattr(out, name)[index] = getattr(part, name)
+        carry = labels
+    return out
+
+
+#: The frame axis of each array of a `RobustResult`.
+_FRAME_AXIS = {"points": 0, "err_px": 0, "ncams": 0, "view_err_px": 1, "used": 1,
+               "swapped": 1, "single_view": 0, "swapped_parts": 2}
+
+
+def _empty_result(rig: Rig, F: int, L: int) -> RobustResult:
+    C, G = len(rig), len(SWAP_GROUPS)
+    return RobustResult(points=np.empty((F, L, 3)), err_px=np.empty((F, L)),
+                        ncams=np.empty((F, L), dtype=np.int64),
+                        view_err_px=np.empty((C, F, L)), used=np.empty((C, F, L), dtype=bool),
+                        swapped=np.empty((C, F), dtype=bool),
+                        single_view=np.empty((F, L), dtype=bool),
+                        camera_names=tuple(rig.names),
+                        swapped_parts=np.empty((G, C, F), dtype=bool))
+
+
+def _robust_block(rig: Rig, kp: FloatArray, wl: FloatArray | None, s: RobustSettings,
+                  previous: FloatArray | None, labels_out: FloatArray | None = None
+                  ) -> RobustResult:
+    """`triangulate_robust` of checked float64 arrays in one pass; ``labels_out`` (33, 3)
+    gets the swap labels of the last frame (`detect_swaps`)."""
     C, F, L = kp.shape[:3]
     P = rig.projections()
     und = rig.undistort(kp[..., :2])
@@ -238,7 +286,7 @@ def triangulate_robust(rig: Rig, keypoints: FloatArray, world: FloatArray | None
     swapped = np.zeros((len(SWAP_GROUPS), C, F), dtype=bool)
     if s.fix_swaps:
         swapped = detect_swaps(P, und, weights, truncate_px=s.swap_truncate_px,
-                               margin=s.swap_margin, previous=previous)
+                               margin=s.swap_margin, previous=previous, labels_out=labels_out)
         if swapped.any():
             kp, und = apply_swaps(kp, swapped), apply_swaps(und, swapped)
             use, weights = apply_swaps(use, swapped), apply_swaps(weights, swapped)

@@ -149,7 +149,8 @@ def chirality(points: FloatArray) -> FloatArray:
 
 def detect_swaps(projections: FloatArray, points_2d: FloatArray, weights: FloatArray, *,
                  truncate_px: float = 30.0, margin: float = 0.25,
-                 previous: FloatArray | None = None) -> BoolArray:
+                 previous: FloatArray | None = None,
+                 labels_out: FloatArray | None = None) -> BoolArray:
     """Which cameras have left and right exchanged, per body part and frame.
 
     Parameters
@@ -165,6 +166,9 @@ def detect_swaps(projections: FloatArray, points_2d: FloatArray, weights: FloatA
         Relative cost reduction a swap must bring (0.25: 25 % lower than unswapped).
     previous : ndarray of shape (33, 3), optional
         The corrected points of the frame before the first one (live use), for continuity.
+    labels_out : ndarray of shape (33, 3), optional
+        Filled with the last frame's points under the labels it ends with: passed as
+        ``previous`` of the next block of frames, blocks decide as one call over all would.
 
     Returns
     -------
@@ -180,15 +184,19 @@ def detect_swaps(projections: FloatArray, points_2d: FloatArray, weights: FloatA
                          f"(C,F,33); got {P.shape}, {x.shape}, {w.shape}")
     out = np.zeros((len(SWAP_GROUPS), C, F), dtype=bool)
     if C < 2 or F == 0:
+        if labels_out is not None:
+            labels_out[...] = np.nan if previous is None else previous
         return out
     patterns = _patterns(C)
     cost, points = _pattern_costs(P, x, w, patterns, truncate_px)
     for g, (name, group) in enumerate(SWAP_GROUPS.items()):
         torso = name == "torso"
         lateral = group[_PERM[group] != group]
-        out[g] = _decide_group(patterns, cost[:, :, lateral].sum(axis=2), points[:, :, group],
-                               group, margin, previous, use_chirality=torso,
-                               hint=None if torso else out[0])
+        out[g], last = _decide_group(patterns, cost[:, :, lateral].sum(axis=2),
+                                     points[:, :, group], group, margin, previous,
+                                     use_chirality=torso, hint=None if torso else out[0])
+        if labels_out is not None:
+            labels_out[group] = last
     return out
 
 
@@ -217,7 +225,8 @@ def _pattern_costs(P, x, w, patterns, truncate_px, frames_per_call: int = 1000):
 
 def _decide_group(patterns, costs, points, group, margin, previous, use_chirality, hint):
     """Swap decision for one group from its costs (K, F) and points (K, F, G, 3) per
-    pattern; returns (C, F) bool."""
+    pattern: swapped (C, F) bool and the last frame's points (G, 3) under the labels it
+    ends with."""
     F = costs.shape[1]
     C = patterns.shape[1]
     gperm = np.searchsorted(group, _PERM[group])  # mirroring inside the group's columns
@@ -250,7 +259,7 @@ def _decide_group(patterns, costs, points, group, margin, previous, use_chiralit
     chosen = np.where(complement[:, None], ~chosen, chosen)
     swapped = np.zeros((C, F), dtype=bool)
     swapped[:, accept] = chosen[accept].T
-    return swapped
+    return swapped, final[-1]
 
 
 def _break_ties(labelled: FloatArray, final: FloatArray, gperm, ties: npt.NDArray[np.int64],

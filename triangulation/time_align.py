@@ -27,6 +27,8 @@ import numpy.typing as npt
 from iaso.skeleton import MIRROR_PERMUTATION
 
 FloatArray = npt.NDArray[np.float64]
+#: Frames of a camera moved per step of `align_to_instants` (bounds its working memory).
+FRAMES_PER_BLOCK = 1000
 MIRROR = np.asarray(MIRROR_PERMUTATION)
 
 
@@ -54,7 +56,7 @@ class TimeAligned:
 
 def align_to_instants(times_s: npt.ArrayLike, keypoints: npt.ArrayLike, world: npt.ArrayLike,
                       instants_s: npt.ArrayLike, *, max_gap_s: float,
-                      max_jump_px: float = 150.0) -> TimeAligned:
+                      max_jump_px: float = 150.0, in_place: bool = False) -> TimeAligned:
     """Interpolate each camera's landmarks to the instants' times.
 
     Parameters
@@ -75,30 +77,42 @@ def align_to_instants(times_s: npt.ArrayLike, keypoints: npt.ArrayLike, world: n
         A landmark that moved more than this between the two frames keeps its nearest
         frame's value (a foot swinging at 4 m/s, 3 m from a 1400 px focal length camera at
         30 fps, moves about 60 px).
+    in_place : bool
+        Move the views inside ``keypoints`` and ``world`` (writable ndarrays; world may be
+        float32, as MediaPipe gives it, and is computed in float64 and stored back), which
+        the result then holds: a long take is not copied.
 
     Returns
     -------
     TimeAligned
+
+    Views are moved `FRAMES_PER_BLOCK` frames at a time, so the working memory does not
+    grow with the take.
     """
     t = np.asarray(times_s, dtype=np.float64)
-    kp = np.array(keypoints, dtype=np.float64)
-    wl = np.array(world, dtype=np.float64)
+    if in_place:
+        kp, wl = keypoints, world
+        if not (isinstance(kp, np.ndarray) and isinstance(wl, np.ndarray)
+                and kp.dtype == np.float64 and wl.dtype.kind == "f"):
+            raise ValueError("in_place needs float64 keypoints and floating world ndarrays")
+    else:
+        kp = np.array(keypoints, dtype=np.float64)
+        wl = np.array(world, dtype=np.float64)
     inst = np.asarray(instants_s, dtype=np.float64)
     C, F = t.shape
     if kp.shape[:2] != (C, F) or wl.shape != kp.shape or inst.shape != (F,):
         raise ValueError(f"times {t.shape}, keypoints {kp.shape}, world {wl.shape} and "
                          f"instants {inst.shape} do not agree (C, F) / (C, F, 33, 3) / (F,)")
     _check_limits(max_gap_s, max_jump_px)
-    out_kp, out_wl = kp.copy(), wl.copy()
     offsets = np.full(C, np.nan)
     moved = np.zeros(C, dtype=np.int64)
     for c in range(C):
         have = np.flatnonzero(np.isfinite(t[c]))
         if have.size:
             offsets[c] = float(np.median(t[c, have] - inst[have]))
-            out_kp[c, have], out_wl[c, have], moved[c] = _align_camera(
-                t[c, have], kp[c, have], wl[c, have], inst[have], max_gap_s, max_jump_px)
-    return TimeAligned(out_kp, out_wl, offsets, moved)
+            moved[c] = _align_camera(t[c, have], kp[c], wl[c], have, inst[have], max_gap_s,
+                                     max_jump_px)
+    return TimeAligned(kp, wl, offsets, moved)
 
 
 def _check_limits(max_gap_s: float, max_jump_px: float) -> None:
@@ -107,10 +121,10 @@ def _check_limits(max_gap_s: float, max_jump_px: float) -> None:
                          f"{max_jump_px}")
 
 
-def _align_camera(tc: FloatArray, kp: FloatArray, wl: FloatArray, at: FloatArray,
-                  max_gap_s: float, max_jump_px: float) -> tuple[FloatArray, FloatArray, int]:
-    """One camera's frames (M,), (M, 33, 3) x 2 moved to the times ``at`` (M,): aligned
-    keypoints, world landmarks and the number of landmark views moved."""
+def _align_camera(tc: FloatArray, kp: FloatArray, wl: FloatArray, have: npt.NDArray[np.int64],
+                  at: FloatArray, max_gap_s: float, max_jump_px: float) -> int:
+    """Move one camera's frames ``kp``, ``wl`` (F, 33, 3), in place, at rows ``have`` (M,)
+    captured at ``tc`` (M,), to the times ``at`` (M,); returns the landmark views moved."""
     k = np.arange(tc.size)
     # The other frame around each instant: the next one when this frame was captured
     # before the instant, the previous one when after it.
@@ -119,8 +133,23 @@ def _align_camera(tc: FloatArray, kp: FloatArray, wl: FloatArray, at: FloatArray
     exists = (other >= 0) & (other < tc.size)
     other = np.clip(other, 0, tc.size - 1)
     first, second = np.where(late, other, k), np.where(late, k, other)
-    return _between(tc[first], tc[second], kp[first], kp[second], wl[first], wl[second],
-                    at, kp, wl, exists & (tc != at), max_gap_s, max_jump_px)
+    ok = exists & (tc != at)
+    moved, carry = 0, None
+    for lo in range(0, tc.size, FRAMES_PER_BLOCK):
+        part = slice(lo, lo + FRAMES_PER_BLOCK)
+        a, b = first[part], second[part]
+        ka, kb = kp[have[a]], kp[have[b]]
+        wa, wb = wl[have[a]].astype(np.float64), wl[have[b]].astype(np.float64)
+        if carry is not None:  # the row before the block has been moved: use its capture
+            before = a == lo - 1
+            ka[before], wa[before] = carry
+        own_k, own_w = kp[have[part]], wl[have[part]].astype(np.float64)
+        got_k, got_w, n = _between(tc[a], tc[b], ka, kb, wa, wb, at[part], own_k, own_w,
+                                   ok[part], max_gap_s, max_jump_px)
+        carry = own_k[-1], own_w[-1]
+        kp[have[part]], wl[have[part]] = got_k, got_w
+        moved += n
+    return moved
 
 
 def _between(t0, t1, ka, kb, wa, wb, at, kp, wl, ok, max_gap_s: float, max_jump_px: float):

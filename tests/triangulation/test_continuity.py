@@ -55,6 +55,22 @@ def test_wrong_tie_decisions_are_relabelled_back(take):
     np.testing.assert_array_equal(fixed.swapped_parts, raw.swapped_parts)
 
 
+def test_relabelling_in_place_gives_the_same_result_without_a_copy(take):
+    _, raw = take
+    wrong = np.zeros((len(SWAP_GROUPS), raw.points.shape[0]), dtype=bool)
+    wrong[ARMS, 41:44] = True
+    copied, _ = relabel_by_continuity(_apply(raw, wrong))
+    bad = _apply(raw, wrong)
+    points = bad.points
+    fixed, flipped = relabel_by_continuity(bad, in_place=True)
+    np.testing.assert_array_equal(flipped, wrong)
+    assert fixed.points is points and bad.points is points  # relabelled where it was
+    for name in ("points", "err_px", "ncams", "view_err_px", "used", "single_view",
+                 "swapped_parts"):
+        np.testing.assert_array_equal(getattr(fixed, name), getattr(copied, name), name)
+    np.testing.assert_array_equal(fixed.points, raw.points)
+
+
 def test_relabel_window_must_be_odd():
     with pytest.raises(UsageError, match="relabel_window"):
         OfflineSettings(relabel_window=20)

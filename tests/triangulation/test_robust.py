@@ -10,9 +10,11 @@ from iaso.errors import UsageError
 from iaso.skeleton import MIRROR_PERMUTATION, Landmark
 from tests.rigs import ring_rig
 from tests.triangulation.synthetic import moving_person, observe, world_landmarks
+from triangulation import robust
 from triangulation.facing import FACE, facing_cosine
 from triangulation.landmarks import triangulate_landmarks
 from triangulation.robust import RobustSettings, consensus_subsets, triangulate_robust
+from triangulation.swaps import SWAP_GROUPS, detect_swaps
 
 PERM = list(MIRROR_PERMUTATION)
 
@@ -114,6 +116,53 @@ def test_single_frame_live_call_matches_batch(scene):
     batch = triangulate_robust(rig, kp, world)
     one = triangulate_robust(rig, kp[:, 4:5], world[:, 4:5])
     np.testing.assert_allclose(one.points[0], batch.points[4], atol=1e-9)
+
+
+def _mirrored_limbs_take():
+    """Two cameras; camera 0 has arms and legs mirrored in frames 40-44: two views that
+    disagree, a tie the torso's decision and continuity settle."""
+    rig = ring_rig(2)
+    truth = moving_person(90, seed=8)
+    kp = observe(rig, truth)
+    perm = np.arange(33)
+    for part in ("arms", "legs"):
+        perm[SWAP_GROUPS[part]] = np.asarray(PERM)[SWAP_GROUPS[part]]
+    kp[0, 40:45] = kp[0, 40:45][:, perm]
+    # world landmarks as MediaPipe gives them: float32 values
+    world = world_landmarks(rig, truth).astype(np.float32)
+    return rig, kp, world
+
+
+def test_a_long_take_in_blocks_is_triangulated_as_in_one_pass(monkeypatch):
+    rig, kp, world = _mirrored_limbs_take()
+    whole = triangulate_robust(rig, kp, world.astype(np.float64))
+    assert whole.swapped_parts[1:, 0, 40:45].all() and whole.swapped_parts.sum() == 10
+    # a block boundary inside the mirrored frames: the next block starts from the labels
+    # its predecessor ended with
+    monkeypatch.setattr(robust, "FRAMES_PER_BLOCK", 7)
+    blocks = triangulate_robust(rig, kp, world)
+    for name in ("ncams", "used", "swapped", "single_view", "swapped_parts"):
+        np.testing.assert_array_equal(getattr(blocks, name), getattr(whole, name), name)
+    for name in ("points", "err_px", "view_err_px"):
+        np.testing.assert_allclose(getattr(blocks, name), getattr(whole, name), atol=1e-9,
+                                   err_msg=name)
+    assert blocks.camera_names == whole.camera_names
+
+
+def test_swap_labels_carried_between_blocks_are_the_ones_continuity_uses():
+    rig, kp, _ = _mirrored_limbs_take()
+    P = rig.projections()
+    und = rig.undistort(kp[..., :2])
+    w = np.where(np.isfinite(kp[..., 2]), kp[..., 2], 0.0)
+    whole = detect_swaps(P, und, w)
+    labels = np.full((33, 3), np.nan)
+    first = detect_swaps(P, und[:, :42], w[:, :42], labels_out=labels)
+    assert np.isfinite(labels).all()
+    rest = detect_swaps(P, und[:, 42:], w[:, 42:], previous=labels)
+    np.testing.assert_array_equal(np.concatenate([first, rest], axis=2), whole)
+    # without them the tie at the boundary frame is not settled as in one pass
+    alone = detect_swaps(P, und[:, 42:], w[:, 42:])
+    assert not np.array_equal(alone, whole[:, :, 42:])
 
 
 def test_bad_inputs_are_refused(scene):

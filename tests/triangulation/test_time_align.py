@@ -133,3 +133,31 @@ def test_shapes_and_settings_are_checked():
     with pytest.raises(ValueError, match="must be > 0"):
         align_to_instants(np.zeros((1, 3)), np.zeros((1, 3, 33, 3)), np.zeros((1, 3, 33, 3)),
                           np.zeros(3), max_gap_s=0.0)
+
+
+def test_in_place_in_blocks_moves_the_views_as_one_pass(monkeypatch):
+    from triangulation import time_align
+
+    rng = np.random.default_rng(4)
+    n = 50
+    inst = np.arange(n) / FPS
+    # capture times jitter either side of the instants; camera 1 misses instants 9 and 20
+    times = inst[None] + rng.uniform(-0.014, 0.014, (2, n))
+    times[1, [9, 20]] = np.nan
+    kp = np.stack([_track(n, 0.0)[1], _track(n, 0.0)[1]]) + rng.normal(0, 3.0, (2, n, 33, 3))
+    kp[..., 2] = rng.uniform(0.3, 1.0, (2, n, 33))
+    kp[1, [9, 20]] = np.nan
+    world = rng.normal(0, 0.3, (2, n, 33, 3)).astype(np.float32)
+    one = align_to_instants(times, kp, world, inst, max_gap_s=1.5 / FPS)
+    # blocks of 4 frames: rows moved in one block are read by the next one as captured
+    monkeypatch.setattr(time_align, "FRAMES_PER_BLOCK", 4)
+    kp_in, world_in = kp.copy(), world.copy()
+    got = align_to_instants(times, kp_in, world_in, inst, max_gap_s=1.5 / FPS, in_place=True)
+    assert got.keypoints is kp_in and got.world is world_in and world_in.dtype == np.float32
+    np.testing.assert_array_equal(kp_in, one.keypoints)
+    np.testing.assert_allclose(world_in, one.world, rtol=1e-6, atol=1e-7)
+    np.testing.assert_array_equal(got.interpolated, one.interpolated)
+    assert one.interpolated.min() > 33 * n // 2  # most views were moved
+    with pytest.raises(ValueError, match="in_place needs float64 keypoints"):
+        align_to_instants(times, kp.astype(np.float32), world, inst, max_gap_s=0.05,
+                          in_place=True)
