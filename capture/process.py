@@ -21,6 +21,7 @@ import threading
 from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -53,6 +54,9 @@ from kinematics.table import ANGLES_FILE
 from triangulation.quality import quality_summary
 from triangulation.time_align import align_to_instants, max_gap_for
 
+if TYPE_CHECKING:
+    from triangulation.landmarks import Triangulated
+
 log = logging.getLogger(__name__)
 RAW_FILE = "pose3d_raw.csv"
 
@@ -61,45 +65,65 @@ class _Collector:
     """Gathers every instant's 2D and world landmarks for the batch step in blocks of
     `BLOCK` instants (a take's instants as Python objects cost ~3.6 kB each, and stacking
     them made a second copy); `arrays` moves the blocks into the take's arrays one by
-    one, so a take is held about once."""
+    one, so a take is held about once. World landmarks are kept as float32: MediaPipe's
+    own precision, so nothing is lost and a long take costs a quarter less."""
 
     BLOCK = 1024
 
     def __init__(self, n: int):
         self.n = n
         self.count = 0
-        #: per block: time_s and unix time (B, 2); keypoints and world (B, C, 2, 33, 3);
-        #: each camera's frame time (B, C)
-        self._blocks: list[tuple[np.ndarray, np.ndarray, np.ndarray]] = []
+        #: per block: time_s and unix time (B, 2); keypoints (B, C, 33, 3); world (B, C,
+        #: 33, 3) float32; each camera's frame time (B, C)
+        self._blocks: list[tuple[np.ndarray, ...]] = []
 
     def __call__(self, inst: Instant) -> None:
         i = self.count % self.BLOCK
         if i == 0:
-            self._blocks.append((np.full((self.BLOCK, 2), np.nan),
-                                 np.full((self.BLOCK, self.n, 2, N_LANDMARKS, 3), np.nan),
+            shape = (self.BLOCK, self.n, N_LANDMARKS, 3)
+            self._blocks.append((np.full((self.BLOCK, 2), np.nan), np.full(shape, np.nan),
+                                 np.full(shape, np.nan, dtype=np.float32),
                                  np.full((self.BLOCK, self.n), np.nan)))
-        time, views, captured = self._blocks[-1]
+        time, kp, world, captured = self._blocks[-1]
         for cam, s in inst.samples.items():
-            views[i, cam, 0], views[i, cam, 1] = s.keypoints, s.world
+            kp[i, cam], world[i, cam] = s.keypoints, s.world
             captured[i, cam] = s.time_s
         time[i] = inst.time_s, inst.unix_time_s
         self.count += 1
 
     def arrays(self) -> tuple[np.ndarray, ...]:
-        """(time_s (F,), unix time (F,), keypoints (C, F, 33, 3), world (C, F, 33, 3),
-        captured (C, F)) of the instants so far; the collector is left empty."""
+        """(time_s (F,), unix time (F,), keypoints (C, F, 33, 3), world (C, F, 33, 3)
+        float32, captured (C, F)) of the instants so far; the collector is left empty."""
         f, c = self.count, self.n
         time, captured = np.empty((f, 2)), np.empty((c, f))
-        kp, world = np.empty((c, f, N_LANDMARKS, 3)), np.empty((c, f, N_LANDMARKS, 3))
+        kp = np.empty((c, f, N_LANDMARKS, 3))
+        world = np.empty((c, f, N_LANDMARKS, 3), dtype=np.float32)
         for lo in range(0, f, self.BLOCK):
-            b_time, b_views, b_captured = self._blocks.pop(0)
+            b_time, b_kp, b_world, b_captured = self._blocks.pop(0)
             hi = min(f, lo + self.BLOCK)
             time[lo:hi] = b_time[:hi - lo]
-            kp[:, lo:hi] = b_views[:hi - lo, :, 0].transpose(1, 0, 2, 3)
-            world[:, lo:hi] = b_views[:hi - lo, :, 1].transpose(1, 0, 2, 3)
+            kp[:, lo:hi] = b_kp[:hi - lo].transpose(1, 0, 2, 3)
+            world[:, lo:hi] = b_world[:hi - lo].transpose(1, 0, 2, 3)
             captured[:, lo:hi] = b_captured[:hi - lo].T
         self.count = 0
         return time[:, 0].copy(), time[:, 1].copy(), kp, world, captured
+
+
+@dataclass
+class _Batch:
+    """What the batch step made of a take's instants: times (F,), their unix times (F,),
+    each camera's frame time (C, F), the raw 3D (`Triangulated`), the final points (F, 33,
+    3), camera 0's visibility (F, 33) for a one-camera take, and the figures for
+    ``session.json`` (time alignment of a calibrated take, the monocular fit's)."""
+
+    time_s: np.ndarray
+    unix_s: np.ndarray
+    captured_s: np.ndarray
+    raw: Triangulated
+    points: np.ndarray
+    visibility: np.ndarray | None = None
+    timing: dict | None = None
+    monocular: dict | None = None
 
 
 @dataclass
@@ -127,16 +151,30 @@ class ProcessResult:
         return "; ".join(parts)
 
 
-def _offline_3d(rig, kp: np.ndarray, world: np.ndarray, fps: float, cutoff_hz: float | None,
-                max_gap_s: float, min_visibility: float):
-    """Batch 3D of a calibrated take: (raw `Triangulated`, final points (F, 33, 3))."""
-    from triangulation.offline import OfflineSettings, process_offline
-    from triangulation.robust import RobustSettings
+def _batch_3d(collector: _Collector, info: SessionInfo, rig: Rig | None, camera, *,
+              cutoff_hz: float | None, max_gap_s: float, min_visibility: float,
+              where: str) -> _Batch:
+    """The 3D of the collected instants: a calibrated take's views moved to their instants,
+    triangulated robustly and refined (`triangulation.offline`), or camera 0 alone in the
+    room frame. The take's arrays are let go as soon as they are used (world landmarks
+    after the triangulation, keypoints at the end)."""
+    t, unix, kp, world, captured = collector.arrays()
+    fps = 1.0 / float(np.median(np.diff(t))) if t.size > 1 else info.sources[0].fps
+    if camera is not None:
+        raw, final, mono = _single_camera_3d(info, camera, kp, world.astype(np.float64), fps,
+                                             cutoff_hz, max_gap_s, where)
+        return _Batch(t, unix, captured, raw, final, visibility=kp[0, ..., 2].copy(),
+                      monocular=mono)
+    from triangulation.offline import OfflineSettings, process_triangulated
+    from triangulation.robust import RobustSettings, triangulate_robust
 
+    timing = _align_in_time(captured, kp, world, t, fps)
     settings = OfflineSettings(robust=RobustSettings(min_visibility=min_visibility),
                                max_gap_s=max_gap_s, cutoff_hz=cutoff_hz)
-    result = process_offline(rig, kp, world, fps, settings)
-    return result.raw, result.points
+    raw = triangulate_robust(rig, kp, world, settings.robust)
+    del world
+    result = process_triangulated(rig, kp, raw, fps, settings)
+    return _Batch(t, unix, captured, result.raw, result.points, timing=timing)
 
 
 def _single_camera_3d(info: SessionInfo, camera, kp: np.ndarray, world: np.ndarray,
@@ -222,24 +260,17 @@ def _process_locked(folder: Path, info: SessionInfo, *, cutoff_hz, max_gap_s, ca
     _estimate(specs, info, rig, work, pose, collector, progress or no_progress)
     if not collector.count:
         raise InputFileError(f"{folder}: videos hold no frames")
-    t, unix, kp, world, captured = collector.arrays()
-    fps = 1.0 / float(np.median(np.diff(t))) if t.size > 1 else info.sources[0].fps
-    timing = None
-    if rig is not None:
-        kp, world, timing = _align_in_time(captured, kp, world, t, fps)
-    if camera is not None:
-        tri, final, mono = _single_camera_3d(info, camera, kp, world, fps, cutoff_hz,
-                                             max_gap_s, str(specs[0]))
-    else:
-        tri, final = _offline_3d(rig, kp, world, fps, cutoff_hz, max_gap_s, min_vis)
-    table = csvio.Pose3DTable(np.arange(t.size), t, unix, tri.points,
+    batch = _batch_3d(collector, info, rig, camera, cutoff_hz=cutoff_hz, max_gap_s=max_gap_s,
+                      min_visibility=min_vis, where=str(specs[0]))
+    t, tri, final = batch.time_s, batch.raw, batch.points
+    table = csvio.Pose3DTable(np.arange(t.size), t, batch.unix_s, tri.points,
                               tri.err_px, tri.ncams)
     csvio.write_pose3d(work / RAW_FILE, table)
     table.points = final
     builder.join()
     table.extra = _posture_columns(final, t, info.up_axis, model.get("posture"))
     csvio.write_pose3d(work / POSE3D_FILE, table)
-    _write_angles(work, table, info.up_axis, kp if rig is None else None)
+    _write_angles(work, table, info.up_axis, batch.visibility)
     for name in [RAW_FILE, POSE3D_FILE, ANGLES_FILE,
                  *(pose2d_name(s.index) for s in info.sources)]:
         os.replace(work / name, folder / name)
@@ -247,15 +278,15 @@ def _process_locked(folder: Path, info: SessionInfo, *, cutoff_hz, max_gap_s, ca
     info.quality = {"mode": info.mode, **quality_summary(tri, final),
                     "processed": {"cutoff_hz": cutoff_hz, "max_gap_s": max_gap_s,
                                   "pose_model": pose.name}}
-    if timing is not None:
-        info.quality["processed"]["time_alignment"] = timing
+    if batch.timing is not None:
+        info.quality["processed"]["time_alignment"] = batch.timing
     if camera is not None:
         info.quality.pop("reprojection_px")
-        info.quality["monocular"] = mono
+        info.quality["monocular"] = batch.monocular
     if info.status == SessionStatus.INTERRUPTED:
         info.quality["processed"]["recovered"] = {
             "frames_3d": int(t.size), "duration_s": round(float(t[-1] - t[0]), 3),
-            "video_frames": [int(np.isfinite(c).sum()) for c in captured]}
+            "video_frames": [int(np.isfinite(c).sum()) for c in batch.captured_s]}
     info.frames_3d = int(t.size)
     info.duration_s = float(t[-1] - t[0])
     write_session_info(folder, info)
@@ -266,14 +297,14 @@ def _process_locked(folder: Path, info: SessionInfo, *, cutoff_hz, max_gap_s, ca
 
 
 def _write_angles(work: Path, table: csvio.Pose3DTable, up_axis: str,
-                  single_kp: np.ndarray | None) -> None:
+                  visibility: np.ndarray | None) -> None:
     """``angles.csv`` of the processed points; a one-camera take's confidence from camera
-    0's visibility (``single_kp`` (C, F, 33, 3)), a calibrated one's from its views."""
+    0's ``visibility`` (F, 33), a calibrated one's from its views."""
     from kinematics.confidence import visibility_confidence
     from kinematics.session import angles_of_table
     from kinematics.table import write_angles
 
-    conf = None if single_kp is None else visibility_confidence(single_kp[0, ..., 2])
+    conf = None if visibility is None else visibility_confidence(visibility)
     write_angles(work / ANGLES_FILE, angles_of_table(table, up_axis, conf))
 
 
@@ -303,14 +334,14 @@ def _estimate(specs: list[Path], info: SessionInfo, rig: Rig | None, work: Path,
         raise KeyboardInterrupt
 
 
-def _align_in_time(captured_s, kp, world, t, fps):
-    """Unsynchronised cameras: each view moved to its instant's time
-    (`triangulation.time_align`); (keypoints, world, summary for ``session.json``)."""
-    aligned = align_to_instants(captured_s, kp, world, t, max_gap_s=max_gap_for(fps))
-    timing = {"camera_offsets_ms": [None if o != o else round(1000 * o, 2)
-                                    for o in aligned.offsets_s],
-              "views_moved_to_instant": [int(n) for n in aligned.interpolated]}
-    return aligned.keypoints, aligned.world, timing
+def _align_in_time(captured_s, kp, world, t, fps) -> dict:
+    """Unsynchronised cameras: each view moved, in place, to its instant's time
+    (`triangulation.time_align`); the summary for ``session.json``."""
+    aligned = align_to_instants(captured_s, kp, world, t, max_gap_s=max_gap_for(fps),
+                                in_place=True)
+    return {"camera_offsets_ms": [None if o != o else round(1000 * o, 2)
+                                  for o in aligned.offsets_s],
+            "views_moved_to_instant": [int(n) for n in aligned.interpolated]}
 
 
 def _use_intrinsics(info: SessionInfo, camera, folder: Path) -> None:
