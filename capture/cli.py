@@ -213,7 +213,7 @@ def _record(args: argparse.Namespace, settings, estimators) -> int:
         pipe = Pipeline(args.source, rig=rig, intrinsics=intrinsics,
                         intrinsics_source=str(args.intrinsics), settings=settings,
                         folder=args.out, listeners=[x.on_instant for x in extras],
-                        latency=latency, estimators=estimators)
+                        latency=latency, estimators=estimators, keep_images=False)
         previous = {s: signal.signal(s, lambda *_: pipe.stop()) for s in (signal.SIGINT,
                                                                           signal.SIGTERM)}
         # -q: warnings and errors only; -v: the latencies too

@@ -41,7 +41,7 @@ import math
 import threading
 import time
 from collections.abc import Callable, Iterable, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
@@ -233,6 +233,10 @@ class TakeConsumer:
         Where the stages' latencies go (a live take's ``quality.latency_ms``).
     stop : threading.Event or None
         The take's stop event: a recorder waiting for its video encoder gives up when set.
+    keep_images : bool
+        The views' images stay with them into the instants (for a preview among the
+        listeners). False lets each go once it is recorded: views wait to be paired, up to
+        `BATCH` instants and more when a camera runs ahead, and a 1080p image is 6 MB.
     """
 
     def __init__(self, info: SessionInfo, *, fuser: Fuser | None, classifier=None,
@@ -240,8 +244,9 @@ class TakeConsumer:
                  listeners: Sequence[Callable[[Instant], None]] = (), limits: Limits = Limits(),
                  eager: bool = False, latency: LatencyMeter | None = None,
                  stop: threading.Event | None = None,
-                 clock: Callable[[], float] = time.monotonic):
+                 clock: Callable[[], float] = time.monotonic, keep_images: bool = True):
         self.info = info
+        self.keep_images = keep_images
         self.n = len(info.sources)
         self.fuser, self.classifier, self.recorder = fuser, classifier, recorder
         self.listeners = list(listeners)
@@ -301,6 +306,8 @@ class TakeConsumer:
                                     sample.time_s, sample.keypoints, self.stop,
                                     channels=frame.channels if frame is not None else "bgr",
                                     index=sample.index)
+        if not self.keep_images and sample.frame is not None:
+            sample = replace(sample, frame=None)
         now = self.clock()
         self._stalls.heard(cam, now, now - self._t0)
         self.sync.push(cam, sample.time_s, sample, now)

@@ -138,7 +138,9 @@ class Pipeline:
     cameras open and the posture model is fitted, all at once, before the first frame.
     ``estimators``: warm pose estimators to use when they fit the settings and the number
     of sources (the command line starts them first thing; the app keeps them between takes
-    and recycles them after each); the caller closes them.
+    and recycles them after each); the caller closes them. ``keep_images``: the views'
+    images reach the listeners (the app's preview); the headless command line, whose
+    listeners publish landmarks only, lets each go once recorded (`TakeConsumer`).
     """
 
     def __init__(self, specs: list[str], *, rig: Rig | None = None,
@@ -147,7 +149,7 @@ class Pipeline:
                  listeners: list[Callable[[Instant], None]] | None = None,
                  latency: LatencyMeter | None = None,
                  estimators: WarmEstimators | None = None,
-                 clock: Callable[[], float] = time.monotonic):
+                 clock: Callable[[], float] = time.monotonic, keep_images: bool = True):
         if not specs:
             raise ValueError("at least one source is required")
         self.specs = list(specs)
@@ -156,6 +158,7 @@ class Pipeline:
         self.settings = settings or PipelineSettings()
         self.folder = Path(folder) if folder is not None else None
         self.listeners = list(listeners or [])
+        self.keep_images = keep_images
         self.clock = clock
         self.stop_event = threading.Event()
         #: where the take's stages' latencies go (`capture.latency`); a publisher adds its own
@@ -335,7 +338,8 @@ class Pipeline:
                                         min_visibility=st.min_visibility, smooth=st.smooth),
             classifier=classifier, recorder=recorder, listeners=self.listeners,
             limits=Limits(st.max_frames, st.duration_s), eager=live,
-            latency=self.latency if live else None, stop=self.stop_event, clock=self.clock)
+            latency=self.latency if live else None, stop=self.stop_event, clock=self.clock,
+            keep_images=self.keep_images)
         wall0 = time.monotonic()
         status = self.producer.take(
             self.consumer, Pairing(self._tolerance(), max(s.fps for s in self.sources), live))

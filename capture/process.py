@@ -326,7 +326,7 @@ def _estimate(specs: list[Path], info: SessionInfo, rig: Rig | None, work: Path,
                                    [s.fps for s in sources], RecorderOptions(write_video=False))
         what = f"pose ({pose.name} model)"
         consumer = TakeConsumer(work_info, fuser=None, recorder=recorder, listeners=[
-            collector, lambda _: progress(collector.count, total, what)])
+            collector, lambda _: progress(collector.count, total, what)], keep_images=False)
         fps = max(s.fps for s in sources)
         status = LocalProducer(sources, ProducerSettings(pose=pose),
                                threading.Event()).take(consumer, Pairing(0.5 / fps, fps, False))

@@ -8,6 +8,7 @@ import json
 import math
 import time
 import tracemalloc
+from dataclasses import replace
 
 import numpy as np
 import pytest
@@ -279,3 +280,33 @@ def test_nothing_grows_with_the_length_of_the_take(tmp_path):
     # the instants (the old take loop kept 1.6 kB each) would be 1 MB here
     assert grown < 64_000, f"{grown} bytes more after 600 more instants"
     assert consumer.quality.summary()["frames"] == 900
+
+
+def test_without_keep_images_a_view_waiting_to_be_paired_holds_no_image(tmp_path):
+    """``iaso process``: a camera running ahead leaves its views waiting in the pairing;
+    their 1080p images (6 MB each) are let go once recorded, the landmarks kept."""
+    from iaso.frames import Frame
+
+    info = _info()
+    recorder = SessionRecorder(tmp_path, info, [c.size for c in RIG.cameras], [FPS] * 2,
+                               RecorderOptions(write_video=False))
+    instants: list = []
+    consumer = TakeConsumer(info, fuser=None, recorder=recorder, listeners=[instants.append],
+                            keep_images=False)
+    consumer.start(Pairing(0.5 / FPS, FPS, live=False))
+    image = np.zeros((1080, 1920, 3), np.uint8)
+    for k in range(20):  # camera 0 twenty frames ahead of camera 1
+        view = _view(0, k)
+        frame = Frame(0, k, view.time_s, view.t_capture_s, view.unix_time_s, image)
+        consumer.add(replace(view, frame=frame))
+    waiting = [s for q in consumer.sync._queues for _, s, _ in q]
+    assert len(waiting) == 20 and all(s.frame is None for s in waiting)
+    for k in range(20):
+        consumer.add(_view(1, k))
+    consumer.end(0)
+    consumer.end(1)
+    consumer.step()
+    consumer.finish(SessionStatus.COMPLETE)
+    assert len(instants) == 20 and all(s.frame is None for i in instants
+                                       for s in i.samples.values())
+    np.testing.assert_array_equal(instants[5].samples[0].keypoints, _view(0, 5).keypoints)
