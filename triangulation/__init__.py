@@ -11,7 +11,8 @@ Modules (one job each):
   ``swapped (C,F)``, ``swapped_parts (3,C,F)``, ``single_view (F,33)``, ``camera_names``):
   left/right swaps fixed (`triangulation.swaps`), outlier views dropped by consensus
   subsets, faces seen from behind ignored (`triangulation.facing`), joints seen by one
-  camera filled from its world landmarks (`triangulation.single_view`). F = 1 for live use.
+  camera filled from its world landmarks (`triangulation.single_view`). F = 1 for live use;
+  a long take goes in blocks of ``FRAMES_PER_BLOCK`` frames (same result, bounded memory).
 - `triangulation.filters`: ``OneEuroFilter`` (live, causal, per call ``(t_s, points)``) and
   ``butterworth_zero_phase(points, fps, cutoff_hz=6.0)`` (offline).
 - `triangulation.gaps`: ``fill_gaps(points, fps, max_gap_s=0.2)``, ``reject_spikes``;
@@ -20,10 +21,16 @@ Modules (one job each):
   left/right decisions relabelled by the take's running median.
 - `triangulation.refine`: ``RefineSettings``, ``refine_points(projections, points, used,
   points_2d, weights, fps)`` (offline): reprojection + smoothness + soft limb lengths,
-  robust sparse least squares in overlapping windows.
+  robust sparse least squares in overlapping windows; ``refine_in_windows`` takes the views
+  as a function of the window, so a long take's pixels are made one window at a time.
 - `triangulation.offline`: ``process_offline(rig, keypoints, world, fps, settings=None) ->
   OfflineResult(raw, points, gap_filled, spikes, relabelled)`` for ``iaso process``
-  (``OfflineSettings(relabel_window=21, refine=RefineSettings())``; None skips either).
+  (``OfflineSettings(relabel_window=21, refine=RefineSettings())``; None skips either);
+  ``process_triangulated(rig, keypoints, raw, fps)`` is its part after the triangulation
+  (``iaso process`` lets the world landmarks go in between).
+- `triangulation.time_align`: ``align_to_instants(times_s (C,F), keypoints, world,
+  instants_s (F,), *, max_gap_s, in_place=False) -> TimeAligned`` (offline) and
+  ``LiveAligner``: unsynchronised cameras' views moved to their instant's time.
 - `triangulation.live`: ``LiveTriangulator(rig).update(t_s, keypoints (C,33,3), world)`` ->
   ``LiveFrame(raw, points)`` for ``iaso record`` (robust + One-Euro).
 - `triangulation.view_offsets`: ``estimate_view_offsets(rig, keypoints (C,F,33,3)) ->
