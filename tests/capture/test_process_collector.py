@@ -11,12 +11,14 @@ from capture.process import _Collector
 
 
 def _take(n_instants: int, cameras: int, seed: int = 0):
-    """Instants whose views carry known values; camera 1 misses every seventh instant."""
+    """Instants whose views carry known values (world landmarks of float32 precision, as
+    MediaPipe gives them); camera 1 misses every seventh instant."""
     rng = np.random.default_rng(seed)
     instants = []
     for i in range(n_instants):
         samples = {c: SimpleNamespace(keypoints=rng.normal(size=(33, 3)),
-                                      world=rng.normal(size=(33, 3)),
+                                      world=rng.normal(size=(33, 3)).astype(np.float32)
+                                      .astype(np.float64),
                                       time_s=i / 60 + 0.001 * c)
                    for c in range(cameras) if not (c == 1 and i % 7 == 0)}
         instants.append(SimpleNamespace(samples=samples, time_s=i / 60,
@@ -47,6 +49,7 @@ def test_a_take_longer_than_a_block_comes_out_as_its_instants_stacked():
     for g, want in zip(got, _stacked(instants, 3), strict=True):
         assert g.shape == want.shape and g.flags.c_contiguous
         np.testing.assert_array_equal(g, want)
+    assert got[3].dtype == np.float32  # held at MediaPipe's precision: nothing lost
     assert np.isnan(got[2][1, ::7]).all() and np.isnan(got[4][1, ::7]).all()
     assert collector.count == 0 and not collector._blocks  # handed over, not kept twice
 
