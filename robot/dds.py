@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import os
 import re
+import threading
 from typing import Any
 
 from iaso.errors import UsageError
@@ -56,6 +57,12 @@ def ros_qos(*, depth: int = 10, latched: bool = False):
                Policy.DataRepresentation(use_cdrv0_representation=True))
 
 
+#: Participants and topics are created one at a time in a process: two threads creating
+#: the same topic in two participants at once (a fuser node and a peer in one process) failed
+#: here now and then with Cyclone's DDS_RETCODE_ERROR "Non specific error".
+_CREATING = threading.Lock()
+
+
 class DdsLink:
     """One DDS participant with ROS 2-named writers and readers (a context manager)."""
 
@@ -77,7 +84,8 @@ class DdsLink:
         if self._participant is None:
             from cyclonedds.domain import DomainParticipant
 
-            self._participant = DomainParticipant(self.domain_id)
+            with _CREATING:
+                self._participant = DomainParticipant(self.domain_id)
         return self._participant
 
     def ros_name(self, name: str) -> str:
@@ -88,7 +96,9 @@ class DdsLink:
 
         dds_name = dds_topic_name(self.topic_prefix, name)
         if dds_name not in self._topics:
-            self._topics[dds_name] = Topic(self.participant, dds_name, idl_type)
+            participant = self.participant
+            with _CREATING:
+                self._topics[dds_name] = Topic(participant, dds_name, idl_type)
         return self._topics[dds_name]
 
     def writer(self, name: str, idl_type: type, *, depth: int = 10, latched: bool = False):

@@ -55,10 +55,10 @@ def _run_fuser(domain_id: int, prefix: str, rig, publish) -> tuple[list, object]
     node = FuserNode(rig, link, FuserSettings(silence_s=0.5, smooth=False, classify=False,
                                               until_end=True), listeners=[instants.append])
     out: dict = {}
-    thread = threading.Thread(target=lambda: out.setdefault("summary", node.run()))
-    thread.start()
     peer = DdsLink(domain_id=domain_id, topic_prefix=prefix)
     w = peer.writer(KEYPOINTS_TOPIC, msgs.Keypoints2D, depth=256)
+    thread = threading.Thread(target=lambda: out.setdefault("summary", node.run()))
+    thread.start()
     wait_matched(w)
     publish(w)
     for cam in (0, 1):
