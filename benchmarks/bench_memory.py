@@ -34,6 +34,7 @@ from __future__ import annotations
 
 import argparse
 import csv
+import json
 import os
 import shutil
 import subprocess
@@ -148,17 +149,28 @@ def measure(n: int, cal: Path, demo: Path, only: set[str], reuse: bool,
     session = folder / "session"
     got: dict[str, float] = {}
     run = _runner(n, tmp, got)
-    if "record" in only and not (reuse and (session / "pose3d.csv").is_file()):
+    if "record" in only and not (reuse and _frames_of(session) == n):
         videos = [looped_video(demo / "videos" / f"{c}.mp4", n, folder / f"{c}.mp4")
                   for c in CAMERAS]
         shutil.rmtree(session, ignore_errors=True)
         run("record", iaso("record", "--source", str(videos[0]), "--source", str(videos[1]),
                            "--calibration", str(cal), "--out", str(session)))
     if "process" in only:
-        if not (session / "session.json").is_file():
-            sys.exit(f"{session}: no session to process (measure record too)")
+        if _frames_of(session) != n:
+            sys.exit(f"{session}: no complete {n}-frame session to process (a former run's "
+                     f"holds {_frames_of(session)}; measure record too)")
         run("process", iaso("process", str(session)))
     return got
+
+
+def _frames_of(session: Path) -> int:
+    """Instants of a recorded session (``frames_3d`` of its ``session.json``); 0 without
+    one. A reused session must be of the length asked: a take stopped short is not one."""
+    try:
+        info = json.loads((session / "session.json").read_text())
+        return int(info["frames_3d"]) if info.get("status") == "complete" else 0
+    except (OSError, ValueError, KeyError, TypeError):
+        return 0
 
 
 def measure_classify(lengths, cal: Path, demo: Path, tmp: Path) -> dict[int, dict[str, float]]:
