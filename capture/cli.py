@@ -79,6 +79,10 @@ def register(sub: argparse._SubParsersAction) -> None:
                       help="triangulate with this calibration TOML instead of the session's "
                       "(e.g. from `iaso calibration refine`); session.json keeps it")
     _single_camera_flags(proc)
+    proc.add_argument("--height-m", type=positive_float, metavar="M",
+                      help="single camera: the person's measured height (e.g. 1.72); "
+                      "MediaPipe's average-sized skeleton is scaled to it, so depth, "
+                      "distances and speeds follow the person (kept for the next run)")
     proc.add_argument("--calibration-cameras", metavar="NAMES",
                       help="with --calibration: comma-separated camera names, in source order")
     proc.set_defaults(func=run_process)
@@ -250,7 +254,7 @@ def run_process(args: argparse.Namespace) -> int:
                                  cutoff_hz=None if args.no_smooth else args.cutoff_hz,
                                  max_gap_s=args.max_gap_s, calibration=rig,
                                  calibration_cameras=names, pose_model=args.pose_model,
-                                 progress=bar, intrinsics=camera)
+                                 progress=bar, intrinsics=camera, height_m=args.height_m)
     print(result)
     return 0
 

@@ -184,7 +184,8 @@ def _single_camera_3d(info: SessionInfo, camera, kp: np.ndarray, world: np.ndarr
     ``session.json``); ``info`` gets the frame, the intrinsics and the warnings."""
     from monocular.take import MonocularSettings, process_monocular
 
-    settings = MonocularSettings(cutoff_hz=cutoff_hz, max_gap_s=max_gap_s)
+    settings = MonocularSettings(cutoff_hz=cutoff_hz, max_gap_s=max_gap_s,
+                                 subject_height_m=info.settings.get("subject_height_m"))
     result = process_monocular(kp[0], world[0], camera, fps, settings, where=where)
     info.world_frame, info.up_axis = result.world_frame, result.up_axis
     info.settings["intrinsics"] = camera.to_dict()
@@ -210,7 +211,8 @@ def process_session(folder: str | os.PathLike[str], *, cutoff_hz: float | None =
                     max_gap_s: float = 0.2, calibration: Rig | None = None,
                     calibration_cameras: Sequence[str] | None = None,
                     pose_model: str = DEFAULT_MODEL,
-                    progress: Report | None = None, intrinsics=None) -> ProcessResult:
+                    progress: Report | None = None, intrinsics=None,
+                    height_m: float | None = None) -> ProcessResult:
     """Re-process a session folder in place; see the module docstring.
 
     ``calibration`` replaces the session's own (e.g. one refined with ``iaso calibration
@@ -222,7 +224,9 @@ def process_session(folder: str | os.PathLike[str], *, cutoff_hz: float | None =
 
     A single-camera session is placed in its room frame (`monocular.take`) with
     ``intrinsics`` (a `monocular.camera.MonoCamera`), else the ones it was recorded with,
-    else the field-of-view default (flagged in ``session.json``).
+    else the field-of-view default (flagged in ``session.json``); ``height_m``, the person's
+    measured height, scales its skeleton (`monocular.stature`) and is kept in
+    ``session.json`` for the next run.
     """
     folder = Path(folder)
     info = read_session_info(folder)  # an interrupted take is marked so here
@@ -230,11 +234,12 @@ def process_session(folder: str | os.PathLike[str], *, cutoff_hz: float | None =
         return _process_locked(folder, info, cutoff_hz=cutoff_hz, max_gap_s=max_gap_s,
                                calibration=calibration,
                                calibration_cameras=calibration_cameras, pose_model=pose_model,
-                               progress=progress, intrinsics=intrinsics)
+                               progress=progress, intrinsics=intrinsics, height_m=height_m)
 
 
 def _process_locked(folder: Path, info: SessionInfo, *, cutoff_hz, max_gap_s, calibration,
-                    calibration_cameras, pose_model, progress, intrinsics) -> ProcessResult:
+                    calibration_cameras, pose_model, progress, intrinsics,
+                    height_m) -> ProcessResult:
     pose = PoseSettings(model=pose_model)
     specs = [folder / video_name(s.index) for s in info.sources]
     for p in specs:
@@ -244,6 +249,8 @@ def _process_locked(folder: Path, info: SessionInfo, *, cutoff_hz, max_gap_s, ca
         _use_calibration(info, calibration, folder, calibration_cameras)
     if intrinsics is not None:
         _use_intrinsics(info, intrinsics, folder)
+    if height_m is not None:
+        _use_height(info, height_m, folder)
     rig = rig_from_dict(info.calibration, f"{folder}/session.json calibration") \
         if info.mode == "multi" and info.calibration else None
     camera = session_camera(info, f"{folder}/session.json") if rig is None else None
@@ -354,6 +361,16 @@ def _use_intrinsics(info: SessionInfo, camera, folder: Path) -> None:
     check_frame_size(f"{folder / video_name(src.index)}", (src.width, src.height),
                      Rig([camera.camera]), 0)
     info.settings["intrinsics"] = camera.to_dict()
+
+
+def _use_height(info: SessionInfo, height_m: float, folder: Path) -> None:
+    """Keep the person's height in a single-camera session's ``info``."""
+    from monocular.stature import check_height
+
+    if len(info.sources) != 1 and info.mode == "multi":
+        raise UsageError(f"{folder}: --height-m is for a single-camera session; this one is "
+                         f"calibrated ({len(info.sources)} cameras measure the body's size)")
+    info.settings["subject_height_m"] = check_height(height_m)
 
 
 def _use_calibration(info, calibration: Rig, folder: Path,

@@ -35,6 +35,7 @@ from monocular.floor import (
 from monocular.labels import mirror, mirrored_frames
 from monocular.placement import Placement, place_body
 from monocular.skeleton_fit import Contacts, FitSettings, fit_skeleton, take_bone_lengths
+from monocular.stature import check_height, height_scale
 from triangulation.filters import butterworth_zero_phase
 from triangulation.gaps import fill_gaps
 
@@ -58,6 +59,9 @@ class MonocularSettings:
     root_cutoff_hz : low-pass (zero-phase) of the placement's pelvis distance, which holds
         the fit's scale (the placement jitters from frame to frame).
     cutoff_hz : final low-pass of the trajectories (None: none); max_gap_s : gaps filled.
+    subject_height_m : the person's measured height: MediaPipe's average-sized skeleton is
+        scaled to it (`monocular.stature`), so depth, distances and speeds follow the person;
+        None keeps MediaPipe's size.
     """
 
     fit: FitSettings | None = field(default_factory=FitSettings)
@@ -65,8 +69,11 @@ class MonocularSettings:
     root_cutoff_hz: float = 2.0
     cutoff_hz: float | None = 6.0
     max_gap_s: float = 0.2
+    subject_height_m: float | None = None
 
     def __post_init__(self) -> None:
+        if self.subject_height_m is not None:
+            check_height(self.subject_height_m, "monocular: subject_height_m")
         if not self.root_cutoff_hz > 0 or not self.max_gap_s >= 0 or (
                 self.cutoff_hz is not None and not self.cutoff_hz > 0):
             raise UsageError(f"monocular: root_cutoff_hz and cutoff_hz must be positive and "
@@ -93,6 +100,8 @@ class MonocularResult:
     relabelled : ndarray of shape (F,), bool: frames whose left and right MediaPipe had
         exchanged (`monocular.labels`), put back.
     warnings : what the result cannot be trusted for, one sentence each.
+    height_scale : the factor MediaPipe's skeleton was scaled by to the person's height
+        (None: not scaled).
     """
 
     points: FloatArray
@@ -108,6 +117,7 @@ class MonocularResult:
     camera: MonoCamera
     relabelled: npt.NDArray[np.bool_]
     warnings: tuple[str, ...] = ()
+    height_scale: float | None = None
 
     def summary(self) -> dict:
         """JSON-ready figures for ``session.json`` (``quality.monocular``)."""
@@ -123,6 +133,7 @@ class MonocularResult:
             "reprojection_px": {"median": _r(np.median(rep)) if rep.size else None,
                                 "p90": _r(np.percentile(rep, 90)) if rep.size else None},
             "floor": self.floor.summary() if self.floor is not None else None,
+            "height_scale": _r(self.height_scale, 4),
             **self.camera.uncertainty(),
             "warnings": list(self.warnings),
         }
@@ -196,6 +207,13 @@ def process_monocular(keypoints: npt.ArrayLike, world: npt.ArrayLike, camera: Mo
         raise UsageError(f"fps must be positive, got {fps}")
     flipped = mirrored_frames(wl)  # MediaPipe's front taken for the back
     kp, wl = mirror(kp, flipped), mirror(wl, flipped)
+    scale = None
+    if s.subject_height_m is not None:
+        try:
+            scale = height_scale(wl, s.subject_height_m)
+        except ValueError as err:
+            raise MonocularError(f"{where}: {err}") from err
+        wl = wl * scale
     cam = camera.camera
     pixels = cam.undistort_points(kp[..., :2])
     vis = kp[..., 2]
@@ -240,7 +258,7 @@ def process_monocular(keypoints: npt.ArrayLike, world: npt.ArrayLike, camera: Mo
         points = butterworth_zero_phase(points, fps, min(s.cutoff_hz, 0.45 * fps))
     return MonocularResult(points, raw, fitted, placement, floor, room, frame, up,
                            _reprojection(fitted, pixels, cam.matrix), lengths, camera,
-                           flipped, tuple(notes))
+                           flipped, tuple(notes), height_scale=scale)
 
 
 def _root_depth(placed: FloatArray, fps: float, cutoff_hz: float) -> FloatArray:

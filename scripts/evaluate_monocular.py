@@ -26,8 +26,14 @@ Honesty: the fit's settings (`monocular.skeleton_fit.FitSettings`) were chosen o
 demo's cam01 only; cam02-cam04 and the caliscope recording are held out (the "held-out"
 lines pool them).
 
+``--height``: each camera's skeleton scaled to the person's height (`monocular.stature`),
+the height taken from the reference's skeleton by the same segment sum, as a clinic's
+measured height would be given to ``iaso process --height-m``. This measures what the right
+scale brings; the segment-sum ratio's own error on MediaPipe's landmarks is then not
+measured here.
+
 Run: ``GLOG_minloglevel=2 .venv/bin/python scripts/evaluate_monocular.py
-[--pose-model full|heavy] [--cache-dir /tmp] [--json out.json]``
+[--pose-model full|heavy] [--cache-dir /tmp] [--json out.json] [--height]``
 """
 
 from __future__ import annotations
@@ -49,7 +55,8 @@ from iaso.skeleton import LIMB_JOINTS
 from monocular.camera import MonoCamera
 from monocular.evaluation import Distances, angle_errors, pelvis, rigid_alignment, rmse
 from monocular.labels import mirror
-from monocular.take import MonocularResult, process_monocular
+from monocular.stature import skeleton_stature_m
+from monocular.take import MonocularResult, MonocularSettings, process_monocular
 from triangulation.filters import butterworth_zero_phase
 from triangulation.offline import process_offline
 
@@ -157,9 +164,18 @@ def _angles(names, errors) -> str:
                      for n, e in zip(names, rmse(errors), strict=True))
 
 
-def evaluate(take: Take) -> dict:
-    """Print one take's per-camera and overall figures; return them for --json."""
+def evaluate(take: Take, with_height: bool = False) -> dict:
+    """Print one take's per-camera and overall figures; return them for --json.
+    ``with_height``: each camera's skeleton scaled to the person's height as the reference
+    measures it (`monocular.stature`), as a clinic's measured height would."""
     ref, rigs = reference(take)
+    settings = None
+    if with_height:
+        height = skeleton_stature_m(ref)
+        settings = MonocularSettings(subject_height_m=height) if math.isfinite(height) \
+            else None
+        print(f"height from the reference's skeleton: {height:.3f} m"
+              + ("" if settings else " (legs or trunk not seen: not used)"))
     F = take.keypoints.shape[1]
     half = np.arange(F) >= F // 2
     limb = [int(j) for j in LIMB_JOINTS]
@@ -174,7 +190,10 @@ def evaluate(take: Take) -> dict:
         mono = MonoCamera(Camera(cam.name, cam.size, cam.matrix, cam.distortions),
                           f"{take.name} calibration", assumed=False)
         result = process_monocular(take.keypoints[c], take.world[c], mono, take.fps,
-                                   where=f"{take.name} {cam.name}")
+                                   settings, where=f"{take.name} {cam.name}")
+        if result.height_scale is not None:
+            print(f"{cam.name}: MediaPipe's skeleton scaled by {result.height_scale:.3f} to "
+                  "the height")
         after = _camera_frame(result)
         cutoff = min(6.0, 0.45 * take.fps)
         before = butterworth_zero_phase(take.world[c], take.fps, cutoff)
@@ -268,13 +287,17 @@ def main() -> None:
     parser.add_argument("--pose-model", choices=tuple(MODELS), default=DEFAULT_MODEL)
     parser.add_argument("--cache-dir", type=Path, help="keep MediaPipe's output here")
     parser.add_argument("--json", type=Path, help="write the per-camera figures here")
+    parser.add_argument("--height", action="store_true",
+                        help="scale each camera's skeleton to the person's height, taken "
+                        "from the reference's skeleton (what iaso process --height-m does "
+                        "with a measured one)")
     args = parser.parse_args()
     print(f"{args.pose_model} pose model; fit settings chosen on {' '.join(TUNED_ON)} only")
     results = {}
     for take in (demo_take(args.cache_dir, args.pose_model),
                  caliscope_take(args.cache_dir, args.pose_model)):
         if take is not None:
-            results[take.name] = evaluate(take)
+            results[take.name] = evaluate(take, args.height)
     if args.json:
         args.json.write_text(json.dumps(results, indent=2))
 

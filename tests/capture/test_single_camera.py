@@ -120,3 +120,22 @@ def test_intrinsics_of_another_frame_size_are_refused(capsys, tmp_path):
                                                     [0, 0, 1]]))]), path)
     rc, line = _run(capsys, "process", str(folder), "--intrinsics", str(path))
     assert rc == 2 and "frames are 1280x720 but calibration camera c expects 640x480" in line
+
+
+def test_a_height_that_is_not_a_person_s_or_for_a_calibrated_take_is_refused(capsys, tmp_path):
+    folder = _session(tmp_path / "s")
+    rc, line = _run(capsys, "process", str(folder), "--height-m", "172")
+    assert rc == 2 and "--height-m: a person's height in metres between 0.5 and 2.5" in line
+    rc, line = _run(capsys, "process", str(folder), "--height-m", "-1.7")
+    assert rc == 2 and "--height-m" in line
+    two = tmp_path / "two"
+    two.mkdir()
+    for cam in (0, 1):
+        (two / f"cam{cam}.mp4").write_bytes(b"")
+    write_session_info(two, SessionInfo(
+        sources=[SourceInfo(i, f"cam{i}", "video", "x.mp4", 30.0, 640, 480) for i in (0, 1)],
+        mode="multi", world_frame="calibrated", up_axis="+z", start_unix=0.0,
+        start_iso="2026-01-01T00:00:00+00:00"))
+    rc, line = _run(capsys, "process", str(two), "--height-m", "1.72")
+    assert rc == 2 and "--height-m is for a single-camera session" in line
+    assert json.loads((folder / "session.json").read_text())["settings"] == {}  # unchanged

@@ -5,12 +5,13 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from iaso.errors import UsageError
 from iaso.rig import Camera
 from iaso.skeleton import Landmark
 from kinematics.angles import ANGLE_NAMES, joint_angles
 from monocular.camera import MonoCamera, assumed_camera
-from monocular.take import MonocularError, process_monocular
-from tests.monocular.synthetic import camera, observe, skeleton, walk
+from monocular.take import MonocularError, MonocularSettings, process_monocular
+from tests.monocular.synthetic import camera, in_camera, observe, skeleton, walk
 
 FPS = 30.0
 HIPS = [Landmark.LEFT_HIP, Landmark.RIGHT_HIP]
@@ -41,6 +42,30 @@ def test_an_exact_take_is_where_it_was_in_the_room():
     want = room - [0.0, 0.0, floor_offset]
     err = np.linalg.norm(got.points - want, axis=-1)
     assert np.nanmedian(err) < 0.01 and np.nanpercentile(err, 95) < 0.03
+
+
+def test_the_person_s_height_puts_an_average_sized_skeleton_at_the_person_s_depth():
+    """MediaPipe's skeleton is an average adult's: for a person 9 % taller it is 8 % small,
+    and one camera places it 8 % too close. With the measured height it is where it was."""
+    from monocular.stature import skeleton_stature_m
+
+    cam, room, kp, wl = _take()
+    small = 0.92 * wl
+    pelvis = room[:, HIPS].mean(axis=1)
+    depth = np.linalg.norm(in_camera(cam, pelvis), axis=-1)
+    as_is = process_monocular(kp, small, _measured(cam), FPS)
+    got = process_monocular(kp, small, _measured(cam), FPS,
+                            MonocularSettings(subject_height_m=skeleton_stature_m(room)))
+    assert as_is.height_scale is None and got.height_scale == pytest.approx(1 / 0.92, rel=1e-9)
+    assert got.summary()["height_scale"] == pytest.approx(1 / 0.92, abs=1e-4)
+    for result, ratio in ((as_is, 0.92), (got, 1.0)):
+        placed = np.linalg.norm(result.camera_points[:, HIPS].mean(axis=1), axis=-1)
+        assert np.nanmedian(placed / depth) == pytest.approx(ratio, abs=0.01)
+    floor_offset = 1.1 - got.floor.camera_height_m
+    err = np.linalg.norm(got.points - (room - [0.0, 0.0, floor_offset]), axis=-1)
+    assert np.nanmedian(err) < 0.01 and np.nanpercentile(err, 95) < 0.03
+    with pytest.raises(UsageError, match=r"between 0\.5 and 2\.5"):
+        MonocularSettings(subject_height_m=172.0)
 
 
 def test_standing_and_sitting_pelvis_heights_and_the_walk_with_mediapipe_s_noise():
