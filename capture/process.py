@@ -354,9 +354,7 @@ def _align_in_time(captured_s, kp, world, t, fps) -> dict:
 def _use_intrinsics(info: SessionInfo, camera, folder: Path) -> None:
     """Put ``camera``'s intrinsics (a `monocular.camera.MonoCamera`) into a single-camera
     session's ``info``, its frame size checked against the session's video."""
-    if len(info.sources) != 1 and info.mode == "multi":
-        raise UsageError(f"{folder}: --intrinsics is for a single-camera session; this one "
-                         f"is calibrated ({len(info.sources)} cameras)")
+    _refuse_calibrated(info, folder, "--intrinsics")
     src = info.sources[0]
     check_frame_size(f"{folder / video_name(src.index)}", (src.width, src.height),
                      Rig([camera.camera]), 0)
@@ -367,10 +365,16 @@ def _use_height(info: SessionInfo, height_m: float, folder: Path) -> None:
     """Keep the person's height in a single-camera session's ``info``."""
     from monocular.stature import check_height
 
-    if len(info.sources) != 1 and info.mode == "multi":
-        raise UsageError(f"{folder}: --height-m is for a single-camera session; this one is "
-                         f"calibrated ({len(info.sources)} cameras measure the body's size)")
+    _refuse_calibrated(info, folder, "--height-m", " measure the body's size")
     info.settings["subject_height_m"] = check_height(height_m)
+
+
+def _refuse_calibrated(info: SessionInfo, folder: Path, flag: str, why: str = "") -> None:
+    """`UsageError` naming ``flag``, an option of single-camera sessions, when ``info`` is
+    a calibrated one (``why``: what its cameras do instead, after their count)."""
+    if len(info.sources) != 1 and info.mode == "multi":
+        raise UsageError(f"{folder}: {flag} is for a single-camera session; this one is "
+                         f"calibrated ({len(info.sources)} cameras{why})")
 
 
 def _use_calibration(info, calibration: Rig, folder: Path,
