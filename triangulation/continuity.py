@@ -22,7 +22,7 @@ import numpy.typing as npt
 
 from iaso.skeleton import MIRROR_PERMUTATION
 from triangulation.bones import running_median
-from triangulation.robust import RobustResult
+from triangulation.robust import FRAME_AXIS, LANDMARK_ARRAYS, RobustResult
 from triangulation.swaps import SWAP_GROUPS
 
 _PERM = np.asarray(MIRROR_PERMUTATION)
@@ -83,10 +83,9 @@ def _apply(raw: RobustResult, flipped: npt.NDArray[np.bool_], in_place: bool = F
         perm_fl[np.ix_(flipped[g, frames], group)] = _PERM[group]
     rows = frames[:, None]
     changes = {}
-    for name, axis in (("points", 0), ("err_px", 0), ("ncams", 0), ("single_view", 0),
-                       ("view_err_px", 1), ("used", 1)):
+    for name in LANDMARK_ARRAYS:
         a = getattr(raw, name) if in_place else getattr(raw, name).copy()
-        if axis == 0:
+        if FRAME_AXIS[name] == 0:
             a[frames] = a[rows, perm_fl]
         else:
             a[:, frames] = a[:, rows, perm_fl]

@@ -250,16 +250,19 @@ def triangulate_robust(rig: Rig, keypoints: FloatArray, world: FloatArray | None
         part = _robust_block(rig, kp[:, block],
                              None if wl is None else wl[:, block].astype(np.float64), s, carry,
                              labels)
-        for name, axis in _FRAME_AXIS.items():
+        for name, axis in FRAME_AXIS.items():
             index = (slice(None),) * axis + (block,)
             getattr(out, name)[index] = getattr(part, name)
         carry = labels
     return out
 
 
-#: The frame axis of each array of a `RobustResult`.
-_FRAME_AXIS = {"points": 0, "err_px": 0, "ncams": 0, "view_err_px": 1, "used": 1,
-               "swapped": 1, "single_view": 0, "swapped_parts": 2}
+#: The frame axis of each array of a `RobustResult` (its landmark axis, where it has one,
+#: comes next).
+FRAME_AXIS = {"points": 0, "err_px": 0, "ncams": 0, "view_err_px": 1, "used": 1,
+              "swapped": 1, "single_view": 0, "swapped_parts": 2}
+#: Those of its arrays that have a landmark axis.
+LANDMARK_ARRAYS = ("points", "err_px", "ncams", "view_err_px", "used", "single_view")
 
 
 def _empty_result(rig: Rig, F: int, L: int) -> RobustResult:
