@@ -15,7 +15,15 @@ frames are handed out as *sets*:
 - before opening a set, a free worker waits for the other workers to finish the frames they
   are estimating (a worker far later than its usual estimation time is not waited for), so
   the workers run in step: each set's views are estimated together from its newest moment
-  and every one of them pairs.
+  and every one of them pairs;
+- a set whose frame of a camera is still to come holds both sides, for at most
+  `PENDING_WAIT_S`: no worker opens the next set before that frame has come, and that
+  camera's worker does not open a set of its own from its older frames. A reader that
+  decodes late (a file played as a camera on a busy machine: its frames come 0.1-0.2 s
+  after the other camera's) would otherwise never have its frame of a set's moment while
+  that set was open: the worker of the camera ahead opened set after set at its own newest
+  moment and the late camera's worker estimated nothing, or frames that paired with
+  nothing, for seconds on end.
 
 No thread here: readers call `LatestFrames.put`, workers `LatestFrames.take`, under one
 lock. `LatestFrames.coming` tells the pairing which moment a camera's worker is estimating
@@ -39,6 +47,7 @@ _EMA = 0.2  # weight of the newest estimation time in a worker's running mean
 HUNG_FACTOR = 3.0  # a worker busy this many times its mean estimation time is not waited for
 MIN_WAIT_S = 0.05  # ... nor less than this
 FIRST_ESTIMATE_S = 1.0  # a worker's first estimation (no mean yet) is waited for this long
+PENDING_WAIT_S = 0.3  # a set's frame still to come from a late reader is waited for this long
 
 
 class LatestFrames:
@@ -61,6 +70,8 @@ class LatestFrames:
         self._ended: list[EndOfStream | None] = [None] * n_cameras
         self._set_aside: list[Frame | None] = [None] * n_cameras
         self._set_s = [-math.inf] * n_cameras  # a set's time whose frame has not come yet
+        self._set_until = [-math.inf] * n_cameras  # ... waited for until then (clock)
+        self._newest_s = [-math.inf] * n_cameras  # time of each camera's last frame put
         self._taken_s = [-math.inf] * n_cameras  # time of the frame each worker took last
         self._busy_since: list[float | None] = [None] * n_cameras
         self._busy_s = [0.0] * n_cameras  # running mean of each worker's estimation time
@@ -71,6 +82,7 @@ class LatestFrames:
         """A reader's new frame (never waits; the oldest kept frame goes if it must)."""
         cam = frame.camera
         with self._lock:
+            self._newest_s[cam] = max(self._newest_s[cam], frame.time_s)
             if abs(frame.time_s - self._set_s[cam]) <= self.tolerance_s:
                 self._aside(cam, frame)  # the frame of a set opened before it came
                 return
@@ -109,10 +121,16 @@ class LatestFrames:
                 if aside is not None:
                     self._set_aside[camera] = None
                     return self._start(camera, aside)
-                if self._frames[camera]:
+                pending = self._pending(camera)
+                if pending > 0:
+                    wait = pending  # this camera's frame of an open set is still to come
+                elif self._frames[camera]:
                     wait = self._wait_for_others(camera)
                     if wait <= 0:
-                        return self._open_set(camera)
+                        frame = self._open_set(camera)
+                        if frame is not None:
+                            return frame
+                        continue  # its own frame of the set's moment is still to come
                 elif self._ended[camera] is not None:
                     return self._ended[camera]
                 else:
@@ -141,8 +159,16 @@ class LatestFrames:
                 if other != camera:
                     ready.notify()
 
+    def _pending(self, camera: int) -> float:
+        """Seconds camera ``camera``'s frame of an open set is still waited for (0: none
+        is, or no longer: the set is given up)."""
+        if self._set_s[camera] == -math.inf or self._ended[camera] is not None:
+            return 0.0
+        return max(0.0, self._set_until[camera] - self.clock())
+
     def _wait_for_others(self, camera: int) -> float:
-        """How long to wait for the other busy workers (0: open a set now).
+        """How long to wait for the other busy workers, and for the frames of an open set
+        still to come from the other cameras (0: open a set now).
 
         A set opens only when no other worker is estimating: every worker then starts on
         the same, newest moment, so every view pairs (a worker that ran ahead would open
@@ -158,9 +184,15 @@ class LatestFrames:
             mean = self._busy_s[other]
             cap = HUNG_FACTOR * mean if mean > 0 else FIRST_ESTIMATE_S
             wait = max(wait, since + max(cap, MIN_WAIT_S) - now)
+        for other in range(self.n):
+            if other != camera:
+                wait = max(wait, self._pending(other))
         return wait
 
-    def _open_set(self, camera: int) -> Frame:
+    def _open_set(self, camera: int) -> Frame | None:
+        """A set at the newest moment (see the module notes); camera ``camera``'s frame of
+        it, or None when that frame is still to come: its reader is so far behind that the
+        other cameras keep no frame of its newest moment, so the set is at theirs."""
         frames = self._frames[camera]
         t = frames[-1].time_s
         behind = [f[-1].time_s for f in self._frames
@@ -169,6 +201,11 @@ class LatestFrames:
             k = _nearest(frames, min(behind))
             if abs(frames[k].time_s - min(behind)) <= self.tolerance_s:
                 t = frames[k].time_s
+        ahead = [f[-1].time_s for other, f in enumerate(self._frames)
+                 if other != camera and self._ended[other] is None and f
+                 and f[0].time_s > t + self.tolerance_s]
+        if ahead and max(ahead) - t <= PENDING_WAIT_S:  # (further behind: on its own)
+            t = max(ahead)
         for other in range(self.n):
             if other == camera or self._ended[other] is not None:
                 continue
@@ -181,12 +218,25 @@ class LatestFrames:
                 self._aside(other, cand.popleft())
             elif not cand or cand[-1].time_s < t:
                 self._set_s[other] = t  # its frame of the moment is still to come
+                self._set_until[other] = self._wait_until(other, t)
         k = _nearest(frames, t)
+        if abs(frames[k].time_s - t) > self.tolerance_s:
+            self._set_s[camera] = t
+            self._set_until[camera] = self._wait_until(camera, t)
+            return None
         frame = frames[k]
         for _ in range(k + 1):
             frames.popleft()
         self.dropped[camera] += k
         return self._start(camera, frame)
+
+    def _wait_until(self, camera: int, t: float) -> float:
+        """Until when camera ``camera``'s frame of a set at ``t`` is waited for: for
+        `PENDING_WAIT_S`, if its reader is less than that behind (a camera that stalled or
+        is further behind is not waited for; its frame is still set aside if it comes)."""
+        if self._newest_s[camera] < t - PENDING_WAIT_S:
+            return -math.inf
+        return self.clock() + PENDING_WAIT_S
 
     def _aside(self, camera: int, frame: Frame) -> None:
         if self._set_aside[camera] is not None:
@@ -196,6 +246,10 @@ class LatestFrames:
         self._ready[camera].notify()
 
     def _start(self, camera: int, frame: Frame) -> Frame:
+        frames = self._frames[camera]
+        while frames and frames[0].time_s <= frame.time_s:  # older than the one taken
+            frames.popleft()
+            self.dropped[camera] += 1
         self._taken_s[camera] = frame.time_s
         self._busy_since[camera] = self.clock()
         return frame

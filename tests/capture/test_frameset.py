@@ -22,16 +22,22 @@ def _frame(cam: int, k: int, t: float) -> Frame:
 
 
 def _two_workers_at_120_fps(board: LatestFrames, estimate_s, start_s=(0.0, 0.0),
-                            frames: int = 240) -> dict[int, list[Frame]]:
+                            frames: int = 240, late_s=(0.0, 0.0),
+                            delivered=lambda cam, k: True) -> dict[int, list[Frame]]:
     """Two cameras at 120 fps feeding ``board`` for ``frames`` frames, each with a worker
     taking from it and estimating for ``estimate_s(cam, n)`` seconds (its n-th frame),
-    starting after ``start_s[cam]``: what each worker took."""
+    starting after ``start_s[cam]``; camera ``cam``'s reader delivers each frame
+    ``late_s[cam]`` after its moment (a decoder behind), and only the frames ``k`` for which
+    ``delivered(cam, k)``: what each worker took."""
     taken: dict[int, list[Frame]] = {0: [], 1: []}
 
     def worker(cam):
         time.sleep(start_s[cam])
         while True:
-            item = board.take(cam, timeout=2.0)
+            try:
+                item = board.take(cam, timeout=2.0)
+            except queue.Empty:  # a camera that delivers nothing for a while
+                continue
             if isinstance(item, EndOfStream):
                 return
             taken[cam].append(item)
@@ -41,10 +47,10 @@ def _two_workers_at_120_fps(board: LatestFrames, estimate_s, start_s=(0.0, 0.0),
     for t in threads:
         t.start()
     t0 = time.monotonic()
-    for k in range(frames):
-        for cam in (0, 1):
-            board.put(_frame(cam, k, k / 120))
-        time.sleep(max(0.0, t0 + (k + 1) / 120 - time.monotonic()))
+    for due, cam, k in sorted((k / 120 + late_s[cam], cam, k) for k in range(frames)
+                              for cam in (0, 1) if delivered(cam, k)):
+        time.sleep(max(0.0, t0 + due - time.monotonic()))
+        board.put(_frame(cam, k, k / 120))
     for cam in (0, 1):
         board.end(EndOfStream(cam))
     for t in threads:
@@ -119,3 +125,37 @@ def test_workers_whose_estimation_times_vary_stay_in_step():
     same = set(taken[0]) & set(taken[1])
     assert len(taken[0]) > 40 and len(taken[1]) > 40
     assert len(same) >= 0.95 * max(len(taken[0]), len(taken[1]))
+
+
+def test_a_camera_whose_frames_come_late_is_not_starved():
+    """Camera 1's reader delivers every frame 150 ms after its moment (a decoder behind on
+    a busy machine, as seen with two 1080x1920 files played as cameras), workers estimating
+    in 30 ms. Worker 0 used to open set after set at its newest moment, whose camera-1 frame
+    had not come yet: camera 1 estimated nothing for seconds (a stall of 7.9 s in an 8.3 s
+    take). Now the set waits for the late frame, and the views pair (worker 0 estimates alone
+only until camera 1's first frame comes)."""
+    board = LatestFrames(2, 0.5 / 120)
+    got = _two_workers_at_120_fps(board, lambda cam, n: 0.030, frames=360,
+                                  late_s=(0.0, 0.150))
+    taken = {cam: [f.index for f in frames] for cam, frames in got.items()}
+    for cam in (0, 1):
+        assert taken[cam] == sorted(taken[cam]) and len(set(taken[cam])) == len(taken[cam])
+        assert len(taken[cam]) + board.dropped[cam] == 360
+    assert len(taken[1]) >= 10  # before: none
+    # from camera 1's first frame (of moment 18, 150 ms in) on, the views pair
+    ahead = [k for k in taken[0] if k >= 18]
+    same = set(ahead) & set(taken[1])
+    assert len(same) >= 0.9 * max(len(ahead), len(taken[1]))
+
+
+def test_a_camera_that_stalls_is_not_waited_for():
+    """Camera 1 delivers nothing after its first 0.5 s (a stall): worker 0, estimating in
+    10 ms, goes on taking its newest frame about every other frame, as alone; the sets it
+    opens wait for camera 1's frame only while camera 1 is less than `PENDING_WAIT_S`
+    behind."""
+    board = LatestFrames(2, 0.5 / 120)
+    got = _two_workers_at_120_fps(board, lambda cam, n: 0.010, frames=360,
+                                  delivered=lambda cam, k: cam == 0 or k < 60)
+    after = [f.index for f in got[0] if f.index >= 60]
+    assert len(after) >= 100  # of 300 frames in 2.5 s; a 0.3 s wait per set would give 8
+    assert len(got[0]) + board.dropped[0] == 360
