@@ -88,7 +88,8 @@ class RecorderPanel(ttk.LabelFrame):
             raise UsageError("stop after frames: expected a whole number") from err
         return PipelineSettings(realtime=bool(self.realtime_var.get()),
                                 max_frames=n if n > 0 else None,
-                                field_of_view_deg=self.sources.field_of_view_deg())
+                                field_of_view_deg=self.sources.field_of_view_deg(),
+                                subject_height_m=self.sources.subject_height_m())
 
     def start(self) -> None:
         """Start a take into ``folder()/name`` from the chosen sources."""

@@ -22,7 +22,8 @@ SINGLE_CAMERA_TRUST = (
     "One camera, no calibration needed: timings, sit/stand and the walking path are "
     "measured; joint angles are approximate (knee flexion about 15 deg RMS against four "
     "calibrated cameras); distances and speeds are at the scale of the body, about 8 % "
-    "uncertain, 26 % without the camera's intrinsics (iaso calibrate intrinsics).")
+    "uncertain, 26 % without the camera's intrinsics (iaso calibrate intrinsics); the "
+    "person's measured height, when given, sets that scale.")
 
 
 def device_indices() -> list[int]:
@@ -89,8 +90,13 @@ class SourcesPanel(ttk.LabelFrame):
                                                                      columnspan=2, sticky="w")
         ttk.Spinbox(self.single, from_=20, to=160, increment=5, width=6,
                     textvariable=self.fov_var).grid(row=1, column=2, sticky="e")
+        self.height_var = tk.StringVar(self, value="")
+        ttk.Label(self.single, text="person's height (m), if measured").grid(
+            row=2, column=0, columnspan=2, sticky="w")
+        ttk.Entry(self.single, textvariable=self.height_var, width=6).grid(row=2, column=2,
+                                                                            sticky="e")
         ttk.Label(self.single, text=SINGLE_CAMERA_TRUST, wraplength=330, justify=tk.LEFT,
-                  foreground="#555").grid(row=2, column=0, columnspan=3, sticky="w",
+                  foreground="#555").grid(row=3, column=0, columnspan=3, sticky="w",
                                           pady=(2, 0))
         self.single.columnconfigure(1, weight=1)
         self.columnconfigure(0, weight=1)
@@ -183,6 +189,20 @@ class SourcesPanel(ttk.LabelFrame):
             return float(self.fov_var.get())
         except (tk.TclError, ValueError) as err:
             raise UsageError("field of view: expected a number of degrees") from err
+
+    def subject_height_m(self) -> float | None:
+        """The person's measured height in single-camera mode (None: not given)."""
+        text = self.height_var.get().strip().replace(",", ".")
+        if not self.single_var.get() or not text:
+            return None
+        from monocular.stature import check_height
+
+        try:
+            value = float(text)
+        except ValueError as err:
+            raise UsageError(f"person's height: expected metres (e.g. 1.72), got {text!r}") \
+                from err
+        return check_height(value, "person's height")
 
     def _intrinsics_dialog(self) -> None:
         path = filedialog.askopenfilename(parent=self, title="Camera intrinsics (TOML)",

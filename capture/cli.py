@@ -79,10 +79,6 @@ def register(sub: argparse._SubParsersAction) -> None:
                       help="triangulate with this calibration TOML instead of the session's "
                       "(e.g. from `iaso calibration refine`); session.json keeps it")
     _single_camera_flags(proc)
-    proc.add_argument("--height-m", type=positive_float, metavar="M",
-                      help="single camera: the person's measured height (e.g. 1.72); "
-                      "MediaPipe's average-sized skeleton is scaled to it, so depth, "
-                      "distances and speeds follow the person (kept for the next run)")
     proc.add_argument("--calibration-cameras", metavar="NAMES",
                       help="with --calibration: comma-separated camera names, in source order")
     proc.set_defaults(func=run_process)
@@ -107,7 +103,8 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 
 def _single_camera_flags(parser: argparse.ArgumentParser) -> None:
-    """``--intrinsics`` and ``--fov-deg`` (record and process): the one camera's lens."""
+    """``--intrinsics`` and ``--fov-deg`` (record and process): the one camera's lens; and
+    ``--height-m``: the person's size."""
     one = parser.add_mutually_exclusive_group()
     one.add_argument("--intrinsics", type=Path, metavar="FILE",
                      help="single camera: its intrinsics TOML (iaso calibrate intrinsics); "
@@ -118,17 +115,29 @@ def _single_camera_flags(parser: argparse.ArgumentParser) -> None:
                      "said so: distances along the view are then uncertain)")
     parser.add_argument("--intrinsics-camera", metavar="NAME",
                         help="with --intrinsics: the file's camera to use")
+    parser.add_argument("--height-m", type=positive_float, metavar="M",
+                        help="single camera: the person's measured height (e.g. 1.72); "
+                        "MediaPipe's average-sized skeleton is scaled to it, so depth, "
+                        "distances and speeds follow the person (kept in session.json)")
 
 
 def check_single_camera_flags(args: argparse.Namespace) -> None:
-    """`UsageError` for the single-camera flags with ``--calibration``, and for
-    ``--intrinsics-camera`` without ``--intrinsics``."""
-    if args.calibration is not None and (args.intrinsics is not None
-                                         or args.fov_deg is not None):
-        raise UsageError("--intrinsics/--fov-deg are for a single camera; --calibration "
-                         "names a calibrated rig")
+    """`UsageError` for the single-camera flags with ``--calibration``, for
+    ``--intrinsics-camera`` without ``--intrinsics``, for an implausible ``--height-m`` and
+    for one with ``--hip-centred``."""
+    if args.calibration is not None and (args.intrinsics is not None or args.fov_deg
+                                         is not None or args.height_m is not None):
+        raise UsageError("--intrinsics/--fov-deg/--height-m are for a single camera; "
+                         "--calibration names a calibrated rig")
     if args.intrinsics_camera and args.intrinsics is None:
         raise UsageError("--intrinsics-camera needs --intrinsics")
+    if args.height_m is not None:
+        from monocular.stature import check_height
+
+        check_height(args.height_m)
+        if getattr(args, "hip_centred", False):
+            raise UsageError("--height-m scales a single camera's room frame; --hip-centred "
+                             "keeps MediaPipe's world landmarks as they are")
 
 
 def single_camera(args: argparse.Namespace, name: str, size: tuple[int, int] | None):
@@ -180,7 +189,7 @@ def settings_from_args(args: argparse.Namespace, pose=None):
         calibration_cameras=names, image_fps=args.fps, overwrite=args.overwrite,
         loop=args.loop,
         room_frame=not args.hip_centred, intrinsics_camera=args.intrinsics_camera,
-        field_of_view_deg=args.fov_deg,
+        field_of_view_deg=args.fov_deg, subject_height_m=args.height_m,
     )
 
 

@@ -33,7 +33,7 @@ from capture.looped import LoopedSource
 from capture.pose import PoseSettings, WarmEstimators
 from capture.producer import LocalProducer, ProducerSettings
 from capture.recorder import RecorderOptions, SessionRecorder, prepare_folder
-from iaso.errors import IasoError
+from iaso.errors import IasoError, UsageError
 from iaso.rig import Rig
 from iaso.session import SessionInfo, SourceInfo
 from iaso.sources import FrameSource, open_source, source_kind
@@ -68,6 +68,9 @@ class PipelineSettings:
     room_frame: bool = True
     intrinsics_camera: str | None = None
     field_of_view_deg: float | None = None
+    #: one camera in its room frame: the person's measured height, metres; MediaPipe's
+    #: average-sized skeleton is scaled to it (`monocular.stature`), kept in session.json
+    subject_height_m: float | None = None
 
 
 @dataclass
@@ -254,6 +257,10 @@ class Pipeline:
 
         st = self.settings
         if not st.room_frame:
+            if st.subject_height_m is not None:
+                raise UsageError("the person's height (--height-m) scales a single camera's "
+                                 "room frame; MediaPipe's hip-centred world landmarks "
+                                 "(--hip-centred) are kept as they are")
             return None
         src = self.sources[0]
         if self.intrinsics is not None:
@@ -264,8 +271,10 @@ class Pipeline:
             cam = assumed_camera(src.name, src.size,
                                  st.field_of_view_deg or DEFAULT_FIELD_OF_VIEW_DEG)
         from capture.single_camera import SingleCameraFuser
+        from monocular.live import LiveSettings
 
-        return SingleCameraFuser(cam, smooth=st.smooth)
+        return SingleCameraFuser(cam, smooth=st.smooth,
+                                 settings=LiveSettings(subject_height_m=st.subject_height_m))
 
     def _session_info(self, rig: Rig | None, single=None) -> SessionInfo:
         now = time.time()
@@ -289,6 +298,8 @@ class Pipeline:
         )
         if single is not None:
             info.settings["intrinsics"] = single.camera.to_dict()
+            if st.subject_height_m is not None:
+                info.settings["subject_height_m"] = st.subject_height_m
             if single.camera.assumed:
                 info.warnings.append(
                     f"the camera's intrinsics are assumed ({single.camera.source}): "
@@ -316,6 +327,9 @@ class Pipeline:
     def _run_opened(self, rig: Rig | None, estimators: WarmEstimators,
                     classifier: _PostureOnThread | None) -> RunSummary:
         st = self.settings
+        if rig is not None and st.subject_height_m is not None:
+            raise UsageError("the person's height (--height-m) is for a single camera; a "
+                             "calibrated rig measures the body's size")
         single = self._single_camera() if rig is None else None
         info = self._session_info(rig, single)
         if classifier is not None:

@@ -50,6 +50,7 @@ from monocular.skeleton_fit import (
     rays,
     symmetric,
 )
+from monocular.stature import LiveStature, check_height
 
 FloatArray = npt.NDArray[np.float64]
 
@@ -75,6 +76,8 @@ class LiveSettings:
     refit_s : take time between floor fits; history_s, history_fps : instants kept for them.
     root_alpha : weight of the newest pelvis distance in its alpha-beta filter (beta =
         alpha^2 / 2, critically damped).
+    subject_height_m : the person's measured height: MediaPipe's average-sized skeleton is
+        scaled to it as the take goes (`monocular.stature.LiveStature`); None keeps its size.
     """
 
     fit: FitSettings | None = field(default_factory=FitSettings)
@@ -84,10 +87,13 @@ class LiveSettings:
     history_s: float = 60.0
     history_fps: float = 10.0
     root_alpha: float = 0.3
+    subject_height_m: float | None = None
 
     def __post_init__(self) -> None:
         require_positive(self, ("refit_s", "history_s", "history_fps", "root_alpha"),
                          prefix="live monocular ")
+        if self.subject_height_m is not None:
+            check_height(self.subject_height_m, "live monocular: subject_height_m")
         if self.iterations < 1 or self.root_alpha > 1:
             raise UsageError(f"live monocular: iterations >= 1 and root_alpha <= 1 needed, "
                              f"got {self.iterations}, {self.root_alpha}")
@@ -208,6 +214,8 @@ class LiveMonocular:
         self._labels = LiveLabels()
         fit = self.s.fit or FitSettings()
         self._lengths = _Lengths(fit, keep=3000)
+        self._stature = None if self.s.subject_height_m is None else \
+            LiveStature(self.s.subject_height_m)
 
     @property
     def world_frame(self) -> str:
@@ -226,6 +234,8 @@ class LiveMonocular:
         cam = self.camera.camera
         kp, wl = self._labels.update(np.asarray(keypoints, dtype=np.float64),
                                      np.asarray(world, dtype=np.float64))
+        if self._stature is not None and (scale := self._stature.update(wl)) is not None:
+            wl = wl * scale
         px = cam.undistort_points(kp[None, :, :2])
         vis = np.nan_to_num(kp[None, :, 2])
         placement = place_body(wl[None], px, vis, cam.matrix, start=self._placement,
@@ -316,9 +326,13 @@ class LiveMonocular:
 
     def summary(self) -> dict:
         """JSON-ready: the floor the take ended with and how it was found."""
-        return {"floor": self.floor.summary() if self.floor is not None else None,
-                "floor_provisional": self.provisional, "floor_fits": self.floor_fits,
-                "intrinsics": self.camera.to_dict(), **self.camera.uncertainty()}
+        out = {"floor": self.floor.summary() if self.floor is not None else None,
+               "floor_provisional": self.provisional, "floor_fits": self.floor_fits,
+               "intrinsics": self.camera.to_dict(), **self.camera.uncertainty()}
+        if self._stature is not None:
+            scale = self._stature.scale
+            out["height_scale"] = None if scale is None else round(scale, 4)
+        return out
 
 
 def _provisional(points: FloatArray, s: FloorSettings) -> Floor | None:

@@ -17,6 +17,8 @@ is what `scripts/evaluate_monocular.py --height` measures.
 
 from __future__ import annotations
 
+from collections import deque
+
 import numpy as np
 import numpy.typing as npt
 
@@ -76,6 +78,35 @@ def height_scale(world: npt.ArrayLike, height_m: float) -> float:
         raise ValueError("the legs and trunk are never seen whole: the body's size cannot be "
                          "scaled to the person's height")
     return h / stature
+
+
+class LiveStature:
+    """`height_scale` as a live take goes (``iaso record`` with one camera): over the world
+    landmarks of its last ``keep`` instants (bounded), recomputed at instants 1, 2, 4, ...,
+    32 and then every ``every``; None until the legs and trunk have been seen whole.
+
+    Parameters
+    ----------
+    height_m : the person's measured height (checked as `check_height` does).
+    keep, every : instants the segments' medians are taken over, and between recomputes.
+    """
+
+    def __init__(self, height_m: float, keep: int = 900, every: int = 30):
+        self.height_m = check_height(height_m)
+        self._seen: deque[FloatArray] = deque(maxlen=keep)
+        self._count, self._every = 0, every
+        self.scale: float | None = None
+
+    def update(self, world: npt.ArrayLike) -> float | None:
+        """The factor after one more instant's world landmarks ``world`` (33, 3)."""
+        self._seen.append(np.asarray(world, dtype=np.float64))
+        self._count += 1
+        n = self._count
+        if self.scale is None or (n <= 32 and n & (n - 1) == 0) or n % self._every == 0:
+            stature = skeleton_stature_m(np.stack(self._seen))
+            if np.isfinite(stature) and stature > 0:
+                self.scale = self.height_m / stature
+        return self.scale
 
 
 def _median(values: FloatArray) -> float:

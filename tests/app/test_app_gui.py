@@ -194,8 +194,9 @@ def test_keyboard_through_xdotool(tk_root, xdisplay, tmp_path):
 
 
 def test_one_camera_is_a_first_class_choice(tk_root, xdisplay, demo, tmp_path):
-    """Single camera (no calibration): the lens choice and what to trust are shown; the take
-    is in its room frame (z up), said in session.json and the status line."""
+    """Single camera (no calibration): the lens choice, the person's height and what to
+    trust are shown; the take is in its room frame (z up), scaled to the height given, said
+    in session.json and the status line."""
     from app.sources_panel import SINGLE_CAMERA_TRUST
 
     root = tk_root
@@ -203,6 +204,7 @@ def test_one_camera_is_a_first_class_choice(tk_root, xdisplay, demo, tmp_path):
     app.sources.add_spec(str(demo / "videos" / "cam03.mp4"))
     assert app.sources.single_var.get()  # one camera is the default
     app.sources.fov_var.set(59.0)  # the demo's portrait frames, across their 1920 px
+    app.sources.height_var.set("1,67")  # a comma is read as the decimal point
     app.recorder.max_frames_var.set(FRAMES)
     app.recorder.name_var.set("one")
     pump(root, timeout_s=0.3)
@@ -219,6 +221,8 @@ def test_one_camera_is_a_first_class_choice(tk_root, xdisplay, demo, tmp_path):
     assert info.settings["intrinsics"]["assumed"] and "59 deg" in info.settings["intrinsics"][
         "source"]
     assert "intrinsics are assumed" in app.status.cget("text")
+    assert info.settings["subject_height_m"] == 1.67
+    assert 0.8 < info.quality["monocular"]["height_scale"] < 1.2
     shot = tmp_path / "app_single_camera.png"
     _screenshot(xdisplay, shot, root)
     _keep_screenshot(shot)

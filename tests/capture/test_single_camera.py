@@ -139,3 +139,32 @@ def test_a_height_that_is_not_a_person_s_or_for_a_calibrated_take_is_refused(cap
     rc, line = _run(capsys, "process", str(two), "--height-m", "1.72")
     assert rc == 2 and "--height-m is for a single-camera session" in line
     assert json.loads((folder / "session.json").read_text())["settings"] == {}  # unchanged
+
+
+def test_iaso_record_refuses_a_height_it_cannot_use_before_anything_is_recorded(capsys,
+                                                                                 tmp_path):
+    out = tmp_path / "take"
+    for extra, want in (
+            (["--height-m", "172"], "--height-m: a person's height in metres between 0.5 and"),
+            (["--height-m", "1.7", "--calibration", str(tmp_path / "rig.toml")],
+             "--intrinsics/--fov-deg/--height-m are for a single camera"),
+            (["--height-m", "1.7", "--hip-centred"],
+             "--height-m scales a single camera's room frame")):
+        rc, line = _run(capsys, "record", "--source", str(tmp_path / "clip.mp4"), "--out",
+                        str(out), *extra)
+        assert rc == 2 and want in line, line
+        assert not out.exists()
+
+
+@pytest.mark.slow
+def test_a_live_single_camera_take_is_scaled_to_the_person_s_height(demo, tmp_path):
+    """``iaso record --height-m``: the live skeleton is the person's size (session.json keeps
+    the height and the scale; ``iaso process`` then uses the same height)."""
+    out = tmp_path / "take"
+    assert main(["-q", "record", "--source", str(demo / "videos" / "cam03.mp4"), "--fov-deg",
+                 "59", "--height-m", "1.67", "--max-frames", "30", "--no-video",
+                 "--out", str(out)]) == 0
+    info = json.loads((out / "session.json").read_text())
+    assert info["settings"]["subject_height_m"] == 1.67
+    scale = info["quality"]["monocular"]["height_scale"]
+    assert 0.8 < scale < 1.2

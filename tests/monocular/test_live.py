@@ -73,3 +73,26 @@ def test_an_instant_without_the_person_gives_nan():
 def test_bad_live_settings_are_refused():
     with pytest.raises(UsageError, match="refit_s must be positive"):
         LiveSettings(refit_s=0.0)
+
+
+def test_the_person_s_height_scales_the_live_skeleton_to_the_person_s_depth():
+    """MediaPipe's skeleton 8 % small (a person taller than average): live, one camera places
+    the person 8 % too close; with the measured height (`LiveSettings.subject_height_m`) the
+    pelvis is where it was from the first second on."""
+    from monocular.stature import skeleton_stature_m
+
+    cam = camera(height_m=1.1, pitch_deg=15.0, roll_deg=4.0)
+    room = skeleton(walk(seconds=8.0, fps=FPS))
+    kp, wl = observe(cam, room)
+    mono = MonoCamera(Camera(cam.name, cam.size, cam.matrix), "synthetic", False)
+    truth = np.linalg.norm(room[:, HIPS].mean(1)[:, :2], axis=-1)  # from below the camera
+    for settings, ratio in ((LiveSettings(), 0.92),
+                            (LiveSettings(subject_height_m=skeleton_stature_m(room)), 1.0)):
+        live = LiveMonocular(mono, settings)
+        out = np.stack([live.update(f / FPS, kp[f], 0.92 * wl[f]) for f in range(len(kp))])
+        late = slice(round(FPS), None)
+        got = np.linalg.norm(out[late][:, HIPS].mean(1)[:, :2], axis=-1)
+        assert np.nanmedian(got / truth[late]) == pytest.approx(ratio, abs=0.02)
+    assert live.summary()["height_scale"] == pytest.approx(1 / 0.92, abs=1e-3)
+    with pytest.raises(UsageError, match=r"subject_height_m: a person's height in metres"):
+        LiveSettings(subject_height_m=172.0)

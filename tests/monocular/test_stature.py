@@ -7,7 +7,12 @@ import pytest
 
 from iaso.errors import UsageError
 from iaso.skeleton import Landmark
-from monocular.stature import SHOULDER_HEIGHT_OF_STATURE, height_scale, skeleton_stature_m
+from monocular.stature import (
+    SHOULDER_HEIGHT_OF_STATURE,
+    LiveStature,
+    height_scale,
+    skeleton_stature_m,
+)
 from tests.monocular.synthetic import skeleton, walk
 
 L = Landmark
@@ -55,3 +60,19 @@ def test_legs_never_seen_cannot_be_scaled():
         height_scale(room, 1.7)
     with pytest.raises(ValueError, match="shape"):
         skeleton_stature_m(room[:, :20])
+
+
+def test_live_the_scale_is_the_take_s_over_the_instants_kept():
+    """Live: None until the legs are seen whole, then `height_scale` of the instants kept
+    (at most ``keep``: a take of any length holds the same)."""
+    room = skeleton(walk(fps=30.0))
+    height = skeleton_stature_m(room)
+    blind = 0.92 * room[0]
+    blind[[L.LEFT_KNEE, L.RIGHT_KNEE]] = np.nan
+    live = LiveStature(height, keep=40, every=10)
+    assert live.update(blind) is None
+    got = [live.update(0.92 * f) for f in room[1:121]]
+    assert got[-1] == pytest.approx(height_scale(0.92 * room[81:121], height), rel=1e-12)
+    assert got[-1] == pytest.approx(1 / 0.92, rel=1e-9) and len(live._seen) == 40
+    with pytest.raises(UsageError, match=r"between 0\.5 and 2\.5"):
+        LiveStature(172.0)
