@@ -10,7 +10,8 @@ live single-camera take's throughput.
 * Throughput: `capture.pipeline.Pipeline` on one video file read as fast as possible
   (decode, pose, 3D, posture, CSVs), camera 0 in its room frame (the fit) against
   MediaPipe's hip-centred world landmarks (``--hip-centred``: no fit), steady-state frames
-  per second; rounds interleaved, medians reported, with their ratio (the target: >= 0.9).
+  per second; rounds interleaved, medians reported, with their ratio (the target: >= 0.9);
+  and the room frame scaled to the person's height (``--height-m``: `monocular.stature`).
 
 Run: ``GLOG_minloglevel=2 .venv/bin/python benchmarks/bench_monocular.py [--rounds 3]``
 """
@@ -36,12 +37,13 @@ from iaso.paths import SHARED_DATA
 from iaso.rig import Camera
 from monocular.camera import MonoCamera, assumed_camera
 from monocular.floor import FloorError, fit_floor
-from monocular.live import LiveMonocular
+from monocular.live import LiveMonocular, LiveSettings
 from monocular.placement import place_body
 from monocular.skeleton_fit import fit_skeleton, take_bone_lengths
 from monocular.take import process_monocular
 
 WARMUP = 10
+HEIGHT_M = 1.70  # a person's height, for the variants that scale to it
 OFFICE = SHARED_DATA / "sitstand_office" / "cam0.mp4"
 
 
@@ -88,8 +90,9 @@ def offline(name: str, kp, wl, fps: float, cam: MonoCamera) -> None:
           f"{_ms(t_place, F)}, floor {_ms(t_floor, F)}, skeleton fit {_ms(t_fit, F)}")
 
 
-def live(name: str, kp, wl, fps: float, cam: MonoCamera) -> None:
-    mono = LiveMonocular(cam)
+def live(name: str, kp, wl, fps: float, cam: MonoCamera,
+         settings: LiveSettings | None = None) -> None:
+    mono = LiveMonocular(cam, settings)
     times = []
     for f in range(len(kp)):
         t0 = time.perf_counter()
@@ -101,12 +104,13 @@ def live(name: str, kp, wl, fps: float, cam: MonoCamera) -> None:
           f"per instant (floor refits included), mean {1000 * steady.mean():.2f} ms")
 
 
-def throughput(video: Path, room_frame: bool) -> float:
+def throughput(video: Path, room_frame: bool, height_m: float | None = None) -> float:
     """Steady-state frames per second of `Pipeline` on one video file."""
     done: list[float] = []
     with tempfile.TemporaryDirectory() as tmp:
         pipe = Pipeline([str(video)], folder=Path(tmp) / "take",
-                        settings=PipelineSettings(room_frame=room_frame, write_video=False),
+                        settings=PipelineSettings(room_frame=room_frame, write_video=False,
+                                                  subject_height_m=height_m),
                         listeners=[lambda _inst: done.append(time.perf_counter())])
         pipe.run()
     return (len(done) - 1 - WARMUP) / (done[-1] - done[WARMUP])
@@ -122,25 +126,31 @@ def main() -> None:
         office = office_landmarks()
         offline("office clip", *office)
         live("office clip", *office)
+        live("office clip, the person's height given", *office,
+             LiveSettings(subject_height_m=HEIGHT_M))
     minute = synthetic_minute()
     offline("synthetic minute", *minute)
     live("synthetic minute", *minute)
+    live("synthetic minute, the person's height given", *minute,
+         LiveSettings(subject_height_m=HEIGHT_M))
     from capture.samples import demo_videos, fetch_demo
 
     videos = [("demo cam01 (1080x1920)", demo_videos(fetch_demo())[0])]
     if OFFICE.is_file():
         videos.append(("office clip (720x720)", OFFICE))
     for name, video in videos:
-        rates: dict[bool, list[float]] = {True: [], False: []}
+        variants = {"none": (False, None), "fit": (True, None), "height": (True, HEIGHT_M)}
+        rates: dict[str, list[float]] = {k: [] for k in variants}
         for _ in range(args.rounds):
-            for room in (False, True):
-                rates[room].append(throughput(video, room))
-        with_fit, without = statistics.median(rates[True]), statistics.median(rates[False])
-        rounds = ", ".join(f"{a:.1f}/{b:.1f}" for a, b in zip(rates[True], rates[False],
-                                                               strict=True))
-        print(f"iaso record, one camera, {name}: room frame (the fit) {with_fit:.1f} frames/s, "
-              f"hip-centred world landmarks {without:.1f} frames/s: {with_fit / without:.2f}x "
-              f"(rounds, fit/no fit: {rounds})")
+            for key, (room, height) in variants.items():
+                rates[key].append(throughput(video, room, height))
+        med = {k: statistics.median(v) for k, v in rates.items()}
+        rounds = ", ".join(f"{a:.1f}/{b:.1f}/{c:.1f}" for a, b, c in
+                           zip(rates["fit"], rates["height"], rates["none"], strict=True))
+        print(f"iaso record, one camera, {name}: room frame (the fit) {med['fit']:.1f} "
+              f"frames/s, with the person's height {med['height']:.1f}, hip-centred world "
+              f"landmarks {med['none']:.1f} frames/s: {med['fit'] / med['none']:.2f}x and "
+              f"{med['height'] / med['none']:.2f}x (rounds, fit/height/no fit: {rounds})")
 
 
 if __name__ == "__main__":
