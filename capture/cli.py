@@ -123,8 +123,8 @@ def _single_camera_flags(parser: argparse.ArgumentParser) -> None:
 
 def check_single_camera_flags(args: argparse.Namespace) -> None:
     """`UsageError` for the single-camera flags with ``--calibration``, for
-    ``--intrinsics-camera`` without ``--intrinsics``, for an implausible ``--height-m`` and
-    for one with ``--hip-centred``."""
+    ``--intrinsics-camera`` without ``--intrinsics`` and for an implausible ``--height-m``
+    (one with ``--hip-centred`` is refused by the take, `capture.pipeline`)."""
     if args.calibration is not None and (args.intrinsics is not None or args.fov_deg
                                          is not None or args.height_m is not None):
         raise UsageError("--intrinsics/--fov-deg/--height-m are for a single camera; "
@@ -135,9 +135,6 @@ def check_single_camera_flags(args: argparse.Namespace) -> None:
         from monocular.stature import check_height
 
         check_height(args.height_m)
-        if getattr(args, "hip_centred", False):
-            raise UsageError("--height-m scales a single camera's room frame; --hip-centred "
-                             "keeps MediaPipe's world landmarks as they are")
 
 
 def single_camera(args: argparse.Namespace, name: str, size: tuple[int, int] | None):

@@ -142,16 +142,16 @@ def test_a_height_that_is_not_a_person_s_or_for_a_calibrated_take_is_refused(cap
 
 
 def test_iaso_record_refuses_a_height_it_cannot_use_before_anything_is_recorded(capsys,
-                                                                                 tmp_path):
+                                                                                 tmp_path, demo):
     out = tmp_path / "take"
+    clip = str(demo / "videos" / "cam03.mp4")
     for extra, want in (
             (["--height-m", "172"], "--height-m: a person's height in metres between 0.5 and"),
             (["--height-m", "1.7", "--calibration", str(tmp_path / "rig.toml")],
              "--intrinsics/--fov-deg/--height-m are for a single camera"),
             (["--height-m", "1.7", "--hip-centred"],
-             "--height-m scales a single camera's room frame")):
-        rc, line = _run(capsys, "record", "--source", str(tmp_path / "clip.mp4"), "--out",
-                        str(out), *extra)
+             "the person's height (--height-m) scales a single camera's room frame")):
+        rc, line = _run(capsys, "record", "--source", clip, "--out", str(out), *extra)
         assert rc == 2 and want in line, line
         assert not out.exists()
 
