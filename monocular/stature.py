@@ -17,6 +17,7 @@ is what `scripts/evaluate_monocular.py --height` measures.
 
 from __future__ import annotations
 
+import contextlib
 from collections import deque
 
 import numpy as np
@@ -103,9 +104,8 @@ class LiveStature:
         self._count += 1
         n = self._count
         if self.scale is None or (n <= 32 and n & (n - 1) == 0) or n % self._every == 0:
-            stature = skeleton_stature_m(np.stack(self._seen))
-            if np.isfinite(stature) and stature > 0:
-                self.scale = self.height_m / stature
+            with contextlib.suppress(ValueError):  # legs or trunk not seen whole yet
+                self.scale = height_scale(np.stack(self._seen), self.height_m)
         return self.scale
 
 
