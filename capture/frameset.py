@@ -217,12 +217,10 @@ class LatestFrames:
                     self.dropped[other] += 1
                 self._aside(other, cand.popleft())
             elif not cand or cand[-1].time_s < t:
-                self._set_s[other] = t  # its frame of the moment is still to come
-                self._set_until[other] = self._wait_until(other, t)
+                self._expect(other, t)  # its frame of the moment is still to come
         k = _nearest(frames, t)
         if abs(frames[k].time_s - t) > self.tolerance_s:
-            self._set_s[camera] = t
-            self._set_until[camera] = self._wait_until(camera, t)
+            self._expect(camera, t)
             return None
         frame = frames[k]
         for _ in range(k + 1):
@@ -230,13 +228,13 @@ class LatestFrames:
         self.dropped[camera] += k
         return self._start(camera, frame)
 
-    def _wait_until(self, camera: int, t: float) -> float:
-        """Until when camera ``camera``'s frame of a set at ``t`` is waited for: for
-        `PENDING_WAIT_S`, if its reader is less than that behind (a camera that stalled or
-        is further behind is not waited for; its frame is still set aside if it comes)."""
-        if self._newest_s[camera] < t - PENDING_WAIT_S:
-            return -math.inf
-        return self.clock() + PENDING_WAIT_S
+    def _expect(self, camera: int, t: float) -> None:
+        """Camera ``camera``'s frame of a set at ``t`` is still to come: set aside when it
+        comes, and waited for `PENDING_WAIT_S` if its reader is less than that behind (a
+        camera that stalled or is further behind is not waited for)."""
+        self._set_s[camera] = t
+        self._set_until[camera] = -math.inf if self._newest_s[camera] < t - PENDING_WAIT_S \
+            else self.clock() + PENDING_WAIT_S
 
     def _aside(self, camera: int, frame: Frame) -> None:
         if self._set_aside[camera] is not None:
