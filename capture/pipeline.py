@@ -257,10 +257,6 @@ class Pipeline:
 
         st = self.settings
         if not st.room_frame:
-            if st.subject_height_m is not None:
-                raise UsageError("the person's height (--height-m) scales a single camera's "
-                                 "room frame; MediaPipe's hip-centred world landmarks "
-                                 "(--hip-centred) are kept as they are")
             return None
         src = self.sources[0]
         if self.intrinsics is not None:
@@ -330,6 +326,10 @@ class Pipeline:
         if rig is not None and st.subject_height_m is not None:
             raise UsageError("the person's height (--height-m) is for a single camera; a "
                              "calibrated rig measures the body's size")
+        if not st.room_frame and st.subject_height_m is not None:
+            raise UsageError("the person's height (--height-m) scales a single camera's "
+                             "room frame; MediaPipe's hip-centred world landmarks "
+                             "(--hip-centred) are kept as they are")
         single = self._single_camera() if rig is None else None
         info = self._session_info(rig, single)
         if classifier is not None:
