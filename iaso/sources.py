@@ -25,7 +25,7 @@ import cv2
 import numpy as np
 
 from iaso.errors import CameraError, InputFileError
-from iaso.frames import Frame
+from iaso.frames import Frame, read_only
 
 log = logging.getLogger(__name__)
 IMAGE_SUFFIXES = (".png", ".jpg", ".jpeg", ".bmp", ".tif", ".tiff")
@@ -67,8 +67,9 @@ class FrameSource(ABC):
     def close(self) -> None: ...
 
     @abstractmethod
-    def _grab(self) -> tuple[np.ndarray, float | None] | None:
-        """Next image and its media time (None: use index / fps); None at the end."""
+    def _grab(self) -> tuple[np.ndarray | Callable[[], np.ndarray], float | None] | None:
+        """Next image (or a function that converts it, see `Frame.pixels`) and its media
+        time (None: use index / fps); None at the end."""
 
     @property
     def frames_read(self) -> int:
@@ -98,10 +99,8 @@ class FrameSource(ABC):
             time_s = t_cap - self._t0
         else:
             time_s = media_t if media_t is not None else self._index / self.fps
-        image = np.ascontiguousarray(image)
-        image.flags.writeable = False
-        frame = Frame(self.camera, self._index, float(time_s), t_cap, time.time(), image,
-                      self.channels)
+        frame = Frame(self.camera, self._index, float(time_s), t_cap, time.time(),
+                      image if callable(image) else read_only(image), self.channels)
         self._index += 1
         return frame
 

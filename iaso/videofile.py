@@ -249,9 +249,12 @@ class VideoFileSource(FrameSource):
         if got is None:
             return None
         frame, pts = got
-        image = frame.to_ndarray(format="rgb24")
-        if self.rotation_deg:
-            image = np.rot90(image, self.rotation_deg // 90)
+        turns = self.rotation_deg // 90
+
+        def image() -> np.ndarray:  # converted only if someone looks (`Frame.pixels`)
+            rgb = frame.to_ndarray(format="rgb24")
+            return np.rot90(rgb, turns) if turns else rgb
+
         if pts is None:
             return image, self._index / self.fps + self.time_offset_s
         return image, float((pts - self._start) * frame.time_base) + self.time_offset_s

@@ -37,6 +37,24 @@ def test_frames_are_rgb_with_opencvs_pixels_and_media_times(tmp_path):
     assert not frames[0].image.flags.writeable and frames[0].image.flags.c_contiguous
 
 
+def test_a_frame_is_converted_when_looked_at_even_after_the_file_is_closed(tmp_path):
+    """A live take converts only the frames a pose worker takes (`Frame.pixels`): a frame
+    looked at after later ones were decoded, and after the file was closed, still has its
+    own pixels, converted once."""
+    path = striped_video(tmp_path / "v.mp4")
+    with VideoFileSource(str(path), 0) as src:
+        frames = []
+        while (f := src.read()) is not None:
+            frames.append(f)
+    assert all(callable(f.pixels) for f in frames)  # nothing converted while reading
+    bgr = opencv_frames(path)
+    for k in (len(frames) - 1, 0, len(frames) // 2):  # out of order, file closed
+        image = frames[k].image
+        np.testing.assert_array_equal(image, bgr[k][:, :, ::-1])
+        assert frames[k].image is image and not image.flags.writeable
+    assert callable(frames[1].pixels)  # a frame no one looked at was never converted
+
+
 def test_a_damaged_tail_ends_the_stream_where_readable_frames_end(tmp_path, caplog):
     path = striped_video(tmp_path / "v.mp4", [k / 30 for k in range(90)])
     data = path.read_bytes()
