@@ -25,6 +25,15 @@ frames are handed out as *sets*:
   moment and the late camera's worker estimated nothing, or frames that paired with
   nothing, for seconds on end.
 
+A camera estimated in a process of its own (``iaso node camera``: one camera per process,
+maybe per machine) has no other worker to keep in step with, and two such nodes taking their
+newest frames whenever free estimate frames of different moments, which the fuser cannot
+pair. They share a `SampleGrid` instead: ticks at a fixed rate on the time line the nodes
+share (the media time of files, the wall clock of live cameras), each worker estimating the
+frame nearest a tick. A worker that cannot keep up with every tick takes every 2nd, 4th,
+8th ... tick, the finest of these strides it keeps up with; the ticks of a coarser stride
+are ticks of every finer one, so nodes of different speeds still meet on the slower one's.
+
 No thread here: readers call `LatestFrames.put`, workers `LatestFrames.take`, under one
 lock. `LatestFrames.coming` tells the pairing which moment a camera's worker is estimating
 or will estimate next, so that it waits for that view and for no other (`capture.sync`).
@@ -37,6 +46,7 @@ import queue
 import threading
 import time
 from collections import deque
+from dataclasses import dataclass
 
 from capture.workers import EndOfStream
 from iaso.frames import Frame
@@ -50,6 +60,46 @@ FIRST_ESTIMATE_S = 1.0  # a worker's first estimation (no mean yet) is waited fo
 PENDING_WAIT_S = 0.3  # a set's frame still to come from a late reader is waited for this long
 
 
+STRIDE_MARGIN = 1.15  # a stride is kept up with when its period is this times the estimation
+MAX_STRIDE = 64  # ticks: the coarsest stride (about 1 Hz on a 60 Hz grid)
+
+
+@dataclass(frozen=True)
+class SampleGrid:
+    """Ticks at ``hz`` on a time line several camera processes share, whose frames nearest
+    the ticks are the ones estimated (see the module notes).
+
+    hz : the finest rate; ticks at whole multiples of ``1 / hz`` s of that time line.
+    wall : the ticks are on the frames' wall-clock time (``Frame.unix_time_s``: live cameras,
+        machines with synchronised clocks), else on their time line (``Frame.time_s``: the
+        media time of files, the same in every process that reads them).
+    """
+
+    hz: float
+    wall: bool = False
+
+    def __post_init__(self) -> None:
+        if not (math.isfinite(self.hz) and self.hz > 0):
+            raise ValueError(f"a sample grid's rate must be a positive number, got {self.hz}")
+
+    def time(self, frame: Frame) -> float:
+        """Where ``frame`` lies on the grid's time line (seconds)."""
+        return frame.unix_time_s if self.wall else frame.time_s
+
+    def stride(self, current: int, estimate_s: float) -> int:
+        """Ticks between estimations for a worker that takes ``estimate_s`` per frame and
+        takes every ``current``-th tick now: a coarser stride when it cannot keep up, a
+        finer one when it keeps up with half the period with room to spare (a worker near
+        the edge of one does not switch back and forth)."""
+        need = STRIDE_MARGIN * estimate_s * self.hz  # ticks one estimation takes
+        stride = current
+        while stride < MAX_STRIDE and need > stride:
+            stride *= 2
+        while stride > 1 and need < 0.8 * stride / 2:
+            stride //= 2
+        return stride
+
+
 class LatestFrames:
     """The newest frames of ``n_cameras`` live cameras, for their pose workers.
 
@@ -59,10 +109,20 @@ class LatestFrames:
         The pairing tolerance: a set's frames are within it of the set's time.
     clock : callable
         ``time.monotonic`` (the workers' estimation times are measured on it).
+    grid : SampleGrid, optional
+        One camera only (a camera node): estimate the frames nearest the grid's ticks.
     """
 
-    def __init__(self, n_cameras: int, tolerance_s: float, clock=time.monotonic):
+    def __init__(self, n_cameras: int, tolerance_s: float, clock=time.monotonic,
+                 grid: SampleGrid | None = None):
+        if grid is not None and n_cameras != 1:
+            raise ValueError("a sample grid is for one camera per process (the cameras of "
+                             "one process are kept in step by their sets)")
         self.n, self.tolerance_s, self.clock = n_cameras, tolerance_s, clock
+        self.grid = grid
+        self._tick = -math.inf  # the grid tick (a whole number) estimated last
+        #: ticks between estimations now (`SampleGrid.stride`)
+        self.stride = 1
         self._lock = threading.Lock()
         #: one condition per camera's worker, so a frame wakes only the worker it is for
         self._ready = [threading.Condition(self._lock) for _ in range(n_cameras)]
@@ -124,6 +184,13 @@ class LatestFrames:
                 pending = self._pending(camera)
                 if pending > 0:
                     wait = pending  # this camera's frame of an open set is still to come
+                elif self._frames[camera] and self.grid is not None:
+                    frame = self._open_tick(camera)
+                    if frame is not None:
+                        return frame
+                    if self._ended[camera] is not None:
+                        return self._ended[camera]  # no frame reaches the next tick
+                    wait = math.inf  # the frame at or after the next tick is still to come
                 elif self._frames[camera]:
                     wait = self._wait_for_others(camera)
                     if wait <= 0:
@@ -226,6 +293,23 @@ class LatestFrames:
         for _ in range(k + 1):
             frames.popleft()
         self.dropped[camera] += k
+        return self._start(camera, frame)
+
+    def _open_tick(self, camera: int) -> Frame | None:
+        """The frame nearest the newest tick of the worker's stride that its camera has a
+        frame at or after, if that tick is not estimated yet (None: wait for the next)."""
+        grid, frames = self.grid, self._frames[camera]
+        self.stride = grid.stride(self.stride, self._busy_s[camera])
+        newest = grid.time(frames[-1]) * grid.hz
+        tick = math.floor(newest / self.stride + 1e-6) * self.stride
+        if tick <= self._tick:
+            return None
+        k = min(range(len(frames)), key=lambda i: abs(grid.time(frames[i]) * grid.hz - tick))
+        frame = frames[k]
+        for _ in range(k + 1):
+            frames.popleft()
+        self.dropped[camera] += k
+        self._tick = tick
         return self._start(camera, frame)
 
     def _expect(self, camera: int, t: float) -> None:

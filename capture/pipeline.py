@@ -71,6 +71,9 @@ class PipelineSettings:
     #: one camera in its room frame: the person's measured height, metres; MediaPipe's
     #: average-sized skeleton is scaled to it (`monocular.stature`), kept in session.json
     subject_height_m: float | None = None
+    #: one live camera (``iaso node camera``): estimate its frames nearest the ticks of a grid
+    #: at this rate, shared with the other camera nodes (`capture.producer.ProducerSettings`)
+    sample_hz: float | None = None
 
 
 @dataclass
@@ -344,7 +347,7 @@ class Pipeline:
                                 copy_sources=self._copy_sources()))
         self.producer = LocalProducer(
             self.sources, ProducerSettings(realtime=st.realtime, max_frames=st.max_frames,
-                                           pose=st.pose),
+                                           pose=st.pose, sample_hz=st.sample_hz),
             self.stop_event, estimators)
         live = self.producer.live
         self.consumer = TakeConsumer(

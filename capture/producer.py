@@ -21,7 +21,7 @@ import time
 from dataclasses import dataclass, field
 
 from capture.consumer import Pairing, TakeConsumer
-from capture.frameset import LatestFrames
+from capture.frameset import LatestFrames, SampleGrid
 from capture.latency import log_startup
 from capture.pose import PoseSettings, WarmEstimators
 from capture.workers import EndOfStream, InlineFrames, PoseWorker, SourceReader
@@ -46,11 +46,16 @@ class ProducerSettings:
     realtime : pace files at their frame rate and drop frames like a live camera.
     max_frames : files read as fast as possible stop after this many frames each.
     pose : the estimators' settings (when the producer opens its own).
+    sample_hz : one live camera (a camera node): estimate the frames nearest the ticks of a
+        grid at this rate (`capture.frameset.SampleGrid`: on the wall clock for a camera,
+        the media time for a file), so that nodes in other processes estimate frames of the
+        same moments; None: the newest frame whenever the worker is free.
     """
 
     realtime: bool = False
     max_frames: int | None = None
     pose: PoseSettings = field(default_factory=PoseSettings)
+    sample_hz: float | None = None
 
 
 class LocalProducer:
@@ -84,7 +89,8 @@ class LocalProducer:
             sys.setswitchinterval(min(switch_s, LIVE_SWITCH_INTERVAL_S))
         try:
             if self.live:
-                self.board = LatestFrames(len(self.sources), pairing.tolerance_s)
+                self.board = LatestFrames(len(self.sources), pairing.tolerance_s,
+                                          grid=self._grid())
             consumer.start(pairing, self.board.coming if self.board is not None else None)
             self._start()
             status, reason = self._feed(consumer)
@@ -105,6 +111,15 @@ class LocalProducer:
                 self.estimators.close()
             consumer.finish(status, reason)
         return status
+
+    def _grid(self) -> SampleGrid | None:
+        hz = self.settings.sample_hz
+        if hz is None:
+            return None
+        grid = SampleGrid(hz, wall=self.sources[0].live)
+        log.info("%s: estimating the frames nearest the ticks of a %g Hz grid on the %s",
+                 self.sources[0].spec, hz, "wall clock" if grid.wall else "media time")
+        return grid
 
     def _start(self) -> None:
         st = self.settings

@@ -9,9 +9,12 @@ import signal
 from pathlib import Path
 
 from capture.pose_models import DEFAULT_MODEL, MODELS
-from iaso.argtypes import non_negative_int, positive_float, positive_int, unit_float
+from iaso.argtypes import non_negative_int, number, positive_float, positive_int, unit_float
 
 log = logging.getLogger(__name__)
+#: The finest sample grid of ``iaso node camera`` (Hz): the frame rate of most cameras; a
+#: node that cannot estimate every frame takes every 2nd, 4th ... tick of it.
+DEFAULT_SAMPLE_HZ = 60.0
 
 
 def add_dds_options(p: argparse.ArgumentParser) -> None:
@@ -98,6 +101,14 @@ def _register_camera(nsub) -> None:
     cam.add_argument("--pose-model", choices=tuple(MODELS), default=DEFAULT_MODEL,
                      help="MediaPipe landmark model (default full, see `iaso models`)")
     cam.add_argument("--task-model", type=Path, metavar="FILE")
+    cam.add_argument("--sample-hz", type=number(float, 0.0, maximum=1000.0),
+                     default=DEFAULT_SAMPLE_HZ,
+                     metavar="HZ",
+                     help="estimate the frames nearest the ticks of a grid at HZ on the time "
+                     "line every camera node shares (wall clock for cameras, media time for "
+                     "files), every 2nd, 4th ... tick when this machine cannot keep up, so "
+                     "that the nodes' views pair (default %(default)g; 0: the newest frame "
+                     "whenever pose estimation is free)")
     cam.add_argument("--wait-fuser", type=float, default=0.0, metavar="S",
                      help="wait up to S seconds for a fuser before starting (for files)")
     add_dds_options(cam)
@@ -144,6 +155,7 @@ def run_camera(args: argparse.Namespace) -> int:
     settings = PipelineSettings(
         realtime=args.realtime, max_frames=args.max_frames, duration_s=args.duration,
         smooth=False, classify=False, write_video=False, image_fps=args.fps, loop=args.loop,
+        sample_hz=args.sample_hz or None,
         pose=PoseSettings(min_detection_confidence=args.min_detection_confidence,
                           min_tracking_confidence=args.min_tracking_confidence,
                           model=args.pose_model, task_model=args.task_model))

@@ -10,15 +10,15 @@ import time
 import numpy as np
 import pytest
 
-from capture.frameset import LatestFrames
+from capture.frameset import LatestFrames, SampleGrid
 from capture.workers import EndOfStream
 from iaso.frames import Frame
 
 FPS = 30.0
 
 
-def _frame(cam: int, k: int, t: float) -> Frame:
-    return Frame(cam, k, t, t, t, np.zeros((2, 2, 3), np.uint8))
+def _frame(cam: int, k: int, t: float, unix_s: float | None = None) -> Frame:
+    return Frame(cam, k, t, t, t if unix_s is None else unix_s, np.zeros((2, 2, 3), np.uint8))
 
 
 def _two_workers_at_120_fps(board: LatestFrames, estimate_s, start_s=(0.0, 0.0),
@@ -159,3 +159,77 @@ def test_a_camera_that_stalls_is_not_waited_for():
     after = [f.index for f in got[0] if f.index >= 60]
     assert len(after) >= 100  # of 300 frames in 2.5 s; a 0.3 s wait per set would give 8
     assert len(got[0]) + board.dropped[0] == 360
+
+
+def _camera_node(board: LatestFrames, estimate_s: float, frames: int = 240,
+                 time_origin_s: float = 0.0, unix_origin_s: float | None = None) -> list[int]:
+    """One camera at 120 fps into ``board`` (a camera node's), its worker estimating for
+    ``estimate_s``: the indices it took. Frame ``k`` is at ``time_origin_s + k / 120`` on
+    the node's own time line and, given ``unix_origin_s``, at ``unix_origin_s + k / 120``
+    on the wall clock."""
+    taken: list[int] = []
+
+    def worker():
+        while not isinstance(item := board.take(0), EndOfStream):
+            taken.append(item.index)
+            time.sleep(estimate_s)
+
+    thread = threading.Thread(target=worker)
+    thread.start()
+    t0 = time.monotonic()
+    for k in range(frames):
+        time.sleep(max(0.0, t0 + k / 120 - time.monotonic()))
+        board.put(_frame(0, k, time_origin_s + k / 120,
+                         None if unix_origin_s is None else unix_origin_s + k / 120))
+    board.end(EndOfStream(0))
+    thread.join(timeout=5)
+    assert not thread.is_alive()  # the end marker came, though no frame reached a new tick
+    return taken
+
+
+def test_camera_nodes_of_different_speeds_estimate_the_same_moments():
+    """Two camera nodes (one camera each, no shared worker to keep in step with) on a
+    120 Hz grid of their files' media time: the one estimating in 20 ms takes every 4th
+    tick, the one estimating in 45 ms every 8th, so every moment the slower estimates the
+    faster estimates too, and the fuser pairs them. Without the grid, each took its newest
+    frame whenever free, and few of their moments met."""
+    got = {}
+
+    def node(name, estimate_s, grid):
+        board = LatestFrames(1, 0.5 / 120, grid=SampleGrid(120.0) if grid else None)
+        got[name] = (_camera_node(board, estimate_s), board)
+
+    for grid in (True, False):
+        threads = [threading.Thread(target=node, args=(n, e, grid))
+                   for n, e in (("fast", 0.020), ("slow", 0.045))]
+        for t in threads:
+            t.start()
+        for t in threads:
+            t.join()
+        (fast, fast_board), (slow, slow_board) = got["fast"], got["slow"]
+        met = len(set(fast) & set(slow)) / len(slow)
+        if not grid:
+            assert met < 0.6  # what the nodes did before
+            continue
+        assert (fast_board.stride, slow_board.stride) == (4, 8)
+        assert met >= 0.9
+        assert sum(k % 8 == 0 for k in slow) >= 0.9 * len(slow)  # the ticks of its stride
+        assert len(slow) >= 15 and len(fast) >= 35  # 2 s: not held back more than a stride
+
+
+def test_a_grid_on_the_wall_clock_meets_nodes_whose_time_lines_differ():
+    """Live cameras on two machines: each node's session clock starts when it starts (its
+    frames' ``time_s`` differ by 3.7 s), their wall clocks agree; on the wall-clock grid
+    both estimate the same moments."""
+    unix0 = 1_797_000_000.0
+    taken = [_camera_node(LatestFrames(1, 0.5 / 120, grid=SampleGrid(120.0, wall=True)),
+                          0.020, frames=120, time_origin_s=origin, unix_origin_s=unix0)
+             for origin in (0.0, -3.7)]
+    assert len(set(taken[0]) & set(taken[1])) >= 0.8 * max(map(len, taken))
+
+
+def test_a_sample_grid_is_for_one_camera():
+    with pytest.raises(ValueError, match="one camera per process"):
+        LatestFrames(2, 0.01, grid=SampleGrid(60.0))
+    with pytest.raises(ValueError, match="positive number, got 0"):
+        SampleGrid(0.0)

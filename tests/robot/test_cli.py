@@ -41,6 +41,15 @@ def test_unit_range_flags(capsys, args):
     assert f"argument {args[-2]}: must be between 0 and 1, got {float(args[-1])}" in err
 
 
+@pytest.mark.parametrize("value", ["-1", "nan", "2000", "fast"])
+def test_a_sample_rate_that_is_no_rate_is_one_line(capsys, value):
+    with pytest.raises(SystemExit) as exit_:
+        main(["node", "camera", "--source", "0", "--name", "cam01", "--sample-hz", value])
+    err = capsys.readouterr().err
+    assert exit_.value.code == 2 and err.count("\n") == 1
+    assert "argument --sample-hz: " in err
+
+
 def test_record_publish_checks_its_options_before_capturing(demo, tmp_path, capsys):
     rc = main(["record", "--source", str(demo / "videos" / "cam01.mp4"), "--out",
                str(tmp_path / "take"), "--publish", "--topic-prefix", "/9"])

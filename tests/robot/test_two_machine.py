@@ -78,6 +78,34 @@ def test_fuser_session_matches_the_single_process_recording(published_record, fu
     assert info.extra["robot"]["silent"] == [] and info.extra["robot"]["dropped"] == {}
 
 
+def test_camera_nodes_played_as_cameras_estimate_views_that_pair(demo, demo_rig_file,
+                                                                   domain_id, env, tmp_path):
+    """Two ``iaso node camera --realtime`` (the demo's 100 frames played as 60 fps cameras,
+    each process estimating what it can) and a fuser: on their shared sample grid the nodes
+    estimate frames of the same moments, so nearly every view pairs. Before the grid each
+    node took its newest frame whenever free, and on two cores 19-30 of about 190 instants
+    of a benchmark take had both views."""
+    out = tmp_path / "take"
+    dom = str(domain_id + 3)
+    fuser = iaso("node", "fuser", "--calibration", str(demo_rig_file), "--cameras",
+                 "cam01,cam02", "--out", str(out), "--no-smooth", "--until-end",
+                 "--domain-id", dom, env=env, log=tmp_path / "fuser.log")
+    cams = [iaso("node", "camera", "--source", str(demo / "videos" / f"{name}.mp4"),
+                 "--name", name, "--realtime", "--wait-fuser", "30", "--domain-id", dom,
+                 env=env, log=tmp_path / f"{name}.log") for name in ("cam01", "cam02")]
+    for p, name in zip(cams, ("cam01", "cam02"), strict=True):
+        assert p.wait(timeout=120) == 0, (tmp_path / f"{name}.log").read_text()
+    assert fuser.wait(timeout=60) == 0, (tmp_path / "fuser.log").read_text()
+    info = read_session_info(out)
+    views = [s.frames for s in info.sources]
+    assert min(views) >= 8, views  # 1.7 s of video, at 3.75 Hz or more
+    for s in info.sources:
+        assert s.unpaired <= 0.2 * s.frames, (s.name, s.unpaired, s.frames)
+    table = csvio.read_pose3d(out / "pose3d.csv")
+    assert (table.ncams.max(axis=1) == 2).sum() >= 0.8 * min(views)
+    assert "grid on the media time" in (tmp_path / "cam01.log").read_text()
+
+
 def test_fuser_survives_a_killed_camera(demo, demo_rig_file, domain_id, env, tmp_path):
     out = tmp_path / "take"
     dom = str(domain_id + 2)
