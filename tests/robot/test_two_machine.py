@@ -83,8 +83,8 @@ def test_camera_nodes_played_as_cameras_estimate_views_that_pair(demo, demo_rig_
     """Two ``iaso node camera --realtime`` (the demo's 100 frames played as 60 fps cameras,
     each process estimating what it can) and a fuser: on their shared sample grid the nodes
     estimate frames of the same moments, so nearly every view pairs. Before the grid each
-    node took its newest frame whenever free, and on two cores 19-30 of about 190 instants
-    of a benchmark take had both views."""
+    node took its newest frame whenever free: on two cores, 19-30 positions from 190-212
+    instants of a benchmark take (most instants had one view)."""
     out = tmp_path / "take"
     dom = str(domain_id + 3)
     fuser = iaso("node", "fuser", "--calibration", str(demo_rig_file), "--cameras",
