@@ -16,6 +16,13 @@ frames are handed out as *sets*:
   are estimating (a worker far later than its usual estimation time is not waited for), so
   the workers run in step: each set's views are estimated together from its newest moment
   and every one of them pairs;
+- sets are paced: one opens no sooner than `SET_PACE` times the workers' mean estimation
+  time after the one before. Workers estimating back to back keep every core busy, and
+  then the readers, the fusion of the instant just paired and the next estimations all
+  wait for one another: on two cores with two 60 fps 1080x1920 files played as cameras,
+  frame to topic took a median of 126-140 ms (p95 188-199 ms) unpaced against 93-106 ms
+  (p95 145-161 ms) with sets 1.5 estimation times apart, for 12-20 % fewer instants.
+  Where the machine cannot keep up, frames are dropped, not time;
 - a set whose frame of a camera is still to come holds both sides, for at most
   `PENDING_WAIT_S`: no worker opens the next set before that frame has come, and that
   camera's worker does not open a set of its own from its older frames. A reader that
@@ -58,6 +65,9 @@ HUNG_FACTOR = 3.0  # a worker busy this many times its mean estimation time is n
 MIN_WAIT_S = 0.05  # ... nor less than this
 FIRST_ESTIMATE_S = 1.0  # a worker's first estimation (no mean yet) is waited for this long
 PENDING_WAIT_S = 0.3  # a set's frame still to come from a late reader is waited for this long
+#: A set opens no sooner than this many times the workers' mean estimation time after the
+#: one before (module notes: the rest of the interval is left to the readers and the fusion)
+SET_PACE = 1.5
 
 
 STRIDE_MARGIN = 1.15  # a stride is kept up with when its period is this times the estimation
@@ -135,6 +145,7 @@ class LatestFrames:
         self._taken_s = [-math.inf] * n_cameras  # time of the frame each worker took last
         self._busy_since: list[float | None] = [None] * n_cameras
         self._busy_s = [0.0] * n_cameras  # running mean of each worker's estimation time
+        self._opened = -math.inf  # when the last set opened (clock)
         #: per camera: frames replaced by newer ones before a worker took them
         self.dropped = [0] * n_cameras
 
@@ -254,6 +265,8 @@ class LatestFrames:
         for other in range(self.n):
             if other != camera:
                 wait = max(wait, self._pending(other))
+        if self.n > 1:  # paced (module notes); one camera has no set to fuse, nothing to pace
+            wait = max(wait, self._opened + SET_PACE * max(self._busy_s) - now)
         return wait
 
     def _open_set(self, camera: int) -> Frame | None:
@@ -285,6 +298,7 @@ class LatestFrames:
                 self._aside(other, cand.popleft())
             elif not cand or cand[-1].time_s < t:
                 self._expect(other, t)  # its frame of the moment is still to come
+        self._opened = self.clock()
         k = _nearest(frames, t)
         if abs(frames[k].time_s - t) > self.tolerance_s:
             self._expect(camera, t)

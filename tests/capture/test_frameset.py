@@ -10,7 +10,7 @@ import time
 import numpy as np
 import pytest
 
-from capture.frameset import LatestFrames, SampleGrid
+from capture.frameset import SET_PACE, LatestFrames, SampleGrid
 from capture.workers import EndOfStream
 from iaso.frames import Frame
 
@@ -100,6 +100,34 @@ def test_every_frame_is_estimated_or_dropped_and_workers_fall_into_step():
         assert len(got) > 60  # not held back: about 1 / 12 ms, less the waits
     same = {f.index for f in taken[0]} & {f.index for f in taken[1]}
     assert len(same) >= 0.8 * min(len(taken[0]), len(taken[1]))
+
+
+def test_sets_are_paced_to_leave_the_machine_room():
+    """Workers estimating in 12 ms get a set no sooner than `SET_PACE` times that after
+    the one before (the readers and the fusion of the instant get the cores in between),
+    and the views still all pair."""
+    board = LatestFrames(2, 0.5 / 120)
+    opened: list[float] = []
+
+    class Watched:  # the board, with the moments worker 0 got its frames
+        def take(self, cam, timeout=None):
+            item = board.take(cam, timeout)
+            if cam == 0 and not isinstance(item, EndOfStream):
+                opened.append(time.monotonic())
+            return item
+
+        def put(self, frame):
+            board.put(frame)
+
+        def end(self, marker):
+            board.end(marker)
+
+    taken = _two_workers_at_120_fps(Watched(), lambda cam, n: 0.012)
+    gaps = np.diff(opened)
+    assert np.median(gaps) >= 0.95 * SET_PACE * 0.012
+    assert len(taken[0]) >= 0.7 * 2.0 / (SET_PACE * 0.012 + 1 / 120)  # not held back more
+    same = {f.index for f in taken[0]} & {f.index for f in taken[1]}
+    assert len(same) >= 0.9 * max(len(taken[0]), len(taken[1]))
 
 
 def test_the_end_marker_comes_after_the_frames():
