@@ -68,8 +68,6 @@ PENDING_WAIT_S = 0.3  # a set's frame still to come from a late reader is waited
 #: A set opens no sooner than this many times the workers' mean estimation time after the
 #: one before (module notes: the rest of the interval is left to the readers and the fusion)
 SET_PACE = 1.5
-
-
 STRIDE_MARGIN = 1.15  # a stride is kept up with when its period is this times the estimation
 MAX_STRIDE = 64  # ticks: the coarsest stride (about 1 Hz on a 60 Hz grid)
 
@@ -265,7 +263,7 @@ class LatestFrames:
         for other in range(self.n):
             if other != camera:
                 wait = max(wait, self._pending(other))
-        if self.n > 1:  # paced (module notes); one camera has no set to fuse, nothing to pace
+        if self.n > 1:  # paced (module notes); one camera's one pose graph leaves a core free
             wait = max(wait, self._opened + SET_PACE * max(self._busy_s) - now)
         return wait
 
