@@ -13,9 +13,11 @@ Modes, in the same run:
 ``--busy`` adds one CPU-bound process (``while True: pass``) beside every take.
 
 Per take it prints the subscriber's median / p95 / max latency, the frames each camera
-estimated (rows of ``pose2d_camN.csv``), and for ``single`` the per-stage figures of
-``session.json`` ``quality.latency_ms`` (capture stamp -> left pose estimation, paired,
-fused, published) and the start-up time (command to first instant) when the take has them.
+estimated (rows of ``pose2d_camN.csv``), the per-stage figures of ``session.json``
+``quality.latency_ms`` (capture stamp -> left pose estimation, paired, fused, published;
+for ``two``, "pose" is the view's arrival at the fuser) and the start-up time (command to
+first instant) when the take has them. The two-process mode's camera nodes start playing
+together `TWO_START_S` after the command (``--start-at``), so its start-up time is that.
 
 Run (a quiet machine for figures to quote):
     GLOG_minloglevel=2 .venv/bin/python benchmarks/bench_latency.py [--runs 5] [--busy]
@@ -44,6 +46,11 @@ sys.path.insert(0, str(ROOT))
 
 DOMAIN = 230
 CAMERAS = ("cam01", "cam02")
+#: The two-process mode's camera nodes start playing their files together, this long after
+#: the command (`iaso node camera --start-at`; their start-up takes 2-3 s here). Started on
+#: their own, the node ready last began up to a second late, and since files pair on media
+#: time every instant waited that long for its view.
+TWO_START_S = 5.0
 
 
 def looped_video(src: Path, frames: int, out: Path) -> Path:
@@ -129,8 +136,10 @@ def take(mode: str, videos: list[Path], calibration: Path, tmp: Path, busy: bool
             fuser = _iaso("node", "fuser", "--calibration", str(calibration), "--cameras",
                           ",".join(CAMERAS), "--out", str(out), "--until-end", *dom,
                           log=tmp / "fuser.log")
+            start = ["--start-at", f"{t_start + TWO_START_S:.3f}"]
             procs = [_iaso("node", "camera", "--source", str(v), "--name", name,
-                           "--realtime", "--wait-fuser", "30", *dom, log=tmp / f"{name}.log")
+                           "--realtime", "--wait-fuser", "30", *start, *dom,
+                           log=tmp / f"{name}.log")
                      for v, name in zip(videos, CAMERAS, strict=True)] + [fuser]
         for p in procs:
             if p.wait(timeout=300) != 0:

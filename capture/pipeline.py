@@ -74,6 +74,9 @@ class PipelineSettings:
     #: one live camera (``iaso node camera``): estimate its frames nearest the ticks of a grid
     #: at this rate, shared with the other camera nodes (`capture.producer.ProducerSettings`)
     sample_hz: float | None = None
+    #: files read ``realtime`` start playing at this wall-clock time (unix s; camera nodes
+    #: playing files together, `capture.producer.ProducerSettings`)
+    start_unix: float | None = None
 
 
 @dataclass
@@ -347,7 +350,8 @@ class Pipeline:
                                 copy_sources=self._copy_sources()))
         self.producer = LocalProducer(
             self.sources, ProducerSettings(realtime=st.realtime, max_frames=st.max_frames,
-                                           pose=st.pose, sample_hz=st.sample_hz),
+                                           pose=st.pose, sample_hz=st.sample_hz,
+                                           start_unix=st.start_unix),
             self.stop_event, estimators)
         live = self.producer.live
         self.consumer = TakeConsumer(

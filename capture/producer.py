@@ -56,6 +56,9 @@ class ProducerSettings:
     max_frames: int | None = None
     pose: PoseSettings = field(default_factory=PoseSettings)
     sample_hz: float | None = None
+    #: files paced ``realtime`` hand on their first frame at this wall-clock time (unix s):
+    #: processes playing files as cameras (camera nodes) then play the same moments together
+    start_unix: float | None = None
 
 
 class LocalProducer:
@@ -127,7 +130,8 @@ class LocalProducer:
         for src in self.sources:
             if self.board is not None:
                 self.readers.append(SourceReader(src, self.board, self.stop,
-                                                 realtime=st.realtime, go=go))
+                                                 realtime=st.realtime, go=go,
+                                                 start_unix=st.start_unix))
                 frames = self.board.slot(src.camera)
             else:
                 frames = InlineFrames(src, st.max_frames)

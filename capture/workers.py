@@ -56,13 +56,17 @@ class SourceReader(threading.Thread):
     cameras' frames stay frames of the same moments, which the pose workers then pair."""
 
     def __init__(self, source: FrameSource, frames, stop: threading.Event, *,
-                 realtime: bool = False, go: threading.Event | None = None):
+                 realtime: bool = False, go: threading.Event | None = None,
+                 start_unix: float | None = None):
         """``go``: frames are handed on from when it is set (the pose graphs are ready); a
-        paced file has its first frame decoded before."""
+        paced file has its first frame decoded before. ``start_unix``: a paced file hands on
+        its first frame at this wall-clock time (not before ``go``), so that files played as
+        cameras in several processes play their moments at the same time."""
         super().__init__(name=f"reader-{source.camera}", daemon=True)
         self.source, self.frames, self.stop = source, frames, stop
         self.realtime = realtime
         self.go = go
+        self.start_unix = start_unix
         self.read_count = 0
 
     def run(self) -> None:
@@ -75,6 +79,8 @@ class SourceReader(threading.Thread):
                     return
             if not paced:
                 frame = self.source.read()
+            elif self.start_unix is not None:
+                self._wait_for_start()
             t_start, t_first = time.monotonic(), frame.time_s if frame is not None else 0.0
             while frame is not None and not self.stop.is_set():
                 self.read_count += 1
@@ -92,6 +98,15 @@ class SourceReader(threading.Thread):
         except Exception as err:  # any other: the take fails with it, never waits for ever
             error = err
         self.frames.end(EndOfStream(self.source.camera, error))
+
+
+    def _wait_for_start(self) -> None:
+        late = time.time() - self.start_unix
+        if late > 0:
+            log.warning("%s: ready %.2f s after the start time asked for; starting now",
+                        self.source.spec, late)
+        while not self.stop.is_set() and (left := self.start_unix - time.time()) > 0:
+            time.sleep(min(left, 0.1))
 
 
 class InlineFrames:

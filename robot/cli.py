@@ -10,6 +10,7 @@ from pathlib import Path
 
 from capture.pose_models import DEFAULT_MODEL, MODELS
 from iaso.argtypes import non_negative_int, number, positive_float, positive_int, unit_float
+from iaso.errors import UsageError
 
 log = logging.getLogger(__name__)
 #: The finest sample grid of ``iaso node camera`` (Hz): the frame rate of most cameras; a
@@ -109,6 +110,10 @@ def _register_camera(nsub) -> None:
                      "files), every 2nd, 4th ... tick when this machine cannot keep up, so "
                      "that the nodes' views pair (default %(default)g; 0: the newest frame "
                      "whenever pose estimation is free)")
+    cam.add_argument("--start-at", type=positive_float, metavar="UNIX",
+                     help="with --realtime: a file starts playing at this wall-clock time "
+                     "(seconds since 1970), so that files played as cameras by several nodes "
+                     "play the same moments together")
     cam.add_argument("--wait-fuser", type=float, default=0.0, metavar="S",
                      help="wait up to S seconds for a fuser before starting (for files)")
     add_dds_options(cam)
@@ -147,6 +152,8 @@ def _stop_on_signals(stop):
 
 
 def run_camera(args: argparse.Namespace) -> int:
+    if args.start_at is not None and not args.realtime:
+        raise UsageError("--start-at plays a file as a camera: it needs --realtime")
     from capture.pipeline import PipelineSettings
     from capture.pose import PoseSettings
     from robot.camera_node import run_camera_node
@@ -155,7 +162,7 @@ def run_camera(args: argparse.Namespace) -> int:
     settings = PipelineSettings(
         realtime=args.realtime, max_frames=args.max_frames, duration_s=args.duration,
         smooth=False, classify=False, write_video=False, image_fps=args.fps, loop=args.loop,
-        sample_hz=args.sample_hz or None,
+        sample_hz=args.sample_hz or None, start_unix=args.start_at,
         pose=PoseSettings(min_detection_confidence=args.min_detection_confidence,
                           min_tracking_confidence=args.min_tracking_confidence,
                           model=args.pose_model, task_model=args.task_model))

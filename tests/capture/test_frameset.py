@@ -11,8 +11,10 @@ import numpy as np
 import pytest
 
 from capture.frameset import SET_PACE, LatestFrames, SampleGrid
-from capture.workers import EndOfStream
+from capture.workers import EndOfStream, SourceReader
 from iaso.frames import Frame
+from iaso.videofile import VideoFileSource
+from tests.videos import encoded_video
 
 FPS = 30.0
 
@@ -261,3 +263,19 @@ def test_a_sample_grid_is_for_one_camera():
         LatestFrames(2, 0.01, grid=SampleGrid(60.0))
     with pytest.raises(ValueError, match="positive number, got 0"):
         SampleGrid(0.0)
+
+
+def test_a_file_played_as_a_camera_starts_at_the_time_asked(tmp_path):
+    """``iaso node camera --start-at``: camera nodes playing files start together, so
+    their same moments come at the same time (files pair on media time: a node started
+    0.5 s late made every instant wait 0.5 s for its view)."""
+    path = encoded_video(tmp_path / "v.mp4", 10)
+    board = LatestFrames(1, 0.5 / 30)
+    start = time.time() + 0.4
+    with VideoFileSource(str(path), 0) as src:
+        reader = SourceReader(src, board, threading.Event(), realtime=True, start_unix=start)
+        reader.start()
+        first = board.take(0, timeout=5.0)
+        reader.join(timeout=5)
+    assert first.index == 0
+    assert start <= first.unix_time_s < start + 0.1

@@ -50,6 +50,13 @@ def test_a_sample_rate_that_is_no_rate_is_one_line(capsys, value):
     assert "argument --sample-hz: " in err
 
 
+def test_a_start_time_needs_a_file_played_as_a_camera(capsys):
+    assert main(["node", "camera", "--source", "a.mp4", "--name", "cam01",
+                 "--start-at", "1797000000"]) == 2
+    err = capsys.readouterr().err
+    assert err == "iaso: error: --start-at plays a file as a camera: it needs --realtime\n"
+
+
 def test_record_publish_checks_its_options_before_capturing(demo, tmp_path, capsys):
     rc = main(["record", "--source", str(demo / "videos" / "cam01.mp4"), "--out",
                str(tmp_path / "take"), "--publish", "--topic-prefix", "/9"])
