@@ -99,7 +99,6 @@ class SourceReader(threading.Thread):
             error = err
         self.frames.end(EndOfStream(self.source.camera, error))
 
-
     def _wait_for_start(self) -> None:
         late = time.time() - self.start_unix
         if late > 0:
