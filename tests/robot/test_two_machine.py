@@ -82,9 +82,10 @@ def test_camera_nodes_played_as_cameras_estimate_views_that_pair(demo, demo_rig_
                                                                    domain_id, env, tmp_path):
     """Two ``iaso node camera --realtime`` (the demo's 100 frames played as 60 fps cameras,
     each process estimating what it can) and a fuser: on their shared sample grid the nodes
-    estimate frames of the same moments, so nearly every view pairs. Before the grid each
-    node took its newest frame whenever free: on two cores, 19-30 positions from 190-212
-    instants of a benchmark take (most instants had one view)."""
+    estimate frames of the same moments, so the slower node's views pair (but for the first
+    ones, while each node learns its stride). Before the grid each node took its newest
+    frame whenever free: 14 of 17 views unpaired here, and on two cores 19-30 positions from
+    190-212 instants of a benchmark take."""
     out = tmp_path / "take"
     dom = str(domain_id + 3)
     fuser = iaso("node", "fuser", "--calibration", str(demo_rig_file), "--cameras",
@@ -98,11 +99,14 @@ def test_camera_nodes_played_as_cameras_estimate_views_that_pair(demo, demo_rig_
     assert fuser.wait(timeout=60) == 0, (tmp_path / "fuser.log").read_text()
     info = read_session_info(out)
     views = [s.frames for s in info.sources]
-    assert min(views) >= 8, views  # 1.7 s of video, at 3.75 Hz or more
-    for s in info.sources:
-        assert s.unpaired <= 0.2 * s.frames, (s.name, s.unpaired, s.frames)
+    assert min(views) >= 5, views  # 1.7 s of video at 3.75 Hz or more (a stride of 16)
+    # the slower node's ticks are ticks of the faster one's too, so its views pair (the
+    # faster one's views at ticks the slower skipped make instants of one view)
+    slower = min(info.sources, key=lambda s: s.frames)
+    assert slower.unpaired <= 0.3 * slower.frames, [(s.name, s.unpaired, s.frames)
+                                                    for s in info.sources]
     table = csvio.read_pose3d(out / "pose3d.csv")
-    assert (table.ncams.max(axis=1) == 2).sum() >= 0.8 * min(views)
+    assert (table.ncams.max(axis=1) == 2).sum() >= 0.7 * min(views)
     assert "grid on the media time" in (tmp_path / "cam01.log").read_text()
 
 
