@@ -316,7 +316,7 @@ class LatestFrames:
         tick = math.floor(newest / self.stride + 1e-6) * self.stride
         if tick <= self._tick:
             return None
-        k = min(range(len(frames)), key=lambda i: abs(grid.time(frames[i]) * grid.hz - tick))
+        k = _nearest(frames, tick / grid.hz, grid.time)
         frame = frames[k]
         for _ in range(k + 1):
             frames.popleft()
@@ -349,9 +349,10 @@ class LatestFrames:
         return frame
 
 
-def _nearest(frames: deque[Frame], t: float) -> int:
-    """Index of the frame of ``frames`` nearest to time ``t``."""
-    return min(range(len(frames)), key=lambda i: abs(frames[i].time_s - t))
+def _nearest(frames: deque[Frame], t: float, at=lambda f: f.time_s) -> int:
+    """Index of the frame of ``frames`` nearest to time ``t`` (on the time line ``at``
+    gives a frame: its ``time_s``, or `SampleGrid.time`)."""
+    return min(range(len(frames)), key=lambda i: abs(at(frames[i]) - t))
 
 
 class CameraSlot:
