@@ -37,22 +37,28 @@ def test_topics_carry_ros2_type_names(published_record):
         assert topic in listing and type_name in listing, listing
 
 
-@pytest.fixture(scope="module")
-def fused_session(demo, demo_rig_file, domain_id, env, tmp_path_factory):
-    tmp = tmp_path_factory.mktemp("two_machine")
+def _fused_take(demo, rig_file, env, dom: str, tmp, *camera_args: str):
+    """The demo's cam01 and cam02 through two ``iaso node camera CAMERA_ARGS`` processes
+    and one ``iaso node fuser`` recording into ``tmp / "take"``, run to their end (logs in
+    ``tmp``); the session folder."""
     out = tmp / "take"
-    dom = str(domain_id + 1)
-    fuser = iaso("node", "fuser", "--calibration", str(demo_rig_file), "--cameras",
+    fuser = iaso("node", "fuser", "--calibration", str(rig_file), "--cameras",
                  "cam01,cam02", "--out", str(out), "--no-smooth", "--until-end",
                  "--domain-id", dom, env=env, log=tmp / "fuser.log")
     cams = [iaso("node", "camera", "--source", str(demo / "videos" / f"{name}.mp4"),
-                 "--name", name, "--max-frames", str(DEMO_FRAMES), "--wait-fuser", "30",
-                 "--domain-id", dom, env=env, log=tmp / f"{name}.log")
-            for name in ("cam01", "cam02")]
+                 "--name", name, *camera_args, "--wait-fuser", "30", "--domain-id", dom,
+                 env=env, log=tmp / f"{name}.log") for name in ("cam01", "cam02")]
     for p, name in zip(cams, ("cam01", "cam02"), strict=True):
         assert p.wait(timeout=120) == 0, (tmp / f"{name}.log").read_text()
     assert fuser.wait(timeout=60) == 0, (tmp / "fuser.log").read_text()
     return out
+
+
+@pytest.fixture(scope="module")
+def fused_session(demo, demo_rig_file, domain_id, env, tmp_path_factory):
+    return _fused_take(demo, demo_rig_file, env, str(domain_id + 1),
+                       tmp_path_factory.mktemp("two_machine"), "--max-frames",
+                       str(DEMO_FRAMES))
 
 
 def test_fuser_session_matches_the_single_process_recording(published_record, fused_session):
@@ -86,17 +92,7 @@ def test_camera_nodes_played_as_cameras_estimate_views_that_pair(demo, demo_rig_
     ones, while each node learns its stride). Before the grid each node took its newest
     frame whenever free: 14 of 17 views unpaired here, and on two cores 19-30 positions from
     190-212 instants of a benchmark take."""
-    out = tmp_path / "take"
-    dom = str(domain_id + 3)
-    fuser = iaso("node", "fuser", "--calibration", str(demo_rig_file), "--cameras",
-                 "cam01,cam02", "--out", str(out), "--no-smooth", "--until-end",
-                 "--domain-id", dom, env=env, log=tmp_path / "fuser.log")
-    cams = [iaso("node", "camera", "--source", str(demo / "videos" / f"{name}.mp4"),
-                 "--name", name, "--realtime", "--wait-fuser", "30", "--domain-id", dom,
-                 env=env, log=tmp_path / f"{name}.log") for name in ("cam01", "cam02")]
-    for p, name in zip(cams, ("cam01", "cam02"), strict=True):
-        assert p.wait(timeout=120) == 0, (tmp_path / f"{name}.log").read_text()
-    assert fuser.wait(timeout=60) == 0, (tmp_path / "fuser.log").read_text()
+    out = _fused_take(demo, demo_rig_file, env, str(domain_id + 3), tmp_path, "--realtime")
     info = read_session_info(out)
     views = [s.frames for s in info.sources]
     assert min(views) >= 5, views  # 1.7 s of video at 3.75 Hz or more (a stride of 16)
