@@ -36,7 +36,21 @@ FPS_WINDOW = 30  # recent pose results per camera the status line's fps is measu
 #: At 1 ms it waits a fifth as long (median 1.2 ms instead of 5.2 ms beside a busy
 #: thread, measured here), which is frames estimated sooner and more of them.
 LIVE_SWITCH_INTERVAL_S = 0.001
+#: Threads of the numeric library (OpenBLAS) during a take: the calling thread only. A
+#: take's parallel work is its own threads (a reader and a pose worker per camera), and
+#: what it computes with numpy is small (33 landmarks, a few thousand posture samples).
+#: OpenBLAS's worker thread spins for a while after each product it shares, and in a live
+#: two-camera take here it burnt 4.1 of the process's 16.6 CPU seconds, from MediaPipe.
+TAKE_BLAS_THREADS = 1
 MODEL_READY_TIMEOUT_S = 60.0
+
+
+def take_blas_threads():
+    """Context of a take's numeric work: BLAS on `TAKE_BLAS_THREADS` threads, the library's
+    setting restored after."""
+    from threadpoolctl import threadpool_limits
+
+    return threadpool_limits(limits=TAKE_BLAS_THREADS, user_api="blas")
 
 
 @dataclass(frozen=True)
@@ -83,6 +97,10 @@ class LocalProducer:
         """Run the take into ``consumer`` (paired by ``pairing``) and finish it; its status.
         Any exception, in any thread of the take, ends it ``failed`` with the reason, and is
         raised here."""
+        with take_blas_threads():
+            return self._take(consumer, pairing)
+
+    def _take(self, consumer: TakeConsumer, pairing: Pairing) -> SessionStatus:
         status, reason = SessionStatus.FAILED, ""  # whatever escapes below ends it failed
         own = self.estimators is None
         if own:

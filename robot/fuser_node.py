@@ -21,6 +21,7 @@ from calibration.toml_io import rig_to_dict
 from capture.consumer import POSTURE_COLUMNS, Instant, Limits, Pairing, Sample, TakeConsumer
 from capture.fusion import Fuser
 from capture.latency import LatencyMeter
+from capture.producer import take_blas_threads
 from capture.recorder import RecorderOptions, SessionRecorder, prepare_folder
 from iaso.rig import Rig
 from iaso.session import (
@@ -132,7 +133,8 @@ class FuserNode:
         try:
             reader = RawReader(self.link.reader(KEYPOINTS_TOPIC, Keypoints2D,
                                                 depth=KEYPOINTS_DEPTH), Keypoints2D)
-            status, reason = self._loop(reader)
+            with take_blas_threads():
+                status, reason = self._loop(reader)
         except KeyboardInterrupt:
             status, reason = SessionStatus.STOPPED, STOPPED_ON_REQUEST
         except BaseException as err:

@@ -14,11 +14,13 @@ import time
 import numpy as np
 import pytest
 
+from capture.producer import TAKE_BLAS_THREADS
 from robot import convert, msgs
 from robot.dds import DdsLink
 from robot.fuser_node import KEYPOINTS_TOPIC, FuserNode, FuserSettings
 from tests.rigs import random_points, ring_rig
 from tests.robot.wire import wait_matched
+from tests.threads import blas_threads
 
 N_FRAMES = 20
 FPS = 30.0
@@ -154,3 +156,24 @@ def test_cameras_out_of_sync_are_aligned_in_time(domain_id):
     assert len(instants) == 8
     assert np.median(err[0]) > 1e-3  # the first instant: cam1 has no frame before it
     assert err[1:].max() < 1e-4  # 3.6 mm of motion between the views, aligned away
+
+
+def test_the_fuser_computes_on_one_blas_thread_while_it_runs(domain_id):
+    """As a local take (`capture.producer.take_blas_threads`): BLAS's worker threads would
+    spin beside the camera nodes on the same machine; the pool is given back after."""
+    rig = ring_rig(2)
+    before = blas_threads()
+    during: list[dict[str, int]] = []
+
+    def publish(w) -> None:
+        for k in range(6):
+            for cam in (0, 1):
+                w.write(_message(rig, cam, k))
+            time.sleep(0.02)
+        during.append(blas_threads())
+
+    instants, _ = _run_fuser(domain_id, "/fuser_blas", rig, publish)
+    assert len(instants) == 6
+    assert set(during[0].values()) == {TAKE_BLAS_THREADS}
+    after = blas_threads()
+    assert {k: after[k] for k in before} == before
