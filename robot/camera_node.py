@@ -8,6 +8,7 @@ message tells the fuser not to wait for this camera.
 
 from __future__ import annotations
 
+import dataclasses
 import logging
 import signal
 import time
@@ -80,7 +81,11 @@ class KeypointsSender:
 
 def run_camera_node(spec: str, name: str, link: DdsLink, settings: PipelineSettings, *,
                     wait_subscriber_s: float = 0.0) -> tuple[RunSummary, KeypointsSender]:
-    """Run capture + pose on ``spec`` and publish its keypoints as camera ``name``."""
+    """Run capture + pose on ``spec`` and publish its keypoints as camera ``name``. The node
+    sends views, not 3D (the fuser's): ``settings`` is run without the single-camera room
+    frame, whose floor fits on the take's thread held the views back (2.3 s at once, the
+    first fit, in a take here)."""
+    settings = dataclasses.replace(settings, room_frame=False)
     live = source_kind(spec) == "device"
     sender = KeypointsSender(link, name, msgs.TIME_WALL if live else msgs.TIME_MEDIA)
     if wait_subscriber_s > 0 and not sender.wait_for_subscriber(wait_subscriber_s):
