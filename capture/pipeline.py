@@ -276,7 +276,8 @@ class Pipeline:
         from monocular.live import LiveSettings
 
         return SingleCameraFuser(cam, smooth=st.smooth,
-                                 settings=LiveSettings(subject_height_m=st.subject_height_m))
+                                 settings=LiveSettings(subject_height_m=st.subject_height_m),
+                                 live=st.realtime or src.live)
 
     def _session_info(self, rig: Rig | None, single=None) -> SessionInfo:
         now = time.time()

@@ -23,15 +23,16 @@ from triangulation.filters import OneEuroFilter
 
 class SingleCameraFuser:
     """Camera 0's instants in the room frame (module docstring); keeps no history beyond
-    the bounded one the live floor fit needs."""
+    the bounded one the live floor fit needs. ``live``: a live take, whose floor fits run
+    beside it (`monocular.live.LiveMonocular`'s ``background``)."""
 
     rig: Rig | None = None
 
     def __init__(self, camera: MonoCamera, *, smooth: bool = True,
-                 settings: LiveSettings | None = None):
+                 settings: LiveSettings | None = None, live: bool = False):
         self.camera = camera
         self.smooth = smooth
-        self.live = LiveMonocular(camera, settings)
+        self.live = LiveMonocular(camera, settings, background=live)
         self._filter = OneEuroFilter()
 
     @property

@@ -12,7 +12,9 @@ bone lengths the take has shown so far, and the floor estimated so far:
   direction as up, through the lowest foot landmark seen;
 * every ``refit_s`` of the take (less often once it settles), `monocular.floor.fit_floor`
   on the instants kept (at most ``history_s``, decimated to ``history_fps``), and the room
-  frame follows it from then on.
+  frame follows it from then on. A live take (``background``) fits on a thread of its own
+  and takes the new floor up at the first instant after the fit is done: on the take's
+  thread, the first fit (which imports ``scipy.signal``) held the instants back a second.
 
 `iaso process` fits the floor and the skeleton on the whole take afterwards; what was written
 live says in ``session.json`` that it used the floor as it was known at each instant.
@@ -21,6 +23,7 @@ live says in ``session.json`` that it used the floor as it was known at each ins
 from __future__ import annotations
 
 import math
+import threading
 from collections import deque
 from dataclasses import dataclass, field
 
@@ -192,11 +195,17 @@ class _Lengths:
 
 
 class LiveMonocular:
-    """Causal single-camera 3D (module docstring); one `update` per instant."""
+    """Causal single-camera 3D (module docstring); one `update` per instant. ``background``:
+    floor fits after the first on a thread (a live take); False: each on the caller's
+    thread, at its instant (a file read as fast as possible: the same answer every run)."""
 
-    def __init__(self, camera: MonoCamera, settings: LiveSettings | None = None):
+    def __init__(self, camera: MonoCamera, settings: LiveSettings | None = None, *,
+                 background: bool = False):
         self.camera = camera
         self.s = settings or LiveSettings()
+        self.background = background
+        self._fitting: threading.Thread | None = None
+        self._fitted: tuple[Floor | None, bool] | BaseException | None = None
         self.floor: Floor | None = None
         self.room: RoomFrame | None = None
         self.provisional = True
@@ -297,21 +306,50 @@ class LiveMonocular:
                                   kept[feet], np.nan)  # hidden feet are no contacts
             self._history.append(kept)
             self._last_kept = time_s
+        self._collect()
         if self.room is None or time_s - self._last_refit >= self._refit_every:
             self._last_refit = time_s
             self._refit()
 
     def _refit(self) -> None:
-        """Fit the floor again; once a fit barely moves it (1 deg, 1 cm), the next comes twice
-        as late (at most every ``MAX_REFIT_S``): a settled floor costs next to nothing."""
+        """Fit the floor again: at once, or on a thread when ``background`` (one fit at a
+        time), but for the take's first instant (its provisional floor, the room frame from
+        the start)."""
         pts = np.stack(self._history)
-        try:
-            floor = fit_floor(pts, self.s.history_fps, self.s.floor)
-        except FloorError:
-            if self.floor is not None and not self.provisional:
-                return
-            floor = _provisional(pts, self.s.floor)
-            if floor is None:
+        if not self.background or len(pts) == 1:
+            self._take_up(*_next_floor(pts, self.s))
+        elif self._fitting is None:
+            def fit() -> None:
+                try:
+                    self._fitted = _next_floor(pts, self.s)
+                except BaseException as err:  # raised again on the take's thread
+                    self._fitted = err
+
+            self._fitting = threading.Thread(target=fit, name="floor-fit", daemon=True)
+            self._fitting.start()
+
+    def finish_fit(self, timeout_s: float | None = None) -> None:
+        """Wait (up to ``timeout_s``) for the floor fit running beside the take, and use its
+        floor from the next instant on (the take's end, for its summary)."""
+        if self._fitting is not None:
+            self._fitting.join(timeout_s)
+        self._collect()
+
+    def _collect(self) -> None:
+        """Take up the floor of a background fit that is done."""
+        if self._fitting is not None and not self._fitting.is_alive():
+            self._fitting, fitted = None, self._fitted
+            if isinstance(fitted, BaseException):
+                raise fitted  # a bug in the fit ends the take, as on the take's thread
+            self._take_up(*fitted)
+
+    def _take_up(self, floor: Floor | None, fitted: bool) -> None:
+        """Use ``floor`` from now on: one fitted on the contacts (``fitted``; once a fit
+        barely moves it, 1 deg and 1 cm, the next comes twice as late, at most every
+        ``MAX_REFIT_S``: a settled floor costs next to nothing), or a provisional one, which
+        never replaces a fitted floor."""
+        if not fitted:
+            if floor is None or (self.floor is not None and not self.provisional):
                 return
         else:
             old = None if self.provisional else self.floor
@@ -325,7 +363,9 @@ class LiveMonocular:
         self.room = room_frame(floor)
 
     def summary(self) -> dict:
-        """JSON-ready: the floor the take ended with and how it was found."""
+        """JSON-ready: the floor the take ended with and how it was found (a fit still
+        running beside the take is waited for)."""
+        self.finish_fit()
         out = {"floor": self.floor.summary() if self.floor is not None else None,
                "floor_provisional": self.provisional, "floor_fits": self.floor_fits,
                "intrinsics": self.camera.to_dict(), **self.camera.uncertainty()}
@@ -333,6 +373,15 @@ class LiveMonocular:
             scale = self._stature.scale
             out["height_scale"] = None if scale is None else round(scale, 4)
         return out
+
+
+def _next_floor(points: FloatArray, s: LiveSettings) -> tuple[Floor | None, bool]:
+    """The floor fitted on the instants kept (True), else the provisional one (False; None
+    when there is none)."""
+    try:
+        return fit_floor(points, s.history_fps, s.floor), True
+    except FloorError:
+        return _provisional(points, s.floor), False
 
 
 def _provisional(points: FloatArray, s: FloorSettings) -> Floor | None:

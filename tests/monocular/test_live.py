@@ -96,3 +96,29 @@ def test_the_person_s_height_scales_the_live_skeleton_to_the_person_s_depth():
     assert live.summary()["height_scale"] == pytest.approx(1 / 0.92, abs=1e-3)
     with pytest.raises(UsageError, match=r"subject_height_m: a person's height in metres"):
         LiveSettings(subject_height_m=172.0)
+
+
+def test_a_live_take_fits_the_floor_beside_it_and_uses_each_floor_one_instant_later():
+    """``background`` (a live take): each floor fit runs on a thread, so the take's thread
+    never waits for one; taken up when done, here at the next instant (the fit awaited after
+    every instant): the same floors as fitting at once, each from one instant later."""
+    cam = camera(height_m=1.1, pitch_deg=15.0, roll_deg=4.0)
+    room = skeleton(walk(seconds=8.0, fps=FPS))
+    kp, wl = observe(cam, room)
+    mono = MonoCamera(Camera(cam.name, cam.size, cam.matrix), "synthetic", False)
+    at_once, beside = LiveMonocular(mono), LiveMonocular(mono, background=True)
+    out, later, floors = [], [], []
+    for f in range(len(kp)):
+        out.append(at_once.update(f / FPS, kp[f], wl[f]))
+        later.append(beside.update(f / FPS, kp[f], wl[f]))
+        floors.append(at_once.floor)
+        beside.finish_fit()
+    out, later = np.stack(out), np.stack(later)
+    changed = np.flatnonzero([a is not b for a, b in zip(floors[1:], floors[:-1],
+                                                          strict=True)]) + 1
+    assert len(changed) >= 3
+    same = np.setdiff1d(np.arange(len(kp)), changed)
+    np.testing.assert_allclose(later[same], out[same], atol=1e-9)
+    assert not np.allclose(later[changed], out[changed])
+    assert beside.summary()["floor_fits"] == at_once.floor_fits
+    assert beside.floor.camera_height_m == pytest.approx(at_once.floor.camera_height_m)
