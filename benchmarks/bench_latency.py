@@ -12,7 +12,10 @@ Modes, in the same run:
   two     two ``iaso node camera --realtime`` processes and one ``iaso node fuser``
 ``--busy`` adds one CPU-bound process (``while True: pass``) beside every take.
 
-Per take it prints the subscriber's median / p95 / max latency, the frames each camera
+Before each run's takes it measures the machine: MediaPipe alone on frames of the two videos
+held in memory, one graph per camera on two threads at once (ms a frame, the median), since
+this machine's speed drifts from hour to hour (25 to 35 ms here on one day) and latency
+follows it. Per take it prints the subscriber's median / p95 / max latency, the frames each camera
 estimated (rows of ``pose2d_camN.csv``), the per-stage figures of ``session.json``
 ``quality.latency_ms`` (capture stamp -> left pose estimation, paired, fused, published;
 for ``two``, "pose" is the view's arrival at the fuser) and the start-up time (command to
@@ -105,6 +108,49 @@ def subscriber(domain: int, out: Path) -> None:
             first_unix = first_unix or now
             lat_ms.append(1e3 * (now - (msg.header.stamp.sec + 1e-9 * msg.header.stamp.nanosec)))
     out.write_text(json.dumps({"latency_ms": lat_ms, "first_unix": first_unix}))
+
+
+class PoseAlone:
+    """MediaPipe alone, as the take's pose workers run it: one graph per camera, the cameras
+    on two threads at once, on ``n`` frames of each video decoded beforehand (RGB)."""
+
+    def __init__(self, videos: list[Path], n: int = 20):
+        from capture.pose import PoseEstimator, PoseSettings
+        from iaso.videofile import VideoFileSource
+
+        self.frames = []
+        for v in videos:
+            with VideoFileSource(str(v), 0) as src:
+                self.frames.append([src.read().image for _ in range(n)])
+        self.estimators = [PoseEstimator(PoseSettings()) for _ in videos]
+        for e in self.estimators:
+            e.open()
+
+    def ms_per_frame(self) -> float:
+        """Median ms a frame over both cameras (each graph reset, its first frame untimed)."""
+        import threading
+
+        times: list[float] = []
+
+        def run(est, frames) -> None:
+            est.reset()
+            est.estimate(frames[0], channels="rgb")
+            for f in frames[1:]:
+                t = time.perf_counter()
+                est.estimate(f, channels="rgb")
+                times.append(1e3 * (time.perf_counter() - t))
+
+        threads = [threading.Thread(target=run, args=(e, f))
+                   for e, f in zip(self.estimators, self.frames, strict=True)]
+        for t in threads:
+            t.start()
+        for t in threads:
+            t.join()
+        return statistics.median(times)
+
+    def close(self) -> None:
+        for e in self.estimators:
+            e.close()
 
 
 def _iaso(*args: str, log: Path) -> subprocess.Popen:
@@ -213,12 +259,20 @@ def main() -> int:
         print(f"{args.frames} frames per camera at 60 fps, {os.cpu_count()} cores, "
               f"{'one busy process beside' if args.busy else 'nothing else started'}, "
               f"load average before: {os.getloadavg()[0]:.1f}", flush=True)
+        machine = PoseAlone(videos)
+        speeds: list[float] = []
         for run in range(args.runs):
+            speeds.append(machine.ms_per_frame())
+            print(f"run {run + 1}: MediaPipe alone {speeds[-1]:.1f} ms a frame (two cameras "
+                  "at once)", flush=True)
             for mode in modes:  # interleaved: both modes see the same machine
                 r = take(mode, videos, cal, Path(tmp) / f"{mode}{run}", args.busy)
                 results[mode].append(r)
                 print(_line(mode, r), flush=True)
+        machine.close()
     print("summary (median over runs; worst run in brackets):")
+    print(f"  machine: MediaPipe alone {statistics.median(speeds):.1f} ms a frame "
+          f"[{max(speeds):.1f}]")
     for mode, rs in results.items():
         med = statistics.median(r["median"] for r in rs)
         p95 = statistics.median(r["p95"] for r in rs)
