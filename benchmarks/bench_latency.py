@@ -14,13 +14,15 @@ Modes, in the same run:
 
 Before each run's takes it measures the machine: MediaPipe alone on frames of the two videos
 held in memory, one graph per camera on two threads at once (ms a frame, the median), since
-this machine's speed drifts from hour to hour (25 to 35 ms here on one day) and latency
-follows it. Per take it prints the subscriber's median / p95 / max latency, the frames each camera
-estimated (rows of ``pose2d_camN.csv``), the per-stage figures of ``session.json``
+this machine's speed drifts from hour to hour (25 to 37 ms here on one day) and latency
+follows it. Per take it prints the subscriber's median / p95 / max latency, the frames each
+camera estimated (rows of ``pose2d_camN.csv``), the per-stage figures of ``session.json``
 ``quality.latency_ms`` (capture stamp -> left pose estimation, paired, fused, published;
-for ``two``, "pose" is the view's arrival at the fuser) and the start-up time (command to
-first instant) when the take has them. The two-process mode's camera nodes start playing
-together `TWO_START_S` after the command (``--start-at``), so its start-up time is that.
+for ``two``, "pose" is the view's arrival at the fuser), the start-up time (command to
+first instant) when the take has them, and the share of the machine's CPU time its host took
+during the take (steal time in ``/proc/stat``: a virtual machine's neighbours). The
+two-process mode's camera nodes start playing together `TWO_START_S` after the command
+(``--start-at``), so its start-up time is that.
 
 Run (a quiet machine for figures to quote):
     GLOG_minloglevel=2 .venv/bin/python benchmarks/bench_latency.py [--runs 5] [--busy]
@@ -159,6 +161,15 @@ def _iaso(*args: str, log: Path) -> subprocess.Popen:
                             stderr=subprocess.STDOUT, cwd=ROOT)
 
 
+def _cpu_jiffies() -> tuple[int, int]:
+    """(steal, total) jiffies of the machine so far (``/proc/stat``; zeros elsewhere)."""
+    try:
+        fields = [int(x) for x in Path("/proc/stat").read_text().split("\n", 1)[0].split()[1:]]
+    except (OSError, ValueError):
+        return 0, 0
+    return (fields[7] if len(fields) > 7 else 0), sum(fields[:8])
+
+
 def _rows(path: Path) -> int:
     return max(0, len(path.read_text().splitlines()) - 1) if path.is_file() else 0
 
@@ -172,6 +183,7 @@ def take(mode: str, videos: list[Path], calibration: Path, tmp: Path, busy: bool
     time.sleep(1.0)  # the subscriber joins the domain before anything is published
     out = tmp / "take"
     dom = ["--domain-id", str(DOMAIN)]
+    cpu0 = _cpu_jiffies()
     t_start = time.time()
     try:
         if mode == "single":
@@ -198,6 +210,7 @@ def take(mode: str, videos: list[Path], calibration: Path, tmp: Path, busy: bool
         if hog is not None:
             hog.kill()
             hog.wait()
+    cpu1 = _cpu_jiffies()
     data = json.loads(got.read_text())
     lat = sorted(data["latency_ms"])
     info = json.loads((out / "session.json").read_text())
@@ -207,7 +220,8 @@ def take(mode: str, videos: list[Path], calibration: Path, tmp: Path, busy: bool
            "estimated": [_rows(out / f"pose2d_cam{c}.csv") for c in range(len(videos))],
            "stages": (info.get("quality") or {}).get("latency_ms"),
            "instants": info.get("frames_3d", 0),
-           "first_instant_s": None}
+           "first_instant_s": None,
+           "steal": (cpu1[0] - cpu0[0]) / max(1, cpu1[1] - cpu0[1])}
     first = (info.get("extra") or {}).get("first_instant_unix")
     if first is not None:
         res["first_instant_s"] = first - t_start
@@ -221,6 +235,7 @@ def _line(mode: str, r: dict) -> str:
             f"{' + '.join(map(str, r['estimated']))} = {sum(r['estimated'])}")
     if r["first_instant_s"] is not None:
         text += f"; first instant {r['first_instant_s']:.2f} s after the command"
+    text += f"; CPU stolen by the host {100 * r['steal']:.1f} %"
     if r["stages"]:
         text += "\n         stages (from capture): " + ", ".join(
             f"{k} {v['median']:.0f}/{v['p95']:.0f}/{v['max']:.0f}" for k, v in
