@@ -14,8 +14,8 @@ Modes, in the same run:
 
 Before each run's takes it measures the machine: MediaPipe alone on frames of the two videos
 held in memory, one graph per camera on two threads at once (ms a frame, the median), since
-this machine's speed drifts from hour to hour (25 to 37 ms here on one day) and latency
-follows it. Per take it prints the subscriber's median / p95 / max latency, the frames each
+this machine's speed drifts from hour to hour (24 to 39 ms a frame on one day) and the
+latency follows it. Per take it prints the subscriber's median / p95 / max latency, the frames each
 camera estimated (rows of ``pose2d_camN.csv``), the per-stage figures of ``session.json``
 ``quality.latency_ms`` (capture stamp -> left pose estimation, paired, fused, published;
 for ``two``, "pose" is the view's arrival at the fuser), the start-up time (command to
