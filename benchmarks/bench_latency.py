@@ -14,7 +14,7 @@ Modes, in the same run:
 
 Before each run's takes it measures the machine: MediaPipe alone on frames of the two videos
 held in memory, one graph per camera on two threads at once (ms a frame, the median), since
-this machine's speed drifts from hour to hour (24 to 39 ms a frame on one day) and the
+this machine's speed drifts from hour to hour (20 to 39 ms a frame on one day) and the
 latency follows it. Per take it prints the subscriber's median / p95 / max latency, the frames each
 camera estimated (rows of ``pose2d_camN.csv``), the per-stage figures of ``session.json``
 ``quality.latency_ms`` (capture stamp -> left pose estimation, paired, fused, published;
