@@ -290,9 +290,7 @@ class LatestFrames:
             cand = self._frames[other]
             k = _nearest(cand, t) if cand else -1
             if k >= 0 and abs(cand[k].time_s - t) <= self.tolerance_s:
-                for _ in range(k):
-                    cand.popleft()
-                    self.dropped[other] += 1
+                self._drop_oldest(other, k)
                 self._aside(other, cand.popleft())
             elif not cand or cand[-1].time_s < t:
                 self._expect(other, t)  # its frame of the moment is still to come
@@ -301,11 +299,8 @@ class LatestFrames:
         if abs(frames[k].time_s - t) > self.tolerance_s:
             self._expect(camera, t)
             return None
-        frame = frames[k]
-        for _ in range(k + 1):
-            frames.popleft()
-        self.dropped[camera] += k
-        return self._start(camera, frame)
+        self._drop_oldest(camera, k)
+        return self._start(camera, frames.popleft())
 
     def _open_tick(self, camera: int) -> Frame | None:
         """The frame nearest the newest tick of the worker's stride that its camera has a
@@ -316,13 +311,16 @@ class LatestFrames:
         tick = math.floor(newest / self.stride + 1e-6) * self.stride
         if tick <= self._tick:
             return None
-        k = _nearest(frames, tick / grid.hz, grid.time)
-        frame = frames[k]
-        for _ in range(k + 1):
+        self._drop_oldest(camera, _nearest(frames, tick / grid.hz, grid.time))
+        self._tick = tick
+        return self._start(camera, frames.popleft())
+
+    def _drop_oldest(self, camera: int, k: int) -> None:
+        """Camera ``camera``'s ``k`` oldest frames dropped (a newer one is taken)."""
+        frames = self._frames[camera]
+        for _ in range(k):
             frames.popleft()
         self.dropped[camera] += k
-        self._tick = tick
-        return self._start(camera, frame)
 
     def _expect(self, camera: int, t: float) -> None:
         """Camera ``camera``'s frame of a set at ``t`` is still to come: set aside when it
