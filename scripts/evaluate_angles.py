@@ -32,7 +32,7 @@ from capture.pose_models import MODELS  # noqa: E402
 from iaso.skeleton import Landmark  # noqa: E402
 from kinematics.angles import ANGLE_NAMES, joint_angles  # noqa: E402
 from scripts.evaluate_triangulation import demo_keypoints  # noqa: E402
-from tests.triangulation.demo_take import FIRST, SECOND, refined_per_half  # noqa: E402
+from tests.triangulation.demo_take import FIRST, FPS, SECOND, refined_per_half  # noqa: E402
 
 #: The issue's targets: hip and knee flexion within 3 degrees, every other angle within 4.
 STRICT = {f"{s}_{j}_flexion_deg" for s in ("left", "right") for j in ("hip", "knee")}
@@ -63,6 +63,85 @@ def cross_validated_points(rig, kp, wl) -> tuple[np.ndarray, np.ndarray]:
         _, f, t = refined[refined_on]
         four[measured], two[measured] = f.points[measured], t.points[measured]
     return four, two
+
+
+def cross_validated_sets(rig, kp, wl, variants) -> dict[str, np.ndarray]:
+    """`cross_validated_points` for other camera sets and settings: {name: points (F, 33,
+    3)} for each ``name: (camera indices, OfflineSettings or None)`` of ``variants``, each
+    half of the take from the rig refined on the other half."""
+    from calibration.refine import refine_rig
+    from triangulation.offline import process_offline
+
+    out = {name: np.full((kp.shape[1], len(Landmark), 3), np.nan) for name in variants}
+    for refined_on, measured in ((SECOND, FIRST), (FIRST, SECOND)):
+        refined = refine_rig(rig, kp[:, refined_on]).rig
+        for name, (cams, settings) in variants.items():
+            cams = list(cams)
+            out[name][measured] = process_offline(refined.subset(cams), kp[cams], wl[cams],
+                                                  FPS, settings).points[measured]
+    return out
+
+
+#: The angles the reference's resolution is printed for: the issue's 3-degree ones and the
+#: trunk flexion they are measured against.
+RESOLVED = ("left_hip_flexion_deg", "right_hip_flexion_deg", "left_knee_flexion_deg",
+            "right_knee_flexion_deg", "trunk_flexion_deg")
+
+
+def reference_variants(n_cams: int) -> dict[str, tuple[tuple[int, ...], object]]:
+    """The four cameras with one left out, and with the robust triangulation's view gate
+    (`RobustSettings.max_reprojection_px`, 10 px shipped) halved and doubled."""
+    from triangulation.offline import OfflineSettings
+    from triangulation.robust import RobustSettings
+
+    every = tuple(range(n_cams))
+    out: dict[str, tuple[tuple[int, ...], object]] = {
+        f"without cam{c + 1:02d}": (tuple(i for i in every if i != c), None)
+        for c in every}
+    for gate in (5.0, 20.0):
+        out[f"view gate {gate:.0f} px"] = (every, OfflineSettings(
+            robust=RobustSettings(max_reprojection_px=gate)))
+    return out
+
+
+def resolution(rig, kp, wl, four_pts: np.ndarray, two_pts: np.ndarray) -> dict[str, float]:
+    """Print how far the four-camera reference itself moves when one of its cameras is left
+    out, or its view gate is changed (RMSE against the shipped reference, degrees), and
+    which views its hips and knees rest on; return the largest such move per angle of
+    `RESOLVED`. A pair cannot be scored against the reference more finely than that."""
+    up = rig.up_axis
+    four = joint_angles(four_pts, up)
+    cols = [ANGLE_NAMES.index(n) for n in RESOLVED]
+    print("\n== how well the reference itself is known: RMSE (deg) of the four-camera result "
+          "changed one way, against the shipped one")
+    print(f"{'':22s}" + " ".join(f"{n.removesuffix('_flexion_deg'):>10s}" for n in RESOLVED))
+    print(f"{'cam01+cam02 (scored)':22s}" + " ".join(
+        f"{v:10.1f}" for v in _rmse(joint_angles(two_pts, up), four)[cols]))
+    worst = np.zeros(len(RESOLVED))
+    for name, pts in cross_validated_sets(rig, kp, wl, reference_variants(len(rig))).items():
+        r = _rmse(joint_angles(pts, up), four)[cols]
+        worst = np.maximum(worst, r)
+        print(f"{name:22s}" + " ".join(f"{v:10.1f}" for v in r))
+    print(f"{'largest move':22s}" + " ".join(f"{v:10.1f}" for v in worst))
+    _views_used(rig, kp, wl)
+    return dict(zip(RESOLVED, worst.tolist(), strict=True))
+
+
+def _views_used(rig, kp, wl) -> None:
+    """Print, for the hips and knees, the share of frames in which each camera's view is
+    one of those the four-camera triangulation kept (the rig refined on each other half)."""
+    from calibration.refine import refine_rig
+    from triangulation.robust import triangulate_robust
+
+    used = np.zeros((len(rig), kp.shape[1], len(Landmark)), dtype=bool)
+    for refined_on, measured in ((SECOND, FIRST), (FIRST, SECOND)):
+        raw = triangulate_robust(refine_rig(rig, kp[:, refined_on]).rig, kp, wl)
+        used[:, measured] = raw.used[:, measured]
+    print("share of frames each camera's view is kept in the four-camera triangulation:")
+    for lm in (*GROUPS["hips"], *GROUPS["knees"]):
+        print(f"  {lm.name.lower():12s}" + "  ".join(
+            f"{name} {100 * used[c, :, lm].mean():3.0f} %"
+            for c, name in enumerate(rig.names)))
 
 
 def _rmse(a: np.ndarray, b: np.ndarray) -> np.ndarray:
@@ -128,6 +207,11 @@ def main() -> int:
     ok = report(joint_angles(four_pts, rig.up_axis), joint_angles(two_pts, rig.up_axis))
     print("all angles within target" if ok else "some angles miss their target")
     explain(four_pts, two_pts, rig.up_axis)
+    worst = resolution(rig, kp, wl, four_pts, two_pts)
+    coarse = [n for n in STRICT if worst[n] > target_deg(n)]
+    print("the reference resolves every 3-degree target" if not coarse else
+          "the reference itself moves more than the target for: " + ", ".join(
+              f"{n} ({worst[n]:.1f} deg)" for n in sorted(coarse)))
     return 0 if ok else 1
 
 
