@@ -16,7 +16,8 @@ BOUNDARY_DEFINITIONS: dict[str, str] = {
         "pelvis rises."),
     "standing": (
         "Standing (sit-to-stand -> walk out): the pelvis is 0.55 leg lengths in front of the "
-        "seat, or within 3 % of its standing height."),
+        "seat, or within 3 % of its standing height (its median height from rising to "
+        "sitting down)."),
     "turn_start": (
         "Start of the turn (walk out -> turn): the shoulder line starts to rotate (more "
         "than 10 deg from facing along the walkway), or the pelvis is 0.3 m from the point "

@@ -15,7 +15,8 @@ start       head_moves               head 2 cm forward/back of its last quiet po
                                      from the fastest lean before the rise
             head_speeds_up           the same for the head speed (< 0.1 m/s)
 standing    path_leaves_chair        pelvis 0.55 leg lengths from the seat
-            height_reaches_standing  pelvis within 3 % of its standing height
+            height_reaches_standing  pelvis within 3 % of its standing height (its
+                                     median from rising to sitting down)
 turn_start  shoulders_rotate         shoulder line starts to turn (> 10 deg from the
                                      walkway normal), back from the turn point
             near_turn_point          pelvis 0.3 m before the farthest point
@@ -171,9 +172,13 @@ def _start_events(sig: TugSignals, b: Bout, th: Thresholds) -> dict[str, float]:
 
 
 def _standing_events(sig: TugSignals, b: Bout, th: Thresholds) -> dict[str, float]:
+    """The pelvis far enough from the seat, and within ``standing_margin_rel`` of its
+    standing height: the median of its height from rising to sitting down. (An upper
+    quantile moved with the noise of the height and with the walk's share of the bout: with
+    2 cm of joint noise one trial's standing came 1.4 s late.)"""
     s0 = sig.path_m - b.chair_m
     upright = sig.height_rel[b.rise:b.sit + 1]
-    stand = float(np.percentile(upright, 75)) if len(upright) else 1.0
+    stand = float(np.median(upright)) if len(upright) else 1.0
     return {
         "path_leaves_chair": first_true(s0 > th.leave_chair_legs * sig.leg_length_m, b.rise,
                                         1, b.sit),
