@@ -35,6 +35,7 @@ from analysis.segmentation import (
     find_bouts,
     phases_from_codes,
 )
+from analysis.signals import jitter_m
 from analysis.tempo import movement_durations, tempo_factor
 from analysis.timebase import regrid
 
@@ -54,6 +55,8 @@ class Canonical:
     pauses : ndarray of shape (F,), bool, the grid frames in a pause.
     tempo : how many times slower than the model's reference the person moves (the kept
         frames were played that many times faster).
+    jitter_m : the landmarks' noise in the recorded frames (`analysis.signals.jitter_m`;
+        resampling at another tempo smooths it, so the canonical signals take this one).
     """
 
     points: FloatArray
@@ -61,6 +64,7 @@ class Canonical:
     kept: IntArray
     pauses: npt.NDArray[np.bool_]
     tempo: float
+    jitter_m: float = 0.0
 
     @property
     def grid_frames(self) -> int:
@@ -148,7 +152,7 @@ def with_tempo(grid_points: FloatArray, kept: IntArray, pauses: npt.NDArray[np.b
     points = compressed
     if abs(tempo - 1.0) > 1e-6:
         points, _ = regrid(compressed, np.arange(len(compressed)) / (fps * tempo), fps)
-    return Canonical(points, fps, kept, pauses, tempo)
+    return Canonical(points, fps, kept, pauses, tempo, jitter_m(compressed))
 
 
 def canonicalize(grid_points: FloatArray, up: FloatArray, model: TugModel,

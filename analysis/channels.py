@@ -7,7 +7,6 @@ import numpy.typing as npt
 
 from analysis.events import Bout
 from analysis.features import TugSignals
-from analysis.signals import derivative
 
 FloatArray = npt.NDArray[np.float64]
 
@@ -32,14 +31,13 @@ def channels(sig: TugSignals, chair_m: float | None = None,
     walking axis (`analysis.events.Bout`); by default the median position of the frames
     with the pelvis low and the farthest position of the recording.
     """
-    f = sig.fps
     stand_h = sig.height_m / np.where(sig.height_rel > 0, sig.height_rel, np.nan)
     stand_h = float(np.nanmedian(stand_h)) if np.isfinite(stand_h).any() else 1.0
-    cols = (sig.height_rel, derivative(sig.height_m, f), sig.trunk_pitch_deg,
-            derivative(sig.trunk_pitch_deg, f), sig.head_speed, sig.speed,
+    cols = (sig.height_rel, sig.rate(sig.height_m), sig.trunk_pitch_deg,
+            sig.rate(sig.trunk_pitch_deg), sig.head_speed, sig.speed,
             sig.forward_velocity, sig.line_dev_deg, sig.hip_line_dev_deg,
-            np.abs(derivative(sig.body_heading_deg, f)), derivative(sig.head_height_m, f),
-            derivative(sig.head_path_m, f), sig.head_height_m / stand_h,
+            np.abs(sig.rate(sig.body_heading_deg)), sig.rate(sig.head_height_m),
+            sig.rate(sig.head_path_m), sig.head_height_m / stand_h,
             *_path_channels(sig, chair_m, far_m), travel_direction_deg(sig))
     x = np.stack(cols, axis=1)
     return np.where(np.isfinite(x), x, 0.0)

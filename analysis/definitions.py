@@ -84,3 +84,9 @@ MEASURE_DEFINITIONS: dict[str, str] = {
                       "that cannot see the back) over the turn",
     "walk_distance_m": "pelvis distance from the seat to the farthest point",
 }
+
+RATES_DEFINITION = (
+    "Rates (speeds, the trunk's pitch rate, the pelvis's vertical speed): the slope of a "
+    "local quadratic fit over 0.3 s, longer where the recording's landmark jitter would "
+    "leave more than 0.03 m/s of noise in a speed (up to 0.7 s). The jitter is measured "
+    "from the frame-to-frame second differences of the body's landmarks.")

@@ -44,7 +44,6 @@ import numpy as np
 import numpy.typing as npt
 
 from analysis.features import TugSignals
-from analysis.signals import derivative
 
 FloatArray = npt.NDArray[np.float64]
 BoolArray = npt.NDArray[np.bool_]
@@ -152,7 +151,7 @@ def _start_events(sig: TugSignals, b: Bout, th: Thresholds) -> dict[str, float]:
     ``head_move_m`` from that quiet position."""
     lo = b.rest_before.start
     window = max(lo, b.rise - int(2 * sig.fps))
-    pitch_rate = derivative(sig.trunk_pitch_deg, sig.fps)
+    pitch_rate = sig.rate(sig.trunk_pitch_deg)
 
     def quiet_before(rate: FloatArray, quiet: float) -> float:
         peak = window + int(np.argmax(rate[window:b.rise + 1]))
@@ -223,12 +222,12 @@ def _approach_events(sig: TugSignals, b: Bout, th: Thresholds) -> dict[str, floa
 def _seated_events(sig: TugSignals, b: Bout, th: Thresholds) -> dict[str, float]:
     rest = b.rest_after
     low = sig.height_rel < float(np.median(sig.height_rel[rest])) + 0.1
-    dh = np.abs(derivative(sig.height_m, sig.fps))
-    dhead = derivative(sig.head_height_m, sig.fps)
+    dh = np.abs(sig.rate(sig.height_m))
+    dhead = sig.rate(sig.head_height_m)
     pitch = sig.trunk_pitch_deg
     lo = max(b.rise, b.sit - int(sig.fps))
     peak = lo + int(np.argmax(pitch[lo:min(rest.stop, b.sit + int(sig.fps))]))
-    still = np.abs(derivative(pitch, sig.fps)) < th.settle_pitch_rate
+    still = np.abs(sig.rate(pitch)) < th.settle_pitch_rate
     stop = rest.stop
     return {
         "height_settles": first_true(low & (dh < th.settle_height_rate), b.sit, 1, stop),

@@ -16,6 +16,7 @@ from analysis.errors import HipCentredError
 from analysis.signals import (
     ANKLES,
     HIPS,
+    RATE_WINDOW_S,
     SHOULDERS,
     GaitFrame,
     check_landmarks,
@@ -25,8 +26,10 @@ from analysis.signals import (
     floor_height,
     frame_from_up,
     is_hip_centred,
+    jitter_m,
     leg_length,
     midpoint,
+    rate_window_s,
     smooth,
     trunk_flexion_deg,
 )
@@ -77,6 +80,10 @@ class TugSignals:
     floor_points_m : ndarray of shape (N, 33, 3), the (despiked, gap-filled) landmarks in
         the levelled frame: x, y horizontal, z height above the floor (for the gait
         parameters and the joint angles, whose up axis is then +z).
+    jitter_m : the landmarks' noise (`analysis.signals.jitter_m`).
+    rate_window_s : the derivative window of the rates (`rate`, ``head_speed``), longer
+        than `analysis.signals.RATE_WINDOW_S` where the jitter asks for it
+        (`analysis.signals.rate_window_s`).
     """
 
     time_s: FloatArray
@@ -102,9 +109,16 @@ class TugSignals:
     rotation_deg: FloatArray
     feet_xy: FloatArray
     floor_points_m: FloatArray
+    jitter_m: float = 0.0
+    rate_window_s: float = RATE_WINDOW_S
 
     def __len__(self) -> int:
         return len(self.time_s)
+
+    def rate(self, x: FloatArray) -> FloatArray:
+        """Time derivative of a signal of this recording (units per second), over
+        ``rate_window_s``."""
+        return derivative(x, self.fps, self.rate_window_s)
 
     @property
     def axis_m(self) -> FloatArray:
@@ -120,11 +134,11 @@ class TugSignals:
     @property
     def rotation_rate_deg_s(self) -> FloatArray:
         """How fast the body turns about the vertical, degrees per second; (N,)."""
-        return np.abs(derivative(self.rotation_deg, self.fps))
+        return np.abs(self.rate(self.rotation_deg))
 
 
 def compute_signals(points: FloatArray, up: FloatArray, fps: float,
-                    where: str = "input") -> TugSignals:
+                    where: str = "input", jitter: float | None = None) -> TugSignals:
     """All TUG signals of a recording.
 
     Parameters
@@ -137,6 +151,9 @@ def compute_signals(points: FloatArray, up: FloatArray, fps: float,
         Frame rate.
     where : str
         Name of the input, for error messages.
+    jitter : float, optional
+        The landmarks' noise (metres) that sets the rates' window; by default measured on
+        ``points`` (`analysis.signals.jitter_m`).
     """
     points = np.asarray(points, dtype=float)
     check_landmarks(points, where)
@@ -145,6 +162,8 @@ def compute_signals(points: FloatArray, up: FloatArray, fps: float,
             f"{where}: the pelvis does not move while the feet do: these are hip-centred "
             "landmarks (MediaPipe world landmarks of a single camera), with no walking path; "
             "a TUG needs positions in a room frame (a calibrated recording)")
+    jitter = jitter_m(points) if jitter is None else jitter
+    window = rate_window_s(jitter, fps)
     pts = fill_gaps(despike(points, fps))
     pelvis, neck = midpoint(pts, HIPS), midpoint(pts, SHOULDERS)
     head = midpoint(pts, (Landmark.NOSE,))
@@ -167,7 +186,7 @@ def compute_signals(points: FloatArray, up: FloatArray, fps: float,
         trunk_deg=smooth(trunk_flexion_deg(pelvis, neck, frame.up), fps),
         trunk_pitch_deg=smooth(np.degrees(np.arctan2(trunk @ axis3, trunk @ frame.up)), fps),
         head_path_m=smooth(head @ axis3, fps),
-        head_speed=np.linalg.norm(derivative(head, fps), axis=1),
+        head_speed=np.linalg.norm(derivative(head, fps, window), axis=1),
         head_height_m=smooth(frame.height(head) - floor, fps),
         line_dev_deg=smooth(_line_dev(pts, SHOULDERS, frame, axis), fps),
         hip_line_dev_deg=smooth(_line_dev(pts, HIPS, frame, axis), fps),
@@ -176,6 +195,7 @@ def compute_signals(points: FloatArray, up: FloatArray, fps: float,
         feet_xy=frame.horizontal(pts[:, list(ANKLES)]),
         floor_points_m=np.concatenate([frame.horizontal(pts),
                                        (frame.height(pts) - floor)[..., None]], axis=-1),
+        jitter_m=jitter, rate_window_s=window,
     )
 
 

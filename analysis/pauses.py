@@ -16,7 +16,6 @@ import numpy as np
 import numpy.typing as npt
 
 from analysis.features import TugSignals
-from analysis.signals import derivative
 
 BoolArray = npt.NDArray[np.bool_]
 
@@ -56,7 +55,7 @@ def find_pauses(sig: TugSignals, rule: PauseRule | None = None) -> BoolArray:
     """
     rule = rule or PauseRule()
     upright = sig.height_rel > upright_threshold(sig.height_rel)
-    speed = np.hypot(sig.speed, derivative(sig.height_m, sig.fps))
+    speed = np.hypot(sig.speed, sig.rate(sig.height_m))
     still = upright & (speed < rule.speed_m_s) & (sig.rotation_rate_deg_s < rule.rotation_deg_s)
     out = np.zeros(len(sig), dtype=bool)
     for a, b in runs(still):

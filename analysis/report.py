@@ -17,6 +17,7 @@ from analysis.definitions import (
     BOUNDARY_RULE,
     MEASURE_DEFINITIONS,
     PAUSE_DEFINITION,
+    RATES_DEFINITION,
     STATUS_DEFINITIONS,
     TEMPO_DEFINITION,
     VERTICAL_DEFINITION,
@@ -257,7 +258,7 @@ def _definitions_html(data: dict[str, Any]) -> str:
             f"<dl>{bounds}</dl><p>{html.escape(BOUNDARY_RULE)}</p><p>Model: {model}</p>"
             f"<h3>Boundary status</h3><dl>{status}</dl>"
             f"<p>{html.escape(PAUSE_DEFINITION)}</p><p>{html.escape(TEMPO_DEFINITION)}</p>"
-            f"<p>{html.escape(VERTICAL_DEFINITION)}</p>"
+            f"<p>{html.escape(VERTICAL_DEFINITION)}</p><p>{html.escape(RATES_DEFINITION)}</p>"
             f"<h3>Measures</h3><dl>{measures}</dl>")
 
 

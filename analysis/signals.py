@@ -64,17 +64,61 @@ def fill_gaps(x: FloatArray) -> FloatArray:
     return flat.reshape(x.shape)
 
 
+#: The derivative window of the signals' rates (speeds, pitch and height rates), seconds,
+#: unless the recording's jitter asks for a longer one (`rate_window_s`).
+RATE_WINDOW_S = 0.25
+#: The noise (standard deviation, m/s) a landmark's speed may carry from its jitter: under
+#: a third of the slowest "quiet" speed of the detectors (0.1 m/s).
+RATE_NOISE_M_S = 0.03
+#: The longest derivative window the jitter may ask for, seconds.
+MAX_RATE_WINDOW_S = 0.7
+#: Landmarks whose jitter `jitter_m` measures: the ones the signals are made of.
+JITTER_LANDMARKS = (Landmark.NOSE, *SHOULDERS, *HIPS, *KNEES, *ANKLES)
+
+
+def _window_frames(window_s: float, fps: float) -> int:
+    return max(5, round(window_s * fps) | 1)
+
+
 def smooth(x: FloatArray, fps: float, window_s: float = 0.25) -> FloatArray:
     """Savitzky-Golay smoothing (order 2) along axis 0 with a window of ``window_s``."""
-    win = max(5, round(window_s * fps) | 1)
+    win = _window_frames(window_s, fps)
     if len(x) < win:
         return np.array(x, dtype=float)
     return savgol_filter(x, win, 2, axis=0, mode="interp")
 
 
-def derivative(x: FloatArray, fps: float, window_s: float = 0.25) -> FloatArray:
+def jitter_m(points: FloatArray) -> float:
+    """The recording's landmark noise, metres: a robust standard deviation of the second
+    differences of `JITTER_LANDMARKS` (each coordinate's MAD, the median over them, over
+    sqrt(6), which is what independent noise of that deviation gives). Movement adds little
+    at a walking pace (about 5 mm at 30 fps); 0 when under three frames are complete."""
+    p = np.asarray(points, dtype=float)[:, list(JITTER_LANDMARKS)]
+    d2 = p[2:] - 2 * p[1:-1] + p[:-2]
+    d2 = d2[np.isfinite(d2).all(axis=(1, 2))]
+    if not len(d2):
+        return 0.0
+    mad = 1.4826 * np.median(np.abs(d2 - np.median(d2, axis=0)), axis=0)
+    return float(np.median(mad) / np.sqrt(6.0))
+
+
+def rate_window_s(jitter: float, fps: float) -> float:
+    """The shortest derivative window, from `RATE_WINDOW_S` up to `MAX_RATE_WINDOW_S`, in
+    which independent noise of ``jitter`` metres leaves a rate (the window's least-squares
+    slope) with a standard deviation of at most `RATE_NOISE_M_S`; seconds."""
+    n = _window_frames(RATE_WINDOW_S, fps)
+
+    def noise(k: int) -> float:
+        return jitter * fps * float(np.sqrt(12.0 / (k * (k * k - 1))))
+
+    while noise(n) > RATE_NOISE_M_S and (n + 2) / fps <= MAX_RATE_WINDOW_S:
+        n += 2
+    return n / fps
+
+
+def derivative(x: FloatArray, fps: float, window_s: float = RATE_WINDOW_S) -> FloatArray:
     """Smoothed time derivative (units per second) along axis 0."""
-    win = max(5, round(window_s * fps) | 1)
+    win = _window_frames(window_s, fps)
     if len(x) < win:
         return np.gradient(x, axis=0) * fps
     return savgol_filter(x, win, 2, deriv=1, delta=1.0 / fps, axis=0, mode="interp")

@@ -78,7 +78,7 @@ def canonical_signals(trial: TrainingTrial, model: TugModel, params: Params | No
     up = UP
     tempo = tempo_factor(trial.durations_s, model.tempo_reference_s)
     canon = with_tempo(trial.prepared.points, trial.kept, trial.pauses, tempo, model.fps)
-    sig = compute_signals(canon.points, up, model.fps, "trial")
+    sig = compute_signals(canon.points, up, model.fps, "trial", canon.jitter_m)
     return sig, canon.labels(trial.grid_labels)
 
 

@@ -150,7 +150,7 @@ def analyse(points: npt.ArrayLike, time_s: npt.ArrayLike | None, up_axis: str | 
     prep = prepare(points, time_s, up_axis, model.fps, where, rate)
     params = params or Params()
     canon, sig = canonicalize(prep.points, UP, model, where, params)
-    seg_c = segment(compute_signals(canon.points, UP, model.fps, where), model,
+    seg_c = segment(compute_signals(canon.points, UP, model.fps, where, canon.jitter_m), model,
                     params, canon.stops, canon.tempo)
     seg = canon.to_grid(seg_c, sig)
     _check_trials(sig, seg, where)

@@ -8,9 +8,18 @@ import pytest
 
 from analysis.errors import LandmarkError
 from analysis.features import compute_signals
-from analysis.signals import check_landmarks, fill_gaps, leg_length, midpoint, up_vector
+from analysis.signals import (
+    RATE_NOISE_M_S,
+    check_landmarks,
+    fill_gaps,
+    jitter_m,
+    leg_length,
+    midpoint,
+    rate_window_s,
+    up_vector,
+)
 from iaso.skeleton import Landmark
-from tests.analysis.synthetic import SHANK_M, SIT_H, THIGH_M, recording
+from tests.analysis.synthetic import SHANK_M, SIT_H, THIGH_M, recording, render
 
 Z = np.array([0.0, 0.0, 1.0])
 
@@ -81,3 +90,46 @@ def test_check_landmarks_names_the_missing_ones():
         check_landmarks(pts, "walk.csv")
     with pytest.raises(ValueError, match=r"shape \(N, 33, 3\)"):
         check_landmarks(np.zeros((4, 25, 3)))
+
+
+def test_the_jitter_is_the_landmark_noise_a_trial_was_rendered_with():
+    """Independent noise of 0, 5 and 20 mm on a whole synthetic trial (sitting, rising,
+    walking, turning): the jitter is the noise, the movement adding under 1.5 mm."""
+    _, track = recording()
+    assert jitter_m(render(track, noise_m=0.0)) < 0.0015
+    for sd in (0.005, 0.02):
+        assert jitter_m(render(track, noise_m=sd, seed=3)) == pytest.approx(sd, rel=0.1)
+
+
+def test_the_rates_window_grows_with_the_jitter_until_their_noise_is_small():
+    """The window stays at 9 frames (0.3 s at 30 fps) for a clean recording; for 2 cm of
+    jitter it grows until the slope of that noise has a deviation of at most 0.03 m/s (17
+    frames), and never beyond 0.7 s."""
+    assert rate_window_s(0.0, 30.0) == pytest.approx(9 / 30)
+    assert rate_window_s(0.002, 30.0) == pytest.approx(9 / 30)
+    assert rate_window_s(0.02, 30.0) == pytest.approx(17 / 30)
+    assert rate_window_s(1.0, 30.0) <= 0.7
+    for jitter in (0.01, 0.02, 0.03):
+        n = round(rate_window_s(jitter, 60.0) * 60.0)
+        assert jitter * 60.0 * np.sqrt(12.0 / (n * (n * n - 1))) <= RATE_NOISE_M_S
+        shorter = n - 2
+        assert jitter * 60.0 * np.sqrt(12.0 / (shorter * (shorter * shorter - 1))) > \
+            RATE_NOISE_M_S
+
+
+def test_a_noisy_recording_s_head_is_still_while_seated():
+    """With 2 cm of noise on every joint, the seated head's speed stays under the
+    detectors' 0.1 m/s "quiet" (median 0.03 m/s: the rates' window follows the jitter);
+    over a clean recording's 0.3 s window the noise alone reads 0.07 m/s, and 0.11 m/s in
+    one frame in ten."""
+    _, track = recording()
+    noisy = render(track, noise_m=0.02, seed=5)
+    sig = compute_signals(noisy, Z, 30.0)
+    assert sig.jitter_m == pytest.approx(0.02, rel=0.1)
+    seated = slice(10, 50)  # the first 2 s are seated
+    assert np.median(sig.head_speed[seated]) < 0.04
+    assert np.percentile(sig.head_speed[seated], 90) < 0.05
+    fixed = compute_signals(noisy, Z, 30.0, jitter=0.0)
+    assert fixed.rate_window_s == pytest.approx(0.3)
+    assert np.median(fixed.head_speed[seated]) > 0.06
+    assert np.percentile(fixed.head_speed[seated], 90) > 0.1
