@@ -273,7 +273,9 @@ def _recording_html(data: dict[str, Any]) -> str:
     warnings = "".join(f"<li>{html.escape(w)}</li>" for w in data["warnings"])
     return (f"<p>Input: <code>{html.escape(data['input'])}</code><br>"
             f"{data['frames']} rows, {data['duration_s']:.1f} s (analysed at {data['fps']:g} "
-            f"frames/s), leg length {data['leg_length_m']:.2f} m<br>"
+            f"frames/s), leg length {data['leg_length_m']:.2f} m, landmark jitter "
+            f"{1000 * data['landmark_jitter_m']:.1f} mm (rates over "
+            f"{data['rate_window_s']:.2f} s)<br>"
             f"{vert}; tempo {data['tempo_factor']:.2f}x the labelled trials'; "
             f"standing stops: {pauses}<br>"
             f"Software: iaso-mocap {html.escape(data['software']['version'])}</p>"

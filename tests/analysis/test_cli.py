@@ -224,3 +224,26 @@ def test_a_bad_model_file_is_one_line(tmp_path, capsys):
     assert code == 2
     assert err == (f"iaso: error: {tmp_path / 'm.json'}: model version 7; this software "
                    "reads version 2 (fit the model again)\n")
+
+
+def test_a_noisy_recording_reports_its_jitter_and_keeps_its_boundaries(tmp_path, capsys):
+    """2 cm of noise on every joint of a synthetic trial with known times: tug.json gives
+    the jitter and the longer rate window it chose, and every boundary stays within 0.3 s
+    of the truth, as for the clean trial."""
+    _, track = syn.recording((1,))
+    truth = track.boundaries[0]
+    for noise, window in ((0.002, 0.3), (0.02, 0.633)):
+        csv_path = _write(tmp_path / f"walk{noise}.csv", syn.render(track, noise, seed=7))
+        out = tmp_path / f"out{noise}"
+        code, err = _run(capsys, str(csv_path), "--up", "+z", "--out", str(out))
+        assert code == 0, err
+        data = json.loads((out / "tug.json").read_text())
+        assert data["landmark_jitter_m"] == pytest.approx(noise, rel=0.15)
+        assert data["rate_window_s"] == pytest.approx(window, abs=1e-3)
+        assert "rates" in data["definitions"]
+        assert f"landmark jitter {1000 * data['landmark_jitter_m']:.1f} mm (rates over " \
+            f"{window:.2f} s)" in (out / "report.html").read_text()
+        (trial,) = data["trials"]
+        assert trial["complete"]
+        for name, t in trial["boundaries_s"].items():
+            assert t == pytest.approx(5.0 + truth[name], abs=0.3), (noise, name)
