@@ -59,7 +59,8 @@ STATUS_DEFINITIONS: dict[str, str] = {
 
 PAUSE_DEFINITION = (
     "Pause: at least 1 s upright with the pelvis slower than 0.1 m/s over the floor and the "
-    "body turning slower than 15 deg/s. A standing stop of any length is a pause and never "
+    "body turning slower than 15 deg/s; a moment of at most 0.3 s faster than that inside "
+    "it does not end it. A standing stop of any length is a pause and never "
     "part of the turn or of the walk's timing; scored against 6-phase labels it counts as "
     "the walk it interrupts.")
 

@@ -3,7 +3,9 @@
 A *pause* is a run of frames, at least `PauseRule.min_s` long, in which the person is
 upright (pelvis above the sitting-standing midpoint, see `upright_threshold`), the pelvis
 moves slower than ``speed_m_s`` (over the floor and up or down) and the body turns slower
-than ``rotation_deg_s`` about the vertical. A stop of any length before the turn, in the middle
+than ``rotation_deg_s`` about the vertical; a moment of motion of at most ``max_break_s``
+inside it, upright (a shift of weight, or the landmarks' noise in the rates), does not end
+it. A stop of any length before the turn, in the middle
 of a walk or in front of the chair is a pause and never part of the phase around it: the
 segmentation sets pauses aside (`analysis.canonical`) and finds the phases in what is left.
 """
@@ -11,6 +13,7 @@ segmentation sets pauses aside (`analysis.canonical`) and finds the phases in wh
 from __future__ import annotations
 
 from dataclasses import dataclass
+from itertools import pairwise
 
 import numpy as np
 import numpy.typing as npt
@@ -22,11 +25,14 @@ BoolArray = npt.NDArray[np.bool_]
 
 @dataclass(frozen=True)
 class PauseRule:
-    """What counts as standing still (physical units)."""
+    """What counts as standing still (physical units): slower than ``speed_m_s`` and
+    ``rotation_deg_s`` for at least ``min_s``, moments of at most ``max_break_s`` above
+    either inside the stop not ending it."""
 
     speed_m_s: float = 0.1
     rotation_deg_s: float = 15.0
     min_s: float = 1.0
+    max_break_s: float = 0.3
 
 
 def upright_threshold(height_rel: npt.NDArray[np.float64]) -> float:
@@ -57,6 +63,10 @@ def find_pauses(sig: TugSignals, rule: PauseRule | None = None) -> BoolArray:
     upright = sig.height_rel > upright_threshold(sig.height_rel)
     speed = np.hypot(sig.speed, sig.rate(sig.height_m))
     still = upright & (speed < rule.speed_m_s) & (sig.rotation_rate_deg_s < rule.rotation_deg_s)
+    spans = runs(still)
+    for (_, end), (nxt, _) in pairwise(spans):
+        if (nxt - end) / sig.fps <= rule.max_break_s and upright[end:nxt].all():
+            still[end:nxt] = True
     out = np.zeros(len(sig), dtype=bool)
     for a, b in runs(still):
         if (b - a) / sig.fps >= rule.min_s:

@@ -214,4 +214,14 @@ FAMILIES: dict[str, Callable[[Labelled, int], Labelled]] = {
     "2 cm noise": lambda r, s: with_noise(r, 0.02, seed=s),
     "10 % frames dropped": lambda r, s: with_drops(r, 0.10, seed=s),
     "starts mid-rise": lambda r, s: cut(r, _mid(r, "start", "standing")),
+    # several at once, as in a real recording: the Parkinson's patient (slow, a long
+    # stop before the turn) seen through noisier landmarks, and a long stop in heavy noise
+    "0.5x, 6 s stop, 1 cm noise": lambda r, s: with_noise(
+        with_stop(retimed(r, 0.5), _before_turn(retimed(r, 0.5)), 6.0, seed=s), 0.01, seed=s),
+    "10 s stop, 2 cm noise": lambda r, s: with_noise(
+        with_stop(r, _before_turn(r), 10.0, seed=s), 0.02, seed=s),
 }
+#: How many times faster than the dev trial each family plays (1 where not listed): its
+#: transition errors in the trial's own time are the seconds times this.
+SPEEDS: dict[str, float] = {"0.5x speed": 0.5, "2x speed": 2.0,
+                            "0.5x, 6 s stop, 1 cm noise": 0.5}

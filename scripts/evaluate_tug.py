@@ -11,7 +11,9 @@ Held out: in every fold a model (detector offsets, boundary voters, reference te
 fitted on the unchanged training trials only (`analysis.training.fit_model`); the fold's
 trials, changed by each family of `analysis.variations.FAMILIES` (sensor pitched and rolled
 10 degrees, stops of 2 and 10 s before the turn and of 5 s mid-walk, 0.5x and 2x speed,
-60 fps, 2 cm joint noise, 10 % of frames dropped, the recording cut mid-rise), go through
+60 fps, 2 cm joint noise, 10 % of frames dropped, the recording cut mid-rise, and two
+combined: 0.5x speed with a 6 s stop before the turn and 1 cm of noise, a 10 s stop in 2 cm
+of noise), go through
 the whole `analysis.tug.analyse` with ``+y`` (the Kinect's axis) as the up hint.
 
 One row per family: frame accuracy over the rows (95 % bootstrap interval over trials),
@@ -37,13 +39,12 @@ from analysis.events import BOUNDARIES  # noqa: E402
 from analysis.heldout import FamilyScore, fold_models, prepare_trials, score_family  # noqa: E402
 from analysis.model import SHIPPED_MODEL, TugModel  # noqa: E402
 from analysis.training import fit_model  # noqa: E402
-from analysis.variations import FAMILIES, Labelled  # noqa: E402
+from analysis.variations import FAMILIES, SPEEDS, Labelled  # noqa: E402
 from iaso.kinect import KINECT_UP_AXIS, load_kinect_trials  # noqa: E402
 
 DEFAULT_DATA = ROOT.parent / "shared" / "data" / "tug_kinect_dev" / "tug_kinect_dev.npz"
 FPS = 30.0
 #: Speed of each family relative to the labelled trials (for errors in the trial's time).
-SPEED = {"0.5x speed": 0.5, "2x speed": 2.0}
 
 
 def table_header() -> str:
@@ -60,7 +61,7 @@ def table_row(fs: FamilyScore) -> str:
     med = float(np.median(tot)) if len(tot) else float("nan")
     mx = float(np.max(tot)) if len(tot) else float("nan")
     return (f"{fs.name:<28} {100 * s.frame_accuracy:10.2f} {100 * lo:6.2f}-{100 * hi:6.2f} "
-            f"{fs.incomplete:8d} {mean_e:9.3f} {mean_e * SPEED.get(fs.name, 1.0):7.3f} "
+            f"{fs.incomplete:8d} {mean_e:9.3f} {mean_e * SPEEDS.get(fs.name, 1.0):7.3f} "
             f"{med:13.3f} {mx:6.3f}")
 
 

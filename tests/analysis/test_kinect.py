@@ -19,7 +19,7 @@ import pytest
 from analysis.heldout import fold_models, prepare_trials, score_family
 from analysis.training import fit_model
 from analysis.tug import analyse
-from analysis.variations import FAMILIES, Labelled
+from analysis.variations import FAMILIES, SPEEDS, Labelled
 from iaso.cli import main
 from iaso.csvio import Pose3DTable, write_pose3d
 from iaso.kinect import KINECT_UP_AXIS, load_kinect_trials
@@ -56,7 +56,7 @@ def test_each_family_keeps_the_unchanged_accuracy_on_held_out_trials(families, n
     fs, base = families[name], families["unchanged"]
     assert fs.incomplete == 0
     assert fs.score.frame_accuracy >= base.score.frame_accuracy - 0.015
-    speed = {"0.5x speed": 0.5, "2x speed": 2.0}.get(name, 1.0)
+    speed = SPEEDS.get(name, 1.0)
     # boundary errors in the trial's own time stay those of the unchanged trials
     assert fs.score.abs_errors().mean() * speed <= base.score.abs_errors().mean() + 0.02
     # and each trial's total time is about as close to the labels as unchanged (in its own

@@ -29,6 +29,21 @@ def test_a_stop_before_the_turn_is_one_pause_of_its_length(stop_s):
     assert b == pytest.approx(turn, abs=0.15)
 
 
+@pytest.mark.parametrize("seed", [0, 1, 2])
+def test_a_slow_patient_s_stop_in_noisy_landmarks_stays_one_pause(seed):
+    """A patient twice as slow stops for 6 s before the turn, seen with 1.5 cm of noise on
+    every joint: the noise lifts the body's turning rate above 15 deg/s for a frame or a
+    few, which split the stop into pieces without the 0.3 s break rule; with it, the stop
+    is one pause of its length."""
+    _, track = syn.recording(stop_before_turn_s=6.0, slow=2.0)
+    sig = compute_signals(syn.render(track, 0.015, seed=seed), Z, FPS)
+    (a, b), = runs(find_pauses(sig))
+    turn = track.boundaries[0]["turn_start"]
+    assert a / FPS == pytest.approx(turn - 6.0, abs=0.2)
+    assert b / FPS == pytest.approx(turn, abs=0.25)
+    assert len(runs(find_pauses(sig, PauseRule(max_break_s=0.0)))) >= 2
+
+
 def test_walking_turning_rising_and_sitting_hold_no_pause():
     pts, _ = syn.recording((1, -1))
     assert _pauses(pts) == []

@@ -93,6 +93,24 @@ def test_a_10_s_stop_before_the_turn_is_a_pause_and_the_turn_starts_after_it(mod
         track.boundaries[0]["seated"] - track.boundaries[0]["start"], abs=0.5)
 
 
+def test_a_slow_patient_s_stop_in_noisy_landmarks_is_never_part_of_the_turn(model):
+    """The issue's Parkinson's patient through noisier landmarks: twice as slow, a 6 s stop
+    before the turn, 1.5 cm of noise on every joint. No frame of the stop is turn, and
+    every boundary is within 0.2 s of where it is without the noise (measured: 0.07 s)."""
+    clean, track = syn.recording((1,), stop_before_turn_s=6.0, slow=2.0)
+    res = _analyse(model, syn.render(track, 0.015, seed=1))
+    (trial,), (without,) = res.segmentation.trials, _analyse(model, clean).segmentation.trials
+    assert trial.complete
+    for name in BOUNDARIES:
+        assert _seconds(res, trial, name) == pytest.approx(_seconds(res, without, name),
+                                                           abs=0.2), name
+    turn_start = track.boundaries[0]["turn_start"]
+    stop = slice(round((turn_start - 6.0) * FPS), round(turn_start * FPS))
+    codes = res.segmentation.codes[stop]
+    assert (codes == PHASE_CODE["turn"]).sum() == 0
+    assert (codes == PHASE_CODE["pause"]).mean() > 0.95
+
+
 def test_a_40_s_trial_of_a_slow_patient(model):
     """Every movement 3.6 times as slow (a 3 m TUG of 44 s): every boundary found, the
     tempo measured, the total time within 5 %. (The slowed figure comes to rest for about a
