@@ -22,7 +22,8 @@ BOUNDARY_DEFINITIONS: dict[str, str] = {
         "Start of the turn (walk out -> turn): the shoulder line starts to rotate (more "
         "than 10 deg from facing along the walkway), or the pelvis is 0.3 m from the point "
         "farthest from the chair. A turn never starts inside a standing stop: a turn found "
-        "starting less than 0.5 s before a stop starts after it."),
+        "starting less than 0.5 s before a stop starts after it, unless the body had "
+        "already turned 10 deg by the stop (then the stop is a freeze within the turn)."),
     "turn_end": (
         "End of the turn (turn -> walk back): the pelvis passes the point farthest from the "
         "chair, the walking direction is within 30 deg of straight back to the chair (above "
@@ -30,7 +31,8 @@ BOUNDARY_DEFINITIONS: dict[str, str] = {
     "approach": (
         "Start of the turn to sit (walk back -> turn to sit): the pelvis is 1 m from the "
         "seat, the hip line turns more than 15 deg within 1.6 m of it, or the onset of the "
-        "hip and shoulder rotation (below 5 deg, looking back from its peak)."),
+        "hip and shoulder rotation (below 5 deg, looking back from its peak). A stop "
+        "just after it is treated as for the turn's start."),
     "seated": (
         "Seated (turn to sit -> sitting): the pelvis is down and moves vertically slower "
         "than 0.05 m/s, the head is slower than 0.1 m/s with the pelvis down, or the trunk "

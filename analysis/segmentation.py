@@ -69,8 +69,12 @@ class Params:
     #: Seated baseline: a window this long, ending this long before the rise at most.
     rest_window_s: float = 0.3
     rest_lead_s: float = 2.0
-    #: A turn (or the turn to sit) found starting this little before a stop starts after it.
+    #: A turn (or the turn to sit) found starting this little before a stop starts after it,
     snap_to_stop_s: float = 0.5
+    #: unless the body had already turned this far about the vertical by the stop (the
+    #: shoulder-turn onset's 10 deg): then the turn began before the stop, which is part of
+    #: it (a freeze in the turn).
+    snap_max_turn_deg: float = 10.0
 
 #: Boundaries that start a turn: a stop just after one of them ends the walk before it.
 TURN_ONSETS = ("turn_start", "approach")
@@ -309,21 +313,26 @@ def _problems(bounds: dict[str, int | None], bout: Bout, cut: bool) -> list[str]
     return [f"boundary(ies) not found: {', '.join(missing)}"] if missing else []
 
 
-def after_stops(bounds: dict[str, int | None], stops: Sequence[int], fps: float,
+def after_stops(bounds: dict[str, int | None], stops: Sequence[int], sig: TugSignals,
                 params: Params) -> dict[str, int | None]:
     """Turn onsets (`TURN_ONSETS`) found less than ``snap_to_stop_s`` before the frame at
     which a stop was set aside moved to that frame: a person who stops at the end of a walk
     and then turns has not started turning before the stop (their small deceleration is
-    part of the walk), and a stop is never part of a turn."""
+    part of the walk). Not where the body had turned ``snap_max_turn_deg`` from the onset
+    by the stop: then the turn had begun, and the stop is a freeze within it."""
     out = dict(bounds)
-    reach = params.snap_to_stop_s * fps
+    reach = params.snap_to_stop_s * sig.fps
     for name in TURN_ONSETS:
         f = out.get(name)
         if f is None:
             continue
         later = [j for j in stops if 0 < j - f <= reach]
-        if later:
-            out[name] = min(later)
+        if not later:
+            continue
+        stop = min(later)
+        turned = abs(sig.rotation_deg[min(stop, len(sig)) - 1] - sig.rotation_deg[f])
+        if turned < params.snap_max_turn_deg:
+            out[name] = stop
     return out
 
 
@@ -354,7 +363,7 @@ def segment(sig: TugSignals, model: TugModel, params: Params | None = None,
     trials = []
     bouts = find_bouts(sig, params)
     for k, bout in enumerate(bouts):
-        found = after_stops(boundaries(sig, bout, model, params), stops, sig.fps, params)
+        found = after_stops(boundaries(sig, bout, model, params), stops, sig, params)
         bounds, status, notes, cut_any, cut = _edges(found, bout, k == 0, k == len(bouts) - 1,
                                                      sig, params, tempo)
         phases = _trial_phases(bounds, n)

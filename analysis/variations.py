@@ -27,6 +27,8 @@ import numpy as np
 import numpy.typing as npt
 
 from analysis.evaluation import boundary_frames
+from analysis.segmentation import PHASE_CODE
+from iaso.skeleton import Landmark
 
 FloatArray = npt.NDArray[np.float64]
 IntArray = npt.NDArray[np.int64]
@@ -190,6 +192,25 @@ def _before_turn(rec: Labelled) -> float:
     return rec.boundary_s("turn_start") - 1.0 / rec.fps
 
 
+def _before_sitting(rec: Labelled) -> float:
+    """The last instant of the turn to sit with the pelvis still 95 % of the way up from
+    the seat to its walking height: the person stands in front of the chair, about to sit.
+    The vertical is the walks' median shoulders-over-ankles direction."""
+    p = rec.points
+    mid = (p[:, Landmark.LEFT_HIP] + p[:, Landmark.RIGHT_HIP]) / 2
+    walk = np.isin(rec.labels, [PHASE_CODE["walk_out"], PHASE_CODE["walk_back"]])
+    axis = np.nanmedian((p[walk][:, [Landmark.LEFT_SHOULDER, Landmark.RIGHT_SHOULDER]].mean(1)
+                         - p[walk][:, [Landmark.LEFT_ANKLE, Landmark.RIGHT_ANKLE]].mean(1)),
+                        axis=0)
+    h = mid @ (axis / np.linalg.norm(axis))
+    approach, seated = rec.boundary_s("approach"), rec.boundary_s("seated")
+    stand = np.nanmedian(h[walk])
+    seat = np.nanmedian(h[rec.time_s >= seated])
+    up = np.flatnonzero((rec.time_s >= approach) & (rec.time_s < seated)
+                        & (h >= seat + 0.95 * (stand - seat)))
+    return float(rec.time_s[up[-1]]) if len(up) else approach
+
+
 #: Sensor axes of a Kinect (x lateral, y up, z depth along the walkway).
 LATERAL, DEPTH = np.array([1.0, 0.0, 0.0]), np.array([0.0, 0.0, 1.0])
 
@@ -208,6 +229,9 @@ FAMILIES: dict[str, Callable[[Labelled, int], Labelled]] = {
                                                    seed=s),
     "5 s stop mid-walk back": lambda r, s: with_stop(r, _mid(r, "turn_end", "approach"), 5.0,
                                                     seed=s),
+    "5 s stop before sitting": lambda r, s: with_stop(r, _before_sitting(r), 5.0, seed=s),
+    "3 s freeze mid-turn": lambda r, s: with_stop(r, _mid(r, "turn_start", "turn_end"), 3.0,
+                                                  seed=s),
     "0.5x speed": lambda r, s: retimed(r, 0.5),
     "2x speed": lambda r, s: retimed(r, 2.0),
     "60 fps": lambda r, s: resampled(r, 60.0),

@@ -11,7 +11,7 @@ from analysis.events import BOUNDARIES
 from analysis.segmentation import PHASE_CODE
 from analysis.timebase import to_rows
 from analysis.tug import analyse
-from analysis.variations import Labelled, rotated
+from analysis.variations import Labelled, rotated, with_stop
 from tests.analysis import synthetic as syn
 
 FPS = 30.0
@@ -109,6 +109,36 @@ def test_a_slow_patient_s_stop_in_noisy_landmarks_is_never_part_of_the_turn(mode
     codes = res.segmentation.codes[stop]
     assert (codes == PHASE_CODE["turn"]).sum() == 0
     assert (codes == PHASE_CODE["pause"]).mean() > 0.95
+
+
+@pytest.mark.parametrize("into_s", [0.3, 0.8])
+def test_a_freeze_in_the_turn_is_a_pause_inside_it(model, into_s):
+    """A 3 s freeze 0.3 s or 0.8 s after the turn starts: the body has turned before it
+    (by 10 deg or more), so the turn starts where it does without the freeze, and the
+    freeze is a pause between two parts of the turn, never walk out."""
+    pts, track = syn.recording((1,))
+    rec = Labelled.regular(pts, np.asarray(track.labels) % 6, FPS)
+    at = rec.boundary_s("turn_start") + into_s
+    res = _analyse(model, with_stop(rec, at, 3.0, seed=2).points)
+    (trial,) = res.segmentation.trials
+    assert trial.complete
+    assert _seconds(res, trial, "turn_start") == pytest.approx(
+        track.boundaries[0]["turn_start"], abs=TOL_S)
+    assert _names(trial)[:5] == ["sit_to_stand", "walk_out", "turn", "pause", "turn"]
+
+
+def test_a_stop_in_front_of_the_chair_is_part_of_the_turn_to_sit(model):
+    """Back at the chair, turned, the person stands 5 s before sitting down: the turn to
+    sit starts where it does without the stop, and the stop is a pause inside it."""
+    pts, track = syn.recording((1,))
+    rec = Labelled.regular(pts, np.asarray(track.labels) % 6, FPS)
+    at = rec.boundary_s("seated") - 2.1  # before the pelvis lowers (the sit takes 2 s)
+    res = _analyse(model, with_stop(rec, at, 5.0, seed=3).points)
+    (trial,) = res.segmentation.trials
+    assert trial.complete
+    assert _seconds(res, trial, "approach") == pytest.approx(
+        track.boundaries[0]["approach"], abs=TOL_S)
+    assert _names(trial)[-3:] == ["turn_to_sit", "pause", "turn_to_sit"]
 
 
 def test_a_40_s_trial_of_a_slow_patient(model):
