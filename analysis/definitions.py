@@ -36,7 +36,10 @@ BOUNDARY_DEFINITIONS: dict[str, str] = {
     "seated": (
         "Seated (turn to sit -> sitting): the pelvis is down and moves vertically slower "
         "than 0.05 m/s, the head is slower than 0.1 m/s with the pelvis down, or the trunk "
-        "rotates slower than 20 deg/s after leaning back 15 deg."),
+        "rotates slower than 20 deg/s after leaning back 15 deg. Down: within 10 % of the "
+        "standing height of the seat: the pelvis's level 2 s after it comes below the "
+        "sit/stand midpoint, or its lowest rest after the trial where that is 15 % lower "
+        "(a hold on the way down is not the seat)."),
 }
 
 #: How the events become a boundary, and what seen / estimated / missing mean.

@@ -69,6 +69,9 @@ class Params:
     #: Seated baseline: a window this long, ending this long before the rise at most.
     rest_window_s: float = 0.3
     rest_lead_s: float = 2.0
+    #: A seat lower than that baseline by this much of the standing pelvis height (13 cm of
+    #: an adult's 0.9 m) is the seat, and the baseline a pause above it.
+    lower_seat_rel: float = 0.15
     #: A turn (or the turn to sit) found starting this little before a stop starts after it,
     snap_to_stop_s: float = 0.5
     #: unless the body had already turned this far about the vertical by the stop (the
@@ -156,7 +159,7 @@ def find_bouts(sig: TugSignals, params: Params) -> list[Bout]:
         prev_end = spans[k - 1][1] + 1 if k else 0
         next_start = spans[k + 1][0] if k + 1 < len(spans) else n
         before = _rest_before(prev_end, rise, sig.fps, params)
-        after = _rest_after(sit + 1, next_start, sig.fps, params)
+        after = _rest_after(sit + 1, next_start, sig, params)
         seat = before if before.stop > before.start else after
         chair = (float(np.median(sig.path_m[seat])) if seat.stop > seat.start
                  else float(sig.path_m[rise]))
@@ -175,13 +178,26 @@ def _rest_before(start: int, rise: int, fps: float, params: Params) -> slice:
     return slice(max(start, end - win), end)
 
 
-def _rest_after(start: int, stop: int, fps: float, params: Params) -> slice:
+def _rest_after(start: int, stop: int, sig: TugSignals, params: Params) -> slice:
     """The seated baseline after a bout: a ``rest_window_s`` window at most ``rest_lead_s``
-    after it; empty when under 0.1 s of sitting was recorded."""
+    after it, or, where the pelvis later rests lower by more than ``lower_seat_rel`` of its
+    standing height (a pause half way down, then the seat), the lowest such window before
+    the next bout; empty when under 0.1 s of sitting was recorded."""
+    fps = sig.fps
     if (stop - start) / fps < 0.1:
         return slice(start, start)
     end = min(start + round(params.rest_lead_s * fps), stop)
-    return slice(max(start, end - round(params.rest_window_s * fps)), end)
+    usual = slice(max(start, end - round(params.rest_window_s * fps)), end)
+    win = usual.stop - usual.start
+    h = sig.height_rel[start:stop]
+    if not np.isfinite(h).all():
+        return usual
+    c = np.concatenate([[0.0], np.cumsum(h)]) / win
+    means = c[win:] - c[:-win]
+    lo = int(np.argmin(means))
+    if means[lo] < means[usual.start - start] - params.lower_seat_rel:
+        return slice(start + lo, start + lo + win)
+    return usual
 
 
 def _turn_frame(sig: TugSignals, rise: int, sit: int, chair: float, params: Params) -> int:

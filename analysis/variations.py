@@ -192,10 +192,11 @@ def _before_turn(rec: Labelled) -> float:
     return rec.boundary_s("turn_start") - 1.0 / rec.fps
 
 
-def _before_sitting(rec: Labelled) -> float:
-    """The last instant of the turn to sit with the pelvis still 95 % of the way up from
-    the seat to its walking height: the person stands in front of the chair, about to sit.
-    The vertical is the walks' median shoulders-over-ankles direction."""
+def _sitting_down_at(rec: Labelled, up: float) -> float:
+    """The last instant of the turn to sit with the pelvis still the fraction ``up`` of the
+    way from the seat to its walking height: 0.95 the person stands in front of the chair,
+    about to sit, 0.5 half way down. The vertical is the walks' median shoulders-over-ankles
+    direction."""
     p = rec.points
     mid = (p[:, Landmark.LEFT_HIP] + p[:, Landmark.RIGHT_HIP]) / 2
     walk = np.isin(rec.labels, [PHASE_CODE["walk_out"], PHASE_CODE["walk_back"]])
@@ -207,7 +208,7 @@ def _before_sitting(rec: Labelled) -> float:
     stand = np.nanmedian(h[walk])
     seat = np.nanmedian(h[rec.time_s >= seated])
     up = np.flatnonzero((rec.time_s >= approach) & (rec.time_s < seated)
-                        & (h >= seat + 0.95 * (stand - seat)))
+                        & (h >= seat + up * (stand - seat)))
     return float(rec.time_s[up[-1]]) if len(up) else approach
 
 
@@ -229,7 +230,10 @@ FAMILIES: dict[str, Callable[[Labelled, int], Labelled]] = {
                                                    seed=s),
     "5 s stop mid-walk back": lambda r, s: with_stop(r, _mid(r, "turn_end", "approach"), 5.0,
                                                     seed=s),
-    "5 s stop before sitting": lambda r, s: with_stop(r, _before_sitting(r), 5.0, seed=s),
+    "5 s stop before sitting": lambda r, s: with_stop(r, _sitting_down_at(r, 0.95), 5.0,
+                                                     seed=s),
+    "3 s hold half way down": lambda r, s: with_stop(r, _sitting_down_at(r, 0.5), 3.0,
+                                                    seed=s),
     "3 s freeze mid-turn": lambda r, s: with_stop(r, _mid(r, "turn_start", "turn_end"), 3.0,
                                                   seed=s),
     "0.5x speed": lambda r, s: retimed(r, 0.5),

@@ -11,7 +11,7 @@ from analysis.events import BOUNDARIES
 from analysis.segmentation import PHASE_CODE
 from analysis.timebase import to_rows
 from analysis.tug import analyse
-from analysis.variations import Labelled, rotated, with_stop
+from analysis.variations import Labelled, _sitting_down_at, rotated, with_stop
 from tests.analysis import synthetic as syn
 
 FPS = 30.0
@@ -139,6 +139,24 @@ def test_a_stop_in_front_of_the_chair_is_part_of_the_turn_to_sit(model):
     assert _seconds(res, trial, "approach") == pytest.approx(
         track.boundaries[0]["approach"], abs=TOL_S)
     assert _names(trial)[-3:] == ["turn_to_sit", "pause", "turn_to_sit"]
+
+
+def test_a_hold_on_the_way_down_is_not_yet_seated(model):
+    """Sitting down, the person holds still a third of the way up for 3 s, then sits:
+    seated is when the pelvis reaches the seat (within 0.3 s of the changed recording's
+    label), not at the hold (3.9 s early before the seat was looked for below it), so the
+    total time includes the hold. (It reads 0.7 s long: the hold lengthens the sit-down,
+    so the tempo reads slower and the start is put 0.4 s earlier.)"""
+    pts, track = syn.recording((1,))
+    rec = Labelled.regular(pts, np.asarray(track.labels) % 6, FPS)
+    held = with_stop(rec, _sitting_down_at(rec, 0.35), 3.0, seed=4)
+    res = _analyse(model, held.points)
+    (trial,) = res.segmentation.trials
+    assert trial.complete
+    assert _seconds(res, trial, "seated") == pytest.approx(held.boundary_s("seated"),
+                                                           abs=TOL_S)
+    assert res.metrics[0].total_time_s == pytest.approx(
+        held.boundary_s("seated") - held.boundary_s("start"), abs=0.8)
 
 
 def test_a_40_s_trial_of_a_slow_patient(model):
