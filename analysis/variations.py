@@ -12,7 +12,8 @@ a segmentation can be scored on it as on the original (`scripts/evaluate_tug.py
   ``ramp_s``, stands swaying slightly, and goes on; the stop is labelled as the phase it
   interrupts, as a clinician would score it: a stop before the turn belongs to the walk);
 * tracking noise (`with_noise`), dropped frames (`with_drops`: rows removed, time stamps
-  kept) and a recording that starts late (`cut`).
+  kept) and a recording that starts late (`cut`);
+* several of these at once (`FAMILIES`' combined entries), as a real recording has them.
 
 Pure numpy. Time warps interpolate the joints linearly between the two source frames around
 each new instant (NaN when either is missing) and take the label of the nearest source frame.
@@ -207,9 +208,9 @@ def _sitting_down_at(rec: Labelled, up: float) -> float:
     approach, seated = rec.boundary_s("approach"), rec.boundary_s("seated")
     stand = np.nanmedian(h[walk])
     seat = np.nanmedian(h[rec.time_s >= seated])
-    up = np.flatnonzero((rec.time_s >= approach) & (rec.time_s < seated)
-                        & (h >= seat + up * (stand - seat)))
-    return float(rec.time_s[up[-1]]) if len(up) else approach
+    high = np.flatnonzero((rec.time_s >= approach) & (rec.time_s < seated)
+                          & (h >= seat + up * (stand - seat)))
+    return float(rec.time_s[high[-1]]) if len(high) else approach
 
 
 #: Sensor axes of a Kinect (x lateral, y up, z depth along the walkway).

@@ -10,10 +10,10 @@ and on the ways real recordings differ from them; fit the shipped model.
 Held out: in every fold a model (detector offsets, boundary voters, reference tempo) is
 fitted on the unchanged training trials only (`analysis.training.fit_model`); the fold's
 trials, changed by each family of `analysis.variations.FAMILIES` (sensor pitched and rolled
-10 degrees, stops of 2 and 10 s before the turn and of 5 s mid-walk, 0.5x and 2x speed,
-60 fps, 2 cm joint noise, 10 % of frames dropped, the recording cut mid-rise, and two
-combined: 0.5x speed with a 6 s stop before the turn and 1 cm of noise, a 10 s stop in 2 cm
-of noise), go through
+10 degrees, stops of 2 and 10 s before the turn, of 5 s mid-walk and in front of the chair,
+a 3 s hold half way down and a 3 s freeze mid-turn, 0.5x and 2x speed, 60 fps, 2 cm joint
+noise, 10 % of frames dropped, the recording cut mid-rise, and two combined: 0.5x speed
+with a 6 s stop before the turn and 1 cm of noise, a 10 s stop in 2 cm of noise), go through
 the whole `analysis.tug.analyse` with ``+y`` (the Kinect's axis) as the up hint.
 
 One row per family: frame accuracy over the rows (95 % bootstrap interval over trials),
@@ -44,7 +44,6 @@ from iaso.kinect import KINECT_UP_AXIS, load_kinect_trials  # noqa: E402
 
 DEFAULT_DATA = ROOT.parent / "shared" / "data" / "tug_kinect_dev" / "tug_kinect_dev.npz"
 FPS = 30.0
-#: Speed of each family relative to the labelled trials (for errors in the trial's time).
 
 
 def table_header() -> str:
