@@ -32,7 +32,7 @@ from capture.pose_models import MODELS  # noqa: E402
 from iaso.skeleton import Landmark  # noqa: E402
 from kinematics.angles import ANGLE_NAMES, joint_angles  # noqa: E402
 from scripts.evaluate_triangulation import demo_keypoints  # noqa: E402
-from tests.triangulation.demo_take import FIRST, FPS, SECOND, refined_per_half  # noqa: E402
+from tests.triangulation.demo_take import FIRST, FPS, SECOND  # noqa: E402
 
 #: The issue's targets: hip and knee flexion within 3 degrees, every other angle within 4.
 STRICT = {f"{s}_{j}_flexion_deg" for s in ("left", "right") for j in ("hip", "knee")}
@@ -53,28 +53,31 @@ GROUPS = {
 }
 
 
-def cross_validated_points(rig, kp, wl) -> tuple[np.ndarray, np.ndarray]:
+def cross_validated_points(rig, kp, wl, halves=None) -> tuple[np.ndarray, np.ndarray]:
     """Processed points (F, 33, 3) of all four cameras and of cam01+cam02, each half of
-    the take from the rig refined on the other half."""
-    refined = refined_per_half(rig, kp, wl)
-    four = np.full((kp.shape[1], len(Landmark), 3), np.nan)
-    two = four.copy()
-    for refined_on, measured in ((SECOND.start, FIRST), (FIRST.start, SECOND)):
-        _, f, t = refined[refined_on]
-        four[measured], two[measured] = f.points[measured], t.points[measured]
-    return four, two
+    the take from the rig refined on the other half (``halves``: `refined_halves`)."""
+    sets = cross_validated_sets(rig, kp, wl, {"four": (tuple(range(len(rig))), None),
+                                              "two": ((0, 1), None)}, halves)
+    return sets["four"], sets["two"]
 
 
-def cross_validated_sets(rig, kp, wl, variants) -> dict[str, np.ndarray]:
+def refined_halves(rig, kp) -> list[tuple[object, slice]]:
+    """(the rig refined on one half of the take, the other half's frames), for both halves."""
+    from calibration.refine import refine_rig
+
+    return [(refine_rig(rig, kp[:, refined_on]).rig, measured)
+            for refined_on, measured in ((SECOND, FIRST), (FIRST, SECOND))]
+
+
+def cross_validated_sets(rig, kp, wl, variants, halves=None) -> dict[str, np.ndarray]:
     """`cross_validated_points` for other camera sets and settings: {name: points (F, 33,
     3)} for each ``name: (camera indices, OfflineSettings or None)`` of ``variants``, each
-    half of the take from the rig refined on the other half."""
-    from calibration.refine import refine_rig
+    half of the take from the rig refined on the other half (``halves``, by default
+    `refined_halves`)."""
     from triangulation.offline import process_offline
 
     out = {name: np.full((kp.shape[1], len(Landmark), 3), np.nan) for name in variants}
-    for refined_on, measured in ((SECOND, FIRST), (FIRST, SECOND)):
-        refined = refine_rig(rig, kp[:, refined_on]).rig
+    for refined, measured in halves or refined_halves(rig, kp):
         for name, (cams, settings) in variants.items():
             cams = list(cams)
             out[name][measured] = process_offline(refined.subset(cams), kp[cams], wl[cams],
@@ -104,7 +107,8 @@ def reference_variants(n_cams: int) -> dict[str, tuple[tuple[int, ...], object]]
     return out
 
 
-def resolution(rig, kp, wl, four_pts: np.ndarray, two_pts: np.ndarray) -> dict[str, float]:
+def resolution(rig, kp, wl, four_pts: np.ndarray, two_pts: np.ndarray,
+               halves=None) -> dict[str, float]:
     """Print how far the four-camera reference itself moves when one of its cameras is left
     out, or its view gate is changed (RMSE against the shipped reference, degrees), and
     which views its hips and knees rest on; return the largest such move per angle of
@@ -118,25 +122,25 @@ def resolution(rig, kp, wl, four_pts: np.ndarray, two_pts: np.ndarray) -> dict[s
     print(f"{'cam01+cam02 (scored)':22s}" + " ".join(
         f"{v:10.1f}" for v in _rmse(joint_angles(two_pts, up), four)[cols]))
     worst = np.zeros(len(RESOLVED))
-    for name, pts in cross_validated_sets(rig, kp, wl, reference_variants(len(rig))).items():
+    halves = halves or refined_halves(rig, kp)
+    for name, pts in cross_validated_sets(rig, kp, wl, reference_variants(len(rig)),
+                                          halves).items():
         r = _rmse(joint_angles(pts, up), four)[cols]
         worst = np.maximum(worst, r)
         print(f"{name:22s}" + " ".join(f"{v:10.1f}" for v in r))
     print(f"{'largest move':22s}" + " ".join(f"{v:10.1f}" for v in worst))
-    _views_used(rig, kp, wl)
+    _views_used(rig, kp, wl, halves)
     return dict(zip(RESOLVED, worst.tolist(), strict=True))
 
 
-def _views_used(rig, kp, wl) -> None:
+def _views_used(rig, kp, wl, halves) -> None:
     """Print, for the hips and knees, the share of frames in which each camera's view is
-    one of those the four-camera triangulation kept (the rig refined on each other half)."""
-    from calibration.refine import refine_rig
+    one of those the four-camera triangulation kept (``halves``: `refined_halves`)."""
     from triangulation.robust import triangulate_robust
 
     used = np.zeros((len(rig), kp.shape[1], len(Landmark)), dtype=bool)
-    for refined_on, measured in ((SECOND, FIRST), (FIRST, SECOND)):
-        raw = triangulate_robust(refine_rig(rig, kp[:, refined_on]).rig, kp, wl)
-        used[:, measured] = raw.used[:, measured]
+    for refined, measured in halves:
+        used[:, measured] = triangulate_robust(refined, kp, wl).used[:, measured]
     print("share of frames each camera's view is kept in the four-camera triangulation:")
     for lm in (*GROUPS["hips"], *GROUPS["knees"]):
         print(f"  {lm.name.lower():12s}" + "  ".join(
@@ -203,11 +207,12 @@ def main() -> int:
     kp, wl = demo_keypoints(demo, args.cache, args.pose_model)
     print(f"pose2sim demo: {kp.shape[1]} frames at 60 fps, {args.pose_model} pose model; "
           f"cam01+cam02 vs all four, each half with the rig refined on the other half")
-    four_pts, two_pts = cross_validated_points(rig, kp, wl)
+    halves = refined_halves(rig, kp)
+    four_pts, two_pts = cross_validated_points(rig, kp, wl, halves)
     ok = report(joint_angles(four_pts, rig.up_axis), joint_angles(two_pts, rig.up_axis))
     print("all angles within target" if ok else "some angles miss their target")
     explain(four_pts, two_pts, rig.up_axis)
-    worst = resolution(rig, kp, wl, four_pts, two_pts)
+    worst = resolution(rig, kp, wl, four_pts, two_pts, halves)
     coarse = [n for n in STRICT if worst[n] > target_deg(n)]
     print("the reference resolves every 3-degree target" if not coarse else
           "the reference itself moves more than the target for: " + ", ".join(
