@@ -88,6 +88,10 @@ MEASURE_DEFINITIONS: dict[str, str] = {
     "turn_duration_s": "duration of the turn phase",
     "turn_angle_deg": "change of the body heading (or of the walking direction for a sensor "
                       "that cannot see the back) over the turn",
+    "turn_peak_velocity_deg_s": "fastest rate of the body heading over the turn; not given "
+                                "where the turn angle comes from the walking direction (its "
+                                "rate near the turn point is the pelvis's path bending, not "
+                                "the body turning)",
     "walk_distance_m": "pelvis distance from the seat to the farthest point",
 }
 

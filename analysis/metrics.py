@@ -204,11 +204,15 @@ def _turn_metrics(sig: TugSignals, trial: Trial) -> dict[str, object]:
         return dict.fromkeys(keys)
     ang, source = turn_angle_deg(sig, trial)
     idx = np.flatnonzero(mask)
-    rate = derivative(ang, sig.fps, 0.3)
     total = float(ang[idx[-1]] - ang[idx[0]])
+    # the walking direction's rate near the turn point is the pelvis's path bending, not
+    # the body turning (170-840 deg/s on the Kinect dev trials): no peak velocity from it
+    peak = None
+    if source == "body heading":
+        peak = round(float(np.max(np.abs(derivative(ang, sig.fps, 0.3)[idx]))), 1)
     return dict(zip(keys, (
         round(len(idx) / sig.fps, 3), round(abs(total), 1), "left" if total > 0 else "right",
-        round(float(np.max(np.abs(rate[idx]))), 1), source), strict=True))
+        peak, source), strict=True))
 
 
 def _posture_summary(trial: Trial, posture: list[str]) -> dict[str, dict[str, float]]:

@@ -76,6 +76,24 @@ def test_turn_side_angle_and_peak_velocity(analysed, side, name):
     assert m.turn_duration_s == pytest.approx(1.6, abs=0.25)
 
 
+def test_no_peak_turn_velocity_from_the_walking_direction(model):
+    """A sensor that takes the back for a front (the Kinect: left and right exchanged while
+    the person walks away): the body heading does not face the travel, so the turn angle
+    comes from the walking direction, and its rate, the pelvis path bending at the turn
+    point, is not reported as the body's peak turning velocity."""
+    from iaso.skeleton import Landmark, mirror
+
+    pts, track = syn.recording((1,))
+    away = np.arange(len(pts)) < round(track.boundaries[0]["turn_start"] * FPS)
+    swapped = pts.copy()
+    swapped[np.ix_(away, [mirror(lm) for lm in Landmark])] = pts[np.ix_(away, list(Landmark))]
+    res = analyse(swapped, None, "+z", model, "synthetic", rate=FPS)
+    m = trial_metrics(res.signals, res.segmentation.trials[0])
+    assert m.turn_angle_source == "walking direction"
+    assert m.turn_angle_deg == pytest.approx(180.0, abs=15.0)
+    assert m.turn_peak_velocity_deg_s is None
+
+
 def test_trunk_flexion_peak_in_the_transitions(analysed):
     m, _, _ = _metrics(analysed)
     # the synthetic trunk goes from -5 to +35 degrees in both transitions
