@@ -118,12 +118,9 @@ class PoseAlone:
 
     def __init__(self, videos: list[Path], n: int = 20):
         from capture.pose import PoseEstimator, PoseSettings
-        from iaso.videofile import VideoFileSource
+        from iaso.videofile import frames_rgb
 
-        self.frames = []
-        for v in videos:
-            with VideoFileSource(str(v), 0) as src:
-                self.frames.append([src.read().image for _ in range(n)])
+        self.frames = [frames_rgb(v, n) for v in videos]
         self.estimators = [PoseEstimator(PoseSettings()) for _ in videos]
         for e in self.estimators:
             e.open()

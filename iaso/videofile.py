@@ -267,10 +267,11 @@ class VideoFileSource(FrameSource):
                 self.packet_sink(p)
 
 
-def frames_rgb(path: Path) -> list[np.ndarray]:
-    """Every frame of a video file, decoded as the pipeline decodes it (RGB, contiguous)."""
+def frames_rgb(path: Path, limit: int | None = None) -> list[np.ndarray]:
+    """Every frame of a video file (the first ``limit``), decoded as the pipeline decodes it
+    (RGB, contiguous)."""
     with VideoFileSource(str(path), 0) as src:
         out = []
-        while (frame := src.read()) is not None:
+        while (limit is None or len(out) < limit) and (frame := src.read()) is not None:
             out.append(frame.image)
         return out
