@@ -315,10 +315,11 @@ class LiveMonocular:
         """Fit the floor again: at once, or on a thread when ``background`` (one fit at a
         time), but for the take's first instant (its provisional floor, the room frame from
         the start)."""
-        pts = np.stack(self._history)
-        if not self.background or len(pts) == 1:
-            self._take_up(*_next_floor(pts, self.s))
+        if not self.background or len(self._history) == 1:
+            self._take_up(*_next_floor(np.stack(self._history), self.s))
         elif self._fitting is None:
+            pts = np.stack(self._history)
+
             def fit() -> None:
                 try:
                     self._fitted = _next_floor(pts, self.s)
