@@ -13,6 +13,7 @@ import numpy as np
 import numpy.typing as npt
 
 from analysis.errors import HipCentredError
+from analysis.gait import feet
 from analysis.signals import (
     ANKLES,
     HIPS,
@@ -80,6 +81,9 @@ class TugSignals:
     floor_points_m : ndarray of shape (N, 33, 3), the (despiked, gap-filled) landmarks in
         the levelled frame: x, y horizontal, z height above the floor (for the gait
         parameters and the joint angles, whose up axis is then +z).
+    feet_seen : ndarray of shape (N,), bool: both feet (heel or ankle, and toe) were
+        tracked in the frame, not filled across a gap (`analysis.gait` counts no step
+        across a gap).
     jitter_m : the landmarks' noise (`analysis.signals.jitter_m`).
     rate_window_s : the derivative window of the rates (`rate`, ``head_speed``), longer
         than `analysis.signals.RATE_WINDOW_S` where the jitter asks for it
@@ -109,6 +113,7 @@ class TugSignals:
     rotation_deg: FloatArray
     feet_xy: FloatArray
     floor_points_m: FloatArray
+    feet_seen: npt.NDArray[np.bool_]
     jitter_m: float = 0.0
     rate_window_s: float = RATE_WINDOW_S
 
@@ -195,6 +200,7 @@ def compute_signals(points: FloatArray, up: FloatArray, fps: float,
         feet_xy=frame.horizontal(pts[:, list(ANKLES)]),
         floor_points_m=np.concatenate([frame.horizontal(pts),
                                        (frame.height(pts) - floor)[..., None]], axis=-1),
+        feet_seen=np.isfinite(np.concatenate(feet(points), axis=1)).all(axis=(1, 2)),
         jitter_m=jitter, rate_window_s=window,
     )
 

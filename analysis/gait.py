@@ -24,6 +24,9 @@ z up), the frame rate and the walk intervals. Definitions (``docs/gait.md``):
 5. **Cadence** = 60 / mean step time (steps/min); **gait speed** = sum of step lengths /
    sum of step times; **double support** = the mean share of a stride during which both
    feet are in stance (initial plus terminal double support, % of the gait cycle).
+6. **Gaps.** Where the feet were not tracked (frames filled across a gap), no event is
+   placed, and no step or stride that spans such a frame is counted; a heel strike of
+   both feet in the same frame is no step.
 """
 
 from __future__ import annotations
@@ -142,6 +145,14 @@ def foot_events(heel: FloatArray, toe: FloatArray, fps: float, lo: int, hi: int,
     return FootEvents(np.array(strikes, dtype=np.int64), np.array(offs, dtype=np.int64))
 
 
+def _tracked(ev: FootEvents, unseen: IntArray) -> FootEvents:
+    """The events of ``ev`` in tracked frames (``unseen``: running count of untracked
+    frames, (N + 1,))."""
+    def keep(f: IntArray) -> IntArray:
+        return f[unseen[f + 1] == unseen[f]]
+    return FootEvents(keep(ev.heel_strikes), keep(ev.toe_offs))
+
+
 def _mean(values: Sequence[float], digits: int) -> float | None:
     v = np.asarray(values, dtype=float)
     v = v[np.isfinite(v)]
@@ -161,11 +172,15 @@ def _progression(heel: FloatArray, events: list[FootEvents]) -> FloatArray | Non
     return total / norm if norm > 0 else None
 
 
-def _side_figures(ev: FootEvents, heel: FloatArray, fps: float) -> dict[str, object]:
-    """Stride, stance and swing figures of one foot; heel (N, 3)."""
+def _side_figures(ev: FootEvents, heel: FloatArray, fps: float, unseen: IntArray
+                  ) -> dict[str, object]:
+    """Stride, stance and swing figures of one foot; heel (N, 3); ``unseen`` the running
+    count of untracked frames (N + 1,), strides across them left out."""
     hs, to = ev.heel_strikes, ev.toe_offs
     stance, swing, stride_t, stride_m, share = [], [], [], [], []
     for a, b in itertools.pairwise(hs):
+        if unseen[b + 1] > unseen[a]:
+            continue
         offs = to[(to > a) & (to < b)]
         stride_t.append((b - a) / fps)
         stride_m.append(float(np.linalg.norm(heel[b, :2] - heel[a, :2])))
@@ -181,10 +196,12 @@ def _side_figures(ev: FootEvents, heel: FloatArray, fps: float) -> dict[str, obj
     }
 
 
-def _double_support(events: list[FootEvents], lo: int, hi: int) -> float | None:
+def _double_support(events: list[FootEvents], lo: int, hi: int, unseen: IntArray
+                    ) -> float | None:
     """Mean percent of a stride (heel strike to heel strike of one foot, both feet's
     strides) during which both feet are in stance (from a heel strike to the next
-    toe-off); strides where a foot's state is not known throughout are left out."""
+    toe-off); strides where a foot's state is not known throughout, or across untracked
+    frames (``unseen``: their running count, (N + 1,)), are left out."""
     state = np.full((2, hi - lo), -1, dtype=np.int8)  # -1 unknown, 1 stance, 0 swing
     for s, ev in enumerate(events):
         marks = sorted([(int(f), 1) for f in ev.heel_strikes] +
@@ -194,12 +211,12 @@ def _double_support(events: list[FootEvents], lo: int, hi: int) -> float | None:
     both = (state == 1).all(axis=0)
     shares = [100 * float(both[a - lo:b - lo].mean())
               for ev in events for a, b in itertools.pairwise(ev.heel_strikes)
-              if (state[:, a - lo:b - lo] >= 0).all()]
+              if (state[:, a - lo:b - lo] >= 0).all() and unseen[b + 1] == unseen[a]]
     return _mean(shares, 1)
 
 
 def walk_gait(heel: FloatArray, toe: FloatArray, fps: float, lo: int,
-              hi: int) -> dict[str, object]:
+              hi: int, seen: npt.NDArray[np.bool_] | None = None) -> dict[str, object]:
     """The gait parameters of one walk (frames ``[lo, hi)``), as in the module docstring.
 
     Parameters
@@ -209,6 +226,8 @@ def walk_gait(heel: FloatArray, toe: FloatArray, fps: float, lo: int,
     fps : float
     lo, hi : int
         The walk's frames.
+    seen : ndarray of shape (N,), bool, optional
+        Frames in which the feet were tracked (default all); see the module's point 6.
 
     Returns
     -------
@@ -224,15 +243,19 @@ def walk_gait(heel: FloatArray, toe: FloatArray, fps: float, lo: int,
     fast = np.nanpercentile(speeds, 95) if np.isfinite(speeds).any() else np.nan
     if not fast > MIN_SWING_SPEED:
         return {"steps": 0}
-    events = [foot_events(heel[:, s], toe[:, s], fps, lo, hi, STANCE_SPEED_FRACTION * fast)
+    seen = np.ones(len(heel), dtype=bool) if seen is None else np.asarray(seen, dtype=bool)
+    # frames [a, b] all tracked: unseen[b + 1] - unseen[a] == 0
+    unseen = np.r_[0, np.cumsum(~seen)]
+    events = [_tracked(foot_events(heel[:, s], toe[:, s], fps, lo, hi,
+                                   STANCE_SPEED_FRACTION * fast), unseen)
               for s in range(2)]
     strikes = sorted((int(f), s) for s, ev in enumerate(events) for f in ev.heel_strikes)
     u = _progression(heel, events)
     lengths: list[list[float]] = [[], []]
     widths, times = [], []
     for (f0, s0), (f1, s1) in itertools.pairwise(strikes):
-        if s0 == s1 or u is None:
-            continue  # a missed heel strike in between: not one step
+        if s0 == s1 or u is None or f1 == f0 or unseen[f1 + 1] > unseen[f0]:
+            continue  # a missed heel strike in between, both feet at once or a gap: no step
         d = heel[f1, s1, :2] - heel[f1, s0, :2]
         if not np.isfinite(d).all():
             continue
@@ -245,11 +268,11 @@ def walk_gait(heel: FloatArray, toe: FloatArray, fps: float, lo: int,
         "gait_speed_m_s": (round(sum(lengths[0] + lengths[1]) / sum(times), 3)
                            if times else None),
         "step_width_m": _mean(widths, 3),
-        "double_support_percent": _double_support(events, lo, hi),
+        "double_support_percent": _double_support(events, lo, hi, unseen),
     }
     for s, side in enumerate(SIDES):
         out[side] = {"step_length_m": _mean(lengths[s], 3),
-                     **_side_figures(events[s], heel[:, s], fps)}
+                     **_side_figures(events[s], heel[:, s], fps, unseen)}
     return out
 
 
@@ -284,16 +307,19 @@ def feet(points: FloatArray) -> tuple[FloatArray, FloatArray]:
 
 
 def gait_parameters(heel: FloatArray, toe: FloatArray, fps: float,
-                    walks: dict[str, tuple[int, int]]) -> dict[str, dict[str, object]]:
+                    walks: dict[str, tuple[int, int]],
+                    seen: npt.NDArray[np.bool_] | None = None
+                    ) -> dict[str, dict[str, object]]:
     """`walk_gait` of each named walk interval (e.g. ``{"walk_out": (lo, hi)}``), with the
-    figures outside the range of human gait listed under ``implausible``."""
+    figures outside the range of human gait listed under ``implausible``; ``seen`` (N,)
+    the frames in which the feet were tracked (default all)."""
     heel, toe = np.asarray(heel, dtype=float), np.asarray(toe, dtype=float)
     if heel.shape != toe.shape or heel.ndim != 3 or heel.shape[1:] != (2, 3):
         raise ValueError(f"heel and toe must have shape (N, 2, 3), got {heel.shape} and "
                          f"{toe.shape}")
     out = {}
     for name, (lo, hi) in walks.items():
-        walk = walk_gait(heel, toe, fps, lo, hi)
+        walk = walk_gait(heel, toe, fps, lo, hi, seen)
         walk["implausible"] = implausible(walk)
         out[name] = walk
     return out

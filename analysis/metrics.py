@@ -193,7 +193,7 @@ def _gait(sig: TugSignals, trial: Trial) -> dict[str, dict[str, object]]:
         idx = np.flatnonzero(_phase_mask(trial, name, len(sig)))
         if idx.size:
             walks[name] = (int(idx[0]), int(idx[-1]) + 1)
-    return gait_parameters(*feet(sig.floor_points_m), sig.fps, walks)
+    return gait_parameters(*feet(sig.floor_points_m), sig.fps, walks, sig.feet_seen)
 
 
 def _turn_metrics(sig: TugSignals, trial: Trial) -> dict[str, object]:

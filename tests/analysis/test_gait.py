@@ -122,3 +122,49 @@ def test_figures_outside_human_gait_are_named():
     assert implausible(walk) == ["cadence_steps_per_min 415.4", "left.step_length_m 0.003",
                                  "right.stance_percent 95"]
     assert implausible({"steps": 0}) == []
+
+
+def _filled_across(x: np.ndarray, lo: int, hi: int) -> np.ndarray:
+    """``x`` (N, 2, 3) with frames [lo, hi) replaced by the straight line between the
+    frames around them, as the analysis fills a gap in tracking."""
+    out = x.copy()
+    w = (np.arange(lo, hi) - (lo - 1)) / (hi - (lo - 1))
+    out[lo:hi] = (1 - w)[:, None, None] * x[lo - 1] + w[:, None, None] * x[hi]
+    return out
+
+
+def test_no_event_or_step_is_counted_across_a_gap_in_tracking():
+    """Feet unseen over frames 95-134 (filled by straight lines, as the analysis fills
+    them): the right strike at 100 and the left one at 130 fall in the gap. Every step and
+    stride that does not span it keeps its exact figures."""
+    heel, toe, truth = synthetic_walk()
+    lo, hi = 95, 135
+    heel, toe = _filled_across(heel, lo, hi), _filled_across(toe, lo, hi)
+    seen = np.ones(len(heel), dtype=bool)
+    seen[lo:hi] = False
+    out = gait_parameters(heel, toe, FPS, {"walk": (0, len(heel))}, seen)["walk"]
+    for side in ("left", "right"):
+        kept = [f for f in truth[side][0] if not lo <= f < hi]
+        assert out[side]["heel_strike_frames"] == kept, side
+        assert not any(lo <= f < hi for f in out[side]["toe_off_frames"]), side
+        assert out[side]["stride_time_s"] == pytest.approx(STRIDE_F / FPS)
+        assert out[side]["stride_length_m"] == pytest.approx(2 * STEP_M, abs=1e-3)
+    assert out["steps"] == 6  # right 40, 160, 220; left 70, 190, 250
+    assert out["cadence_steps_per_min"] == pytest.approx(120.0)
+    assert out["gait_speed_m_s"] == pytest.approx(STEP_M / 0.5, abs=1e-3)
+
+
+
+def test_both_feet_striking_in_one_frame_is_no_step():
+    """The left foot strikes at 70 and 130, the right foot, standing until frame 100 and
+    then moved along with the left one (feet filled alike across a gap), only at 130: two
+    strikes in one frame are no step, and no cadence comes of a zero step time (it was a
+    ZeroDivisionError on a dev trial with a gap in tracking)."""
+    heel, toe, _ = synthetic_walk()
+    heel[:, 1], toe[:, 1] = heel[:, 0], toe[:, 0]
+    heel[:100, 1], toe[:100, 1] = heel[100, 0], toe[100, 0]
+    out = gait_parameters(heel, toe, FPS, {"walk": (0, 150)})["walk"]
+    assert out["left"]["heel_strike_frames"] == [70, 130]
+    assert out["right"]["heel_strike_frames"] == [130]
+    assert out["cadence_steps_per_min"] is None
+    assert out["gait_speed_m_s"] is None
