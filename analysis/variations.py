@@ -11,8 +11,9 @@ a segmentation can be scored on it as on the original (`scripts/evaluate_tug.py
 * a standing stop of any length (`with_stop`: the person slows to a halt over
   ``ramp_s``, stands swaying slightly, and goes on; the stop is labelled as the phase it
   interrupts, as a clinician would score it: a stop before the turn belongs to the walk);
+* a smaller or larger person on the same walkway (`resized`);
 * tracking noise (`with_noise`), dropped frames (`with_drops`: rows removed, time stamps
-  kept) and a recording that starts late (`cut`);
+  kept), a second of lost tracking (`with_gap`) and a recording that starts late (`cut`);
 * several of these at once (`FAMILIES`' combined entries), as a real recording has them.
 
 Pure numpy. Time warps interpolate the joints linearly between the two source frames around
@@ -159,6 +160,29 @@ def with_stop(rec: Labelled, at_s: float, stop_s: float, ramp_s: float = 0.5,
     return replace(out, points=pts)
 
 
+def resized(rec: Labelled, factor: float, up: npt.ArrayLike = (0.0, 1.0, 0.0)) -> Labelled:
+    """The same walk by a person ``factor`` times the size on the same walkway: every
+    frame's body scaled about the floor point below its pelvis, so heights, limbs and the
+    rise scale and the pelvis's path over the floor stays (a stance foot then slides by
+    ``1 - factor`` of the pelvis's speed). The floor is the ankles' lowest decile along
+    ``up`` (the sensor's up axis, a Kinect's +y by default)."""
+    p = rec.points
+    u = np.asarray(up, dtype=float) / np.linalg.norm(up)
+    floor = float(np.nanpercentile(p[:, [Landmark.LEFT_ANKLE, Landmark.RIGHT_ANKLE]] @ u, 10))
+    pelvis = (p[:, Landmark.LEFT_HIP] + p[:, Landmark.RIGHT_HIP]) / 2
+    centre = pelvis - ((pelvis @ u) - floor)[:, None] * u
+    pts = centre[:, None, :] + factor * (p - centre[:, None, :])
+    return replace(rec, points=pts, name=f"{rec.name} by a person {factor:g}x the size")
+
+
+def with_gap(rec: Labelled, at_s: float, gap_s: float) -> Labelled:
+    """The person not tracked for ``gap_s`` seconds centred on ``at_s``: the rows are kept,
+    with every landmark NaN (as a recording writes lost tracking)."""
+    pts = rec.points.copy()
+    pts[np.abs(rec.time_s - at_s) < gap_s / 2] = np.nan
+    return replace(rec, points=pts, name=f"{rec.name} untracked {gap_s:g} s at {at_s:.2f} s")
+
+
 def with_noise(rec: Labelled, sd_m: float, seed: int = 0) -> Labelled:
     """Independent Gaussian noise of ``sd_m`` on every coordinate of every joint."""
     rng = np.random.default_rng(seed)
@@ -240,8 +264,13 @@ FAMILIES: dict[str, Callable[[Labelled, int], Labelled]] = {
     "0.5x speed": lambda r, s: retimed(r, 0.5),
     "2x speed": lambda r, s: retimed(r, 2.0),
     "60 fps": lambda r, s: resampled(r, 60.0),
+    "15 fps": lambda r, s: resampled(r, 15.0),
+    "person 0.8x the size": lambda r, s: resized(r, 0.8),
+    "person 1.2x the size": lambda r, s: resized(r, 1.2),
     "2 cm noise": lambda r, s: with_noise(r, 0.02, seed=s),
     "10 % frames dropped": lambda r, s: with_drops(r, 0.10, seed=s),
+    "1 s untracked mid-walk out": lambda r, s: with_gap(r, _mid(r, "standing", "turn_start"),
+                                                        1.0),
     "starts mid-rise": lambda r, s: cut(r, _mid(r, "start", "standing")),
     # several at once, as in a real recording: the issue's Parkinson's patient (slow, a long
     # stop before the turn) seen through noisier landmarks, and a long stop in heavy noise

@@ -11,9 +11,11 @@ from analysis.variations import (
     Labelled,
     cut,
     resampled,
+    resized,
     retimed,
     rotated,
     with_drops,
+    with_gap,
     with_noise,
     with_stop,
 )
@@ -86,3 +88,32 @@ def test_every_family_keeps_all_six_boundaries_but_the_cut_one(rec):
         b = boundary_frames(change(rec, 0).labels)
         expected = {"standing", "turn_start", "turn_end", "approach", "seated"}
         assert set(b) == (expected if name == "starts mid-rise" else {"start", *expected}), name
+
+
+def _pelvis(x: Labelled) -> np.ndarray:
+    return (x.points[:, 23] + x.points[:, 24]) / 2
+
+
+def _thigh(x: Labelled) -> np.ndarray:
+    return np.linalg.norm(x.points[:, 25] - x.points[:, 23], axis=1)
+
+
+def test_a_smaller_person_walks_the_same_path_with_a_smaller_body(rec):
+    r = resized(rec, 0.8, up=(0, 0, 1))
+    pelvis, thigh = _pelvis, _thigh
+    np.testing.assert_allclose(pelvis(r)[:, :2], pelvis(rec)[:, :2], atol=1e-12)
+    floor = np.nanpercentile(rec.points[:, [27, 28], 2], 10)
+    np.testing.assert_allclose(pelvis(r)[:, 2] - floor, 0.8 * (pelvis(rec)[:, 2] - floor),
+                               atol=1e-12)
+    np.testing.assert_allclose(thigh(r), 0.8 * thigh(rec), rtol=1e-12)
+    assert (r.labels == rec.labels).all()
+
+
+def test_a_gap_in_tracking_keeps_the_rows_and_empties_them(rec):
+    at = rec.boundary_s("turn_start") - 1.0
+    g = with_gap(rec, at, 1.0)
+    assert len(g.labels) == len(rec.labels) and (g.time_s == rec.time_s).all()
+    gone = np.isnan(g.points).all(axis=(1, 2))
+    np.testing.assert_array_equal(gone, np.abs(rec.time_s - at) < 0.5)
+    assert gone.sum() == pytest.approx(1.0 * FPS, abs=1)
+    np.testing.assert_array_equal(g.points[~gone], rec.points[~gone])
