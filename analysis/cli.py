@@ -75,7 +75,7 @@ def run_tug(args: argparse.Namespace) -> int:
     times = row_times(table.time_s, len(table), args.fps, str(csv_path))
     posture = table.extra.get("posture")
     result = analyse(table.points, times, up, model, str(csv_path), posture)
-    for w in result.vertical.warnings:
+    for w in result.warnings:
         log.warning("%s", w)
     if up is None:
         log.info("%s: no up axis given (no session.json beside it, no --up); the vertical "

@@ -58,7 +58,9 @@ STATUS_DEFINITIONS: dict[str, str] = {
                  "begins mid-rise (or ends before the person is seated): the total time is "
                  "then a lower bound ('at least'); or found with less than 0.5 s of sitting "
                  "before the start (0.3 s after the seated boundary), too little to be sure "
-                 "the movement had not begun (or ended)",
+                 "the movement had not begun (or ended); or found in a stretch of at least "
+                 "0.2 s in which the person was not tracked (or at its first frame after), "
+                 "where the landmarks are filled by straight lines",
     "missing": "not found; the phases on either side are left unlabelled",
 }
 

@@ -19,6 +19,7 @@ from analysis.definitions import (
     TEMPO_DEFINITION,
     VERTICAL_DEFINITION,
 )
+from analysis.model import VERSION as MODEL_VERSION
 from analysis.model import TugModel
 from analysis.pauses import runs
 from analysis.segmentation import PHASES, Trial
@@ -66,7 +67,7 @@ def result_dict(result: TugResult, input_path: str, frame_ids: npt.ArrayLike,
     return {
         "software": {"name": "iaso-mocap", "version": __version__},
         "input": input_path,
-        "model": {"file": model_path, "version": 2, "fitted_on": model.fitted_on},
+        "model": {"file": model_path, "version": MODEL_VERSION, "fitted_on": model.fitted_on},
         "up_axis_hint": result.up_axis,
         "vertical": [round(float(v), 4) for v in vertical.up],
         "vertical_found": vertical.to_dict(),
@@ -80,7 +81,8 @@ def result_dict(result: TugResult, input_path: str, frame_ids: npt.ArrayLike,
         "landmark_jitter_m": round(sig.jitter_m, 4),
         "rate_window_s": round(sig.rate_window_s, 3),
         "pauses_s": pauses,
-        "warnings": list(vertical.warnings),
+        "untracked_s": [[_time(result, a), _time(result, b)] for a, b in result.untracked],
+        "warnings": list(result.warnings),
         "definitions": {"boundaries": BOUNDARY_DEFINITIONS, "rule": BOUNDARY_RULE,
                         "status": STATUS_DEFINITIONS, "pause": PAUSE_DEFINITION,
                         "tempo": TEMPO_DEFINITION, "vertical": VERTICAL_DEFINITION,

@@ -44,7 +44,8 @@ PHASE_COLOURS = {
 
 
 def _shade(ax: Any, result: TugResult, times: npt.NDArray[np.float64]) -> None:
-    """Shade every run of one phase; one legend entry per phase name."""
+    """Shade every run of one phase, one legend entry per phase name; hatch the stretches
+    without tracking."""
     seen: set[str] = set()
     codes = result.segmentation.codes
     dt = 1.0 / result.signals.fps
@@ -55,6 +56,10 @@ def _shade(ax: Any, result: TugResult, times: npt.NDArray[np.float64]) -> None:
         ax.axvspan(times[a], t1, color=PHASE_COLOURS[name], alpha=0.6, lw=0,
                    label=None if name in seen else name.replace("_", " "))
         seen.add(name)
+    for k, (a, b) in enumerate(result.untracked):  # filled by straight lines
+        t1 = times[b] if b < len(times) else times[-1] + dt
+        ax.axvspan(times[a], t1, facecolor="none", edgecolor="0.3", hatch="///", lw=0,
+                   label=None if k else "not tracked")
 
 
 def _new_figure(rows: int) -> tuple[Figure, list[Any]]:
@@ -299,7 +304,8 @@ def render_html(data: dict[str, Any], figs: list[tuple[str, Figure]]) -> str:
         "dt{font-weight:bold;margin-top:.4em}"
         "</style></head><body><h1>Timed Up and Go</h1>"
         f"{_recording_html(data)}{trials}<h2>Plots</h2>"
-        "<p><small>Dashed lines: boundaries estimated at the recording's edge.</small></p>"
+        "<p><small>Dashed lines: estimated boundaries (at the recording's edge, or in a "
+        "stretch without tracking, which is hatched).</small></p>"
         f"{imgs}{_definitions_html(data)}</body></html>\n")
 
 

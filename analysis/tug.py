@@ -22,6 +22,7 @@ from analysis.model import TugModel
 from analysis.segmentation import Params, Segmentation, segment
 from analysis.signals import HIPS, fill_gaps, up_vector
 from analysis.timebase import Timebase, nearest_rows, regrid, times_or_rate
+from analysis.tracking import mark_untracked, untracked_runs, untracked_warnings
 from analysis.vertical import Vertical, body_frame, estimate_vertical
 
 FloatArray = npt.NDArray[np.float64]
@@ -55,7 +56,8 @@ class Prepared:
 
 @dataclass
 class TugResult:
-    """Everything the outputs need; frames are grid frames (see ``prepared.timebase``)."""
+    """Everything the outputs need; frames are grid frames (see ``prepared.timebase``);
+    ``untracked`` the stretches without the person (`analysis.tracking`)."""
 
     signals: TugSignals
     segmentation: Segmentation
@@ -63,10 +65,19 @@ class TugResult:
     up_axis: str | None
     prepared: Prepared
     canonical: Canonical
+    untracked: list[tuple[int, int]]
+    where: str = "input"
 
     @property
     def vertical(self) -> Vertical:
         return self.prepared.vertical
+
+    @property
+    def warnings(self) -> list[str]:
+        """What a user should know: the vertical's warnings and the untracked stretches."""
+        return [*self.vertical.warnings,
+                *untracked_warnings(self.untracked, self.timebase.fps, self.where,
+                                    self.timebase.time_of(0))]
 
     @property
     def timebase(self) -> Timebase:
@@ -152,11 +163,13 @@ def analyse(points: npt.ArrayLike, time_s: npt.ArrayLike | None, up_axis: str | 
     canon, sig = canonicalize(prep.points, UP, model, where, params)
     seg_c = segment(compute_signals(canon.points, UP, model.fps, where, canon.jitter_m), model,
                     params, canon.stops, canon.tempo)
-    seg = canon.to_grid(seg_c, sig)
+    untracked = untracked_runs(prep.points, model.fps)
+    seg = mark_untracked(canon.to_grid(seg_c, sig), untracked, model.fps,
+                         prep.timebase.time_of(0))
     _check_trials(sig, seg, where)
     grid_posture = None if posture is None else [posture[r] for r in prep.grid_rows]
     metrics = [trial_metrics(sig, t, grid_posture) for t in seg.trials]
-    return TugResult(sig, seg, metrics, up_axis, prep, canon)
+    return TugResult(sig, seg, metrics, up_axis, prep, canon, untracked, where)
 
 
 def _check_trials(sig: TugSignals, seg: Segmentation, where: str) -> None:

@@ -51,6 +51,7 @@ def test_tug_on_a_bare_csv_writes_json_phases_and_report(tmp_path, capsys):
     assert data["fps"] == pytest.approx(FPS)
     assert data["model"]["fitted_on"]["trials"] == 35
     assert data["up_axis_hint"] == "+z" and data["warnings"] == []
+    assert data["untracked_s"] == []
     assert data["vertical_found"]["angle_to_hint_deg"] < 1.0
     assert set(data["definitions"]["boundaries"]) == {
         "start", "standing", "turn_start", "turn_end", "approach", "seated"}
@@ -89,6 +90,34 @@ def test_tug_on_a_bare_csv_writes_json_phases_and_report(tmp_path, capsys):
     gait = trial["metrics"]["gait"]
     assert set(gait) == {"walk_out", "walk_back"} and gait["walk_out"]["steps"] >= 0
     assert (out / "report.pdf").read_bytes()[:5] == b"%PDF-"
+
+
+def test_a_second_without_tracking_is_reported_and_its_boundary_estimated(tmp_path, capsys):
+    """Rows with no landmark for 1 s around the turn's start (a sensor that lost the
+    person): tug.json lists the stretch on the recording's time line, warns, and marks the
+    turn start found in it estimated; the report says so and hatches it."""
+    pts, track = syn.recording((1,))
+    turn = track.boundaries[0]["turn_start"]
+    t = np.arange(len(pts)) / FPS
+    pts = pts.copy()
+    pts[np.abs(t - turn) < 0.5] = np.nan
+    out = tmp_path / "out"
+    code, err = _run(capsys, str(_write(tmp_path / "walk.csv", pts)), "--up", "+z",
+                     "--out", str(out))
+    assert code == 0, err
+    data = json.loads((out / "tug.json").read_text())
+    ((a, b),) = data["untracked_s"]
+    assert a == pytest.approx(5.0 + turn - 0.5, abs=1.5 / FPS)
+    assert b - a == pytest.approx(1.0, abs=1.5 / FPS)
+    (warning,) = data["warnings"]
+    assert "the person was not tracked for 1.0 s" in warning and warning in err
+    (trial,) = data["trials"]
+    assert trial["complete"] and trial["boundary_status"]["turn_start"] == "estimated"
+    assert a <= trial["boundaries_s"]["turn_start"] <= b
+    assert [s for s, v in trial["boundary_status"].items() if v != "seen"] == ["turn_start"]
+    assert any("without tracking" in n for n in trial["notes"])
+    html = (out / "report.html").read_text()
+    assert "not tracked for 1.0 s" in html and "without tracking" in html
 
 
 def test_tug_on_a_session_folder_takes_up_axis_and_fps_from_it(tmp_path, capsys):

@@ -293,3 +293,27 @@ def test_only_hips_knees_ankles_feet_shoulders_and_head_are_enough(model):
     sparse = np.full_like(pts, np.nan)
     sparse[:, keep] = pts[:, keep]
     _check_boundaries(_analyse(model, sparse), track)
+
+
+def test_a_boundary_in_a_second_without_tracking_is_estimated_and_says_so(model):
+    """The person is lost for 1 s around the start of the turn (every landmark NaN): the
+    stretch is reported, the turn start found in it is estimated with a note, and the
+    boundaries outside it are still seen and right."""
+    pts, track = syn.recording((1,))
+    truth = track.boundaries[0]
+    t = np.arange(len(pts)) / FPS
+    lost = np.abs(t - truth["turn_start"]) < 0.5
+    pts = pts.copy()
+    pts[lost] = np.nan
+    res = _analyse(model, pts)
+    ((a, b),) = res.untracked
+    assert (a, b) == (np.flatnonzero(lost)[0], np.flatnonzero(lost)[-1] + 1)
+    assert any("not tracked for 1.0 s" in w for w in res.warnings)
+    (trial,) = res.segmentation.trials
+    assert trial.complete
+    assert trial.status["turn_start"] == "estimated"
+    assert any(n.startswith("turn start falls in 1.0 s without tracking") for n in trial.notes)
+    for name in ("start", "standing", "approach", "seated"):
+        assert trial.status[name] == "seen", name
+        assert _seconds(res, trial, name) == pytest.approx(truth[name], abs=TOL_S), name
+    assert a <= trial.boundaries["turn_start"] <= b
