@@ -19,7 +19,7 @@ frame at or after it, pauses get the ``pause`` phase.
 
 from __future__ import annotations
 
-from dataclasses import dataclass, replace
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 import numpy.typing as npt
@@ -36,7 +36,7 @@ from analysis.segmentation import (
     phases_from_codes,
 )
 from analysis.signals import jitter_m
-from analysis.tempo import movement_durations, tempo_factor
+from analysis.tempo import TEMPO_RANGE, durations_of, movement_spans, tempo_factor
 from analysis.timebase import regrid
 
 FloatArray = npt.NDArray[np.float64]
@@ -57,6 +57,9 @@ class Canonical:
         frames were played that many times faster).
     jitter_m : the landmarks' noise in the recorded frames (`analysis.signals.jitter_m`;
         resampling at another tempo smooths it, so the canonical signals take this one).
+    rate : ndarray of shape (K,), the tempo of each kept frame where a movement is played
+        at its own (`local_rate`); None: ``tempo`` throughout.
+    own_tempo : the movements played at their own tempo, with it.
     """
 
     points: FloatArray
@@ -65,15 +68,21 @@ class Canonical:
     pauses: npt.NDArray[np.bool_]
     tempo: float
     jitter_m: float = 0.0
+    rate: FloatArray | None = None
+    own_tempo: dict[str, float] = field(default_factory=dict)
 
     @property
     def grid_frames(self) -> int:
         return len(self.pauses)
 
+    def _position(self) -> FloatArray:
+        """Fractional canonical frame of each kept grid frame (increasing); shape (K,)."""
+        return canonical_positions(len(self.kept), self.tempo, self.rate)
+
     def _kept_canonical(self) -> IntArray:
         """Canonical frame of each kept grid frame (non-decreasing); shape (K,)."""
-        k = np.arange(len(self.kept))
-        return np.clip(np.floor(k / self.tempo + 0.5).astype(np.int64), 0, len(self.points) - 1)
+        return np.clip(np.floor(self._position() + 0.5).astype(np.int64), 0,
+                       len(self.points) - 1)
 
     def grid_of(self, frame: int) -> int:
         """The first grid frame whose canonical frame is at or after ``frame`` (a
@@ -99,9 +108,10 @@ class Canonical:
     def labels(self, grid_labels: npt.ArrayLike) -> IntArray:
         """Labels of the grid frames (F,) carried to the canonical frames (M,)."""
         lab = np.asarray(grid_labels)
-        k = np.clip(np.round(np.arange(len(self.points)) * self.tempo).astype(np.int64), 0,
-                    len(self.kept) - 1)
-        return lab[self.kept[k]]
+        m = np.arange(len(self.points))
+        k = (m * self.tempo if self.rate is None else
+             np.interp(m, self._position(), np.arange(len(self.kept))))
+        return lab[self.kept[np.clip(np.round(k).astype(np.int64), 0, len(self.kept) - 1)]]
 
     def to_grid(self, seg: Segmentation, sig: TugSignals) -> Segmentation:
         """A segmentation of the canonical frames carried back to the grid, whose signals
@@ -145,14 +155,69 @@ def set_aside_pauses(grid_points: FloatArray, up: FloatArray, fps: float, where:
     return sig, kept, pauses
 
 
+def canonical_positions(n: int, tempo: float, rate: FloatArray | None) -> FloatArray:
+    """Fractional canonical frame of each of ``n`` kept frames: played ``tempo`` times
+    faster, or ``rate[k]`` times faster from kept frame ``k`` to the next."""
+    if rate is None:
+        return np.arange(n) / tempo
+    return np.concatenate([[0.0], np.cumsum(1.0 / np.asarray(rate, float)[:-1])])
+
+
+#: A rise is played at its own tempo when that differs from the recording's by more than
+#: this factor (the labelled dev trials' rises lie within 0.66-1.33 of their trial's
+#: tempo); the playback speed changes over `RAMP_S`.
+OWN_TEMPO_RATIO, RAMP_S = 1.5, 0.3
+
+
+def local_rate(n: int, fps: float, spans: list[tuple[str, float, float, float]],
+               reference_s: dict[str, float], tempo: float,
+               windows: dict[str, tuple[float, float]]
+               ) -> tuple[FloatArray | None, dict[str, float]]:
+    """The tempo of each of ``n`` kept frames (None where it is ``tempo`` throughout), and
+    the own tempo of each movement played at it.
+
+    A movement of ``spans`` (`analysis.tempo.movement_spans`) with a window (the rise,
+    `analysis.model.WINDOWED`) whose own tempo
+    (the time the pelvis moves in it over the reference's duration, within
+    `analysis.tempo.TEMPO_RANGE`: a hold half way does not count) differs from
+    ``tempo`` by more than `OWN_TEMPO_RATIO` either way is played at its own tempo, over
+    its window: ``windows[name]`` = (before, after) in durations of the movement (the
+    labelled boundaries' distances from it, `analysis.model.TugModel.tempo_windows`). A
+    patient slow to rise but not to walk then meets the voters and offsets with a rise of
+    the training trials' tempo, and the walk with the walk's.
+    """
+    log_rate = np.full(n, np.log(tempo))
+    own_tempo: dict[str, float] = {}
+    for name, a, b, moving in spans:
+        if name not in windows or name not in reference_s:
+            continue
+        d = b - a
+        own = float(np.clip(moving / fps / reference_s[name], *TEMPO_RANGE))
+        if abs(np.log(own / tempo)) <= np.log(OWN_TEMPO_RATIO):
+            continue
+        before, after = windows[name]
+        lo, hi = max(0, int(np.floor(a - before * d))), min(n, int(np.ceil(b + after * d)))
+        log_rate[lo:hi] = np.log(own)
+        own_tempo.setdefault(name, own)
+    if not own_tempo:
+        return None, {}
+    k = max(1, round(RAMP_S * fps)) | 1
+    padded = np.pad(log_rate, k // 2, mode="edge")
+    return np.exp(np.convolve(padded, np.ones(k) / k, mode="valid")), own_tempo
+
+
 def with_tempo(grid_points: FloatArray, kept: IntArray, pauses: npt.NDArray[np.bool_],
-               tempo: float, fps: float) -> Canonical:
-    """The kept frames played ``tempo`` times faster, resampled at ``fps``."""
+               tempo: float, fps: float, rate: FloatArray | None = None) -> Canonical:
+    """The kept frames played ``tempo`` times faster (or ``rate`` (K,) times, frame by
+    frame), resampled at ``fps``."""
     compressed = grid_points[kept]
     points = compressed
-    if abs(tempo - 1.0) > 1e-6:
+    if rate is not None:
+        points, _ = regrid(compressed, canonical_positions(len(compressed), tempo, rate) / fps,
+                           fps)
+    elif abs(tempo - 1.0) > 1e-6:
         points, _ = regrid(compressed, np.arange(len(compressed)) / (fps * tempo), fps)
-    return Canonical(points, fps, kept, pauses, tempo, jitter_m(compressed))
+    return Canonical(points, fps, kept, pauses, tempo, jitter_m(compressed), rate)
 
 
 def canonicalize(grid_points: FloatArray, up: FloatArray, model: TugModel,
@@ -171,15 +236,24 @@ def canonicalize(grid_points: FloatArray, up: FloatArray, model: TugModel,
     """
     fps = model.fps
     sig, kept, pauses = set_aside_pauses(grid_points, up, fps, where, pause_rule)
-    tempo = 1.0
+    tempo, rate, own = 1.0, None, {}
     if model.tempo_reference_s:
-        tempo = tempo_factor(compressed_durations(grid_points[kept], up, fps, where, params),
-                             model.tempo_reference_s)
-    return with_tempo(grid_points, kept, pauses, tempo, fps), sig
+        spans = compressed_spans(grid_points[kept], up, fps, where, params)
+        tempo = tempo_factor(durations_of(spans, fps), model.tempo_reference_s)
+        rate, own = local_rate(len(kept), fps, spans, model.tempo_reference_s, tempo,
+                               model.tempo_windows)
+    return replace(with_tempo(grid_points, kept, pauses, tempo, fps, rate), own_tempo=own), sig
+
+
+def compressed_spans(points: FloatArray, up: FloatArray, fps: float, where: str = "input",
+                     params: Params | None = None) -> list[tuple[str, float, float, float]]:
+    """Movements timed (`analysis.tempo.movement_spans`) in a recording whose pauses are set
+    aside."""
+    sig = compute_signals(points, up, fps, where)
+    return movement_spans(sig, find_bouts(sig, params or Params()))
 
 
 def compressed_durations(points: FloatArray, up: FloatArray, fps: float, where: str = "input",
                          params: Params | None = None) -> dict[str, float]:
     """Movement durations (`analysis.tempo`) of a recording whose pauses are set aside."""
-    sig = compute_signals(points, up, fps, where)
-    return movement_durations(sig, find_bouts(sig, params or Params()))
+    return durations_of(compressed_spans(points, up, fps, where, params), fps)

@@ -1,6 +1,6 @@
 """The TUG model file: everything the segmentation learned, in one versioned JSON file.
 
-Three things are learned from labelled trials (`analysis.training.fit_model`), all small
+Four things are learned from labelled trials (`analysis.training.fit_model`), all small
 and inspectable:
 
 * ``offsets_s``: per event detector (`analysis.events.DETECTORS`), the seconds from its
@@ -9,7 +9,11 @@ and inspectable:
   (`analysis.voting`), which moves the boundary by at most a fraction of a second;
 * ``tempo_reference_s``: the median durations of the rise, the sitting down and the whole
   trial over the training trials, so that a recording can be brought to their tempo
-  (`analysis.tempo`).
+  (`analysis.tempo`);
+* ``tempo_windows``: how far before and after the rise its boundaries (start, standing)
+  lie, in durations of the rise (medians over the training trials): the stretch played at
+  the rise's own tempo when it differs from the rest of the trial
+  (`analysis.canonical.local_rate`).
 
 All of it applies to recordings in the model's terms: sampled at ``fps``, levelled, stops
 set aside and brought to the reference tempo (`analysis.canonical`). The file also says what
@@ -25,6 +29,8 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+import numpy as np
+
 from analysis.channels import CHANNELS
 from analysis.errors import ModelFileError
 from analysis.events import BOUNDARIES, DETECTORS
@@ -32,9 +38,14 @@ from analysis.tempo import MOVEMENTS
 from analysis.voting import LAGS_S, Voter, voter_from_dict, voter_to_dict
 from iaso.privacy import output_file
 
-#: Format name and version of the file; a file of another version is refused.
+#: Format name and version of the file; a file of another version is refused (version 3
+#: added the tempo windows).
 FORMAT = "iaso-tug-model"
-VERSION = 2
+VERSION = 3
+#: The movements with a tempo window (`TugModel.tempo_windows`). Not the sitting down: a
+#: hold on the way down reads as a slow sitting down (on the dev trials with a 3 s hold half
+#: way down, playing it at its own tempo cost 1.2 points of frame accuracy).
+WINDOWED = ("rise",)
 #: The model fitted on the 35 labelled Kinect dev trials, shipped with the package.
 SHIPPED_MODEL = Path(__file__).with_name("tug_model.json")
 
@@ -50,6 +61,10 @@ class TugModel:
     voters : boundary name to its `Voter`.
     tempo_reference_s : movement name (`analysis.tempo.MOVEMENTS`) to its reference
         duration; empty: recordings are not brought to a reference tempo.
+    tempo_windows : for the rise (`WINDOWED`), how far before and after the movement (in
+        its own durations) its boundaries lie in the labelled trials: the stretch a
+        movement of its own tempo is played at (`analysis.canonical.local_rate`); empty:
+        one tempo for the whole recording.
     fitted_on : what the model was fitted on (data file, its SHA-256, trials, labels).
     """
 
@@ -58,12 +73,15 @@ class TugModel:
     voters: dict[str, Voter] = field(default_factory=dict)
     tempo_reference_s: dict[str, float] = field(default_factory=dict)
     fitted_on: dict[str, Any] = field(default_factory=dict)
+    tempo_windows: dict[str, tuple[float, float]] = field(default_factory=dict)
 
     def to_dict(self) -> dict[str, Any]:
         return {"format": FORMAT, "version": VERSION, "fps": self.fps,
                 "fitted_on": self.fitted_on,
                 "tempo_reference_s": {k: round(v, 4) for k, v in
                                       self.tempo_reference_s.items()},
+                "tempo_windows": {k: [round(a, 3), round(b, 3)] for k, (a, b) in
+                                  self.tempo_windows.items()},
                 "offsets_s": {k: round(v, 4) for k, v in self.offsets_s.items()},
                 "voters": {"channels": list(CHANNELS), "lags_s": [round(v, 6) for v in LAGS_S],
                            "boundaries": {k: voter_to_dict(v) for k, v in self.voters.items()}}}
@@ -80,9 +98,11 @@ class TugModel:
             fps = float(data["fps"])
             offsets = {str(k): float(v) for k, v in data["offsets_s"].items()}
             tempo = {str(k): float(v) for k, v in data["tempo_reference_s"].items()}
+            windows = {str(k): (float(v[0]), float(v[1]))
+                       for k, v in data["tempo_windows"].items()}
             vdata = data["voters"]
             fitted_on = dict(data.get("fitted_on", {}))
-        except (KeyError, TypeError, ValueError, AttributeError) as err:
+        except (KeyError, TypeError, ValueError, AttributeError, IndexError) as err:
             raise ModelFileError(f"{where}: missing or malformed field {err}") from err
         if not fps > 0:
             raise ModelFileError(f"{where}: fps must be positive, got {fps}")
@@ -93,6 +113,10 @@ class TugModel:
                 k for k, v in tempo.items() if not v > 0]:
             raise ModelFileError(f"{where}: tempo_reference_s must give positive durations "
                                  f"of {', '.join(MOVEMENTS)}; bad: {unknown}")
+        if unknown := sorted(set(windows) - set(WINDOWED)) or [
+                k for k, v in windows.items() if not (np.isfinite(v).all() and min(v) >= 0)]:
+            raise ModelFileError(f"{where}: tempo_windows must give two durations (before, "
+                                 f"after; >= 0) for {', '.join(WINDOWED)}; bad: {unknown}")
         if not isinstance(vdata, dict) or vdata.get("channels") != list(CHANNELS) or \
                 [round(v, 6) for v in vdata.get("lags_s", [])] != [round(v, 6) for v in LAGS_S]:
             raise ModelFileError(f"{where}: voters.channels/lags_s differ from this software's "
@@ -104,7 +128,7 @@ class TugModel:
                                  f"{', '.join(BOUNDARIES)}")
         voters = {k: voter_from_dict(v, f"{where}: voters.boundaries.{k}")
                   for k, v in boundaries.items()}
-        return cls(fps, offsets, voters, tempo, fitted_on)
+        return cls(fps, offsets, voters, tempo, fitted_on, windows)
 
     def save(self, path: str | os.PathLike[str]) -> None:
         """Write the model (aside, then renamed over ``path``)."""

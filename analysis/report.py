@@ -276,12 +276,13 @@ def _recording_html(data: dict[str, Any]) -> str:
                if hint is not None and angle is not None else ", no up axis given"))
     pauses = ", ".join(f"{a:.1f}-{b:.1f} s" for a, b in data["pauses_s"]) or "none"
     warnings = "".join(f"<li>{html.escape(w)}</li>" for w in data["warnings"])
+    own = "".join(f" (the {k} at its own, {v:.2f}x)" for k, v in data["own_tempo"].items())
     return (f"<p>Input: <code>{html.escape(data['input'])}</code><br>"
             f"{data['frames']} rows, {data['duration_s']:.1f} s (analysed at {data['fps']:g} "
             f"frames/s), leg length {data['leg_length_m']:.2f} m, landmark jitter "
             f"{1000 * data['landmark_jitter_m']:.1f} mm (rates over "
             f"{data['rate_window_s']:.2f} s)<br>"
-            f"{vert}; tempo {data['tempo_factor']:.2f}x the labelled trials'; "
+            f"{vert}; tempo {data['tempo_factor']:.2f}x the labelled trials'{own}; "
             f"standing stops: {pauses}<br>"
             f"Software: iaso-mocap {html.escape(data['software']['version'])}</p>"
             + (f"<ul class='warnings'>{warnings}</ul>" if warnings else ""))

@@ -67,45 +67,76 @@ def _span(sig: TugSignals, b: Bout, rest: slice) -> tuple[float, float] | None:
     return (seated, span) if span > 0.05 else None
 
 
-def _rise_s(sig: TugSignals, b: Bout) -> float:
+def _rise(sig: TugSignals, b: Bout) -> tuple[float, float] | None:
     levels = _span(sig, b, b.rest_before)
     if levels is None:
-        return float("nan")
+        return None
     seated, span = levels
     h = sig.height_rel
     hi = _crossing(h, seated + HIGH * span, b.rest_before.start, 1, b.sit + 1)
     if np.isnan(hi):
-        return float("nan")
+        return None
     lo = _crossing(h, seated + LOW * span, int(hi), -1, b.rest_before.start - 1)
-    return (hi - lo) / sig.fps
+    return None if np.isnan(lo) else (lo, hi)
 
 
-def _sit_s(sig: TugSignals, b: Bout) -> float:
+def _sit(sig: TugSignals, b: Bout) -> tuple[float, float] | None:
     levels = _span(sig, b, b.rest_after)
     if levels is None:
-        return float("nan")
+        return None
     seated, span = levels
     h = sig.height_rel
     lo = _crossing(h, seated + LOW * span, b.sit, 1, b.rest_after.stop)
     if np.isnan(lo):
-        return float("nan")
+        return None
     hi = _crossing(h, seated + HIGH * span, int(np.ceil(lo)), -1, b.rise - 1)
-    return (lo - hi) / sig.fps
+    return None if np.isnan(hi) else (hi, lo)
 
 
-def _bout_s(sig: TugSignals, b: Bout) -> float:
-    return (b.sit + 1 - b.rise) / sig.fps
+def _bout(sig: TugSignals, b: Bout) -> tuple[float, float]:
+    return float(b.rise), float(b.sit + 1)
+
+
+#: Within a rise or a sitting down, the pelvis is still (a hold, not slowness) while its
+#: vertical speed is below this (m/s; a rise of the dev trials peaks at 0.5-1 m/s, one four
+#: times as slow still moves faster than this between 20 % and 80 % of the way).
+STILL_M_S = 0.05
+
+
+def movement_spans(sig: TugSignals, bouts: Sequence[Bout]
+                   ) -> list[tuple[str, float, float, float]]:
+    """Every movement of `MOVEMENTS` timed in the bouts: (name, first, last fractional
+    frames, frames moving), in time order, each lasting more than nothing. *Frames moving*
+    leave out the frames of the rise or the sitting down in which the pelvis is still
+    (vertical speed below `STILL_M_S`: a hold half way is not slowness); for the bout,
+    none are left out."""
+    out = []
+    rate = np.abs(sig.rate(sig.height_m))
+    for b in bouts:
+        for name, fn in (("rise", _rise), ("sit", _sit), ("bout", _bout)):
+            span = fn(sig, b)
+            if span is None or span[1] <= span[0]:
+                continue
+            moving = span[1] - span[0]
+            if name != "bout":
+                inside = rate[int(np.ceil(span[0])):int(np.floor(span[1])) + 1]
+                moving -= float(np.count_nonzero(inside < STILL_M_S))
+            out.append((name, *span, max(moving, 1.0)))
+    return out
 
 
 def movement_durations(sig: TugSignals, bouts: Sequence[Bout]) -> dict[str, float]:
     """Median duration (seconds) of each movement of `MOVEMENTS` over the bouts in which
     it was timed; movements timed in none are left out."""
+    return durations_of(movement_spans(sig, bouts), sig.fps)
+
+
+def durations_of(spans: Sequence[tuple[str, float, float, float]], fps: float
+                 ) -> dict[str, float]:
+    """Median duration (seconds) per movement name of `movement_spans`."""
     found: dict[str, list[float]] = {m: [] for m in MOVEMENTS}
-    for b in bouts:
-        for name, fn in (("rise", _rise_s), ("sit", _sit_s), ("bout", _bout_s)):
-            d = fn(sig, b)
-            if np.isfinite(d) and d > 0:
-                found[name].append(d)
+    for name, a, b, _ in spans:
+        found[name].append((b - a) / fps)
     return {m: float(np.median(v)) for m, v in found.items() if v}
 
 

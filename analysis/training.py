@@ -5,7 +5,9 @@
 tempo) and learns, on those canonical trials:
 
 1. the reference durations of the rise, the sitting down and the whole trial
-   (`analysis.tempo`): the medians over the trials, measured before any tempo is applied;
+   (`analysis.tempo`): the medians over the trials, measured before any tempo is applied,
+   and the window around the rise that a rise of its own tempo is played over
+   (`tempo_windows`);
 2. the detector offsets: per detector, the median of (labelled boundary - event), seconds
    (`analysis.evaluation.tune_offsets`);
 3. the boundary voters (`analysis.voting`), on the frames around each labelled boundary.
@@ -23,14 +25,20 @@ from typing import Any
 import numpy as np
 import numpy.typing as npt
 
-from analysis.canonical import compressed_durations, set_aside_pauses, with_tempo
+from analysis.canonical import (
+    Canonical,
+    compressed_spans,
+    local_rate,
+    set_aside_pauses,
+    with_tempo,
+)
 from analysis.channels import bout_channels, channels
 from analysis.evaluation import boundary_frames, tune_offsets
 from analysis.events import BOUNDARIES, DETECTORS, detect_events
 from analysis.features import TugSignals, compute_signals
 from analysis.model import TugModel
 from analysis.segmentation import Params, find_bouts
-from analysis.tempo import MOVEMENTS, tempo_factor
+from analysis.tempo import MOVEMENTS, durations_of, tempo_factor
 from analysis.tug import UP, Prepared, prepare
 from analysis.variations import Labelled
 from analysis.voting import Voter, fit_voter
@@ -49,6 +57,7 @@ class TrainingTrial:
     kept: npt.NDArray[np.int64]
     pauses: npt.NDArray[np.bool_]
     durations_s: dict[str, float]
+    spans: list[tuple[str, float, float, float]]
 
 
 def training_trial(rec: Labelled, fps: float, up_hint: str | None = None,
@@ -58,8 +67,9 @@ def training_trial(rec: Labelled, fps: float, up_hint: str | None = None,
     prep = prepare(rec.points, rec.time_s, up_hint, fps, where)
     up = UP
     _, kept, pauses = set_aside_pauses(prep.points, up, fps, where)
+    spans = compressed_spans(prep.points[kept], up, fps, where, params)
     return TrainingTrial(prep, rec.labels[prep.grid_rows], kept, pauses,
-                         compressed_durations(prep.points[kept], up, fps, where, params))
+                         durations_of(spans, fps), spans)
 
 
 def tempo_reference(trials: Sequence[TrainingTrial]) -> dict[str, float]:
@@ -72,13 +82,41 @@ def tempo_reference(trials: Sequence[TrainingTrial]) -> dict[str, float]:
     return out
 
 
+#: The boundaries that bracket each windowed movement (`analysis.model.WINDOWED`).
+WINDOW_BOUNDARIES = {"rise": ("start", "standing")}
+
+
+def tempo_windows(trials: Sequence[TrainingTrial]) -> dict[str, tuple[float, float]]:
+    """Per windowed movement, the median distances (in durations of the movement) from its
+    labelled first boundary to it and from it to its labelled second boundary, over the
+    trials in which both are labelled and the movement timed; at least 0."""
+    found: dict[str, list[tuple[float, float]]] = {m: [] for m in WINDOW_BOUNDARIES}
+    for t in trials:
+        truth = boundary_frames(t.grid_labels[t.kept])
+        for name, a, b, _ in t.spans:
+            first, second = WINDOW_BOUNDARIES.get(name, (None, None))
+            if first in truth and second in truth:
+                found[name].append(((a - truth[first]) / (b - a),
+                                    (truth[second] - b) / (b - a)))
+    return {m: (max(0.0, float(np.median([v[0] for v in d]))),
+                max(0.0, float(np.median([v[1] for v in d]))))
+            for m, d in found.items() if d}
+
+
+def canonical_trial(trial: TrainingTrial, model: TugModel) -> Canonical:
+    """A training trial in the terms of ``model`` (its tempo, and each movement's own
+    where it differs)."""
+    tempo = tempo_factor(trial.durations_s, model.tempo_reference_s)
+    rate, _ = local_rate(len(trial.kept), model.fps, trial.spans, model.tempo_reference_s,
+                         tempo, model.tempo_windows)
+    return with_tempo(trial.prepared.points, trial.kept, trial.pauses, tempo, model.fps, rate)
+
+
 def canonical_signals(trial: TrainingTrial, model: TugModel, params: Params | None = None
                       ) -> tuple[TugSignals, npt.NDArray[np.int64]]:
     """Signals and labels of a training trial in the terms of ``model`` (its tempo)."""
-    up = UP
-    tempo = tempo_factor(trial.durations_s, model.tempo_reference_s)
-    canon = with_tempo(trial.prepared.points, trial.kept, trial.pauses, tempo, model.fps)
-    sig = compute_signals(canon.points, up, model.fps, "trial", canon.jitter_m)
+    canon = canonical_trial(trial, model)
+    sig = compute_signals(canon.points, UP, model.fps, "trial", canon.jitter_m)
     return sig, canon.labels(trial.grid_labels)
 
 
@@ -115,7 +153,8 @@ def fit_model(trials: Sequence[TrainingTrial], fps: float, params: Params | None
     if len(trials) < 2:
         raise ValueError(f"{len(trials)} training trial(s); at least 2 needed")
     params = params or Params()
-    model = TugModel(fps, tempo_reference_s=tempo_reference(trials) if tempo else {})
+    model = TugModel(fps, tempo_reference_s=tempo_reference(trials) if tempo else {},
+                     tempo_windows=tempo_windows(trials) if tempo else {})
     canon = [canonical_signals(t, model, params) for t in trials]
     events = []
     for sig, _ in canon:

@@ -6,8 +6,8 @@ a segmentation can be scored on it as on the original (`scripts/evaluate_tug.py
 --families`). The changes are those seen on recordings the method had never met:
 
 * the sensor tilted (`rotated`: pitch about its lateral axis, roll about its viewing axis);
-* a patient faster or slower (`retimed` by a speed factor) and another frame rate
-  (`resampled`);
+* a patient faster or slower (`retimed` by a speed factor), or slower in one movement only
+  (`phases_retimed`), and another frame rate (`resampled`);
 * a standing stop of any length (`with_stop`: the person slows to a halt over
   ``ramp_s``, stands swaying slightly, and goes on; the stop is labelled as the phase it
   interrupts, as a clinician would score it: a stop before the turn belongs to the walk);
@@ -110,6 +110,20 @@ def retimed(rec: Labelled, speed: float) -> Labelled:
     duration = rec.time_s[-1] - rec.time_s[0]
     t_new = np.arange(0.0, duration / speed + 1e-9, 1.0 / rec.fps)
     return warped(rec, t_new, rec.time_s[0] + t_new * speed, f"{rec.name} at {speed:g}x speed")
+
+
+def phases_retimed(rec: Labelled, speeds: dict[str, float]) -> Labelled:
+    """The labelled phases named in ``speeds`` (`analysis.segmentation.PHASES`) performed
+    that many times as fast (0.4: a rise two and a half times as slow), the rest as
+    recorded, at the same frame rate; the labels stretch with their phases."""
+    factor = np.ones(len(rec.labels))
+    for name, speed in speeds.items():
+        factor[rec.labels == PHASE_CODE[name]] = speed
+    t_new_of_src = np.concatenate([[0.0], np.cumsum(np.diff(rec.time_s) / factor[:-1])])
+    t_new = np.arange(0.0, t_new_of_src[-1] + 1e-9, 1.0 / rec.fps)
+    t_src = np.interp(t_new, t_new_of_src, rec.time_s)
+    what = ", ".join(f"{k} {v:g}x" for k, v in speeds.items())
+    return warped(rec, t_new, t_src, f"{rec.name} with {what}")
 
 
 def resampled(rec: Labelled, fps: float) -> Labelled:
@@ -263,6 +277,11 @@ FAMILIES: dict[str, Callable[[Labelled, int], Labelled]] = {
                                                   seed=s),
     "0.5x speed": lambda r, s: retimed(r, 0.5),
     "2x speed": lambda r, s: retimed(r, 2.0),
+    # one movement slow, the rest not (a patient slow to rise, to sit or to turn)
+    "rise 0.4x as fast": lambda r, s: phases_retimed(r, {"sit_to_stand": 0.4}),
+    "sitting down 0.4x as fast": lambda r, s: phases_retimed(r, {"turn_to_sit": 0.4}),
+    "turn 0.4x as fast": lambda r, s: phases_retimed(r, {"turn": 0.4}),
+    "walks 0.5x as fast": lambda r, s: phases_retimed(r, {"walk_out": 0.5, "walk_back": 0.5}),
     "60 fps": lambda r, s: resampled(r, 60.0),
     "15 fps": lambda r, s: resampled(r, 15.0),
     "person 0.8x the size": lambda r, s: resized(r, 0.8),

@@ -11,7 +11,8 @@ Held out: in every fold a model (detector offsets, boundary voters, reference te
 fitted on the unchanged training trials only (`analysis.training.fit_model`); the fold's
 trials, changed by each family of `analysis.variations.FAMILIES` (sensor pitched and rolled
 10 degrees, stops of 2 and 10 s before the turn, of 5 s mid-walk and in front of the chair,
-a 3 s hold half way down and a 3 s freeze mid-turn, 0.5x and 2x speed, 60 and 15 fps, a
+a 3 s hold half way down and a 3 s freeze mid-turn, 0.5x and 2x speed, the rise, the
+sitting down or the turn alone 0.4x as fast and the walks 0.5x, 60 and 15 fps, a
 person 0.8x and 1.2x the size, 2 cm joint noise, 10 % of frames dropped, 1 s untracked
 mid-walk out, the recording cut mid-rise, and two combined: 0.5x speed
 with a 6 s stop before the turn and 1 cm of noise, a 10 s stop in 2 cm of noise), go through
@@ -84,12 +85,11 @@ def total_time_limits(recs: list[Labelled], trials, models, folds: int) -> None:
     """What limits the total time's agreement with the labels: the held-out errors of the
     start and seated boundaries, their correlation, and the best any pair of physical events
     does (each pair's offset fitted on the other trials)."""
-    from analysis.canonical import with_tempo
     from analysis.evaluation import boundary_frames
     from analysis.events import DETECTORS, detect_events
     from analysis.features import compute_signals
     from analysis.segmentation import Params, find_bouts
-    from analysis.tempo import tempo_factor
+    from analysis.training import canonical_trial
     from analysis.tug import UP, analyse
 
     errs, pairs = [], {}
@@ -99,8 +99,7 @@ def total_time_limits(recs: list[Labelled], trials, models, folds: int) -> None:
         res = analyse(rec.points, rec.time_s, KINECT_UP_AXIS, model, rec.name)
         got = res.segmentation.trials[0].boundaries
         errs.append(((got["start"] - b["start"]) / FPS, (got["seated"] - b["seated"]) / FPS))
-        tempo = tempo_factor(tt.durations_s, model.tempo_reference_s)
-        canon = with_tempo(tt.prepared.points, tt.kept, tt.pauses, tempo, FPS)
+        canon = canonical_trial(tt, model)
         sig = compute_signals(canon.points, UP, FPS)
         ev = detect_events(sig, find_bouts(sig, Params())[0])
         for a in DETECTORS["start"]:

@@ -51,7 +51,7 @@ def test_tug_on_a_bare_csv_writes_json_phases_and_report(tmp_path, capsys):
     assert data["fps"] == pytest.approx(FPS)
     assert data["model"]["fitted_on"]["trials"] == 35
     assert data["up_axis_hint"] == "+z" and data["warnings"] == []
-    assert data["untracked_s"] == []
+    assert data["untracked_s"] == [] and data["own_tempo"] == {}
     assert data["vertical_found"]["angle_to_hint_deg"] < 1.0
     assert set(data["definitions"]["boundaries"]) == {
         "start", "standing", "turn_start", "turn_end", "approach", "seated"}
@@ -252,7 +252,7 @@ def test_a_bad_model_file_is_one_line(tmp_path, capsys):
                      "--out", str(tmp_path / "o"))
     assert code == 2
     assert err == (f"iaso: error: {tmp_path / 'm.json'}: model version 7; this software "
-                   "reads version 2 (fit the model again)\n")
+                   "reads version 3 (fit the model again)\n")
 
 
 def test_a_noisy_recording_reports_its_jitter_and_keeps_its_boundaries(tmp_path, capsys):

@@ -19,6 +19,10 @@ def test_the_shipped_model_says_what_it_was_fitted_on(model):
     assert set(model.voters) == set(BOUNDARIES)
     assert set(model.offsets_s) == {d for names in DETECTORS.values() for d in names}
     assert set(model.tempo_reference_s) == {"rise", "sit", "bout"}
+    # the labelled start lies some 3 rise durations before the rise (its pelvis from 20 % to
+    # 80 % of the way up), standing under one after it
+    assert set(model.tempo_windows) == {"rise"}
+    assert 2.0 < model.tempo_windows["rise"][0] < 4.0 and model.tempo_windows["rise"][1] < 1.0
     assert model.fitted_on["data"] == "tug_kinect_dev.npz"
     assert model.fitted_on["trials"] == 35
     assert len(model.fitted_on["sha256"]) == 64
@@ -31,6 +35,8 @@ def test_round_trip(model, tmp_path):
     back = TugModel.load(path)
     assert back.offsets_s == pytest.approx(model.offsets_s, abs=1e-4)
     assert back.tempo_reference_s == pytest.approx(model.tempo_reference_s, abs=1e-4)
+    for name, window in model.tempo_windows.items():
+        assert back.tempo_windows[name] == pytest.approx(window, abs=1e-3)
     assert back.fitted_on == model.fitted_on
     for name, v in model.voters.items():
         np.testing.assert_allclose(back.voters[name].coef, v.coef, atol=1e-6)
@@ -53,12 +59,16 @@ def _edit(data: dict, path: str, value: object) -> dict:
 
 @pytest.mark.parametrize(("path", "value", "message"), [
     ("format", "x", r"not a TUG model file \(format must be 'iaso-tug-model'\)"),
-    ("version", 1, r"model version 1; this software reads version 2"),
+    ("version", 2, r"model version 2; this software reads version 3"),
     ("fps", -3, r"fps must be positive"),
     ("offsets_s", KeyError, r"missing or malformed field 'offsets_s'"),
     ("offsets_s.head_moves", "soon", r"missing or malformed field"),
     ("offsets_s.wobble", 0.1, r"offsets_s has unknown detector\(s\) \['wobble'\]"),
     ("tempo_reference_s.rise", 0.0, r"tempo_reference_s must give positive durations"),
+    ("tempo_windows", KeyError, r"missing or malformed field 'tempo_windows'"),
+    ("tempo_windows.rise", [1.0], r"missing or malformed field"),
+    ("tempo_windows.rise", [1.0, -2.0], r"tempo_windows must give two durations .*\['rise'\]"),
+    ("tempo_windows.sit", [1.0, 1.0], r"tempo_windows must give two durations .*\['sit'\]"),
     ("voters.channels", ["x"], r"voters\.channels/lags_s differ"),
     ("voters.boundaries.lunch", {}, r"voters\.boundaries must be named by"),
     ("voters.boundaries.start.coef", [1.0], r"voters\.boundaries\.start: mean, scale and coef "

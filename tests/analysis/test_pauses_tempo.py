@@ -5,11 +5,12 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from analysis.canonical import OWN_TEMPO_RATIO, local_rate, with_tempo
 from analysis.features import compute_signals
 from analysis.pauses import PauseRule, find_pauses, runs
 from analysis.segmentation import Params, find_bouts
-from analysis.tempo import TEMPO_RANGE, movement_durations, tempo_factor
-from analysis.variations import Labelled, retimed
+from analysis.tempo import TEMPO_RANGE, movement_durations, movement_spans, tempo_factor
+from analysis.variations import Labelled, phases_retimed, retimed
 from tests.analysis import synthetic as syn
 
 FPS = 30.0
@@ -82,3 +83,54 @@ def test_tempo_factor_bounds_and_nothing_to_compare():
     # the median of the log ratios: one odd movement does not move it
     assert tempo_factor({"rise": 2.0, "sit": 2.2, "bout": 9.0},
                         {"rise": 1.0, "sit": 1.0, "bout": 1.0}) == pytest.approx(2.2)
+
+
+#: A rise from frame 100 to 124 (0.8 s at 30 frames/s) against a reference of 0.32 s: its own
+#: tempo is 2.5; windows of 2 durations before it and 0.5 after.
+RISE = [("rise", 100.0, 124.0, 24.0)]
+REF, WINDOWS = {"rise": 0.32}, {"rise": (2.0, 0.5)}
+
+
+def test_a_movement_slower_than_the_rest_is_played_at_its_own_tempo_over_its_window():
+    rate, own = local_rate(200, FPS, RISE, REF, 1.0, WINDOWS)
+    assert own == {"rise": pytest.approx(2.5)}
+    # the window is frames 52-136; the tempo ramps over 0.3 s (9 frames) at its edges
+    np.testing.assert_allclose(rate[57:132], 2.5)
+    np.testing.assert_allclose(rate[:48], 1.0)
+    np.testing.assert_allclose(rate[141:], 1.0)
+    assert np.all(np.diff(rate[45:60]) >= 0) and np.all(np.diff(rate[128:145]) <= 0)
+    # within the ratio of the rest of the trial: one tempo throughout
+    assert local_rate(200, FPS, RISE, REF, 2.5 / OWN_TEMPO_RATIO * 1.01, WINDOWS) == (None, {})
+    assert local_rate(200, FPS, RISE, REF, 1.0, {}) == (None, {})
+
+
+def test_a_recording_played_at_a_local_tempo_maps_back_to_its_frames():
+    pts = np.cumsum(np.ones((200, 33, 3)), axis=0) / 200
+    kept = np.arange(200)
+    rate, _ = local_rate(200, FPS, RISE, REF, 1.0, WINDOWS)
+    canon = with_tempo(pts, kept, np.zeros(200, bool), 1.0, FPS, rate)
+    # the 84-frame window takes 84 / 2.5 frames: 50 fewer in all (the ramps round it)
+    assert len(canon.points) == pytest.approx(200 - 84 * (1 - 1 / 2.5), abs=2)
+    # every kept frame's canonical frame maps back at or before it, to within the compression
+    c = canon._kept_canonical()
+    back = np.array([canon.grid_of(int(f)) for f in c])
+    assert np.all(back <= kept) and np.all(kept - back <= 3)
+    labels = (np.arange(200) >= 110).astype(np.int64)
+    first = int(np.flatnonzero(canon.labels(labels))[0])
+    assert canon.grid_of(first) == pytest.approx(110, abs=3)
+
+
+def test_a_rise_slower_than_the_walk_has_its_own_tempo():
+    pts, track = syn.recording()
+    rec = Labelled.regular(pts, track.labels, FPS)
+    slow = phases_retimed(rec, {"sit_to_stand": 0.4})
+    assert slow.boundary_s("standing") - slow.boundary_s("start") == pytest.approx(
+        (rec.boundary_s("standing") - rec.boundary_s("start")) / 0.4, abs=1 / FPS)
+
+    def spans(r: Labelled) -> dict[str, float]:
+        sig = compute_signals(r.points, Z, FPS)
+        return {n: (b - a) / FPS for n, a, b, _ in movement_spans(sig, find_bouts(sig, Params()))}
+
+    ref, got = spans(rec), spans(slow)
+    assert got["rise"] == pytest.approx(ref["rise"] / 0.4, rel=0.05)
+    assert got["sit"] == pytest.approx(ref["sit"], rel=0.05)

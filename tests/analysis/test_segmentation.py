@@ -11,7 +11,7 @@ from analysis.events import BOUNDARIES
 from analysis.segmentation import PHASE_CODE
 from analysis.timebase import to_rows
 from analysis.tug import analyse
-from analysis.variations import Labelled, _sitting_down_at, rotated, with_stop
+from analysis.variations import Labelled, _sitting_down_at, phases_retimed, rotated, with_stop
 from tests.analysis import synthetic as syn
 
 FPS = 30.0
@@ -317,3 +317,26 @@ def test_a_boundary_in_a_second_without_tracking_is_estimated_and_says_so(model)
         assert trial.status[name] == "seen", name
         assert _seconds(res, trial, name) == pytest.approx(truth[name], abs=TOL_S), name
     assert a <= trial.boundaries["turn_start"] <= b
+
+
+def test_a_rise_slower_than_the_rest_of_the_trial_is_timed_at_its_own_tempo(model):
+    """The synthetic trial with its sit-to-stand 2.5 times as slow (the labels stretch with
+    it): the rise is played at its own tempo, and every boundary but the start is where it
+    is known. The start follows the labelling convention learnt on the Kinect trials, put
+    before the movement's onset, while the synthetic figure's start is its onset: 0.23 s
+    early at the figure's normal pace, and that difference stretches with the rise's own
+    tempo (1.0 s early here; at the trial's one tempo it is 0.07 s, but standing is 0.53 s
+    early). The Kinect trials with a rise 0.4x as fast score 1.4 points higher at the rise's
+    own tempo (scripts/evaluate_tug.py)."""
+    pts, track = syn.recording((1,))
+    rec = Labelled.regular(pts, np.asarray(track.labels) % 6, FPS)
+    slow = phases_retimed(rec, {"sit_to_stand": 0.4})
+    res = _analyse(model, slow.points)
+    assert set(res.canonical.own_tempo) == {"rise"}
+    assert res.canonical.own_tempo["rise"] / res.canonical.tempo > 2.0
+    (trial,) = res.segmentation.trials
+    assert trial.complete and set(trial.status.values()) == {"seen"}
+    for name in BOUNDARIES[1:]:
+        assert _seconds(res, trial, name) == pytest.approx(slow.boundary_s(name),
+                                                           abs=TOL_S), name
+    assert -1.2 < _seconds(res, trial, "start") - slow.boundary_s("start") < 0.0
