@@ -163,9 +163,9 @@ def canonical_positions(n: int, tempo: float, rate: FloatArray | None) -> FloatA
     return np.concatenate([[0.0], np.cumsum(1.0 / np.asarray(rate, float)[:-1])])
 
 
-#: A rise is played at its own tempo when that differs from the recording's by more than
-#: this factor (the labelled dev trials' rises lie within 0.66-1.33 of their trial's
-#: tempo); the playback speed changes over `RAMP_S`.
+#: A rise or a turn is played at its own tempo when that differs from the recording's by
+#: more than this factor (the labelled dev trials' rises lie within 0.66-1.33 of their
+#: trial's tempo, their turns within 0.69-1.44); the playback speed changes over `RAMP_S`.
 OWN_TEMPO_RATIO, RAMP_S = 1.5, 0.3
 
 
@@ -176,8 +176,8 @@ def local_rate(n: int, fps: float, spans: list[tuple[str, float, float, float]],
     """The tempo of each of ``n`` kept frames (None where it is ``tempo`` throughout), and
     the own tempo of each movement played at it.
 
-    A movement of ``spans`` (`analysis.tempo.movement_spans`) with a window (the rise,
-    `analysis.model.WINDOWED`) whose own tempo
+    A movement of ``spans`` (`analysis.tempo.movement_spans`) with a window (the rise and
+    the turn, `analysis.model.WINDOWED`) whose own tempo
     (the time the pelvis moves in it over the reference's duration, within
     `analysis.tempo.TEMPO_RANGE`: a hold half way does not count) differs from
     ``tempo`` by more than `OWN_TEMPO_RATIO` either way is played at its own tempo, over

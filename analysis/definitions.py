@@ -74,10 +74,11 @@ PAUSE_DEFINITION = (
 TEMPO_DEFINITION = (
     "Tempo: the median ratio of the rise (pelvis from 20 % to 80 % of the way up), the "
     "sitting down (80 % to 20 % of the way down) and the time upright to the same "
-    "movements of the labelled trials; 2 means twice as slow. A rise more than 1.5 times "
-    "slower or faster than that (its still moments left out) is timed at its own tempo "
-    "(own_tempo), over the stretch around it where the labelled trials put the start and "
-    "standing.")
+    "movements of the labelled trials; 2 means twice as slow. A rise (its still moments "
+    "left out) or a turn (from the shoulder line starting to rotate to the walk back at "
+    "0.3 m/s) more than 1.5 times slower or faster than that is timed at its own tempo "
+    "(own_tempo), over the stretch around it where the labelled trials put its "
+    "boundaries.")
 
 VERTICAL_DEFINITION = (
     "Vertical: the mean ankle-to-shoulder direction while the body is extended, tilted along "

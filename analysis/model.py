@@ -10,10 +10,10 @@ and inspectable:
 * ``tempo_reference_s``: the median durations of the rise, the sitting down and the whole
   trial over the training trials, so that a recording can be brought to their tempo
   (`analysis.tempo`);
-* ``tempo_windows``: how far before and after the rise its boundaries (start, standing)
-  lie, in durations of the rise (medians over the training trials): the stretch played at
-  the rise's own tempo when it differs from the rest of the trial
-  (`analysis.canonical.local_rate`).
+* ``tempo_windows``: how far before and after the rise and the turn their boundaries
+  (start and standing, turn start and end) lie, in durations of the movement (medians over
+  the training trials): the stretch played at the movement's own tempo when it differs
+  from the rest of the trial (`analysis.canonical.local_rate`).
 
 All of it applies to recordings in the model's terms: sampled at ``fps``, levelled, stops
 set aside and brought to the reference tempo (`analysis.canonical`). The file also says what
@@ -34,7 +34,7 @@ import numpy as np
 from analysis.channels import CHANNELS
 from analysis.errors import ModelFileError
 from analysis.events import BOUNDARIES, DETECTORS
-from analysis.tempo import MOVEMENTS
+from analysis.tempo import MOVEMENTS, OWN_ONLY
 from analysis.voting import LAGS_S, Voter, voter_from_dict, voter_to_dict
 from iaso.privacy import output_file
 
@@ -45,7 +45,7 @@ VERSION = 3
 #: The movements with a tempo window (`TugModel.tempo_windows`). Not the sitting down: a
 #: hold on the way down reads as a slow sitting down (on the dev trials with a 3 s hold half
 #: way down, playing it at its own tempo cost 1.2 points of frame accuracy).
-WINDOWED = ("rise",)
+WINDOWED = ("rise", "turn")
 #: The model fitted on the 35 labelled Kinect dev trials, shipped with the package.
 SHIPPED_MODEL = Path(__file__).with_name("tug_model.json")
 
@@ -59,12 +59,13 @@ class TugModel:
     fps : frame rate the model works at (recordings are resampled to it).
     offsets_s : detector name to seconds added to its event.
     voters : boundary name to its `Voter`.
-    tempo_reference_s : movement name (`analysis.tempo.MOVEMENTS`) to its reference
-        duration; empty: recordings are not brought to a reference tempo.
-    tempo_windows : for the rise (`WINDOWED`), how far before and after the movement (in
-        its own durations) its boundaries lie in the labelled trials: the stretch a
-        movement of its own tempo is played at (`analysis.canonical.local_rate`); empty:
-        one tempo for the whole recording.
+    tempo_reference_s : movement name (`analysis.tempo.MOVEMENTS`, and `OWN_ONLY` timed
+        for its own tempo only) to its reference duration; empty: recordings are not
+        brought to a reference tempo.
+    tempo_windows : for the rise and the turn (`WINDOWED`), how far before and after the
+        movement (in its own durations) its boundaries lie in the labelled trials: the
+        stretch a movement of its own tempo is played at (`analysis.canonical.local_rate`);
+        empty: one tempo for the whole recording.
     fitted_on : what the model was fitted on (data file, its SHA-256, trials, labels).
     """
 
@@ -109,10 +110,10 @@ class TugModel:
         known = {d for names in DETECTORS.values() for d in names}
         if unknown := sorted(set(offsets) - known):
             raise ModelFileError(f"{where}: offsets_s has unknown detector(s) {unknown}")
-        if unknown := sorted(set(tempo) - set(MOVEMENTS)) or [
+        if unknown := sorted(set(tempo) - set(MOVEMENTS + OWN_ONLY)) or [
                 k for k, v in tempo.items() if not v > 0]:
             raise ModelFileError(f"{where}: tempo_reference_s must give positive durations "
-                                 f"of {', '.join(MOVEMENTS)}; bad: {unknown}")
+                                 f"of {', '.join(MOVEMENTS + OWN_ONLY)}; bad: {unknown}")
         if unknown := sorted(set(windows) - set(WINDOWED)) or [
                 k for k, v in windows.items() if not (np.isfinite(v).all() and min(v) >= 0)]:
             raise ModelFileError(f"{where}: tempo_windows must give two durations (before, "

@@ -27,13 +27,16 @@ from collections.abc import Sequence
 import numpy as np
 import numpy.typing as npt
 
-from analysis.events import Bout
+from analysis.events import Bout, detect_events
 from analysis.features import TugSignals
 
 FloatArray = npt.NDArray[np.float64]
 
-#: The movements timed.
+#: The movements timed for the recording's tempo.
 MOVEMENTS = ("rise", "sit", "bout")
+#: Movements timed only for their own tempo (`analysis.canonical.local_rate`): the turn,
+#: from the shoulder line starting to rotate to the walk back (`analysis.events`).
+OWN_ONLY = ("turn",)
 #: Fractions of the height change between which the rise and the sitting down are timed.
 LOW, HIGH = 0.2, 0.8
 #: Bounds of the tempo factor (a 40 s TUG is about five times as slow as the dev trials).
@@ -97,6 +100,14 @@ def _bout(sig: TugSignals, b: Bout) -> tuple[float, float]:
     return float(b.rise), float(b.sit + 1)
 
 
+def _turn(sig: TugSignals, b: Bout) -> tuple[float, float] | None:
+    if b.turn < 0:
+        return None
+    ev = detect_events(sig, b)
+    a, z = ev.get("shoulders_rotate", np.nan), ev.get("heads_back", np.nan)
+    return (float(a), float(z)) if np.isfinite(a) and np.isfinite(z) else None
+
+
 #: Within a rise or a sitting down, the pelvis is still (a hold, not slowness) while its
 #: vertical speed is below this (m/s; a rise of the dev trials peaks at 0.5-1 m/s, one four
 #: times as slow still moves faster than this between 20 % and 80 % of the way).
@@ -105,20 +116,20 @@ STILL_M_S = 0.05
 
 def movement_spans(sig: TugSignals, bouts: Sequence[Bout]
                    ) -> list[tuple[str, float, float, float]]:
-    """Every movement of `MOVEMENTS` timed in the bouts: (name, first, last fractional
-    frames, frames moving), in time order, each lasting more than nothing. *Frames moving*
-    leave out the frames of the rise or the sitting down in which the pelvis is still
-    (vertical speed below `STILL_M_S`: a hold half way is not slowness); for the bout,
-    none are left out."""
+    """Every movement of `MOVEMENTS` and `OWN_ONLY` timed in the bouts: (name, first, last
+    fractional frames, frames moving), in time order, each lasting more than nothing.
+    *Frames moving* leave out the frames of the rise or the sitting down in which the
+    pelvis is still (vertical speed below `STILL_M_S`: a hold half way is not slowness);
+    for the others, none are left out."""
     out = []
     rate = np.abs(sig.rate(sig.height_m))
     for b in bouts:
-        for name, fn in (("rise", _rise), ("sit", _sit), ("bout", _bout)):
+        for name, fn in (("rise", _rise), ("sit", _sit), ("bout", _bout), ("turn", _turn)):
             span = fn(sig, b)
             if span is None or span[1] <= span[0]:
                 continue
             moving = span[1] - span[0]
-            if name != "bout":
+            if name in ("rise", "sit"):
                 inside = rate[int(np.ceil(span[0])):int(np.floor(span[1])) + 1]
                 moving -= float(np.count_nonzero(inside < STILL_M_S))
             out.append((name, *span, max(moving, 1.0)))
@@ -134,16 +145,17 @@ def movement_durations(sig: TugSignals, bouts: Sequence[Bout]) -> dict[str, floa
 def durations_of(spans: Sequence[tuple[str, float, float, float]], fps: float
                  ) -> dict[str, float]:
     """Median duration (seconds) per movement name of `movement_spans`."""
-    found: dict[str, list[float]] = {m: [] for m in MOVEMENTS}
+    found: dict[str, list[float]] = {}
     for name, a, b, _ in spans:
-        found[name].append((b - a) / fps)
+        found.setdefault(name, []).append((b - a) / fps)
     return {m: float(np.median(v)) for m, v in found.items() if v}
 
 
 def tempo_factor(durations: dict[str, float], reference_s: dict[str, float]) -> float:
     """How many times slower than the reference a recording moves (geometric median of the
     duration ratios, within `TEMPO_RANGE`); 1 when nothing can be compared."""
-    ratios = [d / reference_s[m] for m, d in durations.items() if m in reference_s]
+    ratios = [d / reference_s[m] for m, d in durations.items()
+              if m in reference_s and m in MOVEMENTS]
     if not ratios:
         return 1.0
     return float(np.clip(np.exp(np.median(np.log(ratios))), *TEMPO_RANGE))

@@ -6,8 +6,8 @@ tempo) and learns, on those canonical trials:
 
 1. the reference durations of the rise, the sitting down and the whole trial
    (`analysis.tempo`): the medians over the trials, measured before any tempo is applied,
-   and the window around the rise that a rise of its own tempo is played over
-   (`tempo_windows`);
+   and the windows around the rise and the turn that a movement of its own tempo is
+   played over (`tempo_windows`);
 2. the detector offsets: per detector, the median of (labelled boundary - event), seconds
    (`analysis.evaluation.tune_offsets`);
 3. the boundary voters (`analysis.voting`), on the frames around each labelled boundary.
@@ -38,7 +38,7 @@ from analysis.events import BOUNDARIES, DETECTORS, detect_events
 from analysis.features import TugSignals, compute_signals
 from analysis.model import TugModel
 from analysis.segmentation import Params, find_bouts
-from analysis.tempo import MOVEMENTS, durations_of, tempo_factor
+from analysis.tempo import MOVEMENTS, OWN_ONLY, durations_of, tempo_factor
 from analysis.tug import UP, Prepared, prepare
 from analysis.variations import Labelled
 from analysis.voting import Voter, fit_voter
@@ -75,7 +75,7 @@ def training_trial(rec: Labelled, fps: float, up_hint: str | None = None,
 def tempo_reference(trials: Sequence[TrainingTrial]) -> dict[str, float]:
     """Median duration of each movement over the trials in which it was timed."""
     out = {}
-    for m in MOVEMENTS:
+    for m in MOVEMENTS + OWN_ONLY:
         d = [t.durations_s[m] for t in trials if m in t.durations_s]
         if d:
             out[m] = float(np.median(d))
@@ -83,7 +83,7 @@ def tempo_reference(trials: Sequence[TrainingTrial]) -> dict[str, float]:
 
 
 #: The boundaries that bracket each windowed movement (`analysis.model.WINDOWED`).
-WINDOW_BOUNDARIES = {"rise": ("start", "standing")}
+WINDOW_BOUNDARIES = {"rise": ("start", "standing"), "turn": ("turn_start", "turn_end")}
 
 
 def tempo_windows(trials: Sequence[TrainingTrial]) -> dict[str, tuple[float, float]]:

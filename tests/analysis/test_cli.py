@@ -51,7 +51,10 @@ def test_tug_on_a_bare_csv_writes_json_phases_and_report(tmp_path, capsys):
     assert data["fps"] == pytest.approx(FPS)
     assert data["model"]["fitted_on"]["trials"] == 35
     assert data["up_axis_hint"] == "+z" and data["warnings"] == []
-    assert data["untracked_s"] == [] and data["own_tempo"] == {}
+    assert data["untracked_s"] == []
+    # the figure turns faster than the rest of its trial, against the labelled trials: its
+    # turn is played at its own tempo
+    assert data["own_tempo"] == {"turn": pytest.approx(0.71, abs=0.05)}
     assert data["vertical_found"]["angle_to_hint_deg"] < 1.0
     assert set(data["definitions"]["boundaries"]) == {
         "start", "standing", "turn_start", "turn_end", "approach", "seated"}

@@ -18,11 +18,12 @@ def test_the_shipped_model_says_what_it_was_fitted_on(model):
     assert model.fps == 30.0
     assert set(model.voters) == set(BOUNDARIES)
     assert set(model.offsets_s) == {d for names in DETECTORS.values() for d in names}
-    assert set(model.tempo_reference_s) == {"rise", "sit", "bout"}
+    assert set(model.tempo_reference_s) == {"rise", "sit", "bout", "turn"}
     # the labelled start lies some 3 rise durations before the rise (its pelvis from 20 % to
-    # 80 % of the way up), standing under one after it
-    assert set(model.tempo_windows) == {"rise"}
+    # 80 % of the way up), standing under one after it; the turn's boundaries near its events
+    assert set(model.tempo_windows) == {"rise", "turn"}
     assert 2.0 < model.tempo_windows["rise"][0] < 4.0 and model.tempo_windows["rise"][1] < 1.0
+    assert all(v < 0.5 for v in model.tempo_windows["turn"])
     assert model.fitted_on["data"] == "tug_kinect_dev.npz"
     assert model.fitted_on["trials"] == 35
     assert len(model.fitted_on["sha256"]) == 64

@@ -71,10 +71,13 @@ def test_the_tempo_of_a_trial_played_slower_or_faster(speed):
         return movement_durations(sig, find_bouts(sig, Params()))
 
     ref = durations(rec)
-    assert set(ref) == {"rise", "sit", "bout"}
+    assert set(ref) == {"rise", "sit", "bout", "turn"}
     assert tempo_factor(ref, ref) == 1.0
-    assert tempo_factor(durations(retimed(rec, speed)), ref) == pytest.approx(1 / speed,
-                                                                                rel=0.05)
+    got = durations(retimed(rec, speed))
+    assert tempo_factor(got, ref) == pytest.approx(1 / speed, rel=0.05)
+    # the turn is timed to the walk back reaching 0.3 m/s, which a slower walker reaches
+    # later still: half as fast, the turn reads 2.7x as long (not 2x)
+    assert 0.9 / speed < got["turn"] / ref["turn"] < 1.4 / speed
 
 
 def test_tempo_factor_bounds_and_nothing_to_compare():

@@ -332,7 +332,6 @@ def test_a_rise_slower_than_the_rest_of_the_trial_is_timed_at_its_own_tempo(mode
     rec = Labelled.regular(pts, np.asarray(track.labels) % 6, FPS)
     slow = phases_retimed(rec, {"sit_to_stand": 0.4})
     res = _analyse(model, slow.points)
-    assert set(res.canonical.own_tempo) == {"rise"}
     assert res.canonical.own_tempo["rise"] / res.canonical.tempo > 2.0
     (trial,) = res.segmentation.trials
     assert trial.complete and set(trial.status.values()) == {"seen"}
