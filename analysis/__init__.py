@@ -10,7 +10,8 @@ Bringing a recording to the model's terms (pure numpy):
 - `analysis.vertical`: ``estimate_vertical(points, fps, hint) -> Vertical`` (the body's
   vertical, the hint checked), ``body_frame(points, up) -> (3,3)`` (the recording's own axes).
 - `analysis.pauses`: ``find_pauses(sig) -> (N,) bool``, standing stops.
-- `analysis.tempo`: ``movement_durations(sig, bouts)``, ``tempo_factor(durations, reference)``.
+- `analysis.tempo`: ``movement_spans(sig, bouts)``, ``movement_durations(sig, bouts)``,
+  ``tempo_factor(durations, reference)``.
 - `analysis.canonical`: ``canonicalize(grid, up, model) -> (Canonical, TugSignals)``, stops
   set aside and the tempo normalised; ``Canonical.to_grid(seg, sig)`` the way back.
 

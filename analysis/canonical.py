@@ -36,7 +36,7 @@ from analysis.segmentation import (
     phases_from_codes,
 )
 from analysis.signals import jitter_m
-from analysis.tempo import TEMPO_RANGE, durations_of, movement_spans, tempo_factor
+from analysis.tempo import TEMPO_RANGE, Span, durations_of, movement_spans, tempo_factor
 from analysis.timebase import regrid
 
 FloatArray = npt.NDArray[np.float64]
@@ -169,7 +169,7 @@ def canonical_positions(n: int, tempo: float, rate: FloatArray | None) -> FloatA
 OWN_TEMPO_RATIO, RAMP_S = 1.5, 0.3
 
 
-def local_rate(n: int, fps: float, spans: list[tuple[str, float, float, float]],
+def local_rate(n: int, fps: float, spans: list[Span],
                reference_s: dict[str, float], tempo: float,
                windows: dict[str, tuple[float, float]]
                ) -> tuple[FloatArray | None, dict[str, float]]:
@@ -177,12 +177,12 @@ def local_rate(n: int, fps: float, spans: list[tuple[str, float, float, float]],
     the own tempo of each movement played at it.
 
     A movement of ``spans`` (`analysis.tempo.movement_spans`) with a window (the rise and
-    the turn, `analysis.model.WINDOWED`) whose own tempo
-    (the time the pelvis moves in it over the reference's duration, within
-    `analysis.tempo.TEMPO_RANGE`: a hold half way does not count) differs from
-    ``tempo`` by more than `OWN_TEMPO_RATIO` either way is played at its own tempo, over
-    its window: ``windows[name]`` = (before, after) in durations of the movement (the
-    labelled boundaries' distances from it, `analysis.model.TugModel.tempo_windows`). A
+    the turn, `analysis.model.WINDOWED`) whose own tempo (its frames moving over the
+    reference's duration, within `analysis.tempo.TEMPO_RANGE`: a hold half way up does not
+    count) differs from ``tempo`` by more than `OWN_TEMPO_RATIO` either way is played at
+    its own tempo, over its window: ``windows[name]`` = (before, after) in durations of
+    the movement (the labelled boundaries' distances from it,
+    `analysis.model.TugModel.tempo_windows`). A
     patient slow to rise but not to walk then meets the voters and offsets with a rise of
     the training trials' tempo, and the walk with the walk's.
     """
@@ -246,14 +246,8 @@ def canonicalize(grid_points: FloatArray, up: FloatArray, model: TugModel,
 
 
 def compressed_spans(points: FloatArray, up: FloatArray, fps: float, where: str = "input",
-                     params: Params | None = None) -> list[tuple[str, float, float, float]]:
+                     params: Params | None = None) -> list[Span]:
     """Movements timed (`analysis.tempo.movement_spans`) in a recording whose pauses are set
     aside."""
     sig = compute_signals(points, up, fps, where)
     return movement_spans(sig, find_bouts(sig, params or Params()))
-
-
-def compressed_durations(points: FloatArray, up: FloatArray, fps: float, where: str = "input",
-                         params: Params | None = None) -> dict[str, float]:
-    """Movement durations (`analysis.tempo`) of a recording whose pauses are set aside."""
-    return durations_of(compressed_spans(points, up, fps, where, params), fps)

@@ -15,9 +15,15 @@ bout   the time the pelvis is up (above the sitting-standing midpoint): the whol
 Crossings are interpolated between frames. The tempo factor is the median of
 (duration / the model's reference duration) over the movements found (geometric: the
 median of the log ratios), kept within 1/4 - 6; `analysis.canonical` plays the recording
-that much faster or slower before the phases are found. (The turn is not timed: on the
-dev trials its timing, from the walking velocity reversing, varied tenfold between trials
-of a similar tempo.)
+that much faster or slower before the phases are found. (The turn is not part of it: on
+the dev trials its timing, from the walking velocity reversing, varied tenfold between
+trials of a similar tempo.)
+
+Each movement found is also a *span* (name, first and last fractional frames, frames
+moving), from which `analysis.canonical.local_rate` plays a rise or a turn much slower or
+faster than the rest of the recording at its own tempo. The turn is timed for that alone
+(`OWN_ONLY`), from the shoulder line starting to rotate to the walk back reaching 0.3 m/s
+(`analysis.events`: ``shoulders_rotate`` to ``heads_back``).
 """
 
 from __future__ import annotations
@@ -31,6 +37,8 @@ from analysis.events import Bout, detect_events
 from analysis.features import TugSignals
 
 FloatArray = npt.NDArray[np.float64]
+#: One movement timed: (name, first frame, last frame, frames moving), see `movement_spans`.
+Span = tuple[str, float, float, float]
 
 #: The movements timed for the recording's tempo.
 MOVEMENTS = ("rise", "sit", "bout")
@@ -114,8 +122,7 @@ def _turn(sig: TugSignals, b: Bout) -> tuple[float, float] | None:
 STILL_M_S = 0.05
 
 
-def movement_spans(sig: TugSignals, bouts: Sequence[Bout]
-                   ) -> list[tuple[str, float, float, float]]:
+def movement_spans(sig: TugSignals, bouts: Sequence[Bout]) -> list[Span]:
     """Every movement of `MOVEMENTS` and `OWN_ONLY` timed in the bouts: (name, first, last
     fractional frames, frames moving), in time order, each lasting more than nothing.
     *Frames moving* leave out the frames of the rise or the sitting down in which the
@@ -137,13 +144,12 @@ def movement_spans(sig: TugSignals, bouts: Sequence[Bout]
 
 
 def movement_durations(sig: TugSignals, bouts: Sequence[Bout]) -> dict[str, float]:
-    """Median duration (seconds) of each movement of `MOVEMENTS` over the bouts in which
-    it was timed; movements timed in none are left out."""
+    """Median duration (seconds) of each movement of `MOVEMENTS` and `OWN_ONLY` over the
+    bouts in which it was timed; movements timed in none are left out."""
     return durations_of(movement_spans(sig, bouts), sig.fps)
 
 
-def durations_of(spans: Sequence[tuple[str, float, float, float]], fps: float
-                 ) -> dict[str, float]:
+def durations_of(spans: Sequence[Span], fps: float) -> dict[str, float]:
     """Median duration (seconds) per movement name of `movement_spans`."""
     found: dict[str, list[float]] = {}
     for name, a, b, _ in spans:

@@ -38,7 +38,7 @@ from analysis.events import BOUNDARIES, DETECTORS, detect_events
 from analysis.features import TugSignals, compute_signals
 from analysis.model import TugModel
 from analysis.segmentation import Params, find_bouts
-from analysis.tempo import MOVEMENTS, OWN_ONLY, durations_of, tempo_factor
+from analysis.tempo import MOVEMENTS, OWN_ONLY, Span, durations_of, tempo_factor
 from analysis.tug import UP, Prepared, prepare
 from analysis.variations import Labelled
 from analysis.voting import Voter, fit_voter
@@ -57,7 +57,7 @@ class TrainingTrial:
     kept: npt.NDArray[np.int64]
     pauses: npt.NDArray[np.bool_]
     durations_s: dict[str, float]
-    spans: list[tuple[str, float, float, float]]
+    spans: list[Span]
 
 
 def training_trial(rec: Labelled, fps: float, up_hint: str | None = None,
