@@ -30,6 +30,7 @@ import numpy.typing as npt
 
 from analysis.evaluation import boundary_frames
 from analysis.segmentation import PHASE_CODE
+from analysis.signals import HIPS, midpoint
 from iaso.skeleton import Landmark
 
 FloatArray = npt.NDArray[np.float64]
@@ -183,7 +184,7 @@ def resized(rec: Labelled, factor: float, up: npt.ArrayLike = (0.0, 1.0, 0.0)) -
     p = rec.points
     u = np.asarray(up, dtype=float) / np.linalg.norm(up)
     floor = float(np.nanpercentile(p[:, [Landmark.LEFT_ANKLE, Landmark.RIGHT_ANKLE]] @ u, 10))
-    pelvis = (p[:, Landmark.LEFT_HIP] + p[:, Landmark.RIGHT_HIP]) / 2
+    pelvis = midpoint(p, HIPS)
     centre = pelvis - ((pelvis @ u) - floor)[:, None] * u
     pts = centre[:, None, :] + factor * (p - centre[:, None, :])
     return replace(rec, points=pts, name=f"{rec.name} by a person {factor:g}x the size")
