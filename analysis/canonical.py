@@ -35,7 +35,7 @@ from analysis.segmentation import (
     find_bouts,
     phases_from_codes,
 )
-from analysis.signals import jitter_m
+from analysis.signals import HIPS, jitter_m
 from analysis.tempo import TEMPO_RANGE, Span, durations_of, movement_spans, tempo_factor
 from analysis.timebase import regrid
 
@@ -171,7 +171,8 @@ OWN_TEMPO_RATIO, RAMP_S = 1.5, 0.3
 
 def local_rate(n: int, fps: float, spans: list[Span],
                reference_s: dict[str, float], tempo: float,
-               windows: dict[str, tuple[float, float]]
+               windows: dict[str, tuple[float, float]],
+               seen: npt.NDArray[np.bool_] | None = None
                ) -> tuple[FloatArray | None, dict[str, float]]:
     """The tempo of each of ``n`` kept frames (None where it is ``tempo`` throughout), and
     the own tempo of each movement played at it.
@@ -184,7 +185,9 @@ def local_rate(n: int, fps: float, spans: list[Span],
     the movement (the labelled boundaries' distances from it,
     `analysis.model.TugModel.tempo_windows`). A
     patient slow to rise but not to walk then meets the voters and offsets with a rise of
-    the training trials' tempo, and the walk with the walk's.
+    the training trials' tempo, and the walk with the walk's. A movement with frames not
+    ``seen`` (N,) (hips missing: filled across a gap in tracking) keeps the recording's
+    tempo: its timing would be that of the straight lines across the gap.
     """
     log_rate = np.full(n, np.log(tempo))
     own_tempo: dict[str, float] = {}
@@ -194,6 +197,8 @@ def local_rate(n: int, fps: float, spans: list[Span],
         d = b - a
         own = float(np.clip(moving / fps / reference_s[name], *TEMPO_RANGE))
         if abs(np.log(own / tempo)) <= np.log(OWN_TEMPO_RATIO):
+            continue
+        if seen is not None and not seen[max(0, int(np.floor(a))):int(np.ceil(b)) + 1].all():
             continue
         before, after = windows[name]
         lo, hi = max(0, int(np.floor(a - before * d))), min(n, int(np.ceil(b + after * d)))
@@ -241,8 +246,13 @@ def canonicalize(grid_points: FloatArray, up: FloatArray, model: TugModel,
         spans = compressed_spans(grid_points[kept], up, fps, where, params)
         tempo = tempo_factor(durations_of(spans, fps), model.tempo_reference_s)
         rate, own = local_rate(len(kept), fps, spans, model.tempo_reference_s, tempo,
-                               model.tempo_windows)
+                               model.tempo_windows, tracked(grid_points[kept]))
     return replace(with_tempo(grid_points, kept, pauses, tempo, fps, rate), own_tempo=own), sig
+
+
+def tracked(points: FloatArray) -> npt.NDArray[np.bool_]:
+    """Frames (N,) whose hips were seen (not filled across a gap)."""
+    return np.isfinite(points[:, list(HIPS)]).all(axis=(1, 2))
 
 
 def compressed_spans(points: FloatArray, up: FloatArray, fps: float, where: str = "input",

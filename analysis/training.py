@@ -30,6 +30,7 @@ from analysis.canonical import (
     compressed_spans,
     local_rate,
     set_aside_pauses,
+    tracked,
     with_tempo,
 )
 from analysis.channels import bout_channels, channels
@@ -108,7 +109,7 @@ def canonical_trial(trial: TrainingTrial, model: TugModel) -> Canonical:
     where it differs)."""
     tempo = tempo_factor(trial.durations_s, model.tempo_reference_s)
     rate, _ = local_rate(len(trial.kept), model.fps, trial.spans, model.tempo_reference_s,
-                         tempo, model.tempo_windows)
+                         tempo, model.tempo_windows, tracked(trial.prepared.points[trial.kept]))
     return with_tempo(trial.prepared.points, trial.kept, trial.pauses, tempo, model.fps, rate)
 
 

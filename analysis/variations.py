@@ -291,6 +291,7 @@ FAMILIES: dict[str, Callable[[Labelled, int], Labelled]] = {
     "10 % frames dropped": lambda r, s: with_drops(r, 0.10, seed=s),
     "1 s untracked mid-walk out": lambda r, s: with_gap(r, _mid(r, "standing", "turn_start"),
                                                         1.0),
+    "1 s untracked mid-turn": lambda r, s: with_gap(r, _mid(r, "turn_start", "turn_end"), 1.0),
     "starts mid-rise": lambda r, s: cut(r, _mid(r, "start", "standing")),
     # several at once, as in a real recording: the Parkinson's patient (slow, a long
     # stop before the turn) seen through noisier landmarks, and a long stop in heavy noise

@@ -58,7 +58,13 @@ ONE_SLOW_MOVEMENT = ("rise 0.4x as fast", "sitting down 0.4x as fast", "turn 0.4
                      "walks 0.5x as fast")
 
 
-@pytest.mark.parametrize("name", [n for n in FAMILIES if n not in ONE_SLOW_MOVEMENT])
+#: A second without tracking in the middle of a turn of 1.2-2.5 s: the straight lines
+#: filled across it turn the shoulder line at once, half way (see the test below).
+TURN_UNSEEN = "1 s untracked mid-turn"
+
+
+@pytest.mark.parametrize("name", [n for n in FAMILIES
+                                  if n not in (*ONE_SLOW_MOVEMENT, TURN_UNSEEN)])
 def test_each_family_keeps_the_unchanged_accuracy_on_held_out_trials(families, name):
     fs, base = families[name], families["unchanged"]
     assert fs.incomplete == 0
@@ -80,6 +86,15 @@ def test_one_slow_movement_leaves_every_trial_complete(families):
     for name in ONE_SLOW_MOVEMENT:
         assert families[name].incomplete == 0, name
         assert families[name].score.frame_accuracy >= base - 0.05, name
+
+
+def test_a_second_unseen_mid_turn_leaves_every_trial_complete(families):
+    """Every trial gives its result, with up to 3 points fewer frames right (on these five
+    trials 91.3 % against 93.2 %; the boundaries found in the gap are estimated, see
+    tests/analysis/test_segmentation.py)."""
+    fs, base = families[TURN_UNSEEN], families["unchanged"]
+    assert fs.incomplete == 0
+    assert fs.score.frame_accuracy >= base.score.frame_accuracy - 0.03
 
 
 @pytest.mark.parametrize("name", ["rise 0.4x as fast", "turn 0.4x as fast"])

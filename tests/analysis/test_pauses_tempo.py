@@ -105,6 +105,12 @@ def test_a_movement_slower_than_the_rest_is_played_at_its_own_tempo_over_its_win
     # within the ratio of the rest of the trial: one tempo throughout
     assert local_rate(200, FPS, RISE, REF, 2.5 / OWN_TEMPO_RATIO * 1.01, WINDOWS) == (None, {})
     assert local_rate(200, FPS, RISE, REF, 1.0, {}) == (None, {})
+    # a rise with a frame filled across a gap in tracking keeps the recording's tempo
+    seen = np.ones(200, dtype=bool)
+    seen[110] = False
+    assert local_rate(200, FPS, RISE, REF, 1.0, WINDOWS, seen) == (None, {})
+    seen[110], seen[60] = True, False  # outside the rise itself: no matter
+    assert local_rate(200, FPS, RISE, REF, 1.0, WINDOWS, seen)[1] == {"rise": pytest.approx(2.5)}
 
 
 def test_a_recording_played_at_a_local_tempo_maps_back_to_its_frames():
