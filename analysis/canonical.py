@@ -35,9 +35,10 @@ from analysis.segmentation import (
     find_bouts,
     phases_from_codes,
 )
-from analysis.signals import HIPS, jitter_m
+from analysis.signals import jitter_m
 from analysis.tempo import TEMPO_RANGE, Span, durations_of, movement_spans, tempo_factor
 from analysis.timebase import regrid
+from analysis.tracking import tracked
 
 FloatArray = npt.NDArray[np.float64]
 IntArray = npt.NDArray[np.int64]
@@ -241,18 +242,22 @@ def canonicalize(grid_points: FloatArray, up: FloatArray, model: TugModel,
     """
     fps = model.fps
     sig, kept, pauses = set_aside_pauses(grid_points, up, fps, where, pause_rule)
-    tempo, rate, own = 1.0, None, {}
-    if model.tempo_reference_s:
-        spans = compressed_spans(grid_points[kept], up, fps, where, params)
-        tempo = tempo_factor(durations_of(spans, fps), model.tempo_reference_s)
-        rate, own = local_rate(len(kept), fps, spans, model.tempo_reference_s, tempo,
-                               model.tempo_windows, tracked(grid_points[kept]))
-    return replace(with_tempo(grid_points, kept, pauses, tempo, fps, rate), own_tempo=own), sig
+    spans = (compressed_spans(grid_points[kept], up, fps, where, params)
+             if model.tempo_reference_s else [])
+    return at_model_tempo(grid_points, kept, pauses, spans, model), sig
 
 
-def tracked(points: FloatArray) -> npt.NDArray[np.bool_]:
-    """Frames (N,) whose hips were seen (not filled across a gap)."""
-    return np.isfinite(points[:, list(HIPS)]).all(axis=(1, 2))
+def at_model_tempo(grid_points: FloatArray, kept: IntArray, pauses: npt.NDArray[np.bool_],
+                   spans: list[Span], model: TugModel) -> Canonical:
+    """The kept frames of a recording played at the model's reference tempo: the tempo
+    factor of its movements ``spans`` (found with the pauses set aside), and the own tempo
+    of a rise or turn far from it (`local_rate`); a model without a reference leaves the
+    tempo as it is."""
+    fps = model.fps
+    tempo = tempo_factor(durations_of(spans, fps), model.tempo_reference_s)
+    rate, own = local_rate(len(kept), fps, spans, model.tempo_reference_s, tempo,
+                           model.tempo_windows, tracked(grid_points[kept]))
+    return replace(with_tempo(grid_points, kept, pauses, tempo, fps, rate), own_tempo=own)
 
 
 def compressed_spans(points: FloatArray, up: FloatArray, fps: float, where: str = "input",

@@ -28,14 +28,19 @@ FloatArray = npt.NDArray[np.float64]
 UNTRACKED_MIN_S = 0.2
 
 
+def tracked(points: FloatArray) -> npt.NDArray[np.bool_]:
+    """Frames (N,) of ``points`` (N, 33, 3) whose hips were seen (not NaN, as before a gap
+    is filled)."""
+    return np.isfinite(np.asarray(points, dtype=float)[:, list(HIPS)]).all(axis=(1, 2))
+
+
 def untracked_runs(points: FloatArray, fps: float, min_s: float = UNTRACKED_MIN_S
                    ) -> list[tuple[int, int]]:
     """(first, end exclusive) frames of each stretch of at least ``min_s`` in which the
-    hips are missing; ``points`` (N, 33, 3) on a regular grid at ``fps``, NaN where
-    missing (before any gap is filled)."""
-    lost = ~np.isfinite(np.asarray(points, dtype=float)[:, list(HIPS)]).all(axis=(1, 2))
+    hips are missing (not `tracked`); ``points`` (N, 33, 3) on a regular grid at ``fps``,
+    NaN where missing (before any gap is filled)."""
     shortest = max(1, round(min_s * fps))
-    return [(a, b) for a, b in runs(lost) if b - a >= shortest]
+    return [(a, b) for a, b in runs(~tracked(points)) if b - a >= shortest]
 
 
 def mark_untracked(seg: Segmentation, untracked: list[tuple[int, int]], fps: float,

@@ -25,21 +25,14 @@ from typing import Any
 import numpy as np
 import numpy.typing as npt
 
-from analysis.canonical import (
-    Canonical,
-    compressed_spans,
-    local_rate,
-    set_aside_pauses,
-    tracked,
-    with_tempo,
-)
+from analysis.canonical import Canonical, at_model_tempo, compressed_spans, set_aside_pauses
 from analysis.channels import bout_channels, channels
 from analysis.evaluation import boundary_frames, tune_offsets
 from analysis.events import BOUNDARIES, DETECTORS, detect_events
 from analysis.features import TugSignals, compute_signals
 from analysis.model import TugModel
 from analysis.segmentation import Params, find_bouts
-from analysis.tempo import MOVEMENTS, OWN_ONLY, Span, durations_of, tempo_factor
+from analysis.tempo import MOVEMENTS, OWN_ONLY, Span, durations_of
 from analysis.tug import UP, Prepared, prepare
 from analysis.variations import Labelled
 from analysis.voting import Voter, fit_voter
@@ -51,14 +44,19 @@ FloatArray = npt.NDArray[np.float64]
 class TrainingTrial:
     """A labelled trial on the model's grid, levelled: ``prepared``, the label of each
     grid frame (``grid_labels``, shape (F,)), the grid frames ``kept`` out of pauses and
-    the ``pauses`` (F,), the ``durations_s`` of its movements at its own tempo."""
+    the ``pauses`` (F,), the ``spans`` of its movements (in kept frames) at its own
+    tempo."""
 
     prepared: Prepared
     grid_labels: npt.NDArray[np.int64]
     kept: npt.NDArray[np.int64]
     pauses: npt.NDArray[np.bool_]
-    durations_s: dict[str, float]
     spans: list[Span]
+
+    @property
+    def durations_s(self) -> dict[str, float]:
+        """Median duration of each movement of ``spans`` (`analysis.tempo.durations_of`)."""
+        return durations_of(self.spans, self.prepared.timebase.fps)
 
 
 def training_trial(rec: Labelled, fps: float, up_hint: str | None = None,
@@ -69,8 +67,7 @@ def training_trial(rec: Labelled, fps: float, up_hint: str | None = None,
     up = UP
     _, kept, pauses = set_aside_pauses(prep.points, up, fps, where)
     spans = compressed_spans(prep.points[kept], up, fps, where, params)
-    return TrainingTrial(prep, rec.labels[prep.grid_rows], kept, pauses,
-                         durations_of(spans, fps), spans)
+    return TrainingTrial(prep, rec.labels[prep.grid_rows], kept, pauses, spans)
 
 
 def tempo_reference(trials: Sequence[TrainingTrial]) -> dict[str, float]:
@@ -107,10 +104,7 @@ def tempo_windows(trials: Sequence[TrainingTrial]) -> dict[str, tuple[float, flo
 def canonical_trial(trial: TrainingTrial, model: TugModel) -> Canonical:
     """A training trial in the terms of ``model`` (its tempo, and each movement's own
     where it differs)."""
-    tempo = tempo_factor(trial.durations_s, model.tempo_reference_s)
-    rate, _ = local_rate(len(trial.kept), model.fps, trial.spans, model.tempo_reference_s,
-                         tempo, model.tempo_windows, tracked(trial.prepared.points[trial.kept]))
-    return with_tempo(trial.prepared.points, trial.kept, trial.pauses, tempo, model.fps, rate)
+    return at_model_tempo(trial.prepared.points, trial.kept, trial.pauses, trial.spans, model)
 
 
 def canonical_signals(trial: TrainingTrial, model: TugModel, params: Params | None = None
