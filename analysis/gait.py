@@ -145,11 +145,16 @@ def foot_events(heel: FloatArray, toe: FloatArray, fps: float, lo: int, hi: int,
     return FootEvents(np.array(strikes, dtype=np.int64), np.array(offs, dtype=np.int64))
 
 
+def _seen_throughout(unseen: IntArray, a: npt.ArrayLike, b: npt.ArrayLike) -> npt.NDArray:
+    """Whether frames ``a`` to ``b`` (inclusive; ints or arrays) were all tracked, from the
+    running count of untracked frames ``unseen`` (N + 1,): ``r_[0, cumsum(~seen)]``."""
+    return unseen[np.asarray(b) + 1] == unseen[np.asarray(a)]
+
+
 def _tracked(ev: FootEvents, unseen: IntArray) -> FootEvents:
-    """The events of ``ev`` in tracked frames (``unseen``: running count of untracked
-    frames, (N + 1,))."""
+    """The events of ``ev`` in tracked frames (``unseen`` as for `_seen_throughout`)."""
     def keep(f: IntArray) -> IntArray:
-        return f[unseen[f + 1] == unseen[f]]
+        return f[_seen_throughout(unseen, f, f)]
     return FootEvents(keep(ev.heel_strikes), keep(ev.toe_offs))
 
 
@@ -175,11 +180,12 @@ def _progression(heel: FloatArray, events: list[FootEvents]) -> FloatArray | Non
 def _side_figures(ev: FootEvents, heel: FloatArray, fps: float, unseen: IntArray
                   ) -> dict[str, object]:
     """Stride, stance and swing figures of one foot; heel (N, 3); ``unseen`` the running
-    count of untracked frames (N + 1,), strides across them left out."""
+    count of untracked frames (N + 1,; see `_seen_throughout`), strides across them left
+    out."""
     hs, to = ev.heel_strikes, ev.toe_offs
     stance, swing, stride_t, stride_m, share = [], [], [], [], []
     for a, b in itertools.pairwise(hs):
-        if unseen[b + 1] > unseen[a]:
+        if not _seen_throughout(unseen, a, b):
             continue
         offs = to[(to > a) & (to < b)]
         stride_t.append((b - a) / fps)
@@ -211,7 +217,7 @@ def _double_support(events: list[FootEvents], lo: int, hi: int, unseen: IntArray
     both = (state == 1).all(axis=0)
     shares = [100 * float(both[a - lo:b - lo].mean())
               for ev in events for a, b in itertools.pairwise(ev.heel_strikes)
-              if (state[:, a - lo:b - lo] >= 0).all() and unseen[b + 1] == unseen[a]]
+              if (state[:, a - lo:b - lo] >= 0).all() and _seen_throughout(unseen, a, b)]
     return _mean(shares, 1)
 
 
@@ -244,8 +250,7 @@ def walk_gait(heel: FloatArray, toe: FloatArray, fps: float, lo: int,
     if not fast > MIN_SWING_SPEED:
         return {"steps": 0}
     seen = np.ones(len(heel), dtype=bool) if seen is None else np.asarray(seen, dtype=bool)
-    # frames [a, b] all tracked: unseen[b + 1] - unseen[a] == 0
-    unseen = np.r_[0, np.cumsum(~seen)]
+    unseen = np.r_[0, np.cumsum(~seen)]  # see _seen_throughout
     events = [_tracked(foot_events(heel[:, s], toe[:, s], fps, lo, hi,
                                    STANCE_SPEED_FRACTION * fast), unseen)
               for s in range(2)]
@@ -254,7 +259,7 @@ def walk_gait(heel: FloatArray, toe: FloatArray, fps: float, lo: int,
     lengths: list[list[float]] = [[], []]
     widths, times = [], []
     for (f0, s0), (f1, s1) in itertools.pairwise(strikes):
-        if s0 == s1 or u is None or f1 == f0 or unseen[f1 + 1] > unseen[f0]:
+        if s0 == s1 or u is None or f1 == f0 or not _seen_throughout(unseen, f0, f1):
             continue  # a missed heel strike in between, both feet at once or a gap: no step
         d = heel[f1, s1, :2] - heel[f1, s0, :2]
         if not np.isfinite(d).all():
