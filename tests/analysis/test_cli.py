@@ -11,6 +11,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from analysis.variations import Labelled, with_gap
 from iaso import __version__
 from iaso.cli import main
 from iaso.csvio import Pose3DTable, write_pose3d
@@ -101,9 +102,7 @@ def test_a_second_without_tracking_is_reported_and_its_boundary_estimated(tmp_pa
     turn start found in it estimated; the report says so and hatches it."""
     pts, track = syn.recording((1,))
     turn = track.boundaries[0]["turn_start"]
-    t = np.arange(len(pts)) / FPS
-    pts = pts.copy()
-    pts[np.abs(t - turn) < 0.5] = np.nan
+    pts = with_gap(Labelled.regular(pts, np.asarray(track.labels) % 6, FPS), turn, 1.0).points
     out = tmp_path / "out"
     code, err = _run(capsys, str(_write(tmp_path / "walk.csv", pts)), "--up", "+z",
                      "--out", str(out))

@@ -11,7 +11,14 @@ from analysis.events import BOUNDARIES
 from analysis.segmentation import PHASE_CODE
 from analysis.timebase import to_rows
 from analysis.tug import analyse
-from analysis.variations import Labelled, _sitting_down_at, phases_retimed, rotated, with_stop
+from analysis.variations import (
+    Labelled,
+    _sitting_down_at,
+    phases_retimed,
+    rotated,
+    with_gap,
+    with_stop,
+)
 from tests.analysis import synthetic as syn
 
 FPS = 30.0
@@ -301,10 +308,9 @@ def test_a_boundary_in_a_second_without_tracking_is_estimated_and_says_so(model)
     boundaries outside it are still seen and right."""
     pts, track = syn.recording((1,))
     truth = track.boundaries[0]
-    t = np.arange(len(pts)) / FPS
-    lost = np.abs(t - truth["turn_start"]) < 0.5
-    pts = pts.copy()
-    pts[lost] = np.nan
+    pts = with_gap(Labelled.regular(pts, np.asarray(track.labels) % 6, FPS),
+                   truth["turn_start"], 1.0).points
+    lost = np.isnan(pts).all(axis=(1, 2))
     res = _analyse(model, pts)
     ((a, b),) = res.untracked
     assert (a, b) == (np.flatnonzero(lost)[0], np.flatnonzero(lost)[-1] + 1)
