@@ -164,31 +164,33 @@ def canonical_positions(n: int, tempo: float, rate: FloatArray | None) -> FloatA
     return np.concatenate([[0.0], np.cumsum(1.0 / np.asarray(rate, float)[:-1])])
 
 
-#: A rise or a turn is played at its own tempo when that differs from the recording's by
-#: more than this factor (the labelled dev trials' rises lie within 0.66-1.33 of their
-#: trial's tempo, their turns within 0.69-1.44); the playback speed changes over `RAMP_S`.
+#: A rise, a turn or a sitting down is played at its own tempo when that differs from the
+#: recording's by more than this factor (the labelled dev trials' rises lie within 0.66-1.33
+#: of their trial's tempo, their turns within 0.69-1.44, their sitting downs within
+#: 0.62-1.51); the playback speed changes over `RAMP_S`.
 OWN_TEMPO_RATIO, RAMP_S = 1.5, 0.3
 
 
 def local_rate(n: int, fps: float, spans: list[Span],
                reference_s: dict[str, float], tempo: float,
                windows: dict[str, tuple[float, float]],
-               seen: npt.NDArray[np.bool_] | None = None
+               whole: npt.NDArray[np.bool_] | None = None
                ) -> tuple[FloatArray | None, dict[str, float]]:
     """The tempo of each of ``n`` kept frames (None where it is ``tempo`` throughout), and
     the own tempo of each movement played at it.
 
-    A movement of ``spans`` (`analysis.tempo.movement_spans`) with a window (the rise and
-    the turn, `analysis.model.WINDOWED`) whose own tempo (its frames moving over the
-    reference's duration, within `analysis.tempo.TEMPO_RANGE`: a hold half way up does not
-    count) differs from ``tempo`` by more than `OWN_TEMPO_RATIO` either way is played at
-    its own tempo, over its window: ``windows[name]`` = (before, after) in durations of
-    the movement (the labelled boundaries' distances from it,
-    `analysis.model.TugModel.tempo_windows`). A
-    patient slow to rise but not to walk then meets the voters and offsets with a rise of
-    the training trials' tempo, and the walk with the walk's. A movement with frames not
-    ``seen`` (N,) (hips missing: filled across a gap in tracking) keeps the recording's
-    tempo: its timing would be that of the straight lines across the gap.
+    A movement of ``spans`` (`analysis.tempo.movement_spans`) with a window (the rise, the
+    turn and the sitting down, `analysis.model.WINDOWED`) whose own tempo (its frames
+    moving over the reference's duration, within `analysis.tempo.TEMPO_RANGE`: a still
+    moment does not count) differs from ``tempo`` by more than `OWN_TEMPO_RATIO` either way
+    is played at its own tempo, over its window: ``windows[name]`` = (before, after) in
+    durations of the movement (the labelled boundaries' distances from it,
+    `analysis.model.TugModel.tempo_windows`). A patient slow to rise but not to walk then
+    meets the voters and offsets with a rise of the training trials' tempo, and the walk
+    with the walk's. A movement with frames not
+    ``whole`` (N,) keeps the recording's tempo (`uninterrupted`: its timing would be that
+    of the straight lines across a gap in tracking, or include slowing into and out of a
+    stop).
     """
     log_rate = np.full(n, np.log(tempo))
     own_tempo: dict[str, float] = {}
@@ -199,7 +201,7 @@ def local_rate(n: int, fps: float, spans: list[Span],
         own = float(np.clip(moving / fps / reference_s[name], *TEMPO_RANGE))
         if abs(np.log(own / tempo)) <= np.log(OWN_TEMPO_RATIO):
             continue
-        if seen is not None and not seen[max(0, int(np.floor(a))):int(np.ceil(b)) + 1].all():
+        if whole is not None and not whole[max(0, int(np.floor(a))):int(np.ceil(b)) + 1].all():
             continue
         before, after = windows[name]
         lo, hi = max(0, int(np.floor(a - before * d))), min(n, int(np.ceil(b + after * d)))
@@ -210,6 +212,15 @@ def local_rate(n: int, fps: float, spans: list[Span],
     k = max(1, round(RAMP_S * fps)) | 1
     padded = np.pad(log_rate, k // 2, mode="edge")
     return np.exp(np.convolve(padded, np.ones(k) / k, mode="valid")), own_tempo
+
+
+def uninterrupted(grid_points: FloatArray, kept: IntArray) -> npt.NDArray[np.bool_]:
+    """Per kept frame (K,), whether the recording runs on through it: False where the hips
+    were not seen (`analysis.tracking.tracked`: filled across a gap in tracking) and at the
+    first frame after a stop set aside."""
+    whole = tracked(grid_points[kept])
+    whole[1:] &= np.diff(kept) == 1
+    return whole
 
 
 def with_tempo(grid_points: FloatArray, kept: IntArray, pauses: npt.NDArray[np.bool_],
@@ -251,12 +262,12 @@ def at_model_tempo(grid_points: FloatArray, kept: IntArray, pauses: npt.NDArray[
                    spans: list[Span], model: TugModel) -> Canonical:
     """The kept frames of a recording played at the model's reference tempo: the tempo
     factor of its movements ``spans`` (found with the pauses set aside), and the own tempo
-    of a rise or turn far from it (`local_rate`); a model without a reference leaves the
-    tempo as it is."""
+    of a rise, turn or sitting down far from it (`local_rate`); a model without a reference
+    leaves the tempo as it is."""
     fps = model.fps
     tempo = tempo_factor(durations_of(spans, fps), model.tempo_reference_s)
     rate, own = local_rate(len(kept), fps, spans, model.tempo_reference_s, tempo,
-                           model.tempo_windows, tracked(grid_points[kept]))
+                           model.tempo_windows, uninterrupted(grid_points, kept))
     return replace(with_tempo(grid_points, kept, pauses, tempo, fps, rate), own_tempo=own)
 
 

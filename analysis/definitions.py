@@ -74,11 +74,11 @@ PAUSE_DEFINITION = (
 TEMPO_DEFINITION = (
     "Tempo: the median ratio of the rise (pelvis from 20 % to 80 % of the way up), the "
     "sitting down (80 % to 20 % of the way down) and the time upright to the same "
-    "movements of the labelled trials; 2 means twice as slow. A rise (its still moments "
-    "left out) or a turn (from the shoulder line starting to rotate to the walk back at "
-    "0.3 m/s) more than 1.5 times slower or faster than that is timed at its own tempo "
-    "(own_tempo), over the stretch around it where the labelled trials put its "
-    "boundaries.")
+    "movements of the labelled trials; 2 means twice as slow. A rise or a sitting down (its "
+    "still moments left out) or a turn (from the shoulder line starting to rotate to the "
+    "walk back at 0.3 m/s) more than 1.5 times slower or faster than that is timed at its "
+    "own tempo (own_tempo), over the stretch around it where the labelled trials put its "
+    "boundaries, unless a stop or a gap in tracking interrupts it.")
 
 VERTICAL_DEFINITION = (
     "Vertical: the mean ankle-to-shoulder direction while the body is extended, tilted along "

@@ -10,10 +10,11 @@ and inspectable:
 * ``tempo_reference_s``: the median durations of the rise, the sitting down and the whole
   trial over the training trials, so that a recording can be brought to their tempo
   (`analysis.tempo`);
-* ``tempo_windows``: how far before and after the rise and the turn their boundaries
-  (start and standing, turn start and end) lie, in durations of the movement (medians over
-  the training trials): the stretch played at the movement's own tempo when it differs
-  from the rest of the trial (`analysis.canonical.local_rate`).
+* ``tempo_windows``: how far before and after the rise, the turn and the sitting down
+  their boundaries (start and standing, turn start and end, approach and seated) lie, in
+  durations of the movement (medians over the training trials): the stretch played at the
+  movement's own tempo when it differs from the rest of the trial
+  (`analysis.canonical.local_rate`).
 
 All of it applies to recordings in the model's terms: sampled at ``fps``, levelled, stops
 set aside and brought to the reference tempo (`analysis.canonical`). The file also says what
@@ -42,10 +43,8 @@ from iaso.privacy import output_file
 #: added the tempo windows).
 FORMAT = "iaso-tug-model"
 VERSION = 3
-#: The movements with a tempo window (`TugModel.tempo_windows`). Not the sitting down: a
-#: hold on the way down reads as a slow sitting down (on the dev trials with a 3 s hold half
-#: way down, playing it at its own tempo cost 1.2 points of frame accuracy).
-WINDOWED = ("rise", "turn")
+#: The movements with a tempo window (`TugModel.tempo_windows`).
+WINDOWED = ("rise", "turn", "sit")
 #: The model fitted on the 35 labelled Kinect dev trials, shipped with the package.
 SHIPPED_MODEL = Path(__file__).with_name("tug_model.json")
 
@@ -62,10 +61,10 @@ class TugModel:
     tempo_reference_s : movement name (`analysis.tempo.MOVEMENTS`, and `OWN_ONLY` timed
         for its own tempo only) to its reference duration; empty: recordings are not
         brought to a reference tempo.
-    tempo_windows : for the rise and the turn (`WINDOWED`), how far before and after the
-        movement (in its own durations) its boundaries lie in the labelled trials: the
-        stretch a movement of its own tempo is played at (`analysis.canonical.local_rate`);
-        empty: one tempo for the whole recording.
+    tempo_windows : for the rise, the turn and the sitting down (`WINDOWED`), how far
+        before and after the movement (in its own durations) its boundaries lie in the
+        labelled trials: the stretch a movement of its own tempo is played at
+        (`analysis.canonical.local_rate`); empty: one tempo for the whole recording.
     fitted_on : what the model was fitted on (data file, its SHA-256, trials, labels).
     """
 

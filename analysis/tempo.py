@@ -20,10 +20,10 @@ the dev trials its timing, from the walking velocity reversing, varied tenfold b
 trials of a similar tempo.)
 
 Each movement found is also a *span* (name, first and last fractional frames, frames
-moving), from which `analysis.canonical.local_rate` plays a rise or a turn much slower or
-faster than the rest of the recording at its own tempo. The turn is timed for that alone
-(`OWN_ONLY`), from the shoulder line starting to rotate to the walk back reaching 0.3 m/s
-(`analysis.events`: ``shoulders_rotate`` to ``heads_back``).
+moving), from which `analysis.canonical.local_rate` plays a rise, a turn or a sitting
+down much slower or faster than the rest of the recording at its own tempo. The turn is
+timed for that alone (`OWN_ONLY`), from the shoulder line starting to rotate to the walk
+back reaching 0.3 m/s (`analysis.events`: ``shoulders_rotate`` to ``heads_back``).
 """
 
 from __future__ import annotations

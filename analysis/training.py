@@ -6,8 +6,8 @@ tempo) and learns, on those canonical trials:
 
 1. the reference durations of the rise, the sitting down and the whole trial
    (`analysis.tempo`): the medians over the trials, measured before any tempo is applied,
-   and the windows around the rise and the turn that a movement of its own tempo is
-   played over (`tempo_windows`);
+   and the windows around the rise, the turn and the sitting down that a movement of its
+   own tempo is played over (`tempo_windows`);
 2. the detector offsets: per detector, the median of (labelled boundary - event), seconds
    (`analysis.evaluation.tune_offsets`);
 3. the boundary voters (`analysis.voting`), on the frames around each labelled boundary.
@@ -81,7 +81,8 @@ def tempo_reference(trials: Sequence[TrainingTrial]) -> dict[str, float]:
 
 
 #: The boundaries that bracket each windowed movement (`analysis.model.WINDOWED`).
-WINDOW_BOUNDARIES = {"rise": ("start", "standing"), "turn": ("turn_start", "turn_end")}
+WINDOW_BOUNDARIES = {"rise": ("start", "standing"), "turn": ("turn_start", "turn_end"),
+                     "sit": ("approach", "seated")}
 
 
 def tempo_windows(trials: Sequence[TrainingTrial]) -> dict[str, tuple[float, float]]:

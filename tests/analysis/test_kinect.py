@@ -97,13 +97,17 @@ def test_a_second_unseen_mid_turn_leaves_every_trial_complete(families):
     assert fs.score.frame_accuracy >= base.score.frame_accuracy - 0.03
 
 
-@pytest.mark.parametrize("name", ["rise 0.4x as fast", "turn 0.4x as fast"])
-def test_a_slow_rise_or_turn_is_played_at_its_own_tempo(recs, thirty, families, name):
-    """A rise or a turn 2.5 times as slow as the rest of the trial: played at its own tempo
-    over the window the model learnt, it scores better than at the trial's one tempo."""
+@pytest.mark.parametrize("name", ["rise 0.4x as fast", "turn 0.4x as fast",
+                                  "sitting down 0.4x as fast"])
+def test_a_slow_rise_turn_or_sitting_down_is_played_at_its_own_tempo(recs, thirty, families,
+                                                                     name):
+    """A rise, a turn or a sitting down 2.5 times as slow as the rest of the trial: played
+    at its own tempo over the window the model learnt, it scores better than at the trial's
+    one tempo."""
     one_tempo = score_family(name, FAMILIES[name], recs, [replace(thirty, tempo_windows={})],
                              1, KINECT_UP_AXIS, HELD)
-    # on these five trials: the rise 90.8 % against 89.3 %, the turn 90.9 % against 90.3 %
+    # on these five trials: the rise 91.0 % against 89.4 %, the turn 91.3 % against 90.4 %,
+    # the sitting down 92.2 % against 88.2 %
     assert families[name].score.frame_accuracy > one_tempo.score.frame_accuracy + 0.004
 
 

@@ -20,10 +20,13 @@ def test_the_shipped_model_says_what_it_was_fitted_on(model):
     assert set(model.offsets_s) == {d for names in DETECTORS.values() for d in names}
     assert set(model.tempo_reference_s) == {"rise", "sit", "bout", "turn"}
     # the labelled start lies some 3 rise durations before the rise (its pelvis from 20 % to
-    # 80 % of the way up), standing under one after it; the turn's boundaries near its events
-    assert set(model.tempo_windows) == {"rise", "turn"}
+    # 80 % of the way up), standing under one after it; the turn's boundaries near its events;
+    # the approach some 3 sitting-down durations before the pelvis is 80 % of the way down to
+    # the seat, seated 2 after it is 20 % above it
+    assert set(model.tempo_windows) == {"rise", "turn", "sit"}
     assert 2.0 < model.tempo_windows["rise"][0] < 4.0 and model.tempo_windows["rise"][1] < 1.0
     assert all(v < 0.5 for v in model.tempo_windows["turn"])
+    assert 2.0 < model.tempo_windows["sit"][0] < 4.0 and 1.0 < model.tempo_windows["sit"][1] < 3.0
     assert model.fitted_on["data"] == "tug_kinect_dev.npz"
     assert model.fitted_on["trials"] == 35
     assert len(model.fitted_on["sha256"]) == 64
@@ -69,7 +72,7 @@ def _edit(data: dict, path: str, value: object) -> dict:
     ("tempo_windows", KeyError, r"missing or malformed field 'tempo_windows'"),
     ("tempo_windows.rise", [1.0], r"missing or malformed field"),
     ("tempo_windows.rise", [1.0, -2.0], r"tempo_windows must give two durations .*\['rise'\]"),
-    ("tempo_windows.sit", [1.0, 1.0], r"tempo_windows must give two durations .*\['sit'\]"),
+    ("tempo_windows.walk", [1.0, 1.0], r"tempo_windows must give two durations .*\['walk'\]"),
     ("voters.channels", ["x"], r"voters\.channels/lags_s differ"),
     ("voters.boundaries.lunch", {}, r"voters\.boundaries must be named by"),
     ("voters.boundaries.start.coef", [1.0], r"voters\.boundaries\.start: mean, scale and coef "

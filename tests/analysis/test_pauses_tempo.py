@@ -5,16 +5,25 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from analysis.canonical import OWN_TEMPO_RATIO, local_rate, with_tempo
+from analysis.canonical import (
+    OWN_TEMPO_RATIO,
+    canonicalize,
+    compressed_spans,
+    local_rate,
+    uninterrupted,
+    with_tempo,
+)
 from analysis.features import compute_signals
+from analysis.model import SHIPPED_MODEL, TugModel
 from analysis.pauses import PauseRule, find_pauses, runs
 from analysis.segmentation import Params, find_bouts
 from analysis.tempo import TEMPO_RANGE, movement_durations, movement_spans, tempo_factor
-from analysis.variations import Labelled, phases_retimed, retimed
+from analysis.variations import FAMILIES, Labelled, phases_retimed, retimed
 from tests.analysis import synthetic as syn
 
 FPS = 30.0
 Z = np.array([0.0, 0.0, 1.0])
+MODEL = TugModel.load(SHIPPED_MODEL)
 
 
 def _pauses(pts: np.ndarray) -> list[tuple[float, float]]:
@@ -111,6 +120,30 @@ def test_a_movement_slower_than_the_rest_is_played_at_its_own_tempo_over_its_win
     assert local_rate(200, FPS, RISE, REF, 1.0, WINDOWS, seen) == (None, {})
     seen[110], seen[60] = True, False  # outside the rise itself: no matter
     assert local_rate(200, FPS, RISE, REF, 1.0, WINDOWS, seen)[1] == {"rise": pytest.approx(2.5)}
+
+
+def test_a_recording_runs_on_except_across_a_gap_in_tracking_or_a_stop():
+    pts = np.zeros((12, 33, 3))
+    pts[3, 23] = np.nan  # a hip unseen
+    kept = np.array([0, 1, 2, 3, 4, 5, 9, 10, 11])  # frames 6-8 a stop set aside
+    expected = np.ones(9, dtype=bool)
+    expected[[3, 6]] = False  # the unseen frame; the first frame after the stop
+    np.testing.assert_array_equal(uninterrupted(pts, kept), expected)
+
+
+def test_a_sitting_down_held_half_way_is_interrupted_by_a_stop():
+    """A 3 s hold half way down is a stop set aside (`analysis.pauses`). The slowing into
+    and out of it is left and would read as a slow sitting down (on the Kinect trials some
+    twice as slow as it is), so the movement is not `uninterrupted` and keeps the recording's
+    tempo (`local_rate`)."""
+    pts, track = syn.recording()
+    held = FAMILIES["3 s hold half way down"](Labelled.regular(pts, track.labels, FPS), 0)
+    canon, _ = canonicalize(held.points, Z, MODEL)
+    assert 3.0 <= np.count_nonzero(canon.pauses) / FPS <= 4.0  # the hold and its 0.5 s ramps
+    (sit,) = [s for s in compressed_spans(held.points[canon.kept], Z, FPS) if s[0] == "sit"]
+    whole = uninterrupted(held.points, canon.kept)
+    assert not whole[int(sit[1]):int(sit[2]) + 1].all()
+    assert "sit" not in canon.own_tempo
 
 
 def test_a_recording_played_at_a_local_tempo_maps_back_to_its_frames():
