@@ -39,19 +39,30 @@ class FamilyScore:
 
     ``score`` pools every row; ``incomplete`` counts trials that did not give exactly one
     complete trial; ``total_errors_s`` holds each trial's (reported - labelled) total
-    time, NaN where none was reported; ``tempo`` the tempo factor found per trial.
+    time, NaN where none was reported; ``labelled_whole`` whether its labels hold both a
+    start and a seated; ``tempo`` the tempo factor found per trial.
     """
 
     name: str
     score: Score
     incomplete: int = 0
     total_errors_s: list[float] = field(default_factory=list)
+    labelled_whole: list[bool] = field(default_factory=list)
     tempo: list[float] = field(default_factory=list)
 
-    @property
-    def total_abs_s(self) -> FloatArray:
-        e = np.asarray(self.total_errors_s, float)
-        return np.abs(e[np.isfinite(e)])
+
+def total_change_s(changed: FamilyScore, unchanged: FamilyScore, speed: float = 1.0
+                   ) -> FloatArray:
+    """How far each trial's total time moved, against the labels, when it was changed:
+    its total-time error changed minus its error unchanged, in the trial's own time (the
+    changed error times ``speed``, how many times faster the family plays). The labels'
+    own scatter (a labeller's start and seated conventions) is in both errors and cancels,
+    so this measures the analysis alone: 0 when a stop, a tilt or a tempo moves the total
+    exactly as it moves the labelled total. NaN where either gave no total or the changed
+    labels lack a start or seated (a recording cut mid-rise: not the same total)."""
+    e = np.asarray(changed.total_errors_s, float) * speed
+    e[~np.asarray(changed.labelled_whole, bool)] = np.nan
+    return e - np.asarray(unchanged.total_errors_s, float)
 
 
 def labelled_total_s(rec: Labelled) -> float:
@@ -60,6 +71,11 @@ def labelled_total_s(rec: Labelled) -> float:
     start = rec.time_s[b["start"]] if "start" in b else rec.time_s[0]
     end = rec.time_s[b["seated"]] if "seated" in b else rec.time_s[-1] + 1.0 / rec.fps
     return float(end - start)
+
+
+def labelled_whole(rec: Labelled) -> bool:
+    """Whether the labels hold both a start and a seated boundary."""
+    return {"start", "seated"} <= set(boundary_frames(rec.labels))
 
 
 def reported_total_s(result: TugResult) -> float:
@@ -103,6 +119,7 @@ def score_family(name: str, change: Callable[[Labelled, int], Labelled],
             times.append(rec.time_s)
             fs.incomplete += 1
             fs.total_errors_s.append(float("nan"))
+            fs.labelled_whole.append(labelled_whole(rec))
             continue
         preds.append(row_codes(res))
         labels.append(rec.labels)
@@ -110,6 +127,7 @@ def score_family(name: str, change: Callable[[Labelled, int], Labelled],
         trials = res.segmentation.trials
         fs.incomplete += int(not (len(trials) == 1 and trials[0].complete))
         fs.total_errors_s.append(reported_total_s(res) - labelled_total_s(rec))
+        fs.labelled_whole.append(labelled_whole(rec))
         fs.tempo.append(res.canonical.tempo)
     fs.score = score(preds, labels, recs[0].fps, times)
     return fs

@@ -22,6 +22,12 @@ One row per family: frame accuracy over the rows (95 % bootstrap interval over t
 trials not segmented into exactly one complete trial, mean |transition error|, and the
 total time's error (median and max of |reported - labelled|). Transition errors of a
 slowed trial grow with it; ``mean|e| x speed`` gives them in the trial's own time.
+
+The labels' total times scatter by themselves (``--total-time``: a labeller's start and
+seated conventions vary from trial to trial, by more than the targets). ``moved`` (median
+and max) measures the analysis alone: how far each trial's total time moved, against its
+labelled total, when the trial was changed (`analysis.heldout.total_change_s`; in the
+trial's own time; not for a recording cut mid-rise, which has no labelled start).
 """
 
 from __future__ import annotations
@@ -38,7 +44,13 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
 from analysis.events import BOUNDARIES  # noqa: E402
-from analysis.heldout import FamilyScore, fold_models, prepare_trials, score_family  # noqa: E402
+from analysis.heldout import (  # noqa: E402
+    FamilyScore,
+    fold_models,
+    prepare_trials,
+    score_family,
+    total_change_s,
+)
 from analysis.model import SHIPPED_MODEL, TugModel  # noqa: E402
 from analysis.training import fit_model  # noqa: E402
 from analysis.variations import FAMILIES, SPEEDS, Labelled  # noqa: E402
@@ -50,20 +62,28 @@ FPS = 30.0
 
 def table_header() -> str:
     return (f"{'family':<28} {'accuracy %':>10} {'95 % interval':>13} {'incompl.':>8} "
-            f"{'mean|e| s':>9} {'x speed':>7} {'total |e| med':>13} {'max':>6}")
+            f"{'mean|e| s':>9} {'x speed':>7} {'total |e| med':>13} {'max':>6} "
+            f"{'moved med':>9} {'max':>6}")
 
 
-def table_row(fs: FamilyScore) -> str:
+def _med_max(v: np.ndarray) -> tuple[float, float]:
+    v = np.abs(v[np.isfinite(v)])
+    return (float(np.median(v)), float(v.max())) if len(v) else (float("nan"), float("nan"))
+
+
+def table_row(fs: FamilyScore, unchanged: FamilyScore | None = None) -> str:
     s = fs.score
     lo, hi = s.accuracy_interval()
     e = s.abs_errors()
     mean_e = float(e.mean()) if len(e) else float("nan")
-    tot = fs.total_abs_s
-    med = float(np.median(tot)) if len(tot) else float("nan")
-    mx = float(np.max(tot)) if len(tot) else float("nan")
+    med, mx = _med_max(np.asarray(fs.total_errors_s, float))
+    moved = (_med_max(total_change_s(fs, unchanged, SPEEDS.get(fs.name, 1.0)))
+             if unchanged is not None and fs.name != unchanged.name else (np.nan, np.nan))
     return (f"{fs.name:<28} {100 * s.frame_accuracy:10.2f} {100 * lo:6.2f}-{100 * hi:6.2f} "
             f"{fs.incomplete:8d} {mean_e:9.3f} {mean_e * SPEEDS.get(fs.name, 1.0):7.3f} "
-            f"{med:13.3f} {mx:6.3f}")
+            f"{med:13.3f} {mx:6.3f} "
+            + (f"{moved[0]:9.3f} {moved[1]:6.3f}" if np.isfinite(moved[0])
+               else f"{'-':>9} {'-':>6}"))
 
 
 def details(fs: FamilyScore) -> None:
@@ -173,9 +193,15 @@ def main(argv: list[str] | None = None) -> int:
         total_time_limits(recs, trials, models, folds)
         return 0
     print(table_header())
-    for name in args.family or FAMILIES:
+    unchanged = None
+    names = args.family or list(FAMILIES)
+    if "unchanged" not in names:  # the reference of the "moved" columns
+        unchanged = score_family("unchanged", FAMILIES["unchanged"], recs, models, folds,
+                                 KINECT_UP_AXIS)
+    for name in names:
         fs = score_family(name, FAMILIES[name], recs, models, folds, KINECT_UP_AXIS)
-        print(table_row(fs), flush=True)
+        unchanged = fs if name == "unchanged" else unchanged
+        print(table_row(fs, unchanged), flush=True)
         if args.details:
             details(fs)
     print(f"({time.perf_counter() - t0:.0f} s)")

@@ -5,7 +5,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from analysis.evaluation import map_for_scoring, score, tune_offsets
+from analysis.evaluation import Score, map_for_scoring, score, tune_offsets
+from analysis.heldout import FamilyScore, total_change_s
 from analysis.segmentation import PHASE_CODE
 
 P, U = PHASE_CODE["pause"], PHASE_CODE["unlabelled"]
@@ -77,3 +78,16 @@ def test_tune_offsets_is_the_median_lag():
     events = [{"a": 8.0}, {"a": 7.0}, {"a": 12.0}]
     offsets = tune_offsets(events, [truth] * 3, {"start": ("a",), "seated": ("b",)}, fps=10.0)
     assert offsets == {"a": pytest.approx(0.2), "b": 0.0}
+
+
+def test_the_total_time_moved_by_a_change_leaves_the_labels_scatter_out():
+    """Errors against the labels: a trial reported 0.3 s longer than labelled, 0.6 s longer
+    at half speed, is 0.3 s longer in its own time: it did not move; one 0.1 s short that
+    comes out 0.1 s long at half speed (0.05 s in its own time) moved 0.15 s; a trial without
+    a total, or whose changed labels lack a start, has none."""
+    base = FamilyScore("unchanged", Score({}, {}, {}), total_errors_s=[0.3, -0.1, 0.2, 0.0],
+                       labelled_whole=[True] * 4)
+    slow = FamilyScore("0.5x", Score({}, {}, {}), total_errors_s=[0.6, 0.1, float("nan"), 0.0],
+                       labelled_whole=[True, True, True, False])
+    np.testing.assert_allclose(total_change_s(slow, base, 0.5), [0.0, 0.15, np.nan, np.nan])
+    np.testing.assert_allclose(total_change_s(base, base), [0.0] * 4)

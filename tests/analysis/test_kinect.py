@@ -17,7 +17,7 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-from analysis.heldout import fold_models, prepare_trials, score_family
+from analysis.heldout import fold_models, prepare_trials, score_family, total_change_s
 from analysis.training import fit_model
 from analysis.tug import analyse
 from analysis.variations import FAMILIES, SPEEDS, Labelled
@@ -72,16 +72,18 @@ def test_each_family_keeps_the_unchanged_accuracy_on_held_out_trials(families, n
     speed = SPEEDS.get(name, 1.0)
     # boundary errors in the trial's own time stay those of the unchanged trials
     assert fs.score.abs_errors().mean() * speed <= base.score.abs_errors().mean() + 0.02
-    # and each trial's total time is about as close to the labels as unchanged (in its own
-    # time; 2 cm of noise on every joint costs the most, up to 0.37 s)
-    worse = np.abs(fs.total_errors_s) * speed - np.abs(base.total_errors_s)
-    assert np.all(worse <= 0.4), worse
+    # and each trial's total time moves with its labelled total (in its own time; 2 cm of
+    # noise on every joint moves it the most, by up to 0.37 s over the 35 trials; a recording
+    # cut mid-rise has no labelled start to move with)
+    moved = total_change_s(fs, base, speed)
+    assert np.all(np.abs(moved[np.isfinite(moved)]) <= 0.4), moved
+    assert np.isfinite(moved).all() == (name != "starts mid-rise")
 
 
 def test_one_slow_movement_leaves_every_trial_complete(families):
     """Every trial still gives its result; the accuracy drops by up to 5 points (on these
-    five trials 93.2 % unchanged: a rise 0.4x as fast 90.8 %, the sitting down 88.6 %, the
-    turn 90.9 %, the walks 0.5x as fast 94.2 %)."""
+    five trials 93.4 % unchanged: a rise 0.4x as fast 91.0 %, the sitting down 92.2 %, the
+    turn 91.3 %, the walks 0.5x as fast 94.4 %)."""
     base = families["unchanged"].score.frame_accuracy
     for name in ONE_SLOW_MOVEMENT:
         assert families[name].incomplete == 0, name
@@ -116,6 +118,8 @@ def test_a_tilted_sensor_changes_nothing(families):
     for name in ("pitched +10 deg", "pitched -10 deg", "rolled +10 deg", "rolled -10 deg"):
         assert families[name].score.frame_accuracy == pytest.approx(base.frame_accuracy,
                                                                     abs=0.003), name
+        moved = total_change_s(families[name], families["unchanged"])
+        np.testing.assert_allclose(moved, 0.0, atol=1.5 / FPS, err_msg=name)
 
 
 def test_the_tempo_of_slowed_and_hastened_trials_is_measured(families):
