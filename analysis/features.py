@@ -30,8 +30,10 @@ from analysis.signals import (
     jitter_m,
     leg_length,
     midpoint,
+    rate_noise,
     rate_window_s,
     smooth,
+    speed_less_noise,
     trunk_flexion_deg,
 )
 from iaso.skeleton import Landmark
@@ -67,7 +69,8 @@ class TugSignals:
     trunk_pitch_deg : the same, signed, in the vertical plane of the walking axis
         (positive leaning towards +axis, i.e. forward for someone seated on the chair).
     head_path_m : head (nose, else shoulder centre) position along the walking axis.
-    head_speed : 3D head speed, m/s.
+    head_speed : 3D head speed, m/s, less what the landmarks' jitter adds to it
+        (`analysis.signals.speed_less_noise`).
     head_height_m : head height above the floor.
     line_dev_deg : angle, 0-90, between the shoulder line and the horizontal
         perpendicular to the walking axis: 0 facing along the walkway (either way), 90
@@ -191,7 +194,8 @@ def compute_signals(points: FloatArray, up: FloatArray, fps: float,
         trunk_deg=smooth(trunk_flexion_deg(pelvis, neck, frame.up), fps),
         trunk_pitch_deg=smooth(np.degrees(np.arctan2(trunk @ axis3, trunk @ frame.up)), fps),
         head_path_m=smooth(head @ axis3, fps),
-        head_speed=np.linalg.norm(derivative(head, fps, window), axis=1),
+        head_speed=speed_less_noise(derivative(head, fps, window),
+                                    rate_noise(jitter, fps, window)),
         head_height_m=smooth(frame.height(head) - floor, fps),
         line_dev_deg=smooth(_line_dev(pts, SHOULDERS, frame, axis), fps),
         hip_line_dev_deg=smooth(_line_dev(pts, HIPS, frame, axis), fps),

@@ -102,18 +102,30 @@ def jitter_m(points: FloatArray) -> float:
     return float(np.median(mad) / np.sqrt(6.0))
 
 
+def rate_noise(jitter: float, fps: float, window_s: float) -> float:
+    """The standard deviation that independent noise of ``jitter`` metres leaves in a rate
+    (`derivative`: the window's least-squares slope) over ``window_s``; m/s."""
+    k = _window_frames(window_s, fps)
+    return jitter * fps * float(np.sqrt(12.0 / (k * (k * k - 1))))
+
+
 def rate_window_s(jitter: float, fps: float) -> float:
     """The shortest derivative window, from `RATE_WINDOW_S` up to `MAX_RATE_WINDOW_S`, in
-    which independent noise of ``jitter`` metres leaves a rate (the window's least-squares
-    slope) with a standard deviation of at most `RATE_NOISE_M_S`; seconds."""
+    which independent noise of ``jitter`` metres leaves a rate with a standard deviation of
+    at most `RATE_NOISE_M_S` (`rate_noise`); seconds."""
     n = _window_frames(RATE_WINDOW_S, fps)
-
-    def noise(k: int) -> float:
-        return jitter * fps * float(np.sqrt(12.0 / (k * (k * k - 1))))
-
-    while noise(n) > RATE_NOISE_M_S and (n + 2) / fps <= MAX_RATE_WINDOW_S:
+    while rate_noise(jitter, fps, n / fps) > RATE_NOISE_M_S and (n + 2) / fps <= MAX_RATE_WINDOW_S:
         n += 2
     return n / fps
+
+
+def speed_less_noise(velocity: FloatArray, noise_m_s: float) -> FloatArray:
+    """The magnitude (N,) of a velocity (N, D) whose every component carries noise of
+    ``noise_m_s`` (`rate_noise`), less what that noise adds: sqrt(max(|v|^2 - D sd^2, 0)).
+    A landmark standing still in noise otherwise reads a speed of some 1.6 sd (in 3D), and
+    a threshold on it is crossed earlier on the way up and later on the way down."""
+    v = np.asarray(velocity, dtype=float)
+    return np.sqrt(np.maximum(np.sum(v * v, axis=1) - v.shape[1] * noise_m_s ** 2, 0.0))
 
 
 def derivative(x: FloatArray, fps: float, window_s: float = RATE_WINDOW_S) -> FloatArray:

@@ -11,11 +11,14 @@ from analysis.features import compute_signals
 from analysis.signals import (
     RATE_NOISE_M_S,
     check_landmarks,
+    derivative,
     fill_gaps,
     jitter_m,
     leg_length,
     midpoint,
+    rate_noise,
     rate_window_s,
+    speed_less_noise,
     up_vector,
 )
 from iaso.skeleton import Landmark
@@ -117,18 +120,33 @@ def test_the_rates_window_grows_with_the_jitter_until_their_noise_is_small():
             RATE_NOISE_M_S
 
 
+def test_a_rate_s_noise_and_a_speed_less_it():
+    """The rate of pure noise has the deviation `rate_noise` gives; a still landmark in that
+    noise reads a 3D speed of some 1.6 deviations, less the noise about none, and a walking
+    speed of 1 m/s stays within 0.2 %."""
+    rng = np.random.default_rng(1)
+    fps, window = 30.0, 0.5
+    noise = rng.normal(0.0, 0.02, (20000, 3))
+    sd = rate_noise(0.02, fps, window)
+    v = derivative(noise, fps, window)
+    assert v.std(axis=0) == pytest.approx([sd] * 3, rel=0.03)
+    assert np.median(np.linalg.norm(v, axis=1)) == pytest.approx(1.54 * sd, rel=0.05)
+    assert np.median(speed_less_noise(v, sd)) < 0.3 * sd
+    walking = derivative(noise + np.arange(20000)[:, None] / fps * [1.0, 0.0, 0.0], fps, window)
+    assert np.median(speed_less_noise(walking, sd)) == pytest.approx(1.0, rel=0.002)
+
+
 def test_a_noisy_recording_s_head_is_still_while_seated():
     """With 2 cm of noise on every joint, the seated head's speed stays under the
-    detectors' 0.1 m/s "quiet" (median 0.03 m/s: the rates' window follows the jitter);
-    over a clean recording's 0.3 s window the noise alone reads 0.07 m/s, and 0.11 m/s in
-    one frame in ten."""
+    detectors' 0.1 m/s "quiet" (0 in nine frames of ten: the rates' window follows the
+    jitter, and what the noise adds to a speed is taken off); over a clean recording's
+    0.3 s window the noise alone reads 0.07 m/s, and 0.11 m/s in one frame in ten."""
     _, track = recording()
     noisy = render(track, noise_m=0.02, seed=5)
     sig = compute_signals(noisy, Z, 30.0)
     assert sig.jitter_m == pytest.approx(0.02, rel=0.1)
     seated = slice(10, 50)  # the first 2 s are seated
-    assert np.median(sig.head_speed[seated]) < 0.04
-    assert np.percentile(sig.head_speed[seated], 90) < 0.05
+    assert np.percentile(sig.head_speed[seated], 90) < 0.01
     fixed = compute_signals(noisy, Z, 30.0, jitter=0.0)
     assert fixed.rate_window_s == pytest.approx(0.3)
     assert np.median(fixed.head_speed[seated]) > 0.06
