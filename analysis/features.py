@@ -146,7 +146,8 @@ class TugSignals:
 
 
 def compute_signals(points: FloatArray, up: FloatArray, fps: float,
-                    where: str = "input", jitter: float | None = None) -> TugSignals:
+                    where: str = "input", jitter: float | None = None,
+                    window_s: float | None = None) -> TugSignals:
     """All TUG signals of a recording.
 
     Parameters
@@ -162,6 +163,9 @@ def compute_signals(points: FloatArray, up: FloatArray, fps: float,
     jitter : float, optional
         The landmarks' noise (metres) that sets the rates' window; by default measured on
         ``points`` (`analysis.signals.jitter_m`).
+    window_s : float, optional
+        The rates' derivative window, seconds, instead of the one the jitter asks for
+        (`analysis.signals.rate_window_s`).
     """
     points = np.asarray(points, dtype=float)
     check_landmarks(points, where)
@@ -171,7 +175,7 @@ def compute_signals(points: FloatArray, up: FloatArray, fps: float,
             "landmarks (MediaPipe world landmarks of a single camera), with no walking path; "
             "a TUG needs positions in a room frame (a calibrated recording)")
     jitter = jitter_m(points) if jitter is None else jitter
-    window = rate_window_s(jitter, fps)
+    window = rate_window_s(jitter, fps) if window_s is None else window_s
     pts = fill_gaps(despike(points, fps))
     pelvis, neck = midpoint(pts, HIPS), midpoint(pts, SHOULDERS)
     head = midpoint(pts, (Landmark.NOSE,))

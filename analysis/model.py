@@ -1,6 +1,6 @@
 """The TUG model file: everything the segmentation learned, in one versioned JSON file.
 
-Four things are learned from labelled trials (`analysis.training.fit_model`), all small
+Five things are learned from labelled trials (`analysis.training.fit_model`), all small
 and inspectable:
 
 * ``offsets_s``: per event detector (`analysis.events.DETECTORS`), the seconds from its
@@ -14,7 +14,12 @@ and inspectable:
   their boundaries (start and standing, turn start and end, approach and seated) lie, in
   durations of the movement (medians over the training trials): the stretch played at the
   movement's own tempo when it differs from the rest of the trial
-  (`analysis.canonical.local_rate`).
+  (`analysis.canonical.local_rate`);
+* ``window_shift``: per event detector, how far its event moves (seconds) per second that
+  the rates' derivative window is longer than the training trials' (``rate_window_s``):
+  a noisy recording's rates are taken over a longer window (`analysis.signals.rate_window_s`),
+  which finds a "speeds up" event earlier and a "settles" one later; the event is put back
+  by this much (`analysis.segmentation.boundaries`).
 
 All of it applies to recordings in the model's terms: sampled at ``fps``, levelled, stops
 set aside and brought to the reference tempo (`analysis.canonical`). The file also says what
@@ -40,9 +45,9 @@ from analysis.voting import LAGS_S, Voter, voter_from_dict, voter_to_dict
 from iaso.privacy import output_file
 
 #: Format name and version of the file; a file of another version is refused (version 3
-#: added the tempo windows).
+#: added the tempo windows, version 4 the window shifts).
 FORMAT = "iaso-tug-model"
-VERSION = 3
+VERSION = 4
 #: The movements with a tempo window (`TugModel.tempo_windows`).
 WINDOWED = ("rise", "turn", "sit")
 #: The model fitted on the 35 labelled Kinect dev trials, shipped with the package.
@@ -66,6 +71,9 @@ class TugModel:
         labelled trials: the stretch a movement of its own tempo is played at
         (`analysis.canonical.local_rate`); empty: one tempo for the whole recording.
     fitted_on : what the model was fitted on (data file, its SHA-256, trials, labels).
+    window_shift : detector name to the seconds its event moves per second of derivative
+        window beyond ``rate_window_s``; empty: none.
+    rate_window_s : the training trials' derivative window (median), seconds.
     """
 
     fps: float = 30.0
@@ -74,6 +82,12 @@ class TugModel:
     tempo_reference_s: dict[str, float] = field(default_factory=dict)
     fitted_on: dict[str, Any] = field(default_factory=dict)
     tempo_windows: dict[str, tuple[float, float]] = field(default_factory=dict)
+    window_shift: dict[str, float] = field(default_factory=dict)
+    rate_window_s: float = 0.3
+
+    def event_shift_frames(self, detector: str, window_s: float) -> float:
+        """Frames to take off a detector's event found with rates over ``window_s``."""
+        return self.window_shift.get(detector, 0.0) * (window_s - self.rate_window_s) * self.fps
 
     def to_dict(self) -> dict[str, Any]:
         return {"format": FORMAT, "version": VERSION, "fps": self.fps,
@@ -83,6 +97,8 @@ class TugModel:
                 "tempo_windows": {k: [round(a, 3), round(b, 3)] for k, (a, b) in
                                   self.tempo_windows.items()},
                 "offsets_s": {k: round(v, 4) for k, v in self.offsets_s.items()},
+                "rate_window_s": round(self.rate_window_s, 6),
+                "window_shift": {k: round(v, 4) for k, v in self.window_shift.items()},
                 "voters": {"channels": list(CHANNELS), "lags_s": [round(v, 6) for v in LAGS_S],
                            "boundaries": {k: voter_to_dict(v) for k, v in self.voters.items()}}}
 
@@ -100,6 +116,8 @@ class TugModel:
             tempo = {str(k): float(v) for k, v in data["tempo_reference_s"].items()}
             windows = {str(k): (float(v[0]), float(v[1]))
                        for k, v in data["tempo_windows"].items()}
+            shift = {str(k): float(v) for k, v in data["window_shift"].items()}
+            rate_window = float(data["rate_window_s"])
             vdata = data["voters"]
             fitted_on = dict(data.get("fitted_on", {}))
         except (KeyError, TypeError, ValueError, AttributeError, IndexError) as err:
@@ -109,6 +127,12 @@ class TugModel:
         known = {d for names in DETECTORS.values() for d in names}
         if unknown := sorted(set(offsets) - known):
             raise ModelFileError(f"{where}: offsets_s has unknown detector(s) {unknown}")
+        if unknown := sorted(set(shift) - known) or [
+                k for k, v in shift.items() if not np.isfinite(v)]:
+            raise ModelFileError(f"{where}: window_shift must give a number per detector; "
+                                 f"bad: {unknown}")
+        if not rate_window > 0:
+            raise ModelFileError(f"{where}: rate_window_s must be positive, got {rate_window}")
         if unknown := sorted(set(tempo) - set(MOVEMENTS + OWN_ONLY)) or [
                 k for k, v in tempo.items() if not v > 0]:
             raise ModelFileError(f"{where}: tempo_reference_s must give positive durations "
@@ -128,7 +152,7 @@ class TugModel:
                                  f"{', '.join(BOUNDARIES)}")
         voters = {k: voter_from_dict(v, f"{where}: voters.boundaries.{k}")
                   for k, v in boundaries.items()}
-        return cls(fps, offsets, voters, tempo, fitted_on, windows)
+        return cls(fps, offsets, voters, tempo, fitted_on, windows, shift, rate_window)
 
     def save(self, path: str | os.PathLike[str]) -> None:
         """Write the model (aside, then renamed over ``path``)."""

@@ -228,8 +228,12 @@ def combine(events: dict[str, float], offsets_s: dict[str, float], fps: float
 
 def boundaries(sig: TugSignals, bout: Bout, model: TugModel, params: Params
                ) -> dict[str, int | None]:
-    """The boundary frames of one bout: rules, offsets and voters (None where not found)."""
-    bounds = combine(detect_events(sig, bout, params.thresholds), model.offsets_s, sig.fps)
+    """The boundary frames of one bout: rules, offsets and voters (None where not found).
+    Each event is first put back where rates over the training trials' window would have
+    found it (`analysis.model.TugModel.window_shift`)."""
+    events = {d: f - model.event_shift_frames(d, sig.rate_window_s)
+              for d, f in detect_events(sig, bout, params.thresholds).items()}
+    bounds = combine(events, model.offsets_s, sig.fps)
     if model.voters:
         bounds = vote_all(bounds, bout_channels(sig, bout), model.voters, sig.fps)
     n = len(sig)

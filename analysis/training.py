@@ -32,6 +32,7 @@ from analysis.events import BOUNDARIES, DETECTORS, detect_events
 from analysis.features import TugSignals, compute_signals
 from analysis.model import TugModel
 from analysis.segmentation import Params, find_bouts
+from analysis.signals import MAX_RATE_WINDOW_S
 from analysis.tempo import MOVEMENTS, OWN_ONLY, Span, durations_of
 from analysis.tug import UP, Prepared, prepare
 from analysis.variations import Labelled
@@ -108,12 +109,36 @@ def canonical_trial(trial: TrainingTrial, model: TugModel) -> Canonical:
     return at_model_tempo(trial.prepared.points, trial.kept, trial.pauses, trial.spans, model)
 
 
-def canonical_signals(trial: TrainingTrial, model: TugModel, params: Params | None = None
-                      ) -> tuple[TugSignals, npt.NDArray[np.int64]]:
-    """Signals and labels of a training trial in the terms of ``model`` (its tempo)."""
+def canonical_signals(trial: TrainingTrial, model: TugModel
+                      ) -> tuple[Canonical, TugSignals, npt.NDArray[np.int64]]:
+    """A training trial in the terms of ``model`` (its tempo), its signals and its
+    labels."""
     canon = canonical_trial(trial, model)
     sig = compute_signals(canon.points, UP, model.fps, "trial", canon.jitter_m)
-    return sig, canon.labels(trial.grid_labels)
+    return canon, sig, canon.labels(trial.grid_labels)
+
+
+def window_shift(canon: Sequence[tuple[Canonical, TugSignals]], params: Params
+                 ) -> tuple[dict[str, float], float]:
+    """Per detector, the median over the trials of how far its event moves (seconds) per
+    second of derivative window when the rates are taken over `MAX_RATE_WINDOW_S` instead
+    of the trial's own window; and the trials' window (median), seconds. The trials'
+    pose is the same, only the window differs: this is what the window alone does to each
+    event (nothing for the ones not made of rates)."""
+    found: dict[str, list[float]] = {}
+    for c, sig in canon:
+        bouts = find_bouts(sig, params)
+        dw = MAX_RATE_WINDOW_S - sig.rate_window_s
+        if not bouts or dw <= 0:
+            continue
+        wide = compute_signals(c.points, UP, sig.fps, "trial", c.jitter_m, MAX_RATE_WINDOW_S)
+        near = detect_events(sig, bouts[0], params.thresholds)
+        far = detect_events(wide, bouts[0], params.thresholds)
+        for d, f in near.items():
+            if np.isfinite(f) and np.isfinite(far.get(d, np.nan)):
+                found.setdefault(d, []).append((far[d] - f) / sig.fps / dw)
+    shift = {d: float(np.median(v)) for d, v in found.items()}
+    return shift, float(np.median([sig.rate_window_s for _, sig in canon]))
 
 
 def _first_bout_channels(sig: TugSignals, params: Params) -> FloatArray:
@@ -151,11 +176,16 @@ def fit_model(trials: Sequence[TrainingTrial], fps: float, params: Params | None
     params = params or Params()
     model = TugModel(fps, tempo_reference_s=tempo_reference(trials) if tempo else {},
                      tempo_windows=tempo_windows(trials) if tempo else {})
-    canon = [canonical_signals(t, model, params) for t in trials]
+    full = [canonical_signals(t, model) for t in trials]
+    shift, window = window_shift([(c, sig) for c, sig, _ in full], params)
+    model = replace(model, window_shift=shift, rate_window_s=window)
+    canon = [(sig, lab) for _, sig, lab in full]
     events = []
     for sig, _ in canon:
         bouts = find_bouts(sig, params)
-        events.append(detect_events(sig, bouts[0], params.thresholds) if bouts else {})
+        found = detect_events(sig, bouts[0], params.thresholds) if bouts else {}
+        events.append({d: f - model.event_shift_frames(d, sig.rate_window_s)
+                       for d, f in found.items()})
     offsets = tune_offsets(events, [lab for _, lab in canon], DETECTORS, fps)
     model = replace(model, offsets_s=offsets,
                     fitted_on=dict(fitted_on or {}, trials=len(trials)))

@@ -72,9 +72,9 @@ def test_each_family_keeps_the_unchanged_accuracy_on_held_out_trials(families, n
     speed = SPEEDS.get(name, 1.0)
     # boundary errors in the trial's own time stay those of the unchanged trials
     assert fs.score.abs_errors().mean() * speed <= base.score.abs_errors().mean() + 0.02
-    # and each trial's total time moves with its labelled total (in its own time; 2 cm of
-    # noise on every joint moves it the most, by up to 0.37 s over the 35 trials; a recording
-    # cut mid-rise has no labelled start to move with)
+    # and each trial's total time moves with its labelled total (in its own time; a 3 s hold
+    # half way down moves it the most, by up to 0.43 s over the 35 trials, then 2x speed and
+    # 2 cm of noise, 0.27 s; a recording cut mid-rise has no labelled start to move with)
     moved = total_change_s(fs, base, speed)
     assert np.all(np.abs(moved[np.isfinite(moved)]) <= 0.4), moved
     assert np.isfinite(moved).all() == (name != "starts mid-rise")

@@ -27,6 +27,17 @@ def test_the_shipped_model_says_what_it_was_fitted_on(model):
     assert 2.0 < model.tempo_windows["rise"][0] < 4.0 and model.tempo_windows["rise"][1] < 1.0
     assert all(v < 0.5 for v in model.tempo_windows["turn"])
     assert 2.0 < model.tempo_windows["sit"][0] < 4.0 and 1.0 < model.tempo_windows["sit"][1] < 3.0
+    # the trials' rates are over 0.3 s; over a longer window (noisier recordings) the events
+    # made of rates are found earlier on the way up (the start), later on the way down (the
+    # seated), by a sixth of the window's extra length or less; the others do not move
+    assert model.rate_window_s == pytest.approx(0.3)
+    for d, k in model.window_shift.items():
+        if d in DETECTORS["start"][1:]:
+            assert -0.25 < k < 0.0, d
+        elif d in DETECTORS["seated"]:
+            assert 0.0 < k < 0.25, d
+        else:
+            assert k == 0.0, d
     assert model.fitted_on["data"] == "tug_kinect_dev.npz"
     assert model.fitted_on["trials"] == 35
     assert len(model.fitted_on["sha256"]) == 64
@@ -39,6 +50,8 @@ def test_round_trip(model, tmp_path):
     back = TugModel.load(path)
     assert back.offsets_s == pytest.approx(model.offsets_s, abs=1e-4)
     assert back.tempo_reference_s == pytest.approx(model.tempo_reference_s, abs=1e-4)
+    assert back.window_shift == pytest.approx(model.window_shift, abs=1e-4)
+    assert back.rate_window_s == pytest.approx(model.rate_window_s)
     for name, window in model.tempo_windows.items():
         assert back.tempo_windows[name] == pytest.approx(window, abs=1e-3)
     assert back.fitted_on == model.fitted_on
@@ -63,7 +76,7 @@ def _edit(data: dict, path: str, value: object) -> dict:
 
 @pytest.mark.parametrize(("path", "value", "message"), [
     ("format", "x", r"not a TUG model file \(format must be 'iaso-tug-model'\)"),
-    ("version", 2, r"model version 2; this software reads version 3"),
+    ("version", 3, r"model version 3; this software reads version 4"),
     ("fps", -3, r"fps must be positive"),
     ("offsets_s", KeyError, r"missing or malformed field 'offsets_s'"),
     ("offsets_s.head_moves", "soon", r"missing or malformed field"),
@@ -73,6 +86,11 @@ def _edit(data: dict, path: str, value: object) -> dict:
     ("tempo_windows.rise", [1.0], r"missing or malformed field"),
     ("tempo_windows.rise", [1.0, -2.0], r"tempo_windows must give two durations .*\['rise'\]"),
     ("tempo_windows.walk", [1.0, 1.0], r"tempo_windows must give two durations .*\['walk'\]"),
+    ("window_shift", KeyError, r"missing or malformed field 'window_shift'"),
+    ("window_shift.wobble", 0.1, r"window_shift must give a number per detector; bad: "
+                                 r"\['wobble'\]"),
+    ("window_shift.head_settles", "late", r"missing or malformed field"),
+    ("rate_window_s", 0.0, r"rate_window_s must be positive, got 0.0"),
     ("voters.channels", ["x"], r"voters\.channels/lags_s differ"),
     ("voters.boundaries.lunch", {}, r"voters\.boundaries must be named by"),
     ("voters.boundaries.start.coef", [1.0], r"voters\.boundaries\.start: mean, scale and coef "
@@ -96,3 +114,13 @@ def test_unreadable_files(tmp_path):
     assert SHIPPED_MODEL.name == "tug_model.json"
     assert json.loads(SHIPPED_MODEL.read_text())["format"] == FORMAT
     assert json.loads(SHIPPED_MODEL.read_text())["version"] == VERSION
+
+
+def test_an_event_found_over_a_longer_window_is_put_back():
+    """A detector whose event moves 0.1 s later per second of window: found over 0.5 s
+    instead of the model's 0.3 s, it is taken 0.02 s (0.6 frames at 30 fps) earlier; one
+    found over the model's window, or without a shift, stays."""
+    model = TugModel(30.0, window_shift={"height_settles": 0.1}, rate_window_s=0.3)
+    assert model.event_shift_frames("height_settles", 0.5) == pytest.approx(0.6)
+    assert model.event_shift_frames("height_settles", 0.3) == 0.0
+    assert model.event_shift_frames("near_chair", 0.5) == 0.0
