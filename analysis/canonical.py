@@ -201,7 +201,7 @@ def local_rate(n: int, fps: float, spans: list[Span],
         own = float(np.clip(moving / fps / reference_s[name], *TEMPO_RANGE))
         if abs(np.log(own / tempo)) <= np.log(OWN_TEMPO_RATIO):
             continue
-        if whole is not None and not whole[max(0, int(np.floor(a))):int(np.ceil(b)) + 1].all():
+        if whole is not None and not runs_on((name, a, b, moving), whole):
             continue
         before, after = windows[name]
         lo, hi = max(0, int(np.floor(a - before * d))), min(n, int(np.ceil(b + after * d)))
@@ -221,6 +221,12 @@ def uninterrupted(grid_points: FloatArray, kept: IntArray) -> npt.NDArray[np.boo
     whole = tracked(grid_points[kept])
     whole[1:] &= np.diff(kept) == 1
     return whole
+
+
+def runs_on(span: Span, whole: npt.NDArray[np.bool_]) -> bool:
+    """Whether the recording runs on (`uninterrupted`) through a movement's frames."""
+    _, a, b, _ = span
+    return bool(whole[max(0, int(np.floor(a))):int(np.ceil(b)) + 1].all())
 
 
 def with_tempo(grid_points: FloatArray, kept: IntArray, pauses: npt.NDArray[np.bool_],
@@ -263,11 +269,17 @@ def at_model_tempo(grid_points: FloatArray, kept: IntArray, pauses: npt.NDArray[
     """The kept frames of a recording played at the model's reference tempo: the tempo
     factor of its movements ``spans`` (found with the pauses set aside), and the own tempo
     of a rise, turn or sitting down far from it (`local_rate`); a model without a reference
-    leaves the tempo as it is."""
+    leaves the tempo as it is. A rise or sitting down interrupted by a stop or a gap in
+    tracking (not `runs_on`) is left out of the tempo factor: its duration holds the
+    slowing into and out of the stop, or the straight lines across the gap. (The time
+    upright holds every stop's slowing down and speeding up again; over a trial's 8 s
+    that is little.)"""
     fps = model.fps
-    tempo = tempo_factor(durations_of(spans, fps), model.tempo_reference_s)
+    whole = uninterrupted(grid_points, kept)
+    timed = [s for s in spans if s[0] == "bout" or runs_on(s, whole)]
+    tempo = tempo_factor(durations_of(timed, fps), model.tempo_reference_s)
     rate, own = local_rate(len(kept), fps, spans, model.tempo_reference_s, tempo,
-                           model.tempo_windows, uninterrupted(grid_points, kept))
+                           model.tempo_windows, whole)
     return replace(with_tempo(grid_points, kept, pauses, tempo, fps, rate), own_tempo=own)
 
 

@@ -17,7 +17,13 @@ from analysis.features import compute_signals
 from analysis.model import SHIPPED_MODEL, TugModel
 from analysis.pauses import PauseRule, find_pauses, runs
 from analysis.segmentation import Params, find_bouts
-from analysis.tempo import TEMPO_RANGE, movement_durations, movement_spans, tempo_factor
+from analysis.tempo import (
+    TEMPO_RANGE,
+    durations_of,
+    movement_durations,
+    movement_spans,
+    tempo_factor,
+)
 from analysis.variations import FAMILIES, Labelled, phases_retimed, retimed
 from tests.analysis import synthetic as syn
 
@@ -134,8 +140,9 @@ def test_a_recording_runs_on_except_across_a_gap_in_tracking_or_a_stop():
 def test_a_sitting_down_held_half_way_is_interrupted_by_a_stop():
     """A 3 s hold half way down is a stop set aside (`analysis.pauses`). The slowing into
     and out of it is left and would read as a slow sitting down (on the Kinect trials some
-    twice as slow as it is), so the movement is not `uninterrupted` and keeps the recording's
-    tempo (`local_rate`)."""
+    twice as slow as it is), so the movement is not `uninterrupted`: it keeps the recording's
+    tempo (`local_rate`) and is left out of that tempo, which comes from the rise and the
+    time upright alone."""
     pts, track = syn.recording()
     held = FAMILIES["3 s hold half way down"](Labelled.regular(pts, track.labels, FPS), 0)
     canon, _ = canonicalize(held.points, Z, MODEL)
@@ -144,6 +151,10 @@ def test_a_sitting_down_held_half_way_is_interrupted_by_a_stop():
     whole = uninterrupted(held.points, canon.kept)
     assert not whole[int(sit[1]):int(sit[2]) + 1].all()
     assert "sit" not in canon.own_tempo
+    others = [s for s in compressed_spans(held.points[canon.kept], Z, FPS) if s[0] != "sit"]
+    assert canon.tempo == tempo_factor(durations_of(others, FPS), MODEL.tempo_reference_s)
+    assert canon.tempo != tempo_factor(durations_of([*others, sit], FPS),
+                                       MODEL.tempo_reference_s)
 
 
 def test_a_recording_played_at_a_local_tempo_maps_back_to_its_frames():
