@@ -8,7 +8,8 @@ meet recordings like the ones they were fitted on:
    levelled (`analysis.vertical`);
 2. *stops are set aside*: the frames of every pause (`analysis.pauses`) are taken out, so
    that a stop of any length before the turn is neither part of the walk's timing nor of
-   the turn;
+   the turn (for a patient much slower than the trials, the stops are found again with
+   the rule at their tempo, `analysis.pauses.PauseRule.at_tempo`);
 3. *the tempo is normalised*: what is left is played faster or slower by the recording's
    tempo factor (`analysis.tempo`) and resampled at the model's rate, so that a patient
    twice as slow as the training trials moves like them.
@@ -35,7 +36,7 @@ from analysis.segmentation import (
     find_bouts,
     phases_from_codes,
 )
-from analysis.signals import jitter_m
+from analysis.signals import jitter_m, rate_noise
 from analysis.tempo import TEMPO_RANGE, Span, durations_of, movement_spans, tempo_factor
 from analysis.timebase import regrid
 from analysis.tracking import tracked
@@ -258,9 +259,16 @@ def canonicalize(grid_points: FloatArray, up: FloatArray, model: TugModel,
         Gives the frame rate and the reference tempo (none: the tempo is left as it is).
     """
     fps = model.fps
-    sig, kept, pauses = set_aside_pauses(grid_points, up, fps, where, pause_rule)
-    spans = (compressed_spans(grid_points[kept], up, fps, where, params)
-             if model.tempo_reference_s else [])
+    rule = pause_rule or PauseRule()
+    sig, kept, pauses = set_aside_pauses(grid_points, up, fps, where, rule)
+    if not model.tempo_reference_s:
+        return at_model_tempo(grid_points, kept, pauses, [], model), sig
+    spans = compressed_spans(grid_points[kept], up, fps, where, params)
+    tempo = tempo_factor(durations_of(spans, fps), model.tempo_reference_s)
+    slow = rule.at_tempo(tempo, rate_noise(sig.jitter_m, fps, sig.rate_window_s))
+    if slow != rule:  # a slow patient's stops, judged on their own scale
+        sig, kept, pauses = set_aside_pauses(grid_points, up, fps, where, slow)
+        spans = compressed_spans(grid_points[kept], up, fps, where, params)
     return at_model_tempo(grid_points, kept, pauses, spans, model), sig
 
 

@@ -67,7 +67,10 @@ STATUS_DEFINITIONS: dict[str, str] = {
 PAUSE_DEFINITION = (
     "Pause: at least 1 s upright with the pelvis slower than 0.1 m/s over the floor and the "
     "body turning slower than 15 deg/s; a moment of at most 0.3 s faster than that inside "
-    "it does not end it. A standing stop of any length is a pause and never "
+    "it does not end it. For a patient more than 1.5 times slower than the labelled trials "
+    "(the tempo) the 0.1 m/s shrinks by 1.5 / tempo (at least twice the landmarks' speed "
+    "noise): their slow turns and first steps are not stops. "
+    "A standing stop of any length is a pause and never "
     "part of the turn or of the walk's timing; scored against 6-phase labels it counts as "
     "the walk it interrupts.")
 

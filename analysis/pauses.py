@@ -8,11 +8,18 @@ inside it, upright (a shift of weight, or the landmarks' noise in the rates), do
 it. A stop of any length before the turn, in the middle
 of a walk or in front of the chair is a pause and never part of the phase around it: the
 segmentation sets pauses aside (`analysis.canonical`) and finds the phases in what is left.
+
+Standing still is judged on the person's own scale: someone who moves more than
+`SLOW_TEMPO` times slower than the labelled trials (the tempo of `analysis.tempo`) turns in
+place and starts and ends each walk that much slower too; at a fourth of the trials' pace
+the pelvis stays under 0.1 m/s for over a second in most turns. So for them the speed limit
+is ``speed_m_s`` times `SLOW_TEMPO` / tempo (`PauseRule.at_tempo`), though never under
+twice the speed noise of the landmarks' jitter.
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from itertools import pairwise
 
 import numpy as np
@@ -33,6 +40,21 @@ class PauseRule:
     rotation_deg_s: float = 15.0
     min_s: float = 1.0
     max_break_s: float = 0.3
+
+    def at_tempo(self, tempo: float, noise_m_s: float) -> PauseRule:
+        """The rule for a person ``tempo`` times slower than the labelled trials: above
+        `SLOW_TEMPO`, ``speed_m_s`` times `SLOW_TEMPO` / ``tempo``, at least twice
+        ``noise_m_s`` (the rates' noise, `analysis.signals.rate_noise`); otherwise this
+        rule."""
+        if tempo <= SLOW_TEMPO:
+            return self
+        return replace(self, speed_m_s=max(self.speed_m_s * SLOW_TEMPO / tempo,
+                                           2.0 * noise_m_s, 0.0))
+
+
+#: Above this tempo (times slower than the labelled trials; theirs lie within 0.73-1.41),
+#: the pause's speed limit is scaled down with the tempo (`PauseRule.at_tempo`).
+SLOW_TEMPO = 1.5
 
 
 def upright_threshold(height_rel: npt.NDArray[np.float64]) -> float:

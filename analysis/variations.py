@@ -277,6 +277,7 @@ FAMILIES: dict[str, Callable[[Labelled, int], Labelled]] = {
     "3 s freeze mid-turn": lambda r, s: with_stop(r, _mid(r, "turn_start", "turn_end"), 3.0,
                                                   seed=s),
     "0.5x speed": lambda r, s: retimed(r, 0.5),
+    "0.25x speed": lambda r, s: retimed(r, 0.25),
     "2x speed": lambda r, s: retimed(r, 2.0),
     # one movement slow, the rest not (a patient slow to rise, to sit or to turn)
     "rise 0.4x as fast": lambda r, s: phases_retimed(r, {"sit_to_stand": 0.4}),
@@ -302,5 +303,5 @@ FAMILIES: dict[str, Callable[[Labelled, int], Labelled]] = {
 }
 #: How many times faster than the dev trial each family plays (1 where not listed): its
 #: transition errors in the trial's own time are the seconds times this.
-SPEEDS: dict[str, float] = {"0.5x speed": 0.5, "2x speed": 2.0,
+SPEEDS: dict[str, float] = {"0.5x speed": 0.5, "0.25x speed": 0.25, "2x speed": 2.0,
                             "0.5x, 6 s stop, 1 cm noise": 0.5}

@@ -15,7 +15,7 @@ from analysis.canonical import (
 )
 from analysis.features import compute_signals
 from analysis.model import SHIPPED_MODEL, TugModel
-from analysis.pauses import PauseRule, find_pauses, runs
+from analysis.pauses import SLOW_TEMPO, PauseRule, find_pauses, runs
 from analysis.segmentation import Params, find_bouts
 from analysis.tempo import (
     TEMPO_RANGE,
@@ -187,3 +187,30 @@ def test_a_rise_slower_than_the_walk_has_its_own_tempo():
     ref, got = spans(rec), spans(slow)
     assert got["rise"] == pytest.approx(ref["rise"] / 0.4, rel=0.05)
     assert got["sit"] == pytest.approx(ref["sit"], rel=0.05)
+
+
+def test_a_slow_patient_s_stops_are_judged_on_their_scale():
+    """Above 1.5 times the trials' tempo the speed limit shrinks with it, never under twice
+    the rates' noise; the rest of the rule stays."""
+    rule = PauseRule()
+    assert rule.at_tempo(1.2, 0.01) == rule
+    slow = rule.at_tempo(4.5, 0.01)
+    assert slow.speed_m_s == pytest.approx(0.1 * 1.5 / 4.5)
+    assert (slow.rotation_deg_s, slow.min_s, slow.max_break_s) == (15.0, 1.0, 0.3)
+    assert rule.at_tempo(4.5, 0.03).speed_m_s == pytest.approx(0.06)
+
+
+def test_a_stop_of_a_slow_patient_is_still_a_pause():
+    """Twice as slow and four times as slow, with a 6 s stop before the turn: the stop is
+    still a pause of its length, judged at the patient's tempo (its ends within 0.15 s in
+    the patient's own time). The figure four times as slow also eases into its sitting down
+    for about a second below even its own speed limit: a second pause, short."""
+    for slow in (2.0, 4.0):
+        pts, track = syn.recording(stop_before_turn_s=6.0, slow=slow)
+        canon, _ = canonicalize(pts, Z, MODEL)
+        assert canon.tempo > SLOW_TEMPO  # so the rule at its tempo applies
+        (a, b), *others = sorted(runs(canon.pauses), key=lambda r: r[0] - r[1])
+        turn = track.boundaries[0]["turn_start"]
+        assert a / FPS == pytest.approx(turn - 6.0, abs=0.15 * slow), slow
+        assert b / FPS == pytest.approx(turn, abs=0.15 * slow), slow
+        assert all(z - y < 1.5 * FPS for y, z in others), slow

@@ -8,6 +8,8 @@ import pytest
 
 from analysis.evaluation import score
 from analysis.events import BOUNDARIES
+from analysis.features import compute_signals
+from analysis.pauses import find_pauses
 from analysis.segmentation import PHASE_CODE
 from analysis.timebase import to_rows
 from analysis.tug import analyse
@@ -22,6 +24,7 @@ from analysis.variations import (
 from tests.analysis import synthetic as syn
 
 FPS = 30.0
+Z = np.array([0.0, 0.0, 1.0])
 #: The boundaries follow the labelling convention learnt on the Kinect trials (e.g. the
 #: turn ends some time after the turn point, the start is put before the head moves), which
 #: differs from the synthetic figure's own event times by up to 0.27 s (the start).
@@ -168,8 +171,9 @@ def test_a_hold_on_the_way_down_is_not_yet_seated(model):
 
 def test_a_40_s_trial_of_a_slow_patient(model):
     """Every movement 3.6 times as slow (a 3 m TUG of 44 s): every boundary found, the
-    tempo measured, the total time within 5 %. (The slowed figure comes to rest for about a
-    second at the end of its rise and before it sits: pauses, set aside like any stop.)"""
+    tempo measured, the total time within 5 %. The slowed figure eases below 0.1 m/s for
+    about a second at the end of its rise and before it sits; on its own scale that is
+    slow movement, not a stop, so no pause is found (`PauseRule.at_tempo`)."""
     pts, track = syn.recording((1,), slow=3.6, walk_m=3.0)
     truth = track.boundaries[0]
     total = truth["seated"] - truth["start"]
@@ -178,6 +182,8 @@ def test_a_40_s_trial_of_a_slow_patient(model):
     (trial,) = res.segmentation.trials
     assert trial.complete
     assert res.canonical.tempo > 3.5
+    assert not res.canonical.pauses.any()
+    assert find_pauses(compute_signals(pts, Z, FPS)).any()  # at the trials' pace: stops
     assert res.metrics[0].total_time_s == pytest.approx(total, rel=0.05)
     walks = [n for n in _names(trial) if n != "pause"]
     assert [n for k, n in enumerate(walks) if k == 0 or n != walks[k - 1]] == PHASE_ORDER
