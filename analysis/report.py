@@ -43,6 +43,10 @@ PHASE_COLOURS = {
 }
 
 
+#: How the report names the movements timed at their own tempo (`analysis.tempo`).
+MOVEMENT_NAMES = {"rise": "rise", "sit": "sitting down", "turn": "turn"}
+
+
 def _shade(ax: Any, result: TugResult, times: npt.NDArray[np.float64]) -> None:
     """Shade every run of one phase, one legend entry per phase name; hatch the stretches
     without tracking."""
@@ -276,7 +280,8 @@ def _recording_html(data: dict[str, Any]) -> str:
                if hint is not None and angle is not None else ", no up axis given"))
     pauses = ", ".join(f"{a:.1f}-{b:.1f} s" for a, b in data["pauses_s"]) or "none"
     warnings = "".join(f"<li>{html.escape(w)}</li>" for w in data["warnings"])
-    own = "".join(f" (the {k} at its own, {v:.2f}x)" for k, v in data["own_tempo"].items())
+    own = "".join(f" (the {MOVEMENT_NAMES.get(k, k)} at its own, {v:.2f}x)"
+                  for k, v in data["own_tempo"].items())
     return (f"<p>Input: <code>{html.escape(data['input'])}</code><br>"
             f"{data['frames']} rows, {data['duration_s']:.1f} s (analysed at {data['fps']:g} "
             f"frames/s), leg length {data['leg_length_m']:.2f} m, landmark jitter "

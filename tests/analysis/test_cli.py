@@ -11,7 +11,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from analysis.variations import Labelled, with_gap
+from analysis.variations import Labelled, phases_retimed, with_gap
 from iaso import __version__
 from iaso.cli import main
 from iaso.csvio import Pose3DTable, write_pose3d
@@ -90,10 +90,32 @@ def test_tug_on_a_bare_csv_writes_json_phases_and_report(tmp_path, capsys):
     assert "turn peak velocity deg s" in html and "walk out" in html
     assert "Total time: <b>" in html and "Definitions" in html
     assert "the shoulder line starts to rotate" in html
+    assert "(the turn at its own, 0.7" in html
     assert "<h3>Gait</h3>" in html and "Trial 1: joint angles" in html
     gait = trial["metrics"]["gait"]
     assert set(gait) == {"walk_out", "walk_back"} and gait["walk_out"]["steps"] >= 0
     assert (out / "report.pdf").read_bytes()[:5] == b"%PDF-"
+
+
+def test_a_slow_sitting_down_is_timed_at_its_own_tempo_and_says_so(tmp_path, capsys):
+    """The synthetic trial with its turn and sitting down 3.3 times as slow as the rest:
+    tug.json and the report's header give the sitting down's own tempo, and the approach and
+    seated are where the slowed labels put them (within 0.2 s; at the trial's one tempo
+    seated came 2.1 s early)."""
+    pts, track = syn.recording((1,))
+    slow = phases_retimed(Labelled.regular(pts, np.asarray(track.labels), FPS),
+                          {"turn_to_sit": 0.3})
+    out = tmp_path / "out"
+    code, err = _run(capsys, str(_write(tmp_path / "walk.csv", slow.points)), "--up", "+z",
+                     "--out", str(out))
+    assert code == 0, err
+    data = json.loads((out / "tug.json").read_text())
+    assert data["own_tempo"]["sit"] > 1.5 * data["tempo_factor"]
+    assert "the sitting down at its own" in (out / "report.html").read_text()
+    (trial,) = data["trials"]
+    for name in ("approach", "seated"):
+        assert trial["boundaries_s"][name] == pytest.approx(5.0 + slow.boundary_s(name),
+                                                            abs=0.5), name
 
 
 def test_a_second_without_tracking_is_reported_and_its_boundary_estimated(tmp_path, capsys):
