@@ -188,10 +188,9 @@ def local_rate(n: int, fps: float, spans: list[Span],
     durations of the movement (the labelled boundaries' distances from it,
     `analysis.model.TugModel.tempo_windows`). A patient slow to rise but not to walk then
     meets the voters and offsets with a rise of the training trials' tempo, and the walk
-    with the walk's. A movement with frames not
-    ``whole`` (N,) keeps the recording's tempo (`uninterrupted`: its timing would be that
-    of the straight lines across a gap in tracking, or include slowing into and out of a
-    stop).
+    with the walk's. A movement with frames not ``whole`` (N,) keeps the recording's tempo
+    (`uninterrupted`: its timing would be that of the straight lines across a gap in
+    tracking, or include slowing into and out of a stop).
     """
     log_rate = np.full(n, np.log(tempo))
     own_tempo: dict[str, float] = {}
