@@ -10,7 +10,10 @@ from analysis.features import TugSignals
 
 FloatArray = npt.NDArray[np.float64]
 
-#: The signals, in column order of `channels`.
+#: The signals, in column order of `channels`. ``turn_rate`` is how fast the shoulder and
+#: hip lines turn about the vertical (`analysis.features.TugSignals.rotation_rate_deg_s`),
+#: blind to a left/right swap; the body heading's rate, which a swap turns by 180 deg in a
+#: frame, put the boundaries of trials with five 0.3 s swaps 2.5 points of frames wrong.
 CHANNELS = ("height_rel", "height_rate", "trunk_pitch", "trunk_pitch_rate", "head_speed",
             "pelvis_speed", "forward_velocity", "shoulder_line_dev", "hip_line_dev",
             "turn_rate", "head_height_rate", "head_forward_velocity", "head_height_rel",
@@ -25,7 +28,8 @@ def bout_channels(sig: TugSignals, bout: Bout) -> FloatArray:
 
 def channels(sig: TugSignals, chair_m: float | None = None,
              far_m: float | None = None) -> FloatArray:
-    """The `CHANNELS` of a recording; shape (N, len(CHANNELS)).
+    """The `CHANNELS` of a recording; shape (N, len(CHANNELS)), each blind to a left/right
+    swap of the landmarks but for the noise of the swap's edges.
 
     ``chair_m`` and ``far_m`` are the seat and the farthest point of the trial along the
     walking axis (`analysis.events.Bout`); by default the median position of the frames
@@ -36,7 +40,7 @@ def channels(sig: TugSignals, chair_m: float | None = None,
     cols = (sig.height_rel, sig.rate(sig.height_m), sig.trunk_pitch_deg,
             sig.rate(sig.trunk_pitch_deg), sig.head_speed, sig.speed,
             sig.forward_velocity, sig.line_dev_deg, sig.hip_line_dev_deg,
-            np.abs(sig.rate(sig.body_heading_deg)), sig.rate(sig.head_height_m),
+            sig.rotation_rate_deg_s, sig.rate(sig.head_height_m),
             sig.rate(sig.head_path_m), sig.head_height_m / stand_h,
             *_path_channels(sig, chair_m, far_m), travel_direction_deg(sig))
     x = np.stack(cols, axis=1)

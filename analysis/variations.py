@@ -12,8 +12,9 @@ a segmentation can be scored on it as on the original (`scripts/evaluate_tug.py
   ``ramp_s``, stands swaying slightly, and goes on; the stop is labelled as the phase it
   interrupts, as a clinician would score it: a stop before the turn belongs to the walk);
 * a smaller or larger person on the same walkway (`resized`);
-* tracking noise (`with_noise`), dropped frames (`with_drops`: rows removed, time stamps
-  kept), a second of lost tracking (`with_gap`) and a recording that starts late (`cut`);
+* tracking noise (`with_noise`), left and right swapped for moments (`with_swaps`), dropped
+  frames (`with_drops`: rows removed, time stamps kept), a second of lost tracking
+  (`with_gap`) and a recording that starts late (`cut`);
 * several of these at once (`FAMILIES`' combined entries), as a real recording has them.
 
 Pure numpy. Time warps interpolate the joints linearly between the two source frames around
@@ -31,7 +32,7 @@ import numpy.typing as npt
 from analysis.evaluation import boundary_frames
 from analysis.segmentation import PHASE_CODE
 from analysis.signals import HIPS, midpoint
-from iaso.skeleton import Landmark
+from iaso.skeleton import MIRROR_PERMUTATION, Landmark
 
 FloatArray = npt.NDArray[np.float64]
 IntArray = npt.NDArray[np.int64]
@@ -198,6 +199,18 @@ def with_gap(rec: Labelled, at_s: float, gap_s: float) -> Labelled:
     return replace(rec, points=pts, name=f"{rec.name} untracked {gap_s:g} s at {at_s:.2f} s")
 
 
+def with_swaps(rec: Labelled, count: int, swap_s: float, seed: int = 0) -> Labelled:
+    """Left and right swapped ``count`` times, for ``swap_s`` seconds each at random
+    instants (every left landmark given its right twin's position and the other way round),
+    as a tracker that confuses the sides of a person seen from behind does."""
+    rng = np.random.default_rng(seed)
+    pts = rec.points.copy()
+    for t0 in rng.uniform(rec.time_s[0], rec.time_s[-1] - swap_s, count):
+        inside = (rec.time_s >= t0) & (rec.time_s < t0 + swap_s)
+        pts[inside] = pts[inside][:, list(MIRROR_PERMUTATION)]
+    return replace(rec, points=pts, name=f"{rec.name} with {count} left/right swaps")
+
+
 def with_noise(rec: Labelled, sd_m: float, seed: int = 0) -> Labelled:
     """Independent Gaussian noise of ``sd_m`` on every coordinate of every joint."""
     rng = np.random.default_rng(seed)
@@ -289,6 +302,7 @@ FAMILIES: dict[str, Callable[[Labelled, int], Labelled]] = {
     "person 0.8x the size": lambda r, s: resized(r, 0.8),
     "person 1.2x the size": lambda r, s: resized(r, 1.2),
     "2 cm noise": lambda r, s: with_noise(r, 0.02, seed=s),
+    "5 left/right swaps of 0.3 s": lambda r, s: with_swaps(r, 5, 0.3, seed=s),
     "10 % frames dropped": lambda r, s: with_drops(r, 0.10, seed=s),
     "1 s untracked mid-walk out": lambda r, s: with_gap(r, _mid(r, "standing", "turn_start"),
                                                         1.0),

@@ -218,7 +218,7 @@ def test_any_frame_rate_gives_the_same_boundaries_in_seconds(model, fps):
     b30 = _analyse(model, pts30).segmentation.trials[0].boundaries
     pts, track = syn.recording((1,), fps=fps)
     res = _analyse(model, pts, fps=fps)
-    _check_boundaries(res, track)
+    _check_boundaries(res, track, TOL_S + 0.5 / fps)  # a boundary falls on a frame
     trial = res.segmentation.trials[0]
     for name in BOUNDARIES:
         assert _seconds(res, trial, name) == pytest.approx(b30[name] / 30.0, abs=0.1), name

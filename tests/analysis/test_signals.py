@@ -6,6 +6,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from analysis.channels import CHANNELS, channels
 from analysis.errors import LandmarkError
 from analysis.features import compute_signals
 from analysis.signals import (
@@ -21,7 +22,7 @@ from analysis.signals import (
     speed_less_noise,
     up_vector,
 )
-from iaso.skeleton import Landmark
+from iaso.skeleton import MIRROR_PERMUTATION, Landmark
 from tests.analysis.synthetic import SHANK_M, SIT_H, THIGH_M, recording, render
 
 Z = np.array([0.0, 0.0, 1.0])
@@ -151,3 +152,19 @@ def test_a_noisy_recording_s_head_is_still_while_seated():
     assert fixed.rate_window_s == pytest.approx(0.3)
     assert np.median(fixed.head_speed[seated]) > 0.06
     assert np.percentile(fixed.head_speed[seated], 90) > 0.1
+
+
+def test_the_voters_channels_are_blind_to_a_left_right_swap():
+    """Every landmark given its twin's position for 0.3 s in the walk: no channel moves by
+    more than a few percent of its range (the turn rate is the shoulder and hip lines',
+    which a swap leaves where they are; the body heading's turned by 180 deg in a frame)."""
+    pts, _ = recording()
+    swapped = pts.copy()
+    walk = slice(round(4.0 * 30), round(4.3 * 30))
+    swapped[walk] = swapped[walk][:, list(MIRROR_PERMUTATION)]
+    a = channels(compute_signals(pts, Z, 30.0))
+    b = channels(compute_signals(swapped, Z, 30.0))
+    span = np.ptp(a, axis=0) + 1e-9
+    worst = np.max(np.abs(a - b), axis=0) / span
+    assert worst[CHANNELS.index("turn_rate")] < 0.05
+    assert np.all(worst < 0.25), dict(zip(CHANNELS, worst.round(3), strict=True))

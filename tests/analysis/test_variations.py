@@ -18,6 +18,7 @@ from analysis.variations import (
     with_gap,
     with_noise,
     with_stop,
+    with_swaps,
 )
 from tests.analysis import synthetic as syn
 
@@ -117,3 +118,13 @@ def test_a_gap_in_tracking_keeps_the_rows_and_empties_them(rec):
     np.testing.assert_array_equal(gone, np.abs(rec.time_s - at) < 0.5)
     assert gone.sum() == pytest.approx(1.0 * FPS, abs=1)
     np.testing.assert_array_equal(g.points[~gone], rec.points[~gone])
+
+
+def test_left_and_right_swapped_for_moments(rec):
+    s = with_swaps(rec, 5, 0.3, seed=2)
+    swapped = ~np.isclose(s.points[:, 23], rec.points[:, 23]).all(axis=1)
+    assert swapped.sum() == pytest.approx(5 * 0.3 * FPS, abs=3)  # 5 moments (they may touch)
+    np.testing.assert_array_equal(s.points[swapped][:, 23], rec.points[swapped][:, 24])
+    np.testing.assert_array_equal(s.points[swapped][:, 0], rec.points[swapped][:, 0])  # nose
+    np.testing.assert_array_equal(s.points[~swapped], rec.points[~swapped])
+    assert (s.labels == rec.labels).all()
