@@ -49,7 +49,7 @@ class PauseRule:
         if tempo <= SLOW_TEMPO:
             return self
         return replace(self, speed_m_s=max(self.speed_m_s * SLOW_TEMPO / tempo,
-                                           2.0 * noise_m_s, 0.0))
+                                           2.0 * noise_m_s))
 
 
 #: Above this tempo (times slower than the labelled trials; theirs lie within 0.73-1.41),

@@ -10,7 +10,9 @@ tempo) and learns, on those canonical trials:
    own tempo is played over (`tempo_windows`);
 2. the detector offsets: per detector, the median of (labelled boundary - event), seconds
    (`analysis.evaluation.tune_offsets`);
-3. the boundary voters (`analysis.voting`), on the frames around each labelled boundary.
+3. how far each detector's event moves per second of longer derivative window
+   (`window_shift`: what a noisy recording's longer window does to it);
+4. the boundary voters (`analysis.voting`), on the frames around each labelled boundary.
 
 Held-out scores come from fitting on the training trials of a split only
 (``scripts/evaluate_tug.py --kfold``).
@@ -28,7 +30,7 @@ import numpy.typing as npt
 from analysis.canonical import Canonical, at_model_tempo, compressed_spans, set_aside_pauses
 from analysis.channels import bout_channels, channels
 from analysis.evaluation import boundary_frames, tune_offsets
-from analysis.events import BOUNDARIES, DETECTORS, detect_events
+from analysis.events import BOUNDARIES, DETECTORS, Bout, detect_events
 from analysis.features import TugSignals, compute_signals
 from analysis.model import TugModel
 from analysis.segmentation import Params, find_bouts
@@ -118,27 +120,26 @@ def canonical_signals(trial: TrainingTrial, model: TugModel
     return canon, sig, canon.labels(trial.grid_labels)
 
 
-def window_shift(canon: Sequence[tuple[Canonical, TugSignals]], params: Params
-                 ) -> tuple[dict[str, float], float]:
+def window_shift(canon: Sequence[tuple[Canonical, TugSignals, Bout | None, dict[str, float]]],
+                 params: Params) -> tuple[dict[str, float], float]:
     """Per detector, the median over the trials of how far its event moves (seconds) per
     second of derivative window when the rates are taken over `MAX_RATE_WINDOW_S` instead
-    of the trial's own window; and the trials' window (median), seconds. The trials'
-    pose is the same, only the window differs: this is what the window alone does to each
-    event (nothing for the ones not made of rates)."""
+    of the trial's own window; and the trials' window (median), seconds. ``canon`` holds
+    per trial its canonical form, signals, first bout and events. The trials' pose is the
+    same, only the window differs: this is what the window alone does to each event
+    (nothing for the ones not made of rates)."""
     found: dict[str, list[float]] = {}
-    for c, sig in canon:
-        bouts = find_bouts(sig, params)
+    for c, sig, bout, near in canon:
         dw = MAX_RATE_WINDOW_S - sig.rate_window_s
-        if not bouts or dw <= 0:
+        if bout is None or dw <= 0:
             continue
         wide = compute_signals(c.points, UP, sig.fps, "trial", c.jitter_m, MAX_RATE_WINDOW_S)
-        near = detect_events(sig, bouts[0], params.thresholds)
-        far = detect_events(wide, bouts[0], params.thresholds)
+        far = detect_events(wide, bout, params.thresholds)
         for d, f in near.items():
             if np.isfinite(f) and np.isfinite(far.get(d, np.nan)):
                 found.setdefault(d, []).append((far[d] - f) / sig.fps / dw)
     shift = {d: float(np.median(v)) for d, v in found.items()}
-    return shift, float(np.median([sig.rate_window_s for _, sig in canon]))
+    return shift, float(np.median([sig.rate_window_s for _, sig, _, _ in canon]))
 
 
 def _first_bout_channels(sig: TugSignals, params: Params) -> FloatArray:
@@ -176,16 +177,17 @@ def fit_model(trials: Sequence[TrainingTrial], fps: float, params: Params | None
     params = params or Params()
     model = TugModel(fps, tempo_reference_s=tempo_reference(trials) if tempo else {},
                      tempo_windows=tempo_windows(trials) if tempo else {})
-    full = [canonical_signals(t, model) for t in trials]
-    shift, window = window_shift([(c, sig) for c, sig, _ in full], params)
-    model = replace(model, window_shift=shift, rate_window_s=window)
-    canon = [(sig, lab) for _, sig, lab in full]
-    events = []
-    for sig, _ in canon:
+    full = []
+    for t in trials:
+        c, sig, lab = canonical_signals(t, model)
         bouts = find_bouts(sig, params)
         found = detect_events(sig, bouts[0], params.thresholds) if bouts else {}
-        events.append({d: f - model.event_shift_frames(d, sig.rate_window_s)
-                       for d, f in found.items()})
+        full.append((c, sig, bouts[0] if bouts else None, found, lab))
+    shift, window = window_shift([f[:4] for f in full], params)
+    model = replace(model, window_shift=shift, rate_window_s=window)
+    canon = [(sig, lab) for _, sig, _, _, lab in full]
+    events = [{d: f - model.event_shift_frames(d, sig.rate_window_s) for d, f in found.items()}
+              for _, sig, _, found, _ in full]
     offsets = tune_offsets(events, [lab for _, lab in canon], DETECTORS, fps)
     model = replace(model, offsets_s=offsets,
                     fitted_on=dict(fitted_on or {}, trials=len(trials)))
