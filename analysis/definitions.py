@@ -86,7 +86,8 @@ TEMPO_DEFINITION = (
 VERTICAL_DEFINITION = (
     "Vertical: the mean ankle-to-shoulder direction while the body is extended, tilted along "
     "the walking direction so that the pelvis stays at one height while walking (1 m of "
-    "walking needed). The given up axis is only a hint; more than 20 deg off it is reported.")
+    "walking needed, faster than 0.3 m/s or, for a slower patient, than 30 % of their own "
+    "walking speed). The given up axis is only a hint; more than 20 deg off it is reported.")
 
 MEASURE_DEFINITIONS: dict[str, str] = {
     "total_time_s": "start to seated, seconds, stops included",

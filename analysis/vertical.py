@@ -14,7 +14,9 @@ is held tilted. The vertical is measured from the body instead, in two steps:
 2. **Level walk.** Walking on a flat floor keeps the pelvis at one height: the tilt along
    the walking direction is set so that the pelvis height does not change with the
    position along the walkway (a straight-line fit over the upright frames with the
-   pelvis moving; needs at least 1 m of walking).
+   pelvis moving; needs at least 1 m of walking). Moving is faster than 0.3 m/s; a patient
+   who never walks 1 m that fast (a 40 s TUG walks at about 0.25 m/s) is moving faster
+   than `WALKING_SHARE` of their own walking speed (`walking_frames`).
 
 Both steps are geometry of the recording only, so a sensor tilted by any angle gives the
 same vertical in the body's terms; `body_frame` then gives the recording's own axes (the
@@ -48,6 +50,9 @@ AXIS_OUTLIER_DEG = 20.0
 MIN_WALK_M = 1.0
 #: Pelvis speed above which a frame counts as walking, m/s.
 WALKING_SPEED_M_S = 0.3
+#: For a slower walker: the share of their own walking speed (the 90th percentile of the
+#: extended frames' pelvis speed) above which a frame counts as walking, and the least speed.
+WALKING_SHARE, MIN_WALKING_SPEED_M_S = 0.3, 0.1
 #: A foot landmark slower than this is still (standing on the floor), m/s.
 STILL_FOOT_M_S = 0.15
 #: Least time with a still foot for the floor to be trusted, seconds.
@@ -169,6 +174,23 @@ def body_frame(points: FloatArray, up: FloatArray) -> FloatArray:
     return np.stack([x, np.cross(up, x), up])
 
 
+def walking_frames(pelvis: FloatArray, up: FloatArray, fps: float,
+                   extended: npt.NDArray[np.bool_], speed: FloatArray) -> npt.NDArray[np.bool_]:
+    """The ``extended`` frames (N,) with the pelvis walking: faster than
+    `WALKING_SPEED_M_S`, or, when those cover less than `MIN_WALK_M` (a slow patient),
+    faster than `WALKING_SHARE` of the person's own walking speed, at least
+    `MIN_WALKING_SPEED_M_S`. (The slower frames of a normal walker are its first and last
+    steps, with the pelvis still rising or sinking: left out, the level walk is truer.)"""
+    moving = extended & (speed > WALKING_SPEED_M_S)
+    if level_walk(pelvis, up, fps, moving) is not None:
+        return moving
+    own = speed[extended & np.isfinite(speed)]
+    if not len(own):
+        return moving
+    limit = max(MIN_WALKING_SPEED_M_S, WALKING_SHARE * float(np.percentile(own, 90)))
+    return extended & (speed > limit)
+
+
 def estimate_vertical(points: FloatArray, fps: float, hint: FloatArray | None = None,
                       where: str = "input") -> Vertical:
     """The vertical of a recording (see the module docstring).
@@ -188,7 +210,7 @@ def estimate_vertical(points: FloatArray, fps: float, hint: FloatArray | None = 
     axis_up = up
     pelvis = midpoint(points, HIPS)
     speed = np.linalg.norm(derivative(frame_from_up(up).horizontal(pelvis), fps, 0.35), axis=1)
-    moving = extended & (speed > WALKING_SPEED_M_S)
+    moving = walking_frames(pelvis, up, fps, extended, speed)
     method = "body axis"
     for _ in range(2):  # the walking direction itself depends a little on the tilt
         levelled = level_walk(pelvis, up, fps, moving)

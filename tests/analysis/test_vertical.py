@@ -36,6 +36,17 @@ def test_a_tilted_sensor_gives_the_true_vertical(axis, deg):
     assert v.warnings == []
 
 
+@pytest.mark.parametrize("deg", [15.0, -15.0])
+def test_a_slow_walker_s_walk_is_levelled_too(deg):
+    """Four times as slow (walks at 0.25 m/s, never the usual 0.3 m/s): the walk is
+    levelled at the patient's own speed, so a pitched sensor still gives the true vertical."""
+    pts, _ = syn.recording(slow=4.0)
+    r = _rotation([0, 1, 0], deg)
+    v = estimate_vertical(pts @ r.T, FPS, Z)
+    assert v.method == "body axis + level walk"
+    assert angle_deg(v.up, r @ Z) < 1.0
+
+
 def test_the_vertical_turns_with_the_recording_whatever_the_hint():
     pts, track = syn.recording((-1,))
     rec = Labelled.regular(pts, track.labels, FPS)
