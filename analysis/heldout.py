@@ -111,23 +111,20 @@ def score_family(name: str, change: Callable[[Labelled, int], Labelled],
     fs = FamilyScore(name, Score({}, {}, {}))
     for i in indices if indices is not None else range(len(recs)):
         rec = change(recs[i], i)
+        labels.append(rec.labels)
+        times.append(rec.time_s)
+        fs.labelled_whole.append(labelled_whole(rec))
         try:
             res = analyse(rec.points, rec.time_s, up_hint, models[i % folds], rec.name)
         except TugInputError:
             preds.append(np.full(len(rec.labels), PHASE_CODE["unlabelled"]))
-            labels.append(rec.labels)
-            times.append(rec.time_s)
             fs.incomplete += 1
             fs.total_errors_s.append(float("nan"))
-            fs.labelled_whole.append(labelled_whole(rec))
             continue
         preds.append(row_codes(res))
-        labels.append(rec.labels)
-        times.append(rec.time_s)
         trials = res.segmentation.trials
         fs.incomplete += int(not (len(trials) == 1 and trials[0].complete))
         fs.total_errors_s.append(reported_total_s(res) - labelled_total_s(rec))
-        fs.labelled_whole.append(labelled_whole(rec))
         fs.tempo.append(res.canonical.tempo)
     fs.score = score(preds, labels, recs[0].fps, times)
     return fs
