@@ -194,14 +194,15 @@ def local_rate(n: int, fps: float, spans: list[Span],
     """
     log_rate = np.full(n, np.log(tempo))
     own_tempo: dict[str, float] = {}
-    for name, a, b, moving in spans:
+    for span in spans:
+        name, a, b, moving = span
         if name not in windows or name not in reference_s:
             continue
         d = b - a
         own = float(np.clip(moving / fps / reference_s[name], *TEMPO_RANGE))
         if abs(np.log(own / tempo)) <= np.log(OWN_TEMPO_RATIO):
             continue
-        if whole is not None and not runs_on((name, a, b, moving), whole):
+        if whole is not None and not runs_on(span, whole):
             continue
         before, after = windows[name]
         lo, hi = max(0, int(np.floor(a - before * d))), min(n, int(np.ceil(b + after * d)))
