@@ -281,14 +281,42 @@ def at_model_tempo(grid_points: FloatArray, kept: IntArray, pauses: npt.NDArray[
     tracking (not `runs_on`) is left out of the tempo factor: its duration holds the
     slowing into and out of the stop, or the straight lines across the gap. (The time
     upright holds every stop's slowing down and speeding up again; over a trial's 8 s
-    that is little.)"""
+    that is little.) A turn played at its own tempo, slower than the trial's, is counted
+    in the time upright at the trial's tempo (`upright_at_tempo`), and the tempo found
+    again."""
     fps = model.fps
     whole = uninterrupted(grid_points, kept)
     timed = [s for s in spans if s[0] == "bout" or runs_on(s, whole)]
     tempo = tempo_factor(durations_of(timed, fps), model.tempo_reference_s)
     rate, own = local_rate(len(kept), fps, spans, model.tempo_reference_s, tempo,
                            model.tempo_windows, whole)
+    if own.get("turn", 0.0) > tempo:
+        timed = upright_at_tempo(timed, spans, "turn", own["turn"], tempo)
+        tempo = tempo_factor(durations_of(timed, fps), model.tempo_reference_s)
+        rate, own = local_rate(len(kept), fps, spans, model.tempo_reference_s, tempo,
+                               model.tempo_windows, whole)
     return replace(with_tempo(grid_points, kept, pauses, tempo, fps, rate), own_tempo=own)
+
+
+def upright_at_tempo(timed: list[Span], spans: list[Span], name: str, own: float,
+                     tempo: float) -> list[Span]:
+    """``timed`` with each time upright (``bout``) shortened to what it would last if its
+    movement ``name`` of ``spans``, played at its own tempo ``own``, moved at ``tempo``.
+
+    A turn much slower than the rest of the trial is played at its own tempo
+    (`local_rate`); but its seconds are in the time upright too, which then reads the
+    whole trial as slower than it is, and the rise and the walks were played too fast (the
+    dev trials with only the turn 0.4x as fast read 1.01 -> 1.16 times slower, median).
+    Only the movement's frames inside the bout count."""
+    out = []
+    for s in timed:
+        if s[0] == "bout":
+            _, a, b, moving = s
+            inside = sum(max(0.0, min(b, z) - max(a, f)) for m, f, z, _ in spans if m == name)
+            cut = inside * (1.0 - tempo / own)
+            s = ("bout", a, b - cut, moving - cut)
+        out.append(s)
+    return out
 
 
 def compressed_spans(points: FloatArray, up: FloatArray, fps: float, where: str = "input",

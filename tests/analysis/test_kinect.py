@@ -108,8 +108,8 @@ def test_a_slow_rise_turn_or_sitting_down_is_played_at_its_own_tempo(recs, thirt
     one tempo."""
     one_tempo = score_family(name, FAMILIES[name], recs, [replace(thirty, tempo_windows={})],
                              1, KINECT_UP_AXIS, HELD)
-    # on these five trials: the rise 91.0 % against 89.4 %, the turn 91.3 % against 90.4 %,
-    # the sitting down 92.2 % against 88.2 %
+    # on these five trials: the rise 91.0 % against 89.3 %, the turn 92.0 % against 90.4 %,
+    # the sitting down 92.2 % against 88.1 %
     assert families[name].score.frame_accuracy > one_tempo.score.frame_accuracy + 0.004
 
 

@@ -11,6 +11,7 @@ from analysis.canonical import (
     compressed_spans,
     local_rate,
     uninterrupted,
+    upright_at_tempo,
     with_tempo,
 )
 from analysis.features import compute_signals
@@ -187,6 +188,32 @@ def test_a_rise_slower_than_the_walk_has_its_own_tempo():
     ref, got = spans(rec), spans(slow)
     assert got["rise"] == pytest.approx(ref["rise"] / 0.4, rel=0.05)
     assert got["sit"] == pytest.approx(ref["sit"], rel=0.05)
+
+
+def test_a_slow_turn_s_seconds_count_in_the_time_upright_at_the_trial_s_tempo():
+    bout, turn = ("bout", 0.0, 240.0, 240.0), ("turn", 100.0, 160.0, 60.0)
+    # 60 frames of turn three times as slow as the trial: they count as 20
+    assert upright_at_tempo([bout], [bout, turn], "turn", 3.0, 1.0) == [
+        ("bout", 0.0, 200.0, 200.0)]
+    # only the part inside the bout; other movements as they are
+    late = ("turn", 220.0, 280.0, 60.0)
+    rise = ("rise", -10.0, 5.0, 15.0)
+    assert upright_at_tempo([rise, bout], [bout, late], "turn", 2.0, 1.0) == [
+        rise, ("bout", 0.0, 230.0, 230.0)]
+
+
+def test_a_turn_slower_than_the_rest_leaves_the_trial_s_tempo_nearly_as_it_was():
+    """Only the turn 2.5 times as slow: it is played at its own tempo, and the seconds it
+    adds to the time upright no longer read the whole trial as slower (1.39 times slower
+    than the reference against 1.11 unchanged before `upright_at_tempo`, and the sitting
+    down then played at its own tempo too)."""
+    pts, track = syn.recording()
+    rec = Labelled.regular(pts, track.labels, FPS)
+    base, _ = canonicalize(rec.points, Z, MODEL)
+    canon, _ = canonicalize(phases_retimed(rec, {"turn": 0.4}).points, Z, MODEL)
+    assert canon.own_tempo["turn"] > OWN_TEMPO_RATIO * canon.tempo
+    assert canon.tempo == pytest.approx(base.tempo, rel=0.12)
+    assert "sit" not in canon.own_tempo and "rise" not in canon.own_tempo
 
 
 def test_a_slow_patient_s_stops_are_judged_on_their_scale():
