@@ -12,9 +12,10 @@ a segmentation can be scored on it as on the original (`scripts/evaluate_tug.py
   ``ramp_s``, stands swaying slightly, and goes on; the stop is labelled as the phase it
   interrupts, as a clinician would score it: a stop before the turn belongs to the walk);
 * a smaller or larger person on the same walkway (`resized`);
-* tracking noise (`with_noise`), left and right swapped for moments (`with_swaps`), dropped
-  frames (`with_drops`: rows removed, time stamps kept), a second of lost tracking
-  (`with_gap`) and a recording that starts late (`cut`);
+* tracking noise, frame to frame (`with_noise`) or wandering over a fraction of a second
+  (`with_drift`, as a pose model's landmark does), left and right swapped for moments
+  (`with_swaps`), dropped frames (`with_drops`: rows removed, time stamps kept), a second
+  of lost tracking (`with_gap`) and a recording that starts late (`cut`);
 * several of these at once (`FAMILIES`' combined entries), as a real recording has them.
 
 Pure numpy. Time warps interpolate the joints linearly between the two source frames around
@@ -28,6 +29,7 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 import numpy.typing as npt
+from scipy.ndimage import gaussian_filter1d
 
 from analysis.evaluation import boundary_frames
 from analysis.segmentation import PHASE_CODE
@@ -218,6 +220,20 @@ def with_noise(rec: Labelled, sd_m: float, seed: int = 0) -> Labelled:
                    name=f"{rec.name} with {100 * sd_m:g} cm noise")
 
 
+def with_drift(rec: Labelled, sd_m: float, corr_s: float, seed: int = 0) -> Labelled:
+    """Noise that wanders: independent Gaussian noise on every coordinate of every joint,
+    smoothed over ``corr_s`` seconds (a Gaussian kernel of that standard deviation) and
+    scaled to ``sd_m``. A pose model's landmark errs like this, sliding over the body for a
+    fraction of a second, where a depth sensor's noise changes from frame to frame
+    (`with_noise`); a derivative window no longer averages it out."""
+    rng = np.random.default_rng(seed)
+    d = gaussian_filter1d(rng.normal(0.0, 1.0, rec.points.shape), corr_s * rec.fps, axis=0,
+                          mode="nearest")
+    d *= sd_m / d.std()
+    return replace(rec, points=rec.points + d,
+                   name=f"{rec.name} with {100 * sd_m:g} cm of drift over {corr_s:g} s")
+
+
 def with_drops(rec: Labelled, fraction: float, seed: int = 0) -> Labelled:
     """A random ``fraction`` of the frames removed (the rows are gone, the time stamps of
     the others kept, as in a session whose camera dropped frames); first and last kept."""
@@ -302,6 +318,7 @@ FAMILIES: dict[str, Callable[[Labelled, int], Labelled]] = {
     "person 0.8x the size": lambda r, s: resized(r, 0.8),
     "person 1.2x the size": lambda r, s: resized(r, 1.2),
     "2 cm noise": lambda r, s: with_noise(r, 0.02, seed=s),
+    "2 cm drift over 0.3 s": lambda r, s: with_drift(r, 0.02, 0.3, seed=s),
     "5 left/right swaps of 0.3 s": lambda r, s: with_swaps(r, 5, 0.3, seed=s),
     "10 % frames dropped": lambda r, s: with_drops(r, 0.10, seed=s),
     "1 s untracked mid-walk out": lambda r, s: with_gap(r, _mid(r, "standing", "turn_start"),

@@ -13,9 +13,10 @@ trials, changed by each family of `analysis.variations.FAMILIES` (sensor pitched
 10 degrees, stops of 2 and 10 s before the turn, of 5 s mid-walk and in front of the chair,
 a 3 s hold half way down and a 3 s freeze mid-turn, 0.5x, 0.25x (a 28-54 s TUG) and 2x
 speed, the rise, the sitting down or the turn alone 0.4x as fast and the walks 0.5x, 60 and
-15 fps, a person 0.8x and 1.2x the size, 2 cm joint noise, left and right swapped 5 times
-for 0.3 s, 10 % of frames dropped, 1 s untracked mid-walk out and mid-turn, the recording
-cut mid-rise, and two combined: 0.5x speed with a 6 s stop before the turn and 1 cm of
+15 fps, a person 0.8x and 1.2x the size, 2 cm joint noise, 2 cm of noise that wanders over
+0.3 s (as a pose model's landmarks do), left and right swapped 5 times for 0.3 s, 10 % of
+frames dropped, 1 s untracked mid-walk out and mid-turn, the recording cut mid-rise, and
+two combined: 0.5x speed with a 6 s stop before the turn and 1 cm of
 noise, a 10 s stop in 2 cm of noise), go through the whole `analysis.tug.analyse` with
 ``+y`` (the Kinect's axis) as the up hint.
 

@@ -63,8 +63,15 @@ ONE_SLOW_MOVEMENT = ("rise 0.4x as fast", "sitting down 0.4x as fast", "turn 0.4
 TURN_UNSEEN = "1 s untracked mid-turn"
 
 
+#: Landmarks that wander over 0.3 s by 2 cm, as a pose model's do: the rates' window follows
+#: the frame-to-frame jitter, which does not see it, and the hip and shoulder lines (two
+#: landmarks each, 20-35 cm apart) swing by several degrees: the approach is found early and
+#: seated late (see the test below).
+DRIFT = "2 cm drift over 0.3 s"
+
+
 @pytest.mark.parametrize("name", [n for n in FAMILIES
-                                  if n not in (*ONE_SLOW_MOVEMENT, TURN_UNSEEN)])
+                                  if n not in (*ONE_SLOW_MOVEMENT, TURN_UNSEEN, DRIFT)])
 def test_each_family_keeps_the_unchanged_accuracy_on_held_out_trials(families, name):
     fs, base = families[name], families["unchanged"]
     assert fs.incomplete == 0
@@ -88,6 +95,17 @@ def test_one_slow_movement_leaves_every_trial_complete(families):
     for name in ONE_SLOW_MOVEMENT:
         assert families[name].incomplete == 0, name
         assert families[name].score.frame_accuracy >= base - 0.05, name
+
+
+def test_wandering_landmarks_leave_every_trial_complete(families):
+    """Every trial still gives its result, 1.5 points of frames lower (on these five trials
+    91.8 % against 93.3 %; over all 35, held out, 92.4 % against 94.6 %, the approach 0.13 s
+    early and seated 0.10 s late on average: scripts/evaluate_tug.py)."""
+    fs, base = families[DRIFT], families["unchanged"]
+    assert fs.incomplete == 0
+    assert fs.score.frame_accuracy >= base.score.frame_accuracy - 0.03
+    moved = total_change_s(fs, base)
+    assert np.all(np.abs(moved) <= 0.6), moved
 
 
 def test_a_second_unseen_mid_turn_leaves_every_trial_complete(families):

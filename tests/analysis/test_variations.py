@@ -14,6 +14,7 @@ from analysis.variations import (
     resized,
     retimed,
     rotated,
+    with_drift,
     with_drops,
     with_gap,
     with_noise,
@@ -82,6 +83,21 @@ def test_noise_drops_and_cut(rec):
     c = cut(rec, 2.8)
     assert c.time_s[0] == pytest.approx(0.0, abs=1e-9)
     assert "start" not in boundary_frames(c.labels) and c.labels[0] == 1
+
+
+def test_drift_has_its_size_and_wanders_where_noise_jumps(rec):
+    def lag_corr(x: Labelled, lag: int) -> float:
+        e = (x.points - rec.points).reshape(len(rec.points), -1)
+        a, b = e[:-lag].ravel(), e[lag:].ravel()
+        ok = np.isfinite(a) & np.isfinite(b)
+        return float(np.corrcoef(a[ok], b[ok])[0, 1])
+
+    d, n = with_drift(rec, 0.02, 0.3, seed=1), with_noise(rec, 0.02, seed=1)
+    assert np.nanstd(d.points - rec.points) == pytest.approx(0.02, rel=0.05)
+    # a Gaussian kernel of 0.3 s: exp(-(t / 0.6 s)^2) apart by t
+    assert lag_corr(d, 3) == pytest.approx(np.exp(-(0.1 / 0.6) ** 2), abs=0.03)
+    assert lag_corr(d, 18) == pytest.approx(np.exp(-1.0), abs=0.1)
+    assert abs(lag_corr(n, 3)) < 0.02
 
 
 def test_every_family_keeps_all_six_boundaries_but_the_cut_one(rec):
