@@ -30,8 +30,9 @@ BOUNDARY_DEFINITIONS: dict[str, str] = {
         "0.3 m/s), or the hip line is back within 15 deg of facing along the walkway."),
     "approach": (
         "Start of the turn to sit (walk back -> turn to sit): the pelvis is 1 m from the "
-        "seat, the hip line turns more than 15 deg within 1.6 m of it, or the onset of the "
-        "hip and shoulder rotation (below 5 deg, looking back from its peak). A stop "
+        "seat, the hip line turns more than 15 deg within 1.6 m of it (looking back from "
+        "its peak, so a moment of landmark noise before it does not count), or the onset "
+        "of the hip and shoulder rotation (below 5 deg, looking back from its peak). A stop "
         "just after it is treated as for the turn's start."),
     "seated": (
         "Seated (turn to sit -> sitting): the pelvis is down and moves vertically slower "

@@ -65,8 +65,8 @@ TURN_UNSEEN = "1 s untracked mid-turn"
 
 #: Landmarks that wander over 0.3 s by 2 cm, as a pose model's do: the rates' window follows
 #: the frame-to-frame jitter, which does not see it, and the hip and shoulder lines (two
-#: landmarks each, 20-35 cm apart) swing by several degrees: the approach is found early and
-#: seated late (see the test below).
+#: landmarks each, 20-35 cm apart) swing by several degrees: seated is found late and the
+#: approach early (see the test below).
 DRIFT = "2 cm drift over 0.3 s"
 
 
@@ -98,9 +98,9 @@ def test_one_slow_movement_leaves_every_trial_complete(families):
 
 
 def test_wandering_landmarks_leave_every_trial_complete(families):
-    """Every trial still gives its result, 1.5 points of frames lower (on these five trials
-    91.8 % against 93.3 %; over all 35, held out, 92.4 % against 94.6 %, the approach 0.13 s
-    early and seated 0.10 s late on average: scripts/evaluate_tug.py)."""
+    """Every trial still gives its result, 1-2 points of frames lower (on these five trials
+    92.5 % against 93.4 %; over all 35, held out, 92.7 % against 94.6 %, seated 0.10 s late
+    and the approach 0.08 s early on average: scripts/evaluate_tug.py)."""
     fs, base = families[DRIFT], families["unchanged"]
     assert fs.incomplete == 0
     assert fs.score.frame_accuracy >= base.score.frame_accuracy - 0.03

@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 from analysis.evaluation import score
-from analysis.events import BOUNDARIES
+from analysis.events import BOUNDARIES, _rises_through
 from analysis.features import compute_signals
 from analysis.pauses import find_pauses
 from analysis.segmentation import PHASE_CODE
@@ -351,3 +351,15 @@ def test_a_rise_slower_than_the_rest_of_the_trial_is_timed_at_its_own_tempo(mode
         assert _seconds(res, trial, name) == pytest.approx(slow.boundary_s(name),
                                                            abs=TOL_S), name
     assert -1.2 < _seconds(res, trial, "start") - slow.boundary_s("start") < 0.0
+
+
+def test_a_rotation_onset_is_where_it_last_rose_through_its_level_before_its_peak():
+    # a noise swing to 18 deg at frames 10-12, then the real turn from frame 30 to 90 deg
+    x = np.zeros(60)
+    x[10:13] = 18.0
+    x[30:] = np.minimum(90.0, 3.0 * (np.arange(30) + 1))
+    assert _rises_through(x, 15.0, 0, 60) == 35.0  # 3 * 6 = 18 > 15 at frame 35
+    assert _rises_through(x, 15.0, 0, 13) == 10.0  # before the turn: the swing is the peak
+    assert _rises_through(x + 20.0, 15.0, 5, 60) == 5.0  # above it all along: the start
+    assert np.isnan(_rises_through(np.full(60, 10.0), 15.0, 0, 60))  # never above
+    assert np.isnan(_rises_through(x, 15.0, 20, 20))  # nothing to search
