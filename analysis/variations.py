@@ -18,8 +18,9 @@ a segmentation can be scored on it as on the original (`scripts/evaluate_tug.py
   of lost tracking (`with_gap`) and a recording that starts late (`cut`);
 * several of these at once (`FAMILIES`' combined entries), as a real recording has them.
 
-Pure numpy. Time warps interpolate the joints linearly between the two source frames around
-each new instant (NaN when either is missing) and take the label of the nearest source frame.
+Pure numpy (and scipy's Gaussian filter for the drift). Time warps interpolate the joints
+linearly between the two source frames around each new instant (NaN when either is
+missing) and take the label of the nearest source frame.
 """
 
 from __future__ import annotations
