@@ -90,7 +90,7 @@ def test_each_family_keeps_the_unchanged_accuracy_on_held_out_trials(families, n
 def test_one_slow_movement_leaves_every_trial_complete(families):
     """Every trial still gives its result; the accuracy drops by up to 5 points (on these
     five trials 93.4 % unchanged: a rise 0.4x as fast 91.0 %, the sitting down 92.2 %, the
-    turn 91.3 %, the walks 0.5x as fast 94.4 %)."""
+    turn 92.0 %, the walks 0.5x as fast 94.5 %)."""
     base = families["unchanged"].score.frame_accuracy
     for name in ONE_SLOW_MOVEMENT:
         assert families[name].incomplete == 0, name
