@@ -89,6 +89,11 @@ class TugModel:
         """Frames to take off a detector's event found with rates over ``window_s``."""
         return self.window_shift.get(detector, 0.0) * (window_s - self.rate_window_s) * self.fps
 
+    def shift_events(self, events: dict[str, float], window_s: float) -> dict[str, float]:
+        """Detector events (frames) found with rates over ``window_s``, each put back where
+        rates over the training trials' window would have found it (`event_shift_frames`)."""
+        return {d: f - self.event_shift_frames(d, window_s) for d, f in events.items()}
+
     def to_dict(self) -> dict[str, Any]:
         return {"format": FORMAT, "version": VERSION, "fps": self.fps,
                 "fitted_on": self.fitted_on,

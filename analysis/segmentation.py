@@ -231,8 +231,7 @@ def boundaries(sig: TugSignals, bout: Bout, model: TugModel, params: Params
     """The boundary frames of one bout: rules, offsets and voters (None where not found).
     Each event is first put back where rates over the training trials' window would have
     found it (`analysis.model.TugModel.window_shift`)."""
-    events = {d: f - model.event_shift_frames(d, sig.rate_window_s)
-              for d, f in detect_events(sig, bout, params.thresholds).items()}
+    events = model.shift_events(detect_events(sig, bout, params.thresholds), sig.rate_window_s)
     bounds = combine(events, model.offsets_s, sig.fps)
     if model.voters:
         bounds = vote_all(bounds, bout_channels(sig, bout), model.voters, sig.fps)

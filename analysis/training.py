@@ -186,8 +186,7 @@ def fit_model(trials: Sequence[TrainingTrial], fps: float, params: Params | None
     shift, window = window_shift([f[:4] for f in full], params)
     model = replace(model, window_shift=shift, rate_window_s=window)
     canon = [(sig, lab) for _, sig, _, _, lab in full]
-    events = [{d: f - model.event_shift_frames(d, sig.rate_window_s) for d, f in found.items()}
-              for _, sig, _, found, _ in full]
+    events = [model.shift_events(found, sig.rate_window_s) for _, sig, _, found, _ in full]
     offsets = tune_offsets(events, [lab for _, lab in canon], DETECTORS, fps)
     model = replace(model, offsets_s=offsets,
                     fitted_on=dict(fitted_on or {}, trials=len(trials)))
