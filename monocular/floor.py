@@ -15,10 +15,14 @@ the camera's frame. The fit (all vectorised; a few passes):
 3. the plane ``n . x + d = 0`` minimising the contacts' squared heights plus the squared
    tilt from the start direction over its prior (``prior_deg``, one sigma): a 2x2 solve in
    the plane's tangent, repeated from the new normal; then 2 and 3 again;
-4. checks: the contacts' robust height spread (``max_rms_m``); and, for `camera_moved`, the
+4. checks: the contacts' robust height spread (``max_rms_m``); for `camera_moved`, the
    lowest foot's height in the first and last thirds of the take (a camera that moves
    during the take sees the floor move, and the feet leave the plane fitted to all of it,
-   ``max_drift_m``) and the floor's tilt from the body's vertical (``max_tilt_deg``).
+   ``max_drift_m``) and the floor's tilt from the body's vertical (``max_tilt_deg``); and,
+   for `floor_uncertain`, the normal's own uncertainty from the solve (``max_tilt_sd_deg``):
+   feet that rest in one or two places (a person balancing, or sitting through the take)
+   cannot tilt a plane, and the result then leans on the body's vertical, which a person
+   not standing straight does not give to better than 10-20 degrees.
 
 The room frame: z up along the floor normal, origin on the floor below the camera, x the
 camera's viewing direction along the floor, y = z x x (to the left, seen from the camera),
@@ -73,12 +77,14 @@ class FloorSettings:
     max_rms_m: float = 0.08
     max_drift_m: float = 0.15
     max_tilt_deg: float = 30.0
+    max_tilt_sd_deg: float = 7.0
     passes: int = 3
 
     def __post_init__(self) -> None:
         require_positive(self, ("contact_band_m", "foot_band_m", "max_speed_m_s", "prior_deg",
                                 "trunk_prior_deg", "depth_sigma_m", "bin_s", "max_rms_m",
-                                "max_drift_m", "max_tilt_deg"), prefix="floor ")
+                                "max_drift_m", "max_tilt_deg", "max_tilt_sd_deg"),
+                         prefix="floor ")
         require_unit(self, ("min_visibility",))
         if self.min_contacts < 3 or self.passes < 1:
             raise UsageError(f"floor min_contacts must be >= 3 and passes >= 1, got "
@@ -97,6 +103,8 @@ class Floor:
     tilt_from_prior_deg : angle between the fitted normal and that direction.
     drift_m : how far the feet of the first or last third of the take stand from this floor
         (`_drift`; None: not measured).
+    tilt_sd_deg : the normal's uncertainty (1 sigma, degrees) from the contacts' spread and
+        the prior (step 3): large when the feet rest in few places (NaN: not estimated).
     """
 
     normal: FloatArray
@@ -106,6 +114,7 @@ class Floor:
     prior: str
     tilt_from_prior_deg: float
     drift_m: float | None = None
+    tilt_sd_deg: float = float("nan")
 
     @property
     def camera_height_m(self) -> float:
@@ -123,7 +132,7 @@ class Floor:
                 "camera_height_m": r(self.offset_m), "contacts": int(self.contacts.sum()),
                 "contact_rms_m": r(self.rms_m), "up_prior": self.prior,
                 "tilt_from_prior_deg": r(self.tilt_from_prior_deg, 1),
-                "drift_m": r(self.drift_m)}
+                "drift_m": r(self.drift_m), "tilt_sd_deg": r(self.tilt_sd_deg, 1)}
 
 
 @dataclass(frozen=True)
@@ -312,7 +321,7 @@ def fit_floor(points: npt.ArrayLike, fps: float, settings: FloorSettings | None 
         seen = np.asarray(visibility, dtype=np.float64)[:, [int(j) for j in FOOT_POINTS]]
         feet = np.where((seen >= s.min_visibility)[..., None], feet, np.nan)
     speed = _speeds(feet, fps)
-    n, d, contacts, _ = _fit(feet, speed, n0, sigma, fps, s)
+    n, d, contacts, tilt_sd = _fit(feet, speed, n0, sigma, fps, s)
     h = feet[contacts] @ n + d
     rms = float(1.4826 * np.median(np.abs(h - np.median(h))))
     if rms > s.max_rms_m:
@@ -324,7 +333,7 @@ def fit_floor(points: npt.ArrayLike, fps: float, settings: FloorSettings | None 
         warnings.simplefilter("ignore", RuntimeWarning)  # frames without feet
         drift = _drift(feet, n, d)
     tilt = math.degrees(math.acos(float(np.clip(n @ n0, -1.0, 1.0))))
-    return Floor(n, d, contacts, rms, prior, tilt, drift)
+    return Floor(n, d, contacts, rms, prior, tilt, drift, math.degrees(tilt_sd))
 
 
 def _drift(feet: FloatArray, n: FloatArray, d: float) -> float | None:
@@ -363,6 +372,22 @@ def camera_moved(floor: Floor, settings: FloorSettings | None = None) -> str | N
         return None
     return (f"the floor seen by the camera is not one still floor ({why}): the camera "
             "probably moved (or the floor is not flat); positions in the room are unreliable")
+
+
+def floor_uncertain(floor: Floor, settings: FloorSettings | None = None) -> str | None:
+    """A warning when the floor's normal is uncertain by more than ``max_tilt_sd_deg`` (one
+    sigma, `Floor.tilt_sd_deg`), else None. On the pose2sim demo (a person balancing in
+    one place for 1.7 s) each camera's floor is uncertain by 7.7-15 degrees and 4-31 degrees
+    off the calibration's; on the office clip (walking in, sitting, walking out) by 2.2
+    degrees; a synthetic 6 s walk, or a short walk and 3 s sitting, 4.2-4.5 degrees (the
+    solve counts a foot resting through several of its time bins as several samples, so
+    this errs small where a foot rests long in one place)."""
+    s = settings or FloorSettings()
+    if not floor.tilt_sd_deg > s.max_tilt_sd_deg:
+        return None
+    return (f"the floor is uncertain by {floor.tilt_sd_deg:.0f} deg (one sigma; the feet were "
+            "seen resting in too few places to tilt a plane): the vertical, heights over the "
+            "floor and the trunk's inclination may be off by that much or more")
 
 
 def room_frame(floor: Floor) -> RoomFrame:

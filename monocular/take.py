@@ -30,6 +30,7 @@ from monocular.floor import (
     RoomFrame,
     camera_moved,
     fit_floor,
+    floor_uncertain,
     room_frame,
 )
 from monocular.labels import mirror, mirrored_frames
@@ -246,9 +247,8 @@ def process_monocular(keypoints: npt.ArrayLike, world: npt.ArrayLike, camera: Mo
         room = room_frame(floor)
         raw = room.to_room(fitted)
         frame, up = _room_frame(cam.name, camera, floor), ROOM_UP_AXIS
-        moved = camera_moved(floor, s.floor)
-        if moved:
-            notes.append(moved)
+        notes.extend(w for w in (camera_moved(floor, s.floor), floor_uncertain(floor, s.floor))
+                     if w)
     if camera.assumed:
         notes.append("the camera's intrinsics are assumed (no calibration): distances "
                      "towards or away from the camera may be off by about "

@@ -9,7 +9,7 @@ import pytest
 from scipy.spatial.transform import Rotation
 
 from iaso.skeleton import Landmark
-from monocular.floor import FloorError, camera_moved, fit_floor, room_frame
+from monocular.floor import FloorError, camera_moved, fit_floor, floor_uncertain, room_frame
 from tests.monocular.synthetic import TOE_HEIGHT, camera, in_camera, skeleton, walk
 
 FPS = 30.0
@@ -89,3 +89,18 @@ def test_a_camera_that_turns_during_the_take_is_told():
     moved = fit_floor(moving, FPS)
     assert moved.tilt_from_prior_deg > 40.0  # one plane through two floors
     assert "camera probably moved" in camera_moved(moved)
+
+
+def test_feet_resting_in_one_place_leave_the_floor_uncertain_and_say_so():
+    """Stepping on the spot for 2 s (the pose2sim demo's person balances in one place):
+    the contacts cannot tilt a plane and the floor is the trunk's vertical, uncertain by
+    its 15 deg prior; a 6 s walk pins it."""
+    cam = camera()
+    walked = fit_floor(in_camera(cam, skeleton(walk(fps=FPS))), FPS)
+    on_the_spot = fit_floor(in_camera(cam, skeleton(
+        walk(seconds=2.0, fps=FPS, start=(4.0, 0.0), end=(4.01, 0.0)))), FPS)
+    assert walked.tilt_sd_deg < 5.0 and floor_uncertain(walked) is None
+    assert on_the_spot.tilt_sd_deg > 12.0
+    assert "floor is uncertain by 15 deg" in floor_uncertain(on_the_spot)
+    assert on_the_spot.summary()["tilt_sd_deg"] == pytest.approx(on_the_spot.tilt_sd_deg,
+                                                                 abs=0.05)
