@@ -3,16 +3,20 @@ rig's: a single-camera session (``session.json`` ``quality.monocular``).
 
 One camera measures the room at the scale of the body it sees (MediaPipe's average body,
 and, without intrinsics, an assumed focal length), so every distance and speed carries one
-relative uncertainty (`monocular.camera.MonoCamera.distance_uncertainty`, one sigma); times,
-counts and angles do not. Each trial's gait speeds and walk distance get their
-``..._uncertainty`` beside them (the same units, one sigma), the result an ``uncertainty``
-section, and the session's warnings (what the recording cannot be trusted for) join
-``warnings``, so the report shows them.
+relative uncertainty (`monocular.camera.MonoCamera.distance_uncertainty`, one sigma); times
+and counts do not, and the joint angles have their own, larger error (one camera's depth).
+Each trial's gait speeds and walk distance get their ``..._uncertainty`` beside them (the
+same units, one sigma), the result an ``uncertainty`` section, and the session's warnings
+(what the recording cannot be trusted for) join ``warnings``, so the report shows them.
 """
 
 from __future__ import annotations
 
 from typing import Any
+
+#: Knee and hip flexion RMSE of one camera against the same take's four calibrated cameras
+#: (``scripts/evaluate_monocular.py --pose-model heavy``, held-out cameras: 14.5-17.6 deg).
+SINGLE_CAMERA_ANGLE_RMSE_DEG = 15.0
 
 
 def single_camera_uncertainty(monocular: dict[str, Any] | None) -> float | None:
@@ -39,8 +43,10 @@ def add_uncertainty(data: dict[str, Any], relative: float | None,
     }
     data["warnings"].append(
         f"single camera: distances and speeds (gait speed, walk distance, step and stride "
-        f"lengths) are uncertain by about {100 * relative:.0f} % (one sigma); times, steps "
-        "and angles are not affected")
+        f"lengths) are uncertain by about {100 * relative:.0f} % (one sigma); times and step "
+        "counts are not affected; joint angles from one camera are approximate (knee and hip "
+        f"flexion about {SINGLE_CAMERA_ANGLE_RMSE_DEG:.0f} deg RMS against four calibrated "
+        "cameras)")
     for trial in data.get("trials", []):
         m = trial["metrics"]
         speeds = m.get("gait_speed_m_s") or {}

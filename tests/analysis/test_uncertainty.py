@@ -22,6 +22,9 @@ def test_a_single_camera_session_gets_one_sigma_uncertainties_beside_its_distanc
     assert got["uncertainty"]["distances_and_speeds_relative"] == 0.1
     assert got["warnings"][:2] == ["vertical from the body", "the camera's intrinsics are assumed"]
     assert "uncertain by about 10 %" in got["warnings"][2]
+    # one camera's joint angles are not exact: the warning must not say they are
+    assert "joint angles from one camera are approximate (knee and hip flexion about 15 deg" \
+        in got["warnings"][2]
 
 
 def test_a_calibrated_session_keeps_its_figures_and_gets_its_warnings():
