@@ -90,7 +90,8 @@ def run_tug(args: argparse.Namespace) -> int:
     paths = write_report(args.out, data, result, pdf=args.pdf)
     for t in data["trials"]:
         m = t["metrics"]
-        state = "complete" if t["complete"] else "INCOMPLETE (" + "; ".join(t["problems"]) + ")"
+        state = "complete" if t["complete"] else \
+            "INCOMPLETE (" + "; ".join(t["incomplete_because"]) + ")"
         total = "n/a"
         if m["total_time_s"] is not None:
             total = ("at least " if m["total_time_at_least"] else "") + \

@@ -186,7 +186,7 @@ def _total(m: dict[str, Any]) -> str:
 
 
 def _trial_html(t: dict[str, Any]) -> str:
-    state = "complete" if t["complete"] else "INCOMPLETE: " + "; ".join(t["problems"])
+    state = "complete" if t["complete"] else "INCOMPLETE: " + "; ".join(t["incomplete_because"])
     rows = "".join(
         f"<tr><td>{p['phase'].replace('_', ' ')}</td><td>{p['start_s']:.2f}</td>"
         f"<td>{p['end_s']:.2f}</td><td>{p['duration_s']:.2f}</td></tr>" for p in t["phases"])
@@ -344,8 +344,9 @@ def _summary_figure(data: dict[str, Any]) -> Figure:
     lines = ["Timed Up and Go", f"input: {data['input']}",
              f"iaso-mocap {data['software']['version']}", ""]
     for t in data["trials"]:
-        lines.append(f"Trial {t['index'] + 1}: " + ("complete" if t["complete"] else
-                                                     "incomplete: " + "; ".join(t["problems"])))
+        why = "; ".join(t["incomplete_because"])
+        lines.append(f"Trial {t['index'] + 1}: "
+                     + ("complete" if t["complete"] else "incomplete: " + why))
         lines.append(f"  total time: {_total(t['metrics']).replace('&ndash;', '-')}")
         lines += [f"  note: {n}" for n in t["notes"]]
         lines += [f"  {p['phase']:<13} {p['start_s']:7.2f} - {p['end_s']:7.2f} s"

@@ -113,6 +113,27 @@ class Trial:
         return not self.problems and None not in (self.boundaries["start"],
                                                    self.boundaries["seated"])
 
+    def incomplete_because(self) -> list[str]:
+        """Why the trial is not complete, one phrase each (empty when it is): its
+        ``problems``, else the boundaries not found before the first one found and those
+        the recording ends before (a recording that stops mid-trial has no problem, but a
+        reader of "INCOMPLETE" needs to know what is missing)."""
+        if self.complete:
+            return []
+        if self.problems:
+            return list(self.problems)
+        found = [b for b in BOUNDARIES if self.boundaries.get(b) is not None]
+        first = BOUNDARIES.index(found[0]) if found else len(BOUNDARIES)
+        before = [b for b in BOUNDARIES[:first] if self.boundaries.get(b) is None]
+        after = [b for b in BOUNDARIES[first:] if self.boundaries.get(b) is None]
+        out = []
+        if before:
+            out.append("not found: " + ", ".join(b.replace("_", " ") for b in before))
+        if after:
+            out.append("not reached before the recording ends: "
+                       + ", ".join(b.replace("_", " ") for b in after))
+        return out
+
     @property
     def total_is_lower_bound(self) -> bool:
         """True when the recording cuts the trial (see ``cut_by_recording``)."""

@@ -175,6 +175,9 @@ def test_recording_cut_short_gets_a_partial_report(tmp_path, capsys):
     assert "total time at least" in err and "ends before the person is seated" in err
     trial = json.loads((tmp_path / "o" / "tug.json").read_text())["trials"][0]
     assert not trial["complete"] and trial["problems"] == []
+    # "INCOMPLETE" says what is missing, though nothing went wrong
+    assert trial["incomplete_because"] == ["not reached before the recording ends: approach"]
+    assert "INCOMPLETE (not reached before the recording ends: approach)" in err
     assert trial["metrics"]["total_time_at_least"] is True
     assert trial["boundary_status"]["approach"] == "missing"
     assert trial["phases"][-1]["phase"] == "walk_back"
