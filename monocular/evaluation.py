@@ -14,6 +14,7 @@ frames; what is compared, and how:
 
 from __future__ import annotations
 
+import warnings
 from dataclasses import dataclass
 
 import numpy as np
@@ -76,3 +77,50 @@ def rmse(errors: npt.ArrayLike) -> FloatArray:
     n = np.isfinite(e).sum(axis=0)
     with np.errstate(invalid="ignore", divide="ignore"):
         return np.where(n > 0, np.sqrt(np.nansum(e ** 2, axis=0) / n), np.nan)
+
+
+@dataclass(frozen=True)
+class PoseModelErrors:
+    """A pose model's own errors on one camera, against a reference in that camera's frame
+    (`pose_model_errors`): what `monocular.simulate` reproduces.
+
+    depth_rms_m : RMS of the world landmarks' depth relative to the hips minus the
+        reference's, each landmark's constant part over the take taken off (where the model
+        puts a joint inside the body is its skeleton, not noise).
+    depth_corr_s : the lag at which that error's autocorrelation falls under 1/e.
+    pixel_median : median distance (pixels) of the 2D landmarks from the reference's
+        projections.
+    """
+
+    depth_rms_m: float
+    depth_corr_s: float
+    pixel_median: float
+
+
+def pose_model_errors(world: FloatArray, pixels: FloatArray, reference: FloatArray,
+                      matrix: npt.ArrayLike, fps: float,
+                      landmarks: tuple[Landmark, ...] = LIMB_JOINTS) -> PoseModelErrors:
+    """The pose model's errors over ``landmarks``: world landmarks (F, 33, 3, hip-centred,
+    camera axes), undistorted 2D landmarks (F, 33, 2) and the reference (F, 33, 3) in the
+    camera's frame (`PoseModelErrors`)."""
+    idx = [int(j) for j in landmarks]
+    rel_w = world[:, idx, 2] - pelvis(world)[:, None, 2]
+    rel_r = reference[:, idx, 2] - pelvis(reference)[:, None, 2]
+    e = rel_w - rel_r
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", RuntimeWarning)  # a landmark never seen
+        e = e - np.nanmedian(e, axis=0)
+    rms = float(np.sqrt(np.nanmean(e ** 2)))
+    F = e.shape[0]
+    corr = float("nan")
+    for lag in range(1, F // 2):
+        a, b = e[:-lag].ravel(), e[lag:].ravel()
+        ok = np.isfinite(a) & np.isfinite(b)
+        if ok.sum() > 10 and np.corrcoef(a[ok], b[ok])[0, 1] < 1 / np.e:
+            corr = lag / fps
+            break
+    with np.errstate(invalid="ignore", divide="ignore"):
+        h = reference @ np.asarray(matrix, dtype=np.float64).T
+        proj = h[..., :2] / h[..., 2:3]
+    px = np.linalg.norm(pixels[:, idx] - proj[:, idx], axis=-1)
+    return PoseModelErrors(rms, corr, float(np.nanmedian(px)))

@@ -53,7 +53,14 @@ from iaso.paths import SHARED_DATA
 from iaso.rig import Camera, Rig
 from iaso.skeleton import LIMB_JOINTS
 from monocular.camera import MonoCamera
-from monocular.evaluation import Distances, angle_errors, pelvis, rigid_alignment, rmse
+from monocular.evaluation import (
+    Distances,
+    angle_errors,
+    pelvis,
+    pose_model_errors,
+    rigid_alignment,
+    rmse,
+)
 from monocular.labels import mirror
 from monocular.stature import skeleton_stature_m
 from monocular.take import MonocularResult, MonocularSettings, process_monocular
@@ -227,6 +234,10 @@ def evaluate(take: Take, with_height: bool = False) -> dict:
         tag = "" if held else " (tuning camera)"
         print(f"{cam.name}{tag}: {_floor_error(result, own[0], take.rig.up_axis)}; "
               f"{len(result.warnings)} warning(s)")
+        pm = pose_model_errors(world, uv, ref_cam, cam.matrix, take.fps)
+        print(f"  MediaPipe's own errors: depth relative to the hips {100 * pm.depth_rms_m:.1f} "
+              f"cm RMS, wandering over {pm.depth_corr_s:.2f} s; 2D {pm.pixel_median:.1f} px "
+              f"median ({cam.size[1]} px tall)")
         print(f"  pelvis median / p90: {_cm(d['pelvis'])} without alignment, "
               f"{_cm(d['pelvis_aligned'])} after one rigid alignment (limb joints "
               f"{_cm(d['limb_aligned'])}); before: hip-centred, no position")

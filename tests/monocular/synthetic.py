@@ -18,6 +18,7 @@ from scipy.spatial.transform import Rotation
 
 from iaso.rig import Camera
 from iaso.skeleton import Landmark
+from monocular.simulate import pose_model_view
 
 L = Landmark
 THIGH, SHANK, UPPER_ARM, FOREARM = 0.42, 0.40, 0.30, 0.26
@@ -130,14 +131,10 @@ def observe(cam: Camera, points: np.ndarray, *, depth_noise_m: float = 0.0,
             pixel_noise: float = 0.0, seed: int = 0) -> tuple[np.ndarray, np.ndarray]:
     """What MediaPipe would give for ``points`` (F, 33, 3) seen by ``cam``: keypoints (F, 33, 3)
     (pixels, visibility 1) and world landmarks (F, 33, 3) (hip-centred, camera axes), with
-    Gaussian noise on the world landmarks' depth and on the pixels."""
-    rng = np.random.default_rng(seed)
-    Xc = points @ cam.rotation_matrix.T + cam.translation
-    uv = cam.project(points) + rng.normal(0.0, pixel_noise, (*points.shape[:2], 2))
-    kp = np.concatenate([uv, np.ones((*points.shape[:2], 1))], axis=-1)
-    world = Xc - 0.5 * (Xc[:, L.LEFT_HIP] + Xc[:, L.RIGHT_HIP])[:, None]
-    world[..., 2] += rng.normal(0.0, depth_noise_m, world.shape[:2])
-    return kp, world
+    Gaussian noise on the world landmarks' depth and on the pixels, frame to frame
+    (`monocular.simulate.pose_model_view`)."""
+    return pose_model_view(in_camera(cam, points), cam.matrix, depth_sd_m=depth_noise_m,
+                           pixel_sd=pixel_noise, seed=seed)
 
 
 def in_camera(cam: Camera, points: np.ndarray) -> np.ndarray:
