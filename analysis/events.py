@@ -63,6 +63,38 @@ DETECTORS: dict[str, tuple[str, ...]] = {
 }
 
 
+#: Detectors made of the shoulder and hip lines' orientations, left out where those are
+#: noise (`lines_reliable`).
+LINE_DETECTORS = frozenset({"shoulders_rotate", "hips_square", "hips_rotate", "body_rotates"})
+#: While walking straight the shoulder and hip lines lie across the walkway, swinging a few
+#: degrees with the gait: the mean of the two lines' median deviation from the walkway
+#: normal over the walking frames is 2-10 deg on the dev Kinect trials as they are, with
+#: 2 cm of noise or drift, and 14-30 deg when one camera's depth (a pose model's, 8 cm)
+#: orients them (`analysis.variations.seen_by_one_camera`). Over this, they are noise.
+MAX_LINE_NOISE_DEG = 12.0
+
+
+def line_noise_deg(sig: TugSignals) -> float:
+    """How far the shoulder and hip lines lie from across the walkway while the person
+    walks (mean of the two medians over the frames walked at least half the recording's
+    walking pace, the 90th percentile of its speed along the walkway; degrees; NaN
+    without walking)."""
+    v = np.abs(sig.forward_velocity)
+    if not np.isfinite(v).any():
+        return float("nan")
+    walking = v >= max(0.1, 0.5 * float(np.nanpercentile(v, 90)))
+    if not walking.any():
+        return float("nan")
+    return float(np.nanmedian(sig.line_dev_deg[walking]) / 2
+                 + np.nanmedian(sig.hip_line_dev_deg[walking]) / 2)
+
+
+def lines_reliable(noise_deg: float) -> bool:
+    """Whether line orientations of ``noise_deg`` (`line_noise_deg`) are trusted (NaN:
+    nothing to judge by, trusted)."""
+    return not noise_deg > MAX_LINE_NOISE_DEG
+
+
 @dataclass(frozen=True)
 class Bout:
     """One standing bout and its surroundings, frame indices into the recording.

@@ -82,6 +82,8 @@ def result_dict(result: TugResult, input_path: str, frame_ids: npt.ArrayLike,
         "own_tempo": {k: round(v, 3) for k, v in result.canonical.own_tempo.items()},
         "landmark_jitter_m": round(sig.jitter_m, 4),
         "rate_window_s": round(sig.rate_window_s, 3),
+        "line_noise_deg": None if not np.isfinite(result.line_noise_deg)
+        else round(result.line_noise_deg, 1),
         "pauses_s": pauses,
         "untracked_s": [[_time(result, a), _time(result, b)] for a, b in result.untracked],
         "warnings": list(result.warnings),

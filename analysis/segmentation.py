@@ -33,7 +33,14 @@ import numpy.typing as npt
 from scipy.ndimage import binary_closing, binary_opening
 
 from analysis.channels import bout_channels
-from analysis.events import BOUNDARIES, DETECTORS, Bout, Thresholds, detect_events
+from analysis.events import (
+    BOUNDARIES,
+    DETECTORS,
+    LINE_DETECTORS,
+    Bout,
+    Thresholds,
+    detect_events,
+)
 from analysis.features import TugSignals
 from analysis.model import TugModel
 from analysis.pauses import runs, upright_threshold
@@ -247,14 +254,19 @@ def combine(events: dict[str, float], offsets_s: dict[str, float], fps: float
     return out
 
 
-def boundaries(sig: TugSignals, bout: Bout, model: TugModel, params: Params
-               ) -> dict[str, int | None]:
+def boundaries(sig: TugSignals, bout: Bout, model: TugModel, params: Params,
+               lines: bool = True) -> dict[str, int | None]:
     """The boundary frames of one bout: rules, offsets and voters (None where not found).
     Each event is first put back where rates over the training trials' window would have
-    found it (`analysis.model.TugModel.window_shift`)."""
-    events = model.shift_events(detect_events(sig, bout, params.thresholds), sig.rate_window_s)
+    found it (`analysis.model.TugModel.window_shift`). Without ``lines`` (the shoulder and
+    hip lines' orientations are noise, `analysis.events.lines_reliable`) the detectors made
+    of them are left out, and so are the voters, which read them among their channels."""
+    found = detect_events(sig, bout, params.thresholds)
+    if not lines:
+        found = {d: f for d, f in found.items() if d not in LINE_DETECTORS}
+    events = model.shift_events(found, sig.rate_window_s)
     bounds = combine(events, model.offsets_s, sig.fps)
-    if model.voters:
+    if model.voters and lines:
         bounds = vote_all(bounds, bout_channels(sig, bout), model.voters, sig.fps)
     n = len(sig)
     return {k: None if f is None else int(np.clip(f, 0, n)) for k, f in bounds.items()}
@@ -377,7 +389,8 @@ def after_stops(bounds: dict[str, int | None], stops: Sequence[int], sig: TugSig
 
 
 def segment(sig: TugSignals, model: TugModel, params: Params | None = None,
-            stops: Sequence[int] = (), tempo: float = 1.0) -> Segmentation:
+            stops: Sequence[int] = (), tempo: float = 1.0, lines: bool = True
+            ) -> Segmentation:
     """Trials and per-frame phases of a recording in the model's terms.
 
     Parameters
@@ -391,6 +404,8 @@ def segment(sig: TugSignals, model: TugModel, params: Params | None = None,
     tempo : float
         Seconds of the recording per second of ``sig`` (`analysis.canonical.Canonical.tempo`),
         for the sitting time recorded around a trial.
+    lines : bool
+        Whether the shoulder and hip lines' orientations are trusted (`boundaries`).
 
     Returns
     -------
@@ -403,7 +418,7 @@ def segment(sig: TugSignals, model: TugModel, params: Params | None = None,
     trials = []
     bouts = find_bouts(sig, params)
     for k, bout in enumerate(bouts):
-        found = after_stops(boundaries(sig, bout, model, params), stops, sig, params)
+        found = after_stops(boundaries(sig, bout, model, params, lines), stops, sig, params)
         bounds, status, notes, cut_any, cut = _edges(found, bout, k == 0, k == len(bouts) - 1,
                                                      sig, params, tempo)
         phases = _trial_phases(bounds, n)

@@ -16,6 +16,7 @@ import numpy.typing as npt
 
 from analysis.canonical import Canonical, canonicalize
 from analysis.errors import NoPersonError, NoTrialError, TooShortError
+from analysis.events import MAX_LINE_NOISE_DEG, line_noise_deg, lines_reliable
 from analysis.features import TugSignals, compute_signals
 from analysis.metrics import TrialMetrics, trial_metrics
 from analysis.model import TugModel
@@ -67,6 +68,9 @@ class TugResult:
     canonical: Canonical
     untracked: list[tuple[int, int]]
     where: str = "input"
+    #: How far the shoulder and hip lines lie from across the walkway while walking
+    #: (`analysis.events.line_noise_deg`); over `MAX_LINE_NOISE_DEG` they are not used.
+    line_noise_deg: float = float("nan")
 
     @property
     def vertical(self) -> Vertical:
@@ -74,10 +78,16 @@ class TugResult:
 
     @property
     def warnings(self) -> list[str]:
-        """What a user should know: the vertical's warnings and the untracked stretches."""
+        """What a user should know: the vertical's warnings, the untracked stretches and
+        line orientations not used."""
+        lines = [] if lines_reliable(self.line_noise_deg) else [
+            f"{self.where}: while walking, the shoulder and hip lines lie "
+            f"{self.line_noise_deg:.0f} deg from across the walkway (at most "
+            f"{MAX_LINE_NOISE_DEG:g} expected; one camera's depth orients them poorly): the "
+            "turn and the approach to the chair are timed from the walking path alone"]
         return [*self.vertical.warnings,
                 *untracked_warnings(self.untracked, self.timebase.fps, self.where,
-                                    self.timebase.time_of(0))]
+                                    self.timebase.time_of(0)), *lines]
 
     @property
     def timebase(self) -> Timebase:
@@ -161,15 +171,16 @@ def analyse(points: npt.ArrayLike, time_s: npt.ArrayLike | None, up_axis: str | 
     prep = prepare(points, time_s, up_axis, model.fps, where, rate)
     params = params or Params()
     canon, sig = canonicalize(prep.points, UP, model, where, params)
-    seg_c = segment(compute_signals(canon.points, UP, model.fps, where, canon.jitter_m), model,
-                    params, canon.stops, canon.tempo)
+    sig_c = compute_signals(canon.points, UP, model.fps, where, canon.jitter_m)
+    lines = line_noise_deg(sig_c)
+    seg_c = segment(sig_c, model, params, canon.stops, canon.tempo, lines_reliable(lines))
     untracked = untracked_runs(prep.points, model.fps)
     seg = mark_untracked(canon.to_grid(seg_c, sig), untracked, model.fps,
                          prep.timebase.time_of(0))
     _check_trials(sig, seg, where)
     grid_posture = None if posture is None else [posture[r] for r in prep.grid_rows]
     metrics = [trial_metrics(sig, t, grid_posture) for t in seg.trials]
-    return TugResult(sig, seg, metrics, up_axis, prep, canon, untracked, where)
+    return TugResult(sig, seg, metrics, up_axis, prep, canon, untracked, where, lines)
 
 
 def _check_trials(sig: TugSignals, seg: Segmentation, where: str) -> None:

@@ -30,12 +30,12 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 import numpy.typing as npt
-from scipy.ndimage import gaussian_filter1d
 
 from analysis.evaluation import boundary_frames
 from analysis.segmentation import PHASE_CODE
 from analysis.signals import HIPS, midpoint
 from iaso.skeleton import MIRROR_PERMUTATION, Landmark
+from monocular.simulate import wandering
 
 FloatArray = npt.NDArray[np.float64]
 IntArray = npt.NDArray[np.int64]
@@ -227,12 +227,48 @@ def with_drift(rec: Labelled, sd_m: float, corr_s: float, seed: int = 0) -> Labe
     scaled to ``sd_m``. A pose model's landmark errs like this, sliding over the body for a
     fraction of a second, where a depth sensor's noise changes from frame to frame
     (`with_noise`); a derivative window no longer averages it out."""
-    rng = np.random.default_rng(seed)
-    d = gaussian_filter1d(rng.normal(0.0, 1.0, rec.points.shape), corr_s * rec.fps, axis=0,
-                          mode="nearest")
-    d *= sd_m / d.std()
+    d = wandering(np.random.default_rng(seed), rec.points.shape, sd_m, corr_s * rec.fps)
     return replace(rec, points=rec.points + d,
                    name=f"{rec.name} with {100 * sd_m:g} cm of drift over {corr_s:g} s")
+
+
+#: The simulated camera of `seen_by_one_camera`: 1920 x 1080 pixels, 1100 px focal length
+#: (82 deg across), no lens distortion; its intrinsics known, as after ``iaso calibrate
+#: intrinsics``.
+SIM_SIZE = (1920, 1080)
+SIM_FOCAL_PX = 1100.0
+#: Sensor frame (y up, z along the view, x to its left, as the dev Kinect trials') ->
+#: camera frame (x right, y down, z along the view): a half turn about the view.
+_SENSOR_TO_CAMERA = np.diag([-1.0, -1.0, 1.0])
+#: Room frame of a single-camera take (x the view along the floor, y left, z up) -> the
+#: sensor's axes (x left, y up, z along the view).
+_ROOM_TO_SENSOR = np.array([[0.0, 1.0, 0.0], [0.0, 0.0, 1.0], [1.0, 0.0, 0.0]])
+
+
+def seen_by_one_camera(rec: Labelled, depth_sd_m: float, pixel_sd: float, corr_s: float,
+                       seed: int = 0) -> Labelled:
+    """The recording as one camera at the sensor's place would give it: a pose model's 2D
+    and world landmarks with errors of ``pixel_sd`` pixels and ``depth_sd_m`` of relative
+    depth, wandering over ``corr_s`` seconds (`monocular.simulate.pose_model_view`), taken
+    through the single-camera path of ``iaso process`` (`monocular.take.process_monocular`:
+    placement, skeleton fit, floor, room frame, low-pass), and put back in the sensor's axes
+    (y up) from the room frame it found. The recording's frame must be a sensor's (y up, z
+    along its view), as the dev Kinect trials' are. Landmarks the recording lacks (a
+    Kinect's face and heels) are unseen."""
+    from iaso.rig import Camera
+    from monocular.camera import MonoCamera
+    from monocular.simulate import pose_model_view
+    from monocular.take import process_monocular
+
+    K = np.array([[SIM_FOCAL_PX, 0.0, SIM_SIZE[0] / 2], [0.0, SIM_FOCAL_PX, SIM_SIZE[1] / 2],
+                  [0.0, 0.0, 1.0]])
+    kp, world = pose_model_view(rec.points @ _SENSOR_TO_CAMERA, K, depth_sd_m=depth_sd_m,
+                                pixel_sd=pixel_sd, corr_frames=corr_s * rec.fps, seed=seed)
+    camera = MonoCamera(Camera("simulated", SIM_SIZE, K), "simulated camera", assumed=False)
+    res = process_monocular(kp, world, camera, rec.fps, where=rec.name or "recording")
+    pts = res.points @ _ROOM_TO_SENSOR.T if res.room is not None \
+        else res.points @ _SENSOR_TO_CAMERA
+    return replace(rec, points=pts, name=f"{rec.name} seen by one camera")
 
 
 def with_drops(rec: Labelled, fraction: float, seed: int = 0) -> Labelled:
@@ -288,6 +324,7 @@ LATERAL, DEPTH = np.array([1.0, 0.0, 0.0]), np.array([0.0, 0.0, 1.0])
 #: The robustness families of ``scripts/evaluate_tug.py --families``: name to the change
 #: made to a dev trial (recorded by a Kinect looking along the walkway). ``seed`` varies the
 #: random parts per trial.
+ONE_CAMERA = "one camera, pose model's errors"
 FAMILIES: dict[str, Callable[[Labelled, int], Labelled]] = {
     "unchanged": lambda r, s: r,
     "pitched +10 deg": lambda r, s: rotated(r, LATERAL, 10.0),
@@ -326,6 +363,9 @@ FAMILIES: dict[str, Callable[[Labelled, int], Labelled]] = {
                                                         1.0),
     "1 s untracked mid-turn": lambda r, s: with_gap(r, _mid(r, "turn_start", "turn_end"), 1.0),
     "starts mid-rise": lambda r, s: cut(r, _mid(r, "start", "standing")),
+    # the product's own input: one camera where the sensor was, a pose model's errors of the
+    # size measured on the pose2sim demo (`monocular.simulate`), the single-camera path
+    ONE_CAMERA: lambda r, s: seen_by_one_camera(r, 0.08, 3.0, 0.2, seed=s),
     # several at once, as in a real recording: the issue's Parkinson's patient (slow, a long
     # stop before the turn) seen through noisier landmarks, and a long stop in heavy noise
     "0.5x, 6 s stop, 1 cm noise": lambda r, s: with_noise(

@@ -20,7 +20,7 @@ import pytest
 from analysis.heldout import fold_models, prepare_trials, score_family, total_change_s
 from analysis.training import fit_model
 from analysis.tug import analyse
-from analysis.variations import FAMILIES, SPEEDS, Labelled
+from analysis.variations import FAMILIES, ONE_CAMERA, SPEEDS, Labelled, seen_by_one_camera
 from iaso.cli import main
 from iaso.csvio import Pose3DTable, write_pose3d
 from iaso.kinect import KINECT_UP_AXIS, load_kinect_trials
@@ -71,7 +71,8 @@ DRIFT = "2 cm drift over 0.3 s"
 
 
 @pytest.mark.parametrize("name", [n for n in FAMILIES
-                                  if n not in (*ONE_SLOW_MOVEMENT, TURN_UNSEEN, DRIFT)])
+                                  if n not in (*ONE_SLOW_MOVEMENT, TURN_UNSEEN, DRIFT,
+                                               ONE_CAMERA)])
 def test_each_family_keeps_the_unchanged_accuracy_on_held_out_trials(families, name):
     fs, base = families[name], families["unchanged"]
     assert fs.incomplete == 0
@@ -106,6 +107,45 @@ def test_wandering_landmarks_leave_every_trial_complete(families):
     assert fs.score.frame_accuracy >= base.score.frame_accuracy - 0.03
     moved = total_change_s(fs, base)
     assert np.all(np.abs(moved) <= 0.6), moved
+
+
+def test_a_trial_seen_by_one_camera_without_errors_is_where_it_was(recs):
+    """The single-camera path on exact 2D and world landmarks gives the trial back, in the
+    sensor's axes, up to one rigid motion (the room frame is levelled on the floor, the
+    Kinect looks down at it), bone lengths held constant and a 6 Hz low-pass."""
+    from iaso.skeleton import LIMB_JOINTS
+    from monocular.evaluation import rigid_alignment
+
+    rec = recs[0]
+    got = seen_by_one_camera(rec, 0.0, 0.0, 0.0)
+    limb = [int(j) for j in LIMB_JOINTS]
+    aligned = rigid_alignment(got.points, rec.points)
+    err = np.linalg.norm(aligned[:, limb] - rec.points[:, limb], axis=-1)
+    assert np.nanmedian(err) < 0.015 and np.nanpercentile(err, 95) < 0.06
+    pelvis = np.linalg.norm((aligned - rec.points)[:, [23, 24]].mean(axis=1), axis=-1)
+    assert np.nanmedian(pelvis) < 0.01
+    # the sensor's axes: up is +y, within the Kinect's own few degrees of pitch
+    up = np.nanmedian(got.points[:, [11, 12]].mean(1) - got.points[:, [23, 24]].mean(1), 0)
+    assert np.degrees(np.arccos(up[1] / np.linalg.norm(up))) < 20.0
+
+
+def test_one_camera_s_noisy_line_orientations_are_not_used(recs, families):
+    """Through one camera with a pose model's errors (8 cm of relative depth, 3 px, over
+    0.2 s) the shoulder and hip lines lie 14-30 deg from across the walkway while walking,
+    against 2-10 deg as recorded: the line detectors and the voters are left out, and the
+    result says so. Over all 35, held out: 89.9 % of frames (87.2 % with the lines used),
+    against 94.6 % unchanged (scripts/evaluate_tug.py); one of these five trials has no
+    seated boundary (no frame is quiet enough in the noise)."""
+    fs, base = families[ONE_CAMERA], families["unchanged"]
+    assert fs.incomplete <= 1
+    assert fs.score.frame_accuracy >= base.score.frame_accuracy - 0.08  # 85.9 against 93.4
+    model = fit_model(prepare_trials(recs[1:], FPS, KINECT_UP_AXIS), FPS, voters=False)
+    seen = analyse(FAMILIES[ONE_CAMERA](recs[0], 0).points, recs[0].time_s, KINECT_UP_AXIS,
+                   model)
+    recorded = analyse(recs[0].points, recs[0].time_s, KINECT_UP_AXIS, model)
+    assert seen.line_noise_deg > 14.0 and recorded.line_noise_deg < 6.0
+    assert any("timed from the walking path alone" in w for w in seen.warnings)
+    assert not any("walking path alone" in w for w in recorded.warnings)
 
 
 def test_a_second_unseen_mid_turn_leaves_every_trial_complete(families):
