@@ -37,7 +37,10 @@ BOUNDARY_DEFINITIONS: dict[str, str] = {
     "seated": (
         "Seated (turn to sit -> sitting): the pelvis is down and moves vertically slower "
         "than 0.05 m/s, the head is slower than 0.1 m/s with the pelvis down, or the trunk "
-        "rotates slower than 20 deg/s after leaning back 15 deg. Down: within 10 % of the "
+        "rotates slower than 20 deg/s after leaning back 15 deg (where no frame is that "
+        "quiet, the limit is 3 times the rate's own noise while seated after the trial: a "
+        "person sitting still does not move, so that is the landmarks' noise). Down: within "
+        "10 % of the "
         "standing height of the seat: the pelvis's level 2 s after it comes below the "
         "sit/stand midpoint, or its lowest rest after the trial where that is 15 % lower "
         "(a hold on the way down is not the seat)."),

@@ -269,20 +269,50 @@ def _rises_through(x: FloatArray, level: float, start: int, stop: int) -> float:
     return float(start) if np.isnan(below) else below + 1.0
 
 
+#: A settled signal's rate lies within this many of its robust standard deviations while
+#: seated, where no frame is quiet at the detector's own limit (`_settles`).
+SETTLED_SD = 3.0
+
+
+def _noise_level(rate: FloatArray, rest: slice) -> float:
+    """`SETTLED_SD` times the robust standard deviation of ``rate`` over the seated
+    ``rest``: its own noise there (a person sitting still does not move); 0 with under
+    three frames."""
+    r = rate[rest]
+    r = r[np.isfinite(r)]
+    if len(r) < 3:
+        return 0.0
+    return SETTLED_SD * 1.4826 * float(np.median(np.abs(r - np.median(r))))
+
+
+def _settles(quiet_at, level: float, noise: float) -> float:
+    """``quiet_at(limit)``, the first frame quiet under a limit, at ``level``; where no frame
+    is quiet at it (a pose model's landmarks seen by one camera can be noisier than that
+    while seated), at the rate's ``noise`` level (`_noise_level`) if that is higher."""
+    f = quiet_at(level)
+    return quiet_at(noise) if np.isnan(f) and noise > level else f
+
+
 def _seated_events(sig: TugSignals, b: Bout, th: Thresholds) -> dict[str, float]:
     rest = b.rest_after
     low = sig.height_rel < float(np.median(sig.height_rel[rest])) + 0.1
-    dh = np.abs(sig.rate(sig.height_m))
+    dh = sig.rate(sig.height_m)
     dhead = sig.rate(sig.head_height_m)
     pitch = sig.trunk_pitch_deg
+    pitch_rate = np.abs(sig.rate(pitch))
     lo = max(b.rise, b.sit - int(sig.fps))
     peak = lo + int(np.argmax(pitch[lo:min(rest.stop, b.sit + int(sig.fps))]))
-    still = np.abs(sig.rate(pitch)) < th.settle_pitch_rate
     stop = rest.stop
     return {
-        "height_settles": first_true(low & (dh < th.settle_height_rate), b.sit, 1, stop),
-        "head_settles": first_true(low & (sig.head_speed < th.settle_head_speed) &
-                                   (dhead > -th.settle_head_speed), b.sit, 1, stop),
-        "trunk_settles": first_true(
-            still & (pitch < pitch[peak] - th.settle_pitch_drop_deg), peak, 1, stop),
+        "height_settles": _settles(
+            lambda q: first_true(low & (np.abs(dh) < q), b.sit, 1, stop),
+            th.settle_height_rate, _noise_level(dh, rest)),
+        "head_settles": _settles(
+            lambda q: first_true(low & (sig.head_speed < q) & (dhead > -q), b.sit, 1, stop),
+            th.settle_head_speed, _noise_level(dhead, rest)),
+        "trunk_settles": _settles(
+            lambda q: first_true((pitch_rate < q) & (pitch < pitch[peak]
+                                                     - th.settle_pitch_drop_deg),
+                                 peak, 1, stop),
+            th.settle_pitch_rate, _noise_level(sig.rate(pitch), rest)),
     }

@@ -133,12 +133,12 @@ def test_one_camera_s_noisy_line_orientations_are_not_used(recs, families):
     """Through one camera with a pose model's errors (8 cm of relative depth, 3 px, over
     0.2 s) the shoulder and hip lines lie 14-30 deg from across the walkway while walking,
     against 2-10 deg as recorded: the line detectors and the voters are left out, and the
-    result says so. Over all 35, held out: 89.9 % of frames (87.2 % with the lines used),
-    against 94.6 % unchanged (scripts/evaluate_tug.py); one of these five trials has no
-    seated boundary (no frame is quiet enough in the noise)."""
+    result says so. Every trial is complete (the seated limits rise to the noise where no
+    frame is quiet at them). Over all 35, held out: 90.5 % of frames (87.2 % with the lines
+    used), against 94.6 % unchanged (scripts/evaluate_tug.py)."""
     fs, base = families[ONE_CAMERA], families["unchanged"]
-    assert fs.incomplete <= 1
-    assert fs.score.frame_accuracy >= base.score.frame_accuracy - 0.08  # 85.9 against 93.4
+    assert fs.incomplete == 0
+    assert fs.score.frame_accuracy >= base.score.frame_accuracy - 0.06
     model = fit_model(prepare_trials(recs[1:], FPS, KINECT_UP_AXIS), FPS, voters=False)
     seen = analyse(FAMILIES[ONE_CAMERA](recs[0], 0).points, recs[0].time_s, KINECT_UP_AXIS,
                    model)

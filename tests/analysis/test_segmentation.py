@@ -363,3 +363,25 @@ def test_a_rotation_onset_is_where_it_last_rose_through_its_level_before_its_pea
     assert _rises_through(x + 20.0, 15.0, 5, 60) == 5.0  # above it all along: the start
     assert np.isnan(_rises_through(np.full(60, 10.0), 15.0, 0, 60))  # never above
     assert np.isnan(_rises_through(x, 15.0, 20, 20))  # nothing to search
+
+
+def test_seated_limits_rise_to_the_noise_only_where_no_frame_is_quiet_at_them():
+    """A seated detector takes its own limit; only where no frame is that quiet (a pose
+    model's landmarks seen by one camera, noisier than the limit while seated) does it take
+    3 robust deviations of the rate over the seated rest (the `one camera` family of
+    test_kinect: without this, a trial of five had no seated boundary)."""
+    from analysis.events import SETTLED_SD, _noise_level, _settles
+
+    rng = np.random.default_rng(0)
+    rate = np.concatenate([np.linspace(1.0, 0.2, 30), rng.normal(0.0, 0.1, 200)])
+    rest = slice(30, 230)
+    assert _noise_level(rate, rest) == pytest.approx(SETTLED_SD * 0.1, rel=0.1)
+    assert _noise_level(rate, slice(0, 2)) == 0.0
+
+    def quiet_at(limit):  # first frame of the settling ramp under the limit
+        below = np.nonzero(np.abs(rate[:30]) < limit)[0]
+        return float(below[0]) if len(below) else float("nan")
+
+    assert _settles(quiet_at, 0.5, 0.3) == quiet_at(0.5)  # found at its own limit
+    assert np.isnan(quiet_at(0.1)) and _settles(quiet_at, 0.1, 0.3) == quiet_at(0.3)
+    assert np.isnan(_settles(quiet_at, 0.1, 0.05))  # the noise is lower: nothing to raise
