@@ -100,7 +100,7 @@ def test_one_slow_movement_leaves_every_trial_complete(families):
 
 def test_wandering_landmarks_leave_every_trial_complete(families):
     """Every trial still gives its result, 1-2 points of frames lower (on these five trials
-    92.5 % against 93.4 %; over all 35, held out, 92.7 % against 94.6 %, seated 0.10 s late
+    92.4 % against 93.4 %; over all 35, held out, 92.6 % against 94.6 %, seated 0.09 s late
     and the approach 0.08 s early on average: scripts/evaluate_tug.py)."""
     fs, base = families[DRIFT], families["unchanged"]
     assert fs.incomplete == 0
@@ -134,11 +134,12 @@ def test_one_camera_s_noisy_line_orientations_are_not_used(recs, families):
     0.2 s) the shoulder and hip lines lie 14-30 deg from across the walkway while walking,
     against 2-10 deg as recorded: the line detectors and the voters are left out, and the
     result says so. Every trial is complete (the seated limits rise to the noise where no
-    frame is quiet at them). Over all 35, held out: 90.5 % of frames (87.2 % with the lines
-    used), against 94.6 % unchanged (scripts/evaluate_tug.py)."""
+    frame is quiet at them). On these five trials 90.7 % against 93.4 %; over all 35, held
+    out: 90.5 % of frames (87.2 % with the lines used), against 94.6 % unchanged
+    (scripts/evaluate_tug.py)."""
     fs, base = families[ONE_CAMERA], families["unchanged"]
     assert fs.incomplete == 0
-    assert fs.score.frame_accuracy >= base.score.frame_accuracy - 0.06
+    assert fs.score.frame_accuracy >= base.score.frame_accuracy - 0.05
     model = fit_model(prepare_trials(recs[1:], FPS, KINECT_UP_AXIS), FPS, voters=False)
     seen = analyse(FAMILIES[ONE_CAMERA](recs[0], 0).points, recs[0].time_s, KINECT_UP_AXIS,
                    model)
