@@ -45,6 +45,7 @@ import numpy as np
 import numpy.typing as npt
 
 from analysis.features import TugSignals
+from iaso.stats import robust_sd
 
 FloatArray = npt.NDArray[np.float64]
 BoolArray = npt.NDArray[np.bool_]
@@ -282,7 +283,7 @@ def _noise_level(rate: FloatArray, rest: slice) -> float:
     r = r[np.isfinite(r)]
     if len(r) < 3:
         return 0.0
-    return SETTLED_SD * 1.4826 * float(np.median(np.abs(r - np.median(r))))
+    return SETTLED_SD * robust_sd(r)
 
 
 def _settles(quiet_at, level: float, noise: float) -> float:

@@ -16,6 +16,7 @@ from scipy.signal import savgol_filter
 
 from analysis.errors import LandmarkError
 from iaso.skeleton import Landmark
+from iaso.stats import robust_sd
 
 FloatArray = npt.NDArray[np.float64]
 
@@ -98,7 +99,7 @@ def jitter_m(points: FloatArray) -> float:
     d2 = d2[np.isfinite(d2).all(axis=(1, 2))]
     if not len(d2):
         return 0.0
-    mad = 1.4826 * np.median(np.abs(d2 - np.median(d2, axis=0)), axis=0)
+    mad = robust_sd(d2, axis=0)
     return float(np.median(mad) / np.sqrt(6.0))
 
 

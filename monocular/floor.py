@@ -40,6 +40,7 @@ import numpy.typing as npt
 
 from iaso.errors import IasoError, UsageError, require_positive, require_unit
 from iaso.skeleton import Landmark
+from iaso.stats import robust_sd
 from kinematics.angles import ANGLE_NAMES, joint_angles
 from triangulation.filters import butterworth_zero_phase
 
@@ -323,7 +324,7 @@ def fit_floor(points: npt.ArrayLike, fps: float, settings: FloorSettings | None 
     speed = _speeds(feet, fps)
     n, d, contacts, tilt_sd = _fit(feet, speed, n0, sigma, fps, s)
     h = feet[contacts] @ n + d
-    rms = float(1.4826 * np.median(np.abs(h - np.median(h))))
+    rms = robust_sd(h)
     if rms > s.max_rms_m:
         raise FloorError(f"the foot contacts do not lie on one plane (height spread "
                          f"{100 * rms:.0f} cm, at most {100 * s.max_rms_m:.0f} cm expected)")
