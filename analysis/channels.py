@@ -19,6 +19,18 @@ CHANNELS = ("height_rel", "height_rate", "trunk_pitch", "trunk_pitch_rate", "hea
             "turn_rate", "head_height_rate", "head_forward_velocity", "head_height_rel",
             "from_seat_m", "to_far_point_m", "travel_direction")
 
+#: The channels made of the shoulder and hip lines' orientations, which one camera's depth
+#: turns to noise (`analysis.events.lines_reliable`).
+LINE_CHANNELS = ("shoulder_line_dev", "hip_line_dev", "turn_rate")
+#: The other channels, in `CHANNELS` order: what the voters read where the lines are noise.
+CHANNELS_WITHOUT_LINES = tuple(c for c in CHANNELS if c not in LINE_CHANNELS)
+_WITHOUT_LINES = [CHANNELS.index(c) for c in CHANNELS_WITHOUT_LINES]
+
+
+def without_lines(chans: FloatArray) -> FloatArray:
+    """`channels` (N, len(CHANNELS)) without the `LINE_CHANNELS` columns."""
+    return chans[:, _WITHOUT_LINES]
+
 
 def bout_channels(sig: TugSignals, bout: Bout) -> FloatArray:
     """`channels` with the seat and the turn point of one standing bout."""

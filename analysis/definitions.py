@@ -53,8 +53,9 @@ BOUNDARY_RULE = (
     "0.2 s by the votes of the frames within 0.4 s of it (a linear model of the body "
     "signals around it, also learnt). Where the shoulder and hip lines lie more than 12 "
     "deg from across the walkway while the person walks (their orientations are then "
-    "noise, as one camera's depth gives them), the events made of them and the votes "
-    "are not used: the turn and the approach are timed from the walking path alone. "
+    "noise, as one camera's depth gives them), the events made of them are not used and "
+    "the votes read every signal but them: the turn and the approach are timed from the "
+    "walking path alone. "
     "The events are found on a copy of the recording "
     "with the stops taken out and the tempo brought to that of the labelled trials; the "
     "boundaries are then put back on the recording's own time line.")

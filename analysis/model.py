@@ -1,12 +1,15 @@
 """The TUG model file: everything the segmentation learned, in one versioned JSON file.
 
-Five things are learned from labelled trials (`analysis.training.fit_model`), all small
+Five kinds of things are learned from labelled trials (`analysis.training.fit_model`), all small
 and inspectable:
 
 * ``offsets_s``: per event detector (`analysis.events.DETECTORS`), the seconds from its
   physical event to where labellers put the boundary (their convention);
 * ``voters``: per boundary, a ridge regression of the body signals around it
-  (`analysis.voting`), which moves the boundary by at most a fraction of a second;
+  (`analysis.voting`), which moves the boundary by at most a fraction of a second; and
+  ``voters_without_lines``, the same fitted on every signal but the shoulder and hip
+  lines' orientations (`analysis.channels.LINE_CHANNELS`), used where those are noise
+  (`analysis.events.lines_reliable`);
 * ``tempo_reference_s``: the median durations of the rise, the sitting down and the whole
   trial over the training trials, so that a recording can be brought to their tempo
   (`analysis.tempo`);
@@ -37,7 +40,7 @@ from typing import Any
 
 import numpy as np
 
-from analysis.channels import CHANNELS
+from analysis.channels import CHANNELS, CHANNELS_WITHOUT_LINES
 from analysis.errors import ModelFileError
 from analysis.events import BOUNDARIES, DETECTORS
 from analysis.tempo import MOVEMENTS, OWN_ONLY
@@ -45,9 +48,10 @@ from analysis.voting import LAGS_S, Voter, voter_from_dict, voter_to_dict
 from iaso.privacy import output_file
 
 #: Format name and version of the file; a file of another version is refused (version 3
-#: added the tempo windows, version 4 the window shifts).
+#: added the tempo windows, version 4 the window shifts, version 5 the voters without the
+#: line channels).
 FORMAT = "iaso-tug-model"
-VERSION = 4
+VERSION = 5
 #: The movements with a tempo window (`TugModel.tempo_windows`).
 WINDOWED = ("rise", "turn", "sit")
 #: The model fitted on the 35 labelled Kinect dev trials, shipped with the package.
@@ -63,6 +67,7 @@ class TugModel:
     fps : frame rate the model works at (recordings are resampled to it).
     offsets_s : detector name to seconds added to its event.
     voters : boundary name to its `Voter`.
+    voters_without_lines : the same, reading `CHANNELS_WITHOUT_LINES`.
     tempo_reference_s : movement name (`analysis.tempo.MOVEMENTS`, and `OWN_ONLY` timed
         for its own tempo only) to its reference duration; empty: recordings are not
         brought to a reference tempo.
@@ -84,6 +89,7 @@ class TugModel:
     tempo_windows: dict[str, tuple[float, float]] = field(default_factory=dict)
     window_shift: dict[str, float] = field(default_factory=dict)
     rate_window_s: float = 0.3
+    voters_without_lines: dict[str, Voter] = field(default_factory=dict)
 
     def event_shift_frames(self, detector: str, window_s: float) -> float:
         """Frames to take off a detector's event found with rates over ``window_s``."""
@@ -104,8 +110,9 @@ class TugModel:
                 "offsets_s": {k: round(v, 4) for k, v in self.offsets_s.items()},
                 "rate_window_s": round(self.rate_window_s, 6),
                 "window_shift": {k: round(v, 4) for k, v in self.window_shift.items()},
-                "voters": {"channels": list(CHANNELS), "lags_s": [round(v, 6) for v in LAGS_S],
-                           "boundaries": {k: voter_to_dict(v) for k, v in self.voters.items()}}}
+                "voters": _voters_dict(self.voters, CHANNELS),
+                "voters_without_lines": _voters_dict(self.voters_without_lines,
+                                                     CHANNELS_WITHOUT_LINES)}
 
     @classmethod
     def from_dict(cls, data: Any, where: str = "model") -> TugModel:
@@ -124,6 +131,7 @@ class TugModel:
             shift = {str(k): float(v) for k, v in data["window_shift"].items()}
             rate_window = float(data["rate_window_s"])
             vdata = data["voters"]
+            ldata = data["voters_without_lines"]
             fitted_on = dict(data.get("fitted_on", {}))
         except (KeyError, TypeError, ValueError, AttributeError, IndexError) as err:
             raise ModelFileError(f"{where}: missing or malformed field {err}") from err
@@ -146,18 +154,9 @@ class TugModel:
                 k for k, v in windows.items() if not (np.isfinite(v).all() and min(v) >= 0)]:
             raise ModelFileError(f"{where}: tempo_windows must give two durations (before, "
                                  f"after; >= 0) for {', '.join(WINDOWED)}; bad: {unknown}")
-        if not isinstance(vdata, dict) or vdata.get("channels") != list(CHANNELS) or \
-                [round(v, 6) for v in vdata.get("lags_s", [])] != [round(v, 6) for v in LAGS_S]:
-            raise ModelFileError(f"{where}: voters.channels/lags_s differ from this software's "
-                                 f"{list(CHANNELS)} / {list(LAGS_S)}")
-        boundaries = vdata.get("boundaries", {})
-        if not isinstance(boundaries, dict) or (unknown := sorted(set(boundaries) -
-                                                                  set(BOUNDARIES))):
-            raise ModelFileError(f"{where}: voters.boundaries must be named by "
-                                 f"{', '.join(BOUNDARIES)}")
-        voters = {k: voter_from_dict(v, f"{where}: voters.boundaries.{k}")
-                  for k, v in boundaries.items()}
-        return cls(fps, offsets, voters, tempo, fitted_on, windows, shift, rate_window)
+        voters = _voters_from(vdata, CHANNELS, f"{where}: voters")
+        without = _voters_from(ldata, CHANNELS_WITHOUT_LINES, f"{where}: voters_without_lines")
+        return cls(fps, offsets, voters, tempo, fitted_on, windows, shift, rate_window, without)
 
     def save(self, path: str | os.PathLike[str]) -> None:
         """Write the model (aside, then renamed over ``path``)."""
@@ -179,3 +178,22 @@ class TugModel:
         except ValueError as err:
             raise ModelFileError(f"{path}: not valid JSON ({err})") from err
         return cls.from_dict(data, str(path))
+
+
+def _voters_dict(voters: dict[str, Voter], channels: tuple[str, ...]) -> dict[str, Any]:
+    return {"channels": list(channels), "lags_s": [round(v, 6) for v in LAGS_S],
+            "boundaries": {k: voter_to_dict(v) for k, v in voters.items()}}
+
+
+def _voters_from(data: Any, channels: tuple[str, ...], where: str) -> dict[str, Voter]:
+    """One set of voters (`_voters_dict` data) reading ``channels``; `ModelFileError`
+    naming ``where`` and the field."""
+    if not isinstance(data, dict) or data.get("channels") != list(channels) or \
+            [round(v, 6) for v in data.get("lags_s", [])] != [round(v, 6) for v in LAGS_S]:
+        raise ModelFileError(f"{where}: channels/lags_s differ from this software's "
+                             f"{list(channels)} / {list(LAGS_S)}")
+    boundaries = data.get("boundaries", {})
+    if not isinstance(boundaries, dict) or sorted(set(boundaries) - set(BOUNDARIES)):
+        raise ModelFileError(f"{where}: boundaries must be named by {', '.join(BOUNDARIES)}")
+    return {k: voter_from_dict(v, f"{where}.boundaries.{k}", len(channels))
+            for k, v in boundaries.items()}

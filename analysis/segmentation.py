@@ -32,7 +32,7 @@ import numpy as np
 import numpy.typing as npt
 from scipy.ndimage import binary_closing, binary_opening
 
-from analysis.channels import bout_channels
+from analysis.channels import bout_channels, without_lines
 from analysis.events import (
     BOUNDARIES,
     DETECTORS,
@@ -260,14 +260,17 @@ def boundaries(sig: TugSignals, bout: Bout, model: TugModel, params: Params,
     Each event is first put back where rates over the training trials' window would have
     found it (`analysis.model.TugModel.window_shift`). Without ``lines`` (the shoulder and
     hip lines' orientations are noise, `analysis.events.lines_reliable`) the detectors made
-    of them are left out, and so are the voters, which read them among their channels."""
+    of them are left out, and the voters fitted without the line channels vote."""
     found = detect_events(sig, bout, params.thresholds)
     if not lines:
         found = {d: f for d, f in found.items() if d not in LINE_DETECTORS}
     events = model.shift_events(found, sig.rate_window_s)
     bounds = combine(events, model.offsets_s, sig.fps)
-    if model.voters and lines:
+    if lines and model.voters:
         bounds = vote_all(bounds, bout_channels(sig, bout), model.voters, sig.fps)
+    elif not lines and model.voters_without_lines:
+        bounds = vote_all(bounds, without_lines(bout_channels(sig, bout)),
+                          model.voters_without_lines, sig.fps)
     n = len(sig)
     return {k: None if f is None else int(np.clip(f, 0, n)) for k, f in bounds.items()}
 

@@ -12,7 +12,8 @@ tempo) and learns, on those canonical trials:
    (`analysis.evaluation.tune_offsets`);
 3. how far each detector's event moves per second of longer derivative window
    (`window_shift`: what a noisy recording's longer window does to it);
-4. the boundary voters (`analysis.voting`), on the frames around each labelled boundary.
+4. the boundary voters (`analysis.voting`), on the frames around each labelled boundary,
+   with every channel and without the line channels (`analysis.channels.without_lines`).
 
 Held-out scores come from fitting on the training trials of a split only
 (``scripts/evaluate_tug.py --kfold``).
@@ -28,7 +29,7 @@ import numpy as np
 import numpy.typing as npt
 
 from analysis.canonical import Canonical, at_model_tempo, compressed_spans, set_aside_pauses
-from analysis.channels import bout_channels, channels
+from analysis.channels import bout_channels, channels, without_lines
 from analysis.evaluation import boundary_frames, tune_offsets
 from analysis.events import BOUNDARIES, DETECTORS, Bout, detect_events
 from analysis.features import TugSignals, compute_signals
@@ -192,6 +193,8 @@ def fit_model(trials: Sequence[TrainingTrial], fps: float, params: Params | None
                     fitted_on=dict(fitted_on or {}, trials=len(trials)))
     if voters:
         chans = [_first_bout_channels(sig, params) for sig, _ in canon]
-        model = replace(model, voters=fit_voters(chans, [boundary_frames(lab) for _, lab in
-                                                         canon], fps))
+        truths = [boundary_frames(lab) for _, lab in canon]
+        model = replace(model, voters=fit_voters(chans, truths, fps),
+                        voters_without_lines=fit_voters([without_lines(c) for c in chans],
+                                                        truths, fps))
     return model

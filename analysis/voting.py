@@ -150,10 +150,10 @@ def voter_to_dict(v: Voter) -> dict[str, Any]:
             "coef": np.round(v.coef, 7).tolist()}
 
 
-def voter_from_dict(d: dict[str, Any], where: str) -> Voter:
+def voter_from_dict(d: dict[str, Any], where: str, n_channels: int = len(CHANNELS)) -> Voter:
     """A voter from `voter_to_dict` numbers; `ModelFileError` naming ``where`` when they
-    do not fit `CHANNELS` and `LAGS_S`."""
-    size = len(CHANNELS) * len(LAGS_S)
+    do not fit ``n_channels`` channels (`CHANNELS` by default) and `LAGS_S`."""
+    size = n_channels * len(LAGS_S)
     try:
         arrs = [np.asarray(d[k], float) for k in ("mean", "scale", "coef")]
         intercept, radius = float(d["intercept_s"]), float(d["radius_s"])
@@ -161,7 +161,7 @@ def voter_from_dict(d: dict[str, Any], where: str) -> Voter:
         raise ModelFileError(f"{where}: not a boundary voter ({err})") from err
     if any(a.shape != (size,) or not np.isfinite(a).all() for a in arrs):
         raise ModelFileError(f"{where}: mean, scale and coef must be {size} finite numbers "
-                             f"each ({len(CHANNELS)} channels x {len(LAGS_S)} lags)")
+                             f"each ({n_channels} channels x {len(LAGS_S)} lags)")
     if not (np.isfinite(intercept) and np.isfinite(radius) and radius > 0):
         raise ModelFileError(f"{where}: intercept_s must be finite and radius_s positive")
     return Voter(arrs[0], arrs[1], arrs[2], intercept, radius)

@@ -132,14 +132,15 @@ def test_a_trial_seen_by_one_camera_without_errors_is_where_it_was(recs):
 def test_one_camera_s_noisy_line_orientations_are_not_used(recs, families):
     """Through one camera with a pose model's errors (8 cm of relative depth, 3 px, over
     0.2 s) the shoulder and hip lines lie 14-30 deg from across the walkway while walking,
-    against 2-10 deg as recorded: the line detectors and the voters are left out, and the
-    result says so. Every trial is complete (the seated limits rise to the noise where no
-    frame is quiet at them). On these five trials 90.7 % against 93.4 %; over all 35, held
-    out: 90.5 % of frames (87.2 % with the lines used), against 94.6 % unchanged
+    against 2-10 deg as recorded: the line detectors are left out, the voters fitted
+    without the line channels vote, and the result says so. Every trial is complete (the
+    seated limits rise to the noise where no frame is quiet at them). On these five trials
+    92.3 % against 93.4 % (90.7 % with no voters there); over all 35, held out: 91.4 % of
+    frames (87.2 % with the lines used, 90.5 % with no voters), against 94.6 % unchanged
     (scripts/evaluate_tug.py)."""
     fs, base = families[ONE_CAMERA], families["unchanged"]
     assert fs.incomplete == 0
-    assert fs.score.frame_accuracy >= base.score.frame_accuracy - 0.05
+    assert fs.score.frame_accuracy >= base.score.frame_accuracy - 0.02
     model = fit_model(prepare_trials(recs[1:], FPS, KINECT_UP_AXIS), FPS, voters=False)
     seen = analyse(FAMILIES[ONE_CAMERA](recs[0], 0).points, recs[0].time_s, KINECT_UP_AXIS,
                    model)

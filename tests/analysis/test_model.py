@@ -7,7 +7,7 @@ import json
 import numpy as np
 import pytest
 
-from analysis.channels import CHANNELS
+from analysis.channels import CHANNELS, CHANNELS_WITHOUT_LINES
 from analysis.errors import ModelFileError
 from analysis.events import BOUNDARIES, DETECTORS
 from analysis.model import FORMAT, SHIPPED_MODEL, VERSION, TugModel
@@ -42,6 +42,10 @@ def test_the_shipped_model_says_what_it_was_fitted_on(model):
     assert model.fitted_on["trials"] == 35
     assert len(model.fitted_on["sha256"]) == 64
     assert all(v.coef.shape == (len(CHANNELS) * len(LAGS_S),) for v in model.voters.values())
+    # and the voters of recordings whose shoulder and hip lines are noise, without them
+    assert set(model.voters_without_lines) == set(BOUNDARIES)
+    assert all(v.coef.shape == (len(CHANNELS_WITHOUT_LINES) * len(LAGS_S),)
+               for v in model.voters_without_lines.values())
 
 
 def test_round_trip(model, tmp_path):
@@ -58,6 +62,8 @@ def test_round_trip(model, tmp_path):
     for name, v in model.voters.items():
         np.testing.assert_allclose(back.voters[name].coef, v.coef, atol=1e-6)
         assert back.voters[name].radius_s == v.radius_s
+    for name, v in model.voters_without_lines.items():
+        np.testing.assert_allclose(back.voters_without_lines[name].coef, v.coef, atol=1e-6)
     assert not (tmp_path / "m.json.tmp").exists()
 
 
@@ -76,7 +82,7 @@ def _edit(data: dict, path: str, value: object) -> dict:
 
 @pytest.mark.parametrize(("path", "value", "message"), [
     ("format", "x", r"not a TUG model file \(format must be 'iaso-tug-model'\)"),
-    ("version", 3, r"model version 3; this software reads version 4"),
+    ("version", 4, r"model version 4; this software reads version 5"),
     ("fps", -3, r"fps must be positive"),
     ("offsets_s", KeyError, r"missing or malformed field 'offsets_s'"),
     ("offsets_s.head_moves", "soon", r"missing or malformed field"),
@@ -91,8 +97,13 @@ def _edit(data: dict, path: str, value: object) -> dict:
                                  r"\['wobble'\]"),
     ("window_shift.head_settles", "late", r"missing or malformed field"),
     ("rate_window_s", 0.0, r"rate_window_s must be positive, got 0.0"),
-    ("voters.channels", ["x"], r"voters\.channels/lags_s differ"),
-    ("voters.boundaries.lunch", {}, r"voters\.boundaries must be named by"),
+    ("voters.channels", ["x"], r"voters: channels/lags_s differ"),
+    ("voters.boundaries.lunch", {}, r"voters: boundaries must be named by"),
+    ("voters_without_lines", KeyError, r"missing or malformed field 'voters_without_lines'"),
+    ("voters_without_lines.channels", list(CHANNELS),
+     r"voters_without_lines: channels/lags_s differ"),
+    ("voters_without_lines.boundaries.seated.coef", [1.0],
+     r"voters_without_lines\.boundaries\.seated: mean, scale and coef must be 117 finite"),
     ("voters.boundaries.start.coef", [1.0], r"voters\.boundaries\.start: mean, scale and coef "
                                             r"must be 144 finite numbers"),
     ("voters.boundaries.start.radius_s", -1,
