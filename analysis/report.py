@@ -22,6 +22,7 @@ from analysis.definitions import (
     TEMPO_DEFINITION,
     VERTICAL_DEFINITION,
 )
+from analysis.events import lines_reliable
 from analysis.metrics import ankle_separation, step_frames, turn_angle_deg
 from analysis.segmentation import PHASE_CODE, PHASES
 from analysis.signals import derivative
@@ -185,6 +186,15 @@ def _total(m: dict[str, Any]) -> str:
     return ("at least " if m["total_time_at_least"] else "") + f"{m['total_time_s']:.2f} s"
 
 
+def _lines(data: dict[str, Any]) -> str:
+    """The shoulder and hip lines' deviation while walking, and whether it was used."""
+    deg = data.get("line_noise_deg")
+    if deg is None:
+        return ""
+    used = "used" if lines_reliable(deg) else "not used, too noisy"
+    return f", shoulder and hip lines {deg:.0f} deg from across the walkway ({used})"
+
+
 def _trial_html(t: dict[str, Any]) -> str:
     state = "complete" if t["complete"] else "INCOMPLETE: " + "; ".join(t["incomplete_because"])
     rows = "".join(
@@ -286,7 +296,7 @@ def _recording_html(data: dict[str, Any]) -> str:
             f"{data['frames']} rows, {data['duration_s']:.1f} s (analysed at {data['fps']:g} "
             f"frames/s), leg length {data['leg_length_m']:.2f} m, landmark jitter "
             f"{1000 * data['landmark_jitter_m']:.1f} mm (rates over "
-            f"{data['rate_window_s']:.2f} s)<br>"
+            f"{data['rate_window_s']:.2f} s){_lines(data)}<br>"
             f"{vert}; tempo {data['tempo_factor']:.2f}x the labelled trials'{own}; "
             f"standing stops: {pauses}<br>"
             f"Software: iaso-mocap {html.escape(data['software']['version'])}</p>"

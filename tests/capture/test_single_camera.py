@@ -79,6 +79,12 @@ def test_iaso_tug_runs_on_the_single_camera_session(office, tmp_path):
     assert main(["-q", "tug", str(out), "--out", str(tmp_path / "tug")]) == 0
     result = json.loads((tmp_path / "tug" / "tug.json").read_text())
     assert result["up_axis_hint"] == "+z" and result["trials"]
+    # one frontal camera orients the shoulder and hip lines by MediaPipe's depth: while he
+    # walks in and out they lie 13 deg from across his path (a Kinect's: 2-10), so the
+    # turn and approach would be timed from the path alone, and the report says so
+    assert result["line_noise_deg"] > 12.0
+    assert any("walking path alone" in w for w in result["warnings"])
+    assert "(not used, too noisy)" in (tmp_path / "tug" / "report.html").read_text()
 
 
 def _session(folder: Path, width: int = 640, height: int = 480) -> Path:
