@@ -380,9 +380,11 @@ def floor_uncertain(floor: Floor, settings: FloorSettings | None = None) -> str 
     sigma, `Floor.tilt_sd_deg`), else None. On the pose2sim demo (a person balancing in
     one place for 1.7 s) each camera's floor is uncertain by 7.7-15 degrees and 4-31 degrees
     off the calibration's; on the office clip (walking in, sitting, walking out) by 2.2
-    degrees; a synthetic 6 s walk, or a short walk and 3 s sitting, 4.2-4.5 degrees (the
-    solve counts a foot resting through several of its time bins as several samples, so
-    this errs small where a foot rests long in one place)."""
+    degrees; a synthetic 6 s walk, or a short walk and 3 s sitting, 4.2-4.5 degrees. The
+    figure errs small where the feet's depths err together (one view's depth of two feet
+    side by side is not independent, as the solve takes it): cam01's floor is 31 degrees
+    off with 8.8 of sigma. Merging a foot's time bins that rest in one place changes it
+    by under 1 degree there."""
     s = settings or FloorSettings()
     if not floor.tilt_sd_deg > s.max_tilt_sd_deg:
         return None
