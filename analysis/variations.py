@@ -260,8 +260,7 @@ def seen_by_one_camera(rec: Labelled, depth_sd_m: float, pixel_sd: float, corr_s
     from monocular.simulate import pose_model_view
     from monocular.take import process_monocular
 
-    K = np.array([[SIM_FOCAL_PX, 0.0, SIM_SIZE[0] / 2], [0.0, SIM_FOCAL_PX, SIM_SIZE[1] / 2],
-                  [0.0, 0.0, 1.0]])
+    K = _sim_matrix()
     kp, world = pose_model_view(rec.points @ _SENSOR_TO_CAMERA, K, depth_sd_m=depth_sd_m,
                                 pixel_sd=pixel_sd, corr_frames=corr_s * rec.fps, seed=seed)
     camera = MonoCamera(Camera("simulated", SIM_SIZE, K), "simulated camera", assumed=False)
@@ -269,6 +268,55 @@ def seen_by_one_camera(rec: Labelled, depth_sd_m: float, pixel_sd: float, corr_s
     pts = res.points @ _ROOM_TO_SENSOR.T if res.room is not None \
         else res.points @ _SENSOR_TO_CAMERA
     return replace(rec, points=pts, name=f"{rec.name} seen by one camera")
+
+
+def _sim_matrix() -> FloatArray:
+    return np.array([[SIM_FOCAL_PX, 0.0, SIM_SIZE[0] / 2], [0.0, SIM_FOCAL_PX, SIM_SIZE[1] / 2],
+                     [0.0, 0.0, 1.0]])
+
+
+#: Where the two simulated cameras of `seen_by_two_cameras` look: a point this far along the
+#: sensor's view (the far end of a 3 m walkway seen from 1 m behind the chair).
+SIM_CONVERGE_M = 4.0
+
+
+def two_camera_rig(baseline_m: float):
+    """Two of the simulated cameras (`SIM_SIZE`, `SIM_FOCAL_PX`) at the sensor's place,
+    ``baseline_m`` apart across its view, each turned in to look at the point
+    `SIM_CONVERGE_M` along it; world frame: the sensor's (y up)."""
+    from scipy.spatial.transform import Rotation
+
+    from iaso.rig import Camera, Rig
+
+    cams = []
+    for k, x in enumerate((-baseline_m / 2, baseline_m / 2)):
+        R = Rotation.from_euler("y", -np.arctan2(x, SIM_CONVERGE_M)).as_matrix() \
+            @ _SENSOR_TO_CAMERA
+        cams.append(Camera(f"cam{k}", SIM_SIZE, _sim_matrix(), np.zeros(5),
+                           Rotation.from_matrix(R).as_rotvec(), -R @ np.array([x, 0.0, 0.0])))
+    return Rig(cams, "sensor", "+y")
+
+
+def seen_by_two_cameras(rec: Labelled, baseline_m: float, depth_sd_m: float, pixel_sd: float,
+                        corr_s: float, seed: int = 0) -> Labelled:
+    """The recording as a calibrated pair at the sensor's place would give it
+    (`two_camera_rig`): each camera's pose-model landmarks with the errors of
+    `seen_by_one_camera`, independent between the cameras, triangulated by ``iaso
+    process``'s offline path (`triangulation.offline.process_offline`: robust triangulation,
+    relabelling, gap filling, low-pass), in the sensor's frame."""
+    from monocular.simulate import pose_model_view
+    from triangulation.offline import process_offline
+
+    rig = two_camera_rig(baseline_m)
+    kps, worlds = [], []
+    for k, cam in enumerate(rig.cameras):
+        kp, world = pose_model_view(rec.points @ cam.rotation_matrix.T + cam.translation,
+                                    cam.matrix, depth_sd_m=depth_sd_m, pixel_sd=pixel_sd,
+                                    corr_frames=corr_s * rec.fps, seed=2 * seed + k)
+        kps.append(kp)
+        worlds.append(world)
+    res = process_offline(rig, np.stack(kps), np.stack(worlds), rec.fps)
+    return replace(rec, points=res.points, name=f"{rec.name} seen by two cameras")
 
 
 def with_drops(rec: Labelled, fraction: float, seed: int = 0) -> Labelled:
@@ -325,6 +373,7 @@ LATERAL, DEPTH = np.array([1.0, 0.0, 0.0]), np.array([0.0, 0.0, 1.0])
 #: made to a dev trial (recorded by a Kinect looking along the walkway). ``seed`` varies the
 #: random parts per trial.
 ONE_CAMERA = "one camera, pose model's errors"
+TWO_CAMERAS = "two cameras 0.5 m apart, same errors"
 FAMILIES: dict[str, Callable[[Labelled, int], Labelled]] = {
     "unchanged": lambda r, s: r,
     "pitched +10 deg": lambda r, s: rotated(r, LATERAL, 10.0),
@@ -366,6 +415,8 @@ FAMILIES: dict[str, Callable[[Labelled, int], Labelled]] = {
     # the product's own input: one camera where the sensor was, a pose model's errors of the
     # size measured on the pose2sim demo (`monocular.simulate`), the single-camera path
     ONE_CAMERA: lambda r, s: seen_by_one_camera(r, 0.08, 3.0, 0.2, seed=s),
+    # the robot's default: a calibrated pair, each camera with those errors, triangulated
+    TWO_CAMERAS: lambda r, s: seen_by_two_cameras(r, 0.5, 0.08, 3.0, 0.2, seed=s),
     # several at once, as in a real recording: the issue's Parkinson's patient (slow, a long
     # stop before the turn) seen through noisier landmarks, and a long stop in heavy noise
     "0.5x, 6 s stop, 1 cm noise": lambda r, s: with_noise(

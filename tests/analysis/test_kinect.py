@@ -20,7 +20,16 @@ import pytest
 from analysis.heldout import fold_models, prepare_trials, score_family, total_change_s
 from analysis.training import fit_model
 from analysis.tug import analyse
-from analysis.variations import FAMILIES, ONE_CAMERA, SPEEDS, Labelled, seen_by_one_camera
+from analysis.variations import (
+    FAMILIES,
+    ONE_CAMERA,
+    SPEEDS,
+    TWO_CAMERAS,
+    Labelled,
+    seen_by_one_camera,
+    seen_by_two_cameras,
+    two_camera_rig,
+)
 from iaso.cli import main
 from iaso.csvio import Pose3DTable, write_pose3d
 from iaso.kinect import KINECT_UP_AXIS, load_kinect_trials
@@ -72,7 +81,7 @@ DRIFT = "2 cm drift over 0.3 s"
 
 @pytest.mark.parametrize("name", [n for n in FAMILIES
                                   if n not in (*ONE_SLOW_MOVEMENT, TURN_UNSEEN, DRIFT,
-                                               ONE_CAMERA)])
+                                               ONE_CAMERA, TWO_CAMERAS)])
 def test_each_family_keeps_the_unchanged_accuracy_on_held_out_trials(families, name):
     fs, base = families[name], families["unchanged"]
     assert fs.incomplete == 0
@@ -129,6 +138,23 @@ def test_a_trial_seen_by_one_camera_without_errors_is_where_it_was(recs):
     assert np.degrees(np.arccos(up[1] / np.linalg.norm(up))) < 20.0
 
 
+def test_a_trial_seen_by_two_cameras_without_errors_is_where_it_was(recs):
+    """Two simulated cameras looking at the far end of the walkway, exact landmarks,
+    triangulated by iaso process's offline path: the trial comes back in the sensor's
+    frame, within the spatio-temporal refinement's constant bone lengths (which the
+    Kinect's skeleton does not keep; without the refinement 1.7 mm median)."""
+    from iaso.skeleton import LIMB_JOINTS
+
+    for cam in two_camera_rig(0.5).cameras:  # both look at the point 4 m along the view
+        np.testing.assert_allclose(cam.project(np.array([[0.0, 0.0, 4.0]])), [[960, 540]],
+                                   atol=1e-6)
+    rec = recs[0]
+    got = seen_by_two_cameras(rec, 0.5, 0.0, 0.0, 0.0)
+    limb = [int(j) for j in LIMB_JOINTS]
+    err = np.linalg.norm(got.points[:, limb] - rec.points[:, limb], axis=-1)
+    assert np.nanmedian(err) < 0.02 and np.nanpercentile(err, 95) < 0.08
+
+
 def test_one_camera_s_noisy_line_orientations_are_not_used(recs, families):
     """Through one camera with a pose model's errors (8 cm of relative depth, 3 px, over
     0.2 s) the shoulder and hip lines lie 14-30 deg from across the walkway while walking,
@@ -148,6 +174,17 @@ def test_one_camera_s_noisy_line_orientations_are_not_used(recs, families):
     assert seen.line_noise_deg > 14.0 and recorded.line_noise_deg < 6.0
     assert any("timed from the walking path alone" in w for w in seen.warnings)
     assert not any("walking path alone" in w for w in recorded.warnings)
+
+
+def test_two_cameras_with_a_pose_model_s_errors_leave_every_trial_complete(families):
+    """The robot's default, a calibrated pair 0.5 m apart at the sensor's place, each
+    camera's landmarks with a pose model's errors: at 3-5 m a 0.5 m baseline measures depth
+    to about 10 cm, so the lines are noise in most trials (26 of 35 over 12 deg) and are left
+    out. On these five trials 91.0 % against 93.4 %; over all 35, held out, 91.6 % (90.2 %
+    with the lines used), against 94.6 % unchanged (scripts/evaluate_tug.py)."""
+    fs, base = families[TWO_CAMERAS], families["unchanged"]
+    assert fs.incomplete == 0
+    assert fs.score.frame_accuracy >= base.score.frame_accuracy - 0.03
 
 
 def test_a_second_unseen_mid_turn_leaves_every_trial_complete(families):
