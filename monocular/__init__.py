@@ -4,7 +4,8 @@ Modules (one job each), in the order a take goes through them:
 
 - `monocular.camera`: ``MonoCamera(camera, source, assumed)``, the one camera's
   intrinsics: ``measured_camera(rig, name, where)`` from ``iaso calibrate intrinsics``, or
-  ``assumed_camera(name, size, field_of_view_deg=DEFAULT_FIELD_OF_VIEW_DEG)``, flagged.
+  ``assumed_camera(name, size, field_of_view_deg=DEFAULT_FIELD_OF_VIEW_DEG)``, flagged;
+  ``project(points, matrix)``, camera-frame points to undistorted pixels.
 - `monocular.placement`: ``place_body(world (F,33,3), pixels (F,33,2), weights (F,33),
   matrix) -> Placement(rotation (F,3,3), translation (F,3), rms_px (F,), placed (F,))``:
   MediaPipe's metric world landmarks placed where the camera sees them (batched PnP).
@@ -19,6 +20,9 @@ Modules (one job each), in the order a take goes through them:
   MonocularResult`` (offline, ``iaso process``): all of the above, in the room frame.
 - `monocular.live`: ``LiveMonocular(camera).update(t_s, keypoints (33,3), world (33,3))``
   (``iaso record`` with one camera): the same, causal, one instant at a time.
+- `monocular.simulate`: ``pose_model_view(points, matrix, ...) -> (keypoints, world)``, a
+  pose model's output made from known camera-frame 3D with errors of a measured size (for
+  scoring the path on known truth); `monocular.evaluation` measures those errors.
 """
 
 #: Assumed field of view (degrees, across the longer image side) of a camera without

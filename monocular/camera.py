@@ -14,6 +14,7 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
+import numpy.typing as npt
 
 from iaso.errors import CalibrationError, UsageError
 from iaso.rig import Camera, Rig
@@ -25,6 +26,14 @@ ASSUMED_FOCAL_UNCERTAINTY = 0.25
 #: camera measures: MediaPipe's world landmarks are an average-sized body (the pose2sim
 #: demo's subject was placed 6-9 % too close by each of its four cameras).
 BODY_SCALE_UNCERTAINTY = 0.08
+
+
+def project(points: npt.ArrayLike, matrix: npt.ArrayLike) -> npt.NDArray[np.float64]:
+    """Pixels (..., 2) of camera-frame points (..., 3) through the intrinsic ``matrix``
+    (no lens distortion: the undistorted image); NaN stays NaN."""
+    with np.errstate(invalid="ignore", divide="ignore"):
+        h = np.asarray(points, dtype=np.float64) @ np.asarray(matrix, dtype=np.float64).T
+        return h[..., :2] / h[..., 2:3]
 
 
 @dataclass(frozen=True)

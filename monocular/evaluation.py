@@ -23,6 +23,7 @@ import numpy.typing as npt
 from calibration.poses import fit_rigid
 from iaso.skeleton import LIMB_JOINTS, Landmark
 from kinematics.angles import ANGLE_NAMES, joint_angles
+from monocular.camera import project
 
 FloatArray = npt.NDArray[np.float64]
 ALIGN_LANDMARKS: tuple[Landmark, ...] = LIMB_JOINTS
@@ -119,8 +120,5 @@ def pose_model_errors(world: FloatArray, pixels: FloatArray, reference: FloatArr
         if ok.sum() > 10 and np.corrcoef(a[ok], b[ok])[0, 1] < 1 / np.e:
             corr = lag / fps
             break
-    with np.errstate(invalid="ignore", divide="ignore"):
-        h = reference @ np.asarray(matrix, dtype=np.float64).T
-        proj = h[..., :2] / h[..., 2:3]
-    px = np.linalg.norm(pixels[:, idx] - proj[:, idx], axis=-1)
+    px = np.linalg.norm(pixels[:, idx] - project(reference[:, idx], matrix), axis=-1)
     return PoseModelErrors(rms, corr, float(np.nanmedian(px)))

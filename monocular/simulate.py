@@ -21,6 +21,7 @@ import numpy.typing as npt
 from scipy.ndimage import gaussian_filter1d
 
 from iaso.skeleton import Landmark
+from monocular.camera import project
 
 FloatArray = npt.NDArray[np.float64]
 
@@ -51,11 +52,7 @@ def pose_model_view(points: npt.ArrayLike, matrix: npt.ArrayLike, *, depth_sd_m:
     """
     rng = np.random.default_rng(seed)
     X = np.asarray(points, dtype=np.float64)
-    K = np.asarray(matrix, dtype=np.float64)
-    with np.errstate(invalid="ignore", divide="ignore"):
-        h = X @ K.T
-        uv = h[..., :2] / h[..., 2:3]
-    uv = uv + wandering(rng, (*X.shape[:2], 2), pixel_sd, corr_frames)
+    uv = project(X, matrix) + wandering(rng, (*X.shape[:2], 2), pixel_sd, corr_frames)
     seen = np.isfinite(uv).all(-1)
     kp = np.concatenate([uv, seen[..., None].astype(np.float64)], axis=-1)
     world = X - 0.5 * (X[:, Landmark.LEFT_HIP] + X[:, Landmark.RIGHT_HIP])[:, None]

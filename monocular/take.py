@@ -21,7 +21,7 @@ import numpy.typing as npt
 
 from iaso.errors import InputFileError, UsageError
 from iaso.skeleton import LIMB_JOINTS, Landmark
-from monocular.camera import MonoCamera
+from monocular.camera import MonoCamera, project
 from monocular.floor import (
     FOOT_POINTS,
     Floor,
@@ -274,10 +274,7 @@ def _root_depth(placed: FloatArray, fps: float, cutoff_hz: float) -> FloatArray:
 
 def _reprojection(points: FloatArray, pixels: FloatArray, matrix: FloatArray) -> FloatArray:
     """Pixel distance (F, 33) of camera-frame points from undistorted 2D landmarks."""
-    with np.errstate(invalid="ignore", divide="ignore"):
-        h = points @ np.asarray(matrix).T
-        uv = h[..., :2] / h[..., 2:3]
-    return np.linalg.norm(uv - pixels, axis=-1)
+    return np.linalg.norm(project(points, matrix) - pixels, axis=-1)
 
 
 def _room_frame(name: str, camera: MonoCamera, floor: Floor) -> str:
