@@ -300,7 +300,7 @@ def _seated_events(sig: TugSignals, b: Bout, th: Thresholds) -> dict[str, float]
     dh = sig.rate(sig.height_m)
     dhead = sig.rate(sig.head_height_m)
     pitch = sig.trunk_pitch_deg
-    pitch_rate = np.abs(sig.rate(pitch))
+    pitch_rate = sig.rate(pitch)
     lo = max(b.rise, b.sit - int(sig.fps))
     peak = lo + int(np.argmax(pitch[lo:min(rest.stop, b.sit + int(sig.fps))]))
     stop = rest.stop
@@ -312,8 +312,8 @@ def _seated_events(sig: TugSignals, b: Bout, th: Thresholds) -> dict[str, float]
             lambda q: first_true(low & (sig.head_speed < q) & (dhead > -q), b.sit, 1, stop),
             th.settle_head_speed, _noise_level(dhead, rest)),
         "trunk_settles": _settles(
-            lambda q: first_true((pitch_rate < q) & (pitch < pitch[peak]
-                                                     - th.settle_pitch_drop_deg),
+            lambda q: first_true((np.abs(pitch_rate) < q) & (pitch < pitch[peak]
+                                                             - th.settle_pitch_drop_deg),
                                  peak, 1, stop),
-            th.settle_pitch_rate, _noise_level(sig.rate(pitch), rest)),
+            th.settle_pitch_rate, _noise_level(pitch_rate, rest)),
     }

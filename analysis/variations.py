@@ -16,10 +16,14 @@ a segmentation can be scored on it as on the original (`scripts/evaluate_tug.py
   (`with_drift`, as a pose model's landmark does), left and right swapped for moments
   (`with_swaps`), dropped frames (`with_drops`: rows removed, time stamps kept), a second
   of lost tracking (`with_gap`) and a recording that starts late (`cut`);
+* the product's own inputs: the recording seen by one camera (`seen_by_one_camera`) or a
+  calibrated pair (`seen_by_two_cameras`) at the sensor's place, a pose model's landmarks
+  made from it with errors of a measured size (`monocular.simulate`) and taken through
+  ``iaso process``'s single-camera or offline path;
 * several of these at once (`FAMILIES`' combined entries), as a real recording has them.
 
-Pure numpy (and scipy's Gaussian filter for the drift). Time warps interpolate the joints
-linearly between the two source frames around each new instant (NaN when either is
+Numpy, but for the camera families, which run those paths. Time warps interpolate the
+joints linearly between the two source frames around each new instant (NaN when either is
 missing) and take the label of the nearest source frame.
 """
 
