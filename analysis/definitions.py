@@ -78,7 +78,9 @@ PAUSE_DEFINITION = (
     "body turning slower than 15 deg/s; a moment of at most 0.3 s faster than that inside "
     "it does not end it. For a patient more than 1.5 times slower than the labelled trials "
     "(the tempo) the 0.1 m/s shrinks by 1.5 / tempo (at least twice the landmarks' speed "
-    "noise): their slow turns and first steps are not stops. "
+    "noise), read over windows tempo / 1.5 times as long: their slow turns and first steps "
+    "are not stops. A moment of up to 1 s in which the pelvis stays within 10 cm of where it "
+    "stood and the body within 10 deg of the way it faced does not end a stop either. "
     "A standing stop of any length is a pause and never "
     "part of the turn or of the walk's timing; scored against 6-phase labels it counts as "
     "the walk it interrupts.")

@@ -44,6 +44,8 @@ FloatArray = npt.NDArray[np.float64]
 UPRIGHT_REL = 0.85
 #: The ankle joint centre sits about this far above the floor.
 ANKLE_HEIGHT_M = 0.07
+#: The derivative window of the pelvis velocity over the floor (``velocity_xy``), seconds.
+VELOCITY_WINDOW_S = 0.35
 
 
 @dataclass
@@ -188,7 +190,7 @@ def compute_signals(points: FloatArray, up: FloatArray, fps: float,
     xy = smooth(frame.horizontal(pelvis), fps)
     axis = _walk_axis(xy, height / stand_h > UPRIGHT_REL)
     axis3 = axis[0] * frame.h1 + axis[1] * frame.h2  # = TugSignals.axis_m
-    vel = derivative(frame.horizontal(pelvis), fps, 0.35)
+    vel = derivative(frame.horizontal(pelvis), fps, VELOCITY_WINDOW_S)
     trunk = neck - pelvis
     return TugSignals(
         time_s=np.arange(len(points)) / fps, fps=fps, frame=frame, leg_length_m=legs,

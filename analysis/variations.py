@@ -341,6 +341,16 @@ def cut(rec: Labelled, start_s: float) -> Labelled:
                     f"{rec.name} from {start_s:.2f} s")
 
 
+def slow_with_stop(rec: Labelled, speed: float, stop_s: float, seated_s: float,
+                   seed: int = 0) -> Labelled:
+    """The whole trial ``speed`` times as fast with a standing stop of ``stop_s`` before the
+    turn, recorded from ``seated_s`` before the labelled start (a camera started just
+    before the patient rose)."""
+    slow = retimed(rec, speed)
+    slow = with_stop(slow, _before_turn(slow), stop_s, seed=seed)
+    return cut(slow, max(0.0, slow.boundary_s("start") - seated_s))
+
+
 def _mid(rec: Labelled, a: str, b: str) -> float:
     return (rec.boundary_s(a) + rec.boundary_s(b)) / 2
 
@@ -378,6 +388,7 @@ LATERAL, DEPTH = np.array([1.0, 0.0, 0.0]), np.array([0.0, 0.0, 1.0])
 #: random parts per trial.
 ONE_CAMERA = "one camera, pose model's errors"
 TWO_CAMERAS = "two cameras 0.5 m apart, same errors"
+PATIENT = "1/3x, 6.5 s stop, drift, 60 fps"
 FAMILIES: dict[str, Callable[[Labelled, int], Labelled]] = {
     "unchanged": lambda r, s: r,
     "pitched +10 deg": lambda r, s: rotated(r, LATERAL, 10.0),
@@ -427,8 +438,13 @@ FAMILIES: dict[str, Callable[[Labelled, int], Labelled]] = {
         with_stop(retimed(r, 0.5), _before_turn(retimed(r, 0.5)), 6.0, seed=s), 0.01, seed=s),
     "10 s stop, 2 cm noise": lambda r, s: with_noise(
         with_stop(r, _before_turn(r), 10.0, seed=s), 0.02, seed=s),
+    # the issue's patient as a pose model at 60 fps gives them: three times as slow (a
+    # 30-40 s TUG), a 6.5 s stop before the turn, under a second of sitting recorded before
+    # the rise, landmarks wandering by 1 cm over 0.3 s
+    PATIENT: lambda r, s: resampled(with_drift(slow_with_stop(r, 1 / 3, 6.5, 0.8, seed=s),
+                                               0.01, 0.3, seed=s), 60.0),
 }
 #: How many times faster than the dev trial each family plays (1 where not listed): its
 #: transition errors in the trial's own time are the seconds times this.
 SPEEDS: dict[str, float] = {"0.5x speed": 0.5, "0.25x speed": 0.25, "2x speed": 2.0,
-                            "0.5x, 6 s stop, 1 cm noise": 0.5}
+                            "0.5x, 6 s stop, 1 cm noise": 0.5, PATIENT: 1 / 3}

@@ -16,8 +16,10 @@ speed, the rise, the sitting down or the turn alone 0.4x as fast and the walks 0
 15 fps, a person 0.8x and 1.2x the size, 2 cm joint noise, 2 cm of noise that wanders over
 0.3 s (as a pose model's landmarks do), left and right swapped 5 times for 0.3 s, 10 % of
 frames dropped, 1 s untracked mid-walk out and mid-turn, the recording cut mid-rise, and
-two combined: 0.5x speed with a 6 s stop before the turn and 1 cm of
-noise, a 10 s stop in 2 cm of noise), go through the whole `analysis.tug.analyse` with
+three combined: 0.5x speed with a 6 s stop before the turn and 1 cm of
+noise, a 10 s stop in 2 cm of noise, and the issue's Parkinson's patient: 1/3x speed, a
+6.5 s stop before the turn, 0.8 s of sitting before the rise, 1 cm of wandering noise,
+60 fps; and the camera families, one camera and a calibrated pair), go through the whole `analysis.tug.analyse` with
 ``+y`` (the Kinect's axis) as the up hint.
 
 One row per family: frame accuracy over the rows (95 % bootstrap interval over trials),
@@ -63,7 +65,7 @@ FPS = 30.0
 
 
 def table_header() -> str:
-    return (f"{'family':<28} {'accuracy %':>10} {'95 % interval':>13} {'incompl.':>8} "
+    return (f"{'family':<36} {'accuracy %':>10} {'95 % interval':>13} {'incompl.':>8} "
             f"{'mean|e| s':>9} {'x speed':>7} {'total |e| med':>13} {'max':>6} "
             f"{'moved med':>9} {'max':>6}")
 
@@ -81,7 +83,7 @@ def table_row(fs: FamilyScore, unchanged: FamilyScore | None = None) -> str:
     med, mx = _med_max(np.asarray(fs.total_errors_s, float))
     moved = (_med_max(total_change_s(fs, unchanged, SPEEDS.get(fs.name, 1.0)))
              if unchanged is not None and fs.name != unchanged.name else (np.nan, np.nan))
-    return (f"{fs.name:<28} {100 * s.frame_accuracy:10.2f} {100 * lo:6.2f}-{100 * hi:6.2f} "
+    return (f"{fs.name:<36} {100 * s.frame_accuracy:10.2f} {100 * lo:6.2f}-{100 * hi:6.2f} "
             f"{fs.incomplete:8d} {mean_e:9.3f} {mean_e * SPEEDS.get(fs.name, 1.0):7.3f} "
             f"{med:13.3f} {mx:6.3f} "
             + (f"{moved[0]:9.3f} {moved[1]:6.3f}" if np.isfinite(moved[0])

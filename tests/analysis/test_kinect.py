@@ -23,6 +23,7 @@ from analysis.tug import analyse
 from analysis.variations import (
     FAMILIES,
     ONE_CAMERA,
+    PATIENT,
     SPEEDS,
     TWO_CAMERAS,
     Labelled,
@@ -81,7 +82,7 @@ DRIFT = "2 cm drift over 0.3 s"
 
 @pytest.mark.parametrize("name", [n for n in FAMILIES
                                   if n not in (*ONE_SLOW_MOVEMENT, TURN_UNSEEN, DRIFT,
-                                               ONE_CAMERA, TWO_CAMERAS)])
+                                               ONE_CAMERA, TWO_CAMERAS, PATIENT)])
 def test_each_family_keeps_the_unchanged_accuracy_on_held_out_trials(families, name):
     fs, base = families[name], families["unchanged"]
     assert fs.incomplete == 0
@@ -116,6 +117,24 @@ def test_wandering_landmarks_leave_every_trial_complete(families):
     assert fs.score.frame_accuracy >= base.score.frame_accuracy - 0.03
     moved = total_change_s(fs, base)
     assert np.all(np.abs(moved) <= 0.6), moved
+
+
+def test_the_issue_s_patient_gets_every_result_with_the_stop_out_of_the_turn(families):
+    """Three times as slow, a 6.5 s stop before the turn, 0.8 s of sitting recorded before
+    the rise, 1 cm of noise wandering over 0.3 s, 60 fps: every trial complete, the accuracy
+    of the unchanged trials, and the turn starting where it is labelled, after the stop (in
+    the trial's own time, on these five trials: turn start 0.02 s mean error, 0.05 s at
+    most; the start, from 0.27 s of sitting in the patient's own time, 0.32 s in four and
+    the first frame in the fifth; all boundaries 0.15 s against 0.13 s). Before the
+    stop was judged over the patient's longer windows and its sways kept in it, the noise
+    broke it into pieces and the turn started in a gap between them, up to 5.6 s early (over
+    all 35 trials, held out: 93.88 % of frames, turn start 0.47 s mean error)."""
+    fs, base = families[PATIENT], families["unchanged"]
+    assert fs.incomplete == 0
+    assert fs.score.frame_accuracy >= base.score.frame_accuracy - 0.015
+    turn = np.abs(fs.score.transition_errors_s["turn_start"]) * SPEEDS[PATIENT]
+    assert turn.max() <= 0.2
+    assert fs.score.abs_errors().mean() * SPEEDS[PATIENT] <= base.score.abs_errors().mean() + 0.04
 
 
 def test_a_trial_seen_by_one_camera_without_errors_is_where_it_was(recs):

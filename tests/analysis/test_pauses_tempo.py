@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from dataclasses import replace
+
 import numpy as np
 import pytest
 
@@ -25,7 +27,7 @@ from analysis.tempo import (
     movement_spans,
     tempo_factor,
 )
-from analysis.variations import FAMILIES, Labelled, phases_retimed, retimed
+from analysis.variations import FAMILIES, Labelled, phases_retimed, retimed, with_drift
 from tests.analysis import synthetic as syn
 
 FPS = 30.0
@@ -50,15 +52,15 @@ def test_a_stop_before_the_turn_is_one_pause_of_its_length(stop_s):
 def test_a_slow_patient_s_stop_in_noisy_landmarks_stays_one_pause(seed):
     """A patient twice as slow stops for 6 s before the turn, seen with 1.5 cm of noise on
     every joint: the noise lifts the body's turning rate above 15 deg/s for a frame or a
-    few, which split the stop into pieces without the 0.3 s break rule; with it, the stop
-    is one pause of its length."""
+    few, which split the stop into pieces without the 0.3 s break rule and the sway rule;
+    with them, the stop is one pause of its length."""
     _, track = syn.recording(stop_before_turn_s=6.0, slow=2.0)
     sig = compute_signals(syn.render(track, 0.015, seed=seed), Z, FPS)
     (a, b), = runs(find_pauses(sig))
     turn = track.boundaries[0]["turn_start"]
     assert a / FPS == pytest.approx(turn - 6.0, abs=0.2)
     assert b / FPS == pytest.approx(turn, abs=0.25)
-    assert len(runs(find_pauses(sig, PauseRule(max_break_s=0.0)))) >= 2
+    assert len(runs(find_pauses(sig, PauseRule(max_break_s=0.0, max_sway_s=0.0)))) >= 2
 
 
 def test_walking_turning_rising_and_sitting_hold_no_pause():
@@ -225,6 +227,27 @@ def test_a_slow_patient_s_stops_are_judged_on_their_scale():
     assert slow.speed_m_s == pytest.approx(0.1 * 1.5 / 4.5)
     assert (slow.rotation_deg_s, slow.min_s, slow.max_break_s) == (15.0, 1.0, 0.3)
     assert rule.at_tempo(4.5, 0.03).speed_m_s == pytest.approx(0.06)
+
+
+@pytest.mark.parametrize("seed", [2, 3])
+def test_a_slow_patient_s_stop_stays_one_pause_in_wandering_noise(seed):
+    """Four times as slow, a 6 s stop before the turn, landmarks wandering by 1 cm over
+    0.3 s: the speed limit at the patient's tempo (0.034 m/s) is one the noise crosses every
+    second or so. Read over the windows of that tempo, with the sways that go nowhere kept
+    in it, the stop is one pause of its length (its ends within 0.15 s in the patient's own
+    time); the rule with neither splits it in three."""
+    pts, track = syn.recording(stop_before_turn_s=6.0, slow=4.0)
+    rec = with_drift(Labelled.regular(pts, track.labels, FPS), 0.01, 0.3, seed=seed)
+    canon, sig = canonicalize(rec.points, Z, MODEL)
+    turn = track.boundaries[0]["turn_start"]
+    (a, b), = [r for r in runs(canon.pauses) if r[1] - r[0] > 2 * FPS]
+    assert a / FPS == pytest.approx(turn - 6.0, abs=0.6)
+    assert b / FPS == pytest.approx(turn, abs=0.6)
+    rule = PauseRule().at_tempo(canon.tempo, 0.0)
+    assert rule.window_scale == pytest.approx(canon.tempo / SLOW_TEMPO)
+    plain = replace(rule, max_sway_s=0.0, window_scale=1.0)
+    inside = [r for r in runs(find_pauses(sig, plain)) if turn - 7.0 < r[0] / FPS < turn]
+    assert len(inside) == 3
 
 
 def test_a_stop_of_a_slow_patient_is_still_a_pause():
