@@ -5,7 +5,8 @@ levelled, stops set aside, at the reference tempo):
 
 1. *Bouts*: runs of frames in which the pelvis is near standing height (relative to the
    leg length), dips shorter than `Params.bridge_s` bridged, and dips that are no sitting
-   (away from every seat and shorter than `Params.far_dip_s`) bridged too. Each bout is
+   (away from the seat, and shorter than `Params.far_dip_s` or never down near the seat's
+   height, `Params.far_dip_rel`) bridged too. Each bout is
    one trial.
 2. *Events*: in each bout, the detectors of `analysis.events` find where the head starts
    to move, the pelvis leaves the chair, the shoulders start and stop rotating at the turn,
@@ -65,6 +66,11 @@ class Params:
     bridge_s: float = 1.0
     far_dip_s: float = 3.0
     far_from_seat_m: float = 1.0
+    #: A dip away from the seat whose lowest tenth stays above this fraction of the way from
+    #: the seated height to the upright threshold is no sitting either, however long (a
+    #: patient who stops at the far end for longer than ``far_dip_s`` while the sensor loses
+    #: the legs or the vertical is a few degrees off: the pelvis reads low, never seated).
+    far_dip_rel: float = 0.5
     min_bout_s: float = 1.0
     min_walk_m: float = 1.0
     min_return_m: float = 0.5
@@ -161,19 +167,26 @@ class Segmentation:
 
 def upright_mask(sig: TugSignals, params: Params) -> npt.NDArray[np.bool_]:
     """Frames in which the person stands (pelvis above the sit/stand midpoint), with dips
-    shorter than ``bridge_s`` filled, dips away from the seats shorter than ``far_dip_s``
+    shorter than ``bridge_s`` filled, dips away from the first seat (by ``far_from_seat_m``)
+    shorter than ``far_dip_s`` or shallower than ``far_dip_rel`` of the way down to it
     filled (a sensor that loses the legs at the far end of the walkway is no sitting down),
     and blips shorter than ``min_bout_s`` removed."""
-    up = sig.height_rel > upright_threshold(sig.height_rel)
+    h = sig.height_rel
+    threshold = upright_threshold(h)
+    up = h > threshold
     pad = max(1, round(params.bridge_s * sig.fps))
     up = binary_closing(np.pad(up, pad, mode="edge"), np.ones(pad)).astype(bool)[pad:-pad]
-    seats = [float(np.median(sig.path_m[a:b])) for a, b in runs(~up) if b - a >= 3]
-    first_seat = seats[0] if seats else float(sig.path_m[0])
+    low = [(a, b) for a, b in runs(~up) if b - a >= 3]
+    first_seat = float(np.median(sig.path_m[low[0][0]:low[0][1]])) if low else float(
+        sig.path_m[0])
+    seated = float(np.median(h[low[0][0]:low[0][1]])) if low else threshold
+    shallow_above = seated + params.far_dip_rel * (threshold - seated)
     for a, b in runs(~up):
         if a == 0 or b == len(up):
             continue
         away = abs(float(np.median(sig.path_m[a:b])) - first_seat) > params.far_from_seat_m
-        if away and (b - a) / sig.fps < params.far_dip_s:
+        shallow = float(np.nanpercentile(h[a:b], 10)) > shallow_above
+        if away and ((b - a) / sig.fps < params.far_dip_s or shallow):
             up[a:b] = True
     return binary_opening(up, np.ones(max(1, round(params.min_bout_s * sig.fps))))
 

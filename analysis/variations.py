@@ -389,6 +389,7 @@ LATERAL, DEPTH = np.array([1.0, 0.0, 0.0]), np.array([0.0, 0.0, 1.0])
 ONE_CAMERA = "one camera, pose model's errors"
 TWO_CAMERAS = "two cameras 0.5 m apart, same errors"
 PATIENT = "1/3x, 6.5 s stop, drift, 60 fps"
+PATIENT_TWO_CAMERAS = "1/3x, 6.5 s stop, two cameras"
 FAMILIES: dict[str, Callable[[Labelled, int], Labelled]] = {
     "unchanged": lambda r, s: r,
     "pitched +10 deg": lambda r, s: rotated(r, LATERAL, 10.0),
@@ -443,8 +444,12 @@ FAMILIES: dict[str, Callable[[Labelled, int], Labelled]] = {
     # the rise, landmarks wandering by 1 cm over 0.3 s
     PATIENT: lambda r, s: resampled(with_drift(slow_with_stop(r, 1 / 3, 6.5, 0.8, seed=s),
                                                0.01, 0.3, seed=s), 60.0),
+    # the same patient seen by the robot's default pair (`TWO_CAMERAS`' errors)
+    PATIENT_TWO_CAMERAS: lambda r, s: resampled(seen_by_two_cameras(
+        slow_with_stop(r, 1 / 3, 6.5, 0.8, seed=s), 0.5, 0.08, 3.0, 0.2, seed=s), 60.0),
 }
 #: How many times faster than the dev trial each family plays (1 where not listed): its
 #: transition errors in the trial's own time are the seconds times this.
 SPEEDS: dict[str, float] = {"0.5x speed": 0.5, "0.25x speed": 0.25, "2x speed": 2.0,
-                            "0.5x, 6 s stop, 1 cm noise": 0.5, PATIENT: 1 / 3}
+                            "0.5x, 6 s stop, 1 cm noise": 0.5, PATIENT: 1 / 3,
+                            PATIENT_TWO_CAMERAS: 1 / 3}

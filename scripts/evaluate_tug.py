@@ -19,7 +19,8 @@ frames dropped, 1 s untracked mid-walk out and mid-turn, the recording cut mid-r
 three combined: 0.5x speed with a 6 s stop before the turn and 1 cm of
 noise, a 10 s stop in 2 cm of noise, and the issue's Parkinson's patient: 1/3x speed, a
 6.5 s stop before the turn, 0.8 s of sitting before the rise, 1 cm of wandering noise,
-60 fps; and the camera families, one camera and a calibrated pair), go through the whole
+60 fps, and that patient seen by a calibrated pair; and the camera families, one camera and
+a calibrated pair), go through the whole
 `analysis.tug.analyse` with ``+y`` (the Kinect's axis) as the up hint.
 
 One row per family: frame accuracy over the rows (95 % bootstrap interval over trials),

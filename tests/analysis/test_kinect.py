@@ -24,6 +24,7 @@ from analysis.variations import (
     FAMILIES,
     ONE_CAMERA,
     PATIENT,
+    PATIENT_TWO_CAMERAS,
     SPEEDS,
     TWO_CAMERAS,
     Labelled,
@@ -56,10 +57,17 @@ def thirty(training):
     return fit_model([t for i, t in enumerate(training) if i not in HELD], FPS)
 
 
+#: Scored by ``scripts/evaluate_tug.py`` only: three times as long at twice the rate through
+#: two simulated cameras, some 25 s a trial. Its one rule of its own, a long dip at the far
+#: end that never reaches the seat's height, is tested on a synthetic trial
+#: (`tests.analysis.test_segmentation`).
+SLOW_TO_SCORE = (PATIENT_TWO_CAMERAS,)
+
+
 @pytest.fixture(scope="module")
 def families(recs, thirty):
     return {name: score_family(name, change, recs, [thirty], 1, KINECT_UP_AXIS, HELD)
-            for name, change in FAMILIES.items()}
+            for name, change in FAMILIES.items() if name not in SLOW_TO_SCORE}
 
 
 #: One movement slowed, the rest not: the labels' conventions stretch with that movement
@@ -82,7 +90,8 @@ DRIFT = "2 cm drift over 0.3 s"
 
 @pytest.mark.parametrize("name", [n for n in FAMILIES
                                   if n not in (*ONE_SLOW_MOVEMENT, TURN_UNSEEN, DRIFT,
-                                               ONE_CAMERA, TWO_CAMERAS, PATIENT)])
+                                               ONE_CAMERA, TWO_CAMERAS, PATIENT,
+                                               *SLOW_TO_SCORE)])
 def test_each_family_keeps_the_unchanged_accuracy_on_held_out_trials(families, name):
     fs, base = families[name], families["unchanged"]
     assert fs.incomplete == 0

@@ -3,14 +3,16 @@ analysis: stops, slow patients, tilted sensors, frame rates, partial recordings.
 
 from __future__ import annotations
 
+from dataclasses import replace
+
 import numpy as np
 import pytest
 
 from analysis.evaluation import score
 from analysis.events import BOUNDARIES, _rises_through
 from analysis.features import compute_signals
-from analysis.pauses import find_pauses
-from analysis.segmentation import PHASE_CODE
+from analysis.pauses import find_pauses, runs, upright_threshold
+from analysis.segmentation import PHASE_CODE, Params, upright_mask
 from analysis.timebase import to_rows
 from analysis.tug import analyse
 from analysis.variations import (
@@ -385,3 +387,23 @@ def test_seated_limits_rise_to_the_noise_only_where_no_frame_is_quiet_at_them():
     assert _settles(quiet_at, 0.5, 0.3) == quiet_at(0.5)  # found at its own limit
     assert np.isnan(quiet_at(0.1)) and _settles(quiet_at, 0.1, 0.3) == quiet_at(0.3)
     assert np.isnan(_settles(quiet_at, 0.1, 0.05))  # the noise is lower: nothing to raise
+
+
+def test_a_long_stop_at_the_far_end_with_the_pelvis_reading_low_is_no_sitting():
+    """A patient stops 8 s at the far end while the pelvis there reads lower than the
+    sit/stand midpoint (a sensor losing the legs, a vertical a few degrees off): longer than
+    `Params.far_dip_s`, but never down near the seat's height, so it is no sitting and the
+    trial is one bout. Down at the seat's height it would be a sitting (two bouts)."""
+    pts, _ = syn.recording((1,), stop_before_turn_s=8.0)
+    sig = compute_signals(pts, Z, FPS)
+    h = sig.height_rel
+    threshold = upright_threshold(h)
+    seated = float(np.median(h[: round(FPS)]))
+    far = (sig.path_m - sig.path_m[0] > 1.5) & (h > threshold)
+    assert far.sum() / FPS > 8.0
+    for level, bouts in ((threshold - 0.3 * (threshold - seated), 1), (seated + 0.02, 2)):
+        low = replace(sig, height_rel=np.where(far, level, h))
+        assert len(runs(upright_mask(low, Params()))) == bouts, level
+    # without the depth rule, only the 3 s one: split
+    low = replace(sig, height_rel=np.where(far, threshold - 0.3 * (threshold - seated), h))
+    assert len(runs(upright_mask(low, Params(far_dip_rel=1.0)))) == 2
