@@ -345,7 +345,7 @@ def slow_with_stop(rec: Labelled, speed: float, stop_s: float, seated_s: float,
                    seed: int = 0) -> Labelled:
     """The whole trial ``speed`` times as fast with a standing stop of ``stop_s`` before the
     turn, recorded from ``seated_s`` before the labelled start (a camera started just
-    before the patient rose)."""
+    before the patient rose; ``np.inf``: from the first frame)."""
     slow = retimed(rec, speed)
     slow = with_stop(slow, _before_turn(slow), stop_s, seed=seed)
     return cut(slow, max(0.0, slow.boundary_s("start") - seated_s))
@@ -436,7 +436,7 @@ FAMILIES: dict[str, Callable[[Labelled, int], Labelled]] = {
     # several at once, as in a real recording: the issue's Parkinson's patient (slow, a long
     # stop before the turn) seen through noisier landmarks, and a long stop in heavy noise
     "0.5x, 6 s stop, 1 cm noise": lambda r, s: with_noise(
-        with_stop(retimed(r, 0.5), _before_turn(retimed(r, 0.5)), 6.0, seed=s), 0.01, seed=s),
+        slow_with_stop(r, 0.5, 6.0, np.inf, seed=s), 0.01, seed=s),
     "10 s stop, 2 cm noise": lambda r, s: with_noise(
         with_stop(r, _before_turn(r), 10.0, seed=s), 0.02, seed=s),
     # the issue's patient as a pose model at 60 fps gives them: three times as slow (a
