@@ -29,6 +29,11 @@ STEP_PROMINENCE_M = 0.08
 MIN_STEP_INTERVAL_S = 0.25
 #: Pelvis speed above which the direction of travel is meaningful.
 MOVING_SPEED = 0.25
+#: For a slower walker, the share of their own walking speed above which they travel, and
+#: the least such speed (m/s; 1 cm of landmark noise wandering over 0.3 s reads 0.03 m/s).
+TRAVEL_SHARE, MIN_TRAVEL_SPEED = 0.3, 0.08
+#: A slow walker's direction of travel is the path's over this distance either way, metres.
+HEADING_ARC_M = 0.05
 
 
 def step_frames(sig: TugSignals, lo: int = 0, hi: int | None = None) -> npt.NDArray[np.int64]:
@@ -81,7 +86,15 @@ def body_faces_travel(sig: TugSignals, mask: npt.NDArray[np.bool_] | None = None
 
 
 def path_heading_deg(sig: TugSignals) -> FloatArray:
-    """Unwrapped direction of travel (degrees), interpolated where the pelvis is still."""
+    """Unwrapped direction of travel (degrees) per frame: of the smoothed pelvis velocity,
+    interpolated where the pelvis is slower than `MOVING_SPEED`; for a slow walker (whose
+    `travel_speed` is under it: the pelvis is under 0.25 m/s through most of the turn, and
+    the interpolation jumped across it), of the pelvis path from `HEADING_ARC_M` behind to
+    as far ahead along the distance walked, which follows the path however slowly it is
+    walked and holds where the person stands."""
+    limit = travel_speed(sig)
+    if limit < MOVING_SPEED:
+        return _heading_along_path(sig, limit)
     moving = sig.speed > MOVING_SPEED
     t = np.arange(len(sig))
     if moving.sum() < 2:
@@ -89,6 +102,37 @@ def path_heading_deg(sig: TugSignals) -> FloatArray:
     vel = smooth(sig.velocity_xy, sig.fps, 0.5)
     ang = np.unwrap(np.arctan2(vel[moving, 1], vel[moving, 0]))
     return np.degrees(np.interp(t, t[moving], ang))
+
+
+def _heading_along_path(sig: TugSignals, limit: float) -> FloatArray:
+    """Unwrapped direction (degrees) of the pelvis path over `HEADING_ARC_M` of distance
+    walked either way of each frame, counting the distance where the pelvis is faster than
+    ``limit`` (m/s); (N,)."""
+    xy = sig.pelvis_xy
+    step = np.linalg.norm(np.diff(xy, axis=0), axis=1)
+    moving = (sig.speed[1:] > limit) & np.isfinite(step)
+    walked = np.concatenate([[0.0], np.cumsum(np.where(moving, step, 0.0))])
+    if walked[-1] < 2 * HEADING_ARC_M:
+        return np.zeros(len(sig))
+    keep = np.concatenate([[True], np.diff(walked) > 0])
+    at = walked[keep]
+
+    def position(s: FloatArray) -> FloatArray:
+        s = np.clip(s, at[0], at[-1])
+        return np.stack([np.interp(s, at, xy[keep, i]) for i in range(2)], axis=1)
+
+    d = position(walked + HEADING_ARC_M) - position(walked - HEADING_ARC_M)
+    return np.degrees(np.unwrap(np.arctan2(d[:, 1], d[:, 0])))
+
+
+def travel_speed(sig: TugSignals) -> float:
+    """Pelvis speed above which the person travels, m/s: `MOVING_SPEED`, or for a slow
+    walker `TRAVEL_SHARE` of their own walking speed (the 90th percentile of the pelvis
+    speed), at least `MIN_TRAVEL_SPEED`."""
+    own = sig.speed[np.isfinite(sig.speed)]
+    if not len(own):
+        return MOVING_SPEED
+    return float(np.clip(TRAVEL_SHARE * np.percentile(own, 90), MIN_TRAVEL_SPEED, MOVING_SPEED))
 
 
 def turn_angle_deg(sig: TugSignals, trial: Trial) -> tuple[FloatArray, str]:
@@ -205,6 +249,11 @@ def _turn_metrics(sig: TugSignals, trial: Trial) -> dict[str, object]:
     ang, source = turn_angle_deg(sig, trial)
     idx = np.flatnonzero(mask)
     total = float(ang[idx[-1]] - ang[idx[0]])
+    if source == "walking direction":
+        # the net change of the direction of travel: a pelvis path that loops where the
+        # sensor loses the turning body (the Kinect trials' slowed 3x: up to 585 deg) adds
+        # whole turns the body did not make
+        total = float(np.sign(total) * (abs(total) % 360.0))
     # the walking direction's rate near the turn point is the pelvis's path bending, not
     # the body turning (170-840 deg/s on the Kinect dev trials): no peak velocity from it
     peak = None

@@ -94,6 +94,26 @@ def test_no_peak_turn_velocity_from_the_walking_direction(model):
     assert m.turn_peak_velocity_deg_s is None
 
 
+@pytest.mark.parametrize("seed", [0, 1, 2])
+def test_a_slow_patient_s_turn_angle_from_the_walking_direction(model, seed):
+    """Four times as slow, landmarks wandering by 1 cm, the back taken for a front while
+    walking away: the pelvis is under 0.25 m/s through most of the turn. The direction of
+    travel taken along the path walked turns by 165-180 deg over six seeds (from the
+    velocity, interpolated across the turn: 143-172 deg)."""
+    from analysis.variations import Labelled, with_drift
+    from iaso.skeleton import Landmark, mirror
+
+    pts, track = syn.recording((1,), slow=4.0)
+    away = np.arange(len(pts)) < round(track.boundaries[0]["turn_start"] * FPS)
+    swapped = pts.copy()
+    swapped[np.ix_(away, [mirror(lm) for lm in Landmark])] = pts[np.ix_(away, list(Landmark))]
+    rec = with_drift(Labelled.regular(swapped, track.labels, FPS), 0.01, 0.3, seed=seed)
+    res = analyse(rec.points, None, "+z", model, "synthetic", rate=FPS)
+    m = trial_metrics(res.signals, res.segmentation.trials[0])
+    assert m.turn_angle_source == "walking direction"
+    assert m.turn_angle_deg == pytest.approx(180.0, abs=30.0)
+
+
 def test_trunk_flexion_peak_in_the_transitions(analysed):
     m, _, _ = _metrics(analysed)
     # the synthetic trunk goes from -5 to +35 degrees in both transitions
