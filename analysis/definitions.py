@@ -109,8 +109,9 @@ MEASURE_DEFINITIONS: dict[str, str] = {
     "turn_duration_s": "duration of the turn phase",
     "turn_angle_deg": "change of the body heading (or of the walking direction for a sensor "
                       "that cannot see the back, taken along the path walked for a walker "
-                      "slower than 0.83 m/s, and less whole turns of a looping path) over "
-                      "the turn",
+                      "slower than 0.83 m/s) over the turn; none from a walking direction "
+                      "that turns by over 360 deg (a pelvis path that loops where the "
+                      "sensor lost the turning body)",
     "turn_peak_velocity_deg_s": "fastest rate of the body heading over the turn; not given "
                                 "where the turn angle comes from the walking direction (its "
                                 "rate near the turn point is the pelvis's path bending, not "

@@ -32,6 +32,9 @@ MOVING_SPEED = 0.25
 #: For a slower walker, the share of their own walking speed above which they travel, and
 #: the least such speed (m/s; 1 cm of landmark noise wandering over 0.3 s reads 0.03 m/s).
 TRAVEL_SHARE, MIN_TRAVEL_SPEED = 0.3, 0.08
+#: A turn of the walking direction larger than this is a pelvis path that loops where the
+#: sensor lost the turning body, not the body turning (a TUG turns about 180 deg).
+MAX_PATH_TURN_DEG = 360.0
 #: A slow walker's direction of travel is the path's over this distance either way, metres.
 HEADING_ARC_M = 0.05
 
@@ -249,11 +252,11 @@ def _turn_metrics(sig: TugSignals, trial: Trial) -> dict[str, object]:
     ang, source = turn_angle_deg(sig, trial)
     idx = np.flatnonzero(mask)
     total = float(ang[idx[-1]] - ang[idx[0]])
-    if source == "walking direction":
-        # the net change of the direction of travel: a pelvis path that loops where the
-        # sensor loses the turning body (the Kinect trials' slowed 3x: up to 585 deg) adds
-        # whole turns the body did not make
-        total = float(np.sign(total) * (abs(total) % 360.0))
+    if source == "walking direction" and abs(total) > MAX_PATH_TURN_DEG:
+        # a pelvis path that loops where the sensor loses the turning body (the Kinect
+        # trials three times as slow: up to 585 deg): no angle, and no side, can be read
+        return dict(zip(keys, (round(len(idx) / sig.fps, 3), None, None, None, source),
+                        strict=True))
     # the walking direction's rate near the turn point is the pelvis's path bending, not
     # the body turning (170-840 deg/s on the Kinect dev trials): no peak velocity from it
     peak = None

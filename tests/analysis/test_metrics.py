@@ -114,6 +114,32 @@ def test_a_slow_patient_s_turn_angle_from_the_walking_direction(model, seed):
     assert m.turn_angle_deg == pytest.approx(180.0, abs=30.0)
 
 
+@pytest.mark.parametrize(("turned", "angle"), [(180.0, 180.0), (540.0, None)])
+def test_no_turn_angle_from_a_walking_direction_that_loops(model, monkeypatch, turned, angle):
+    """A walking direction that turns by over 360 deg over the turn is a pelvis path that
+    looped where the sensor lost the turning body (the dev trials three times as slow read
+    up to 585 deg), which no TUG turn does: no angle and no side are read from it, while
+    the turn's duration still is. (The direction of travel here turns by ``turned`` over
+    the trial's turn phase.)"""
+    import analysis.metrics as metrics
+    from iaso.skeleton import Landmark, mirror
+
+    pts, track = syn.recording((1,))
+    away = np.arange(len(pts)) < round(track.boundaries[0]["turn_start"] * FPS)
+    swapped = pts.copy()
+    swapped[np.ix_(away, [mirror(lm) for lm in Landmark])] = pts[np.ix_(away, list(Landmark))]
+    res = analyse(swapped, None, "+z", model, "synthetic", rate=FPS)
+    trial = res.segmentation.trials[0]
+    (a, z), = [(p[1], p[2]) for p in trial.phases if p[0] == "turn"]
+    ramp = turned * np.clip((np.arange(len(res.signals)) - a) / (z - 1 - a), 0.0, 1.0)
+    monkeypatch.setattr(metrics, "path_heading_deg", lambda sig: ramp)
+    m = trial_metrics(res.signals, trial)
+    assert m.turn_angle_source == "walking direction"
+    assert m.turn_angle_deg == (pytest.approx(angle) if angle else None)
+    assert m.turn_side == ("left" if angle else None)
+    assert m.turn_duration_s == pytest.approx((z - a) / FPS, abs=0.001)
+
+
 def test_trunk_flexion_peak_in_the_transitions(analysed):
     m, _, _ = _metrics(analysed)
     # the synthetic trunk goes from -5 to +35 degrees in both transitions
