@@ -45,6 +45,7 @@ import numpy as np
 import numpy.typing as npt
 
 from analysis.features import TugSignals
+from analysis.signals import walking_pace
 from iaso.stats import robust_sd
 
 FloatArray = npt.NDArray[np.float64]
@@ -81,9 +82,10 @@ def line_noise_deg(sig: TugSignals) -> float:
     walking pace, the 90th percentile of its speed along the walkway; degrees; NaN
     without walking)."""
     v = np.abs(sig.forward_velocity)
-    if not np.isfinite(v).any():
+    pace = walking_pace(v)
+    if np.isnan(pace):
         return float("nan")
-    walking = v >= max(0.1, 0.5 * float(np.nanpercentile(v, 90)))
+    walking = v >= max(0.1, 0.5 * pace)
     if not walking.any():
         return float("nan")
     return float(np.nanmedian(sig.line_dev_deg[walking]) / 2

@@ -19,7 +19,7 @@ from scipy.signal import find_peaks
 from analysis.features import TugSignals
 from analysis.gait import feet, gait_parameters
 from analysis.segmentation import Trial
-from analysis.signals import derivative, smooth
+from analysis.signals import derivative, smooth, walking_pace
 
 FloatArray = npt.NDArray[np.float64]
 
@@ -132,10 +132,10 @@ def travel_speed(sig: TugSignals) -> float:
     """Pelvis speed above which the person travels, m/s: `MOVING_SPEED`, or for a slow
     walker `TRAVEL_SHARE` of their own walking speed (the 90th percentile of the pelvis
     speed), at least `MIN_TRAVEL_SPEED`."""
-    own = sig.speed[np.isfinite(sig.speed)]
-    if not len(own):
+    pace = walking_pace(sig.speed)
+    if np.isnan(pace):
         return MOVING_SPEED
-    return float(np.clip(TRAVEL_SHARE * np.percentile(own, 90), MIN_TRAVEL_SPEED, MOVING_SPEED))
+    return float(np.clip(TRAVEL_SHARE * pace, MIN_TRAVEL_SPEED, MOVING_SPEED))
 
 
 def turn_angle_deg(sig: TugSignals, trial: Trial) -> tuple[FloatArray, str]:

@@ -103,6 +103,14 @@ def jitter_m(points: FloatArray) -> float:
     return float(np.median(mad) / np.sqrt(6.0))
 
 
+def walking_pace(speed: FloatArray) -> float:
+    """A person's own walking pace: the 90th percentile of a speed over its finite frames
+    (m/s; NaN without any), against which a slow patient's frames are judged walking."""
+    v = np.asarray(speed, dtype=float)
+    v = v[np.isfinite(v)]
+    return float(np.percentile(v, 90)) if len(v) else float("nan")
+
+
 def rate_noise(jitter: float, fps: float, window_s: float) -> float:
     """The standard deviation that independent noise of ``jitter`` metres leaves in a rate
     (`derivative`: the window's least-squares slope) over ``window_s``; m/s."""

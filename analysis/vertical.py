@@ -35,7 +35,16 @@ import numpy as np
 import numpy.typing as npt
 
 from analysis.errors import LandmarkError
-from analysis.signals import ANKLES, FEET, HIPS, SHOULDERS, derivative, frame_from_up, midpoint
+from analysis.signals import (
+    ANKLES,
+    FEET,
+    HIPS,
+    SHOULDERS,
+    derivative,
+    frame_from_up,
+    midpoint,
+    walking_pace,
+)
 
 FloatArray = npt.NDArray[np.float64]
 
@@ -184,11 +193,10 @@ def walking_frames(pelvis: FloatArray, up: FloatArray, fps: float,
     moving = extended & (speed > WALKING_SPEED_M_S)
     if level_walk(pelvis, up, fps, moving) is not None:
         return moving
-    own = speed[extended & np.isfinite(speed)]
-    if not len(own):
+    pace = walking_pace(speed[extended])
+    if np.isnan(pace):
         return moving
-    limit = max(MIN_WALKING_SPEED_M_S, WALKING_SHARE * float(np.percentile(own, 90)))
-    return extended & (speed > limit)
+    return extended & (speed > max(MIN_WALKING_SPEED_M_S, WALKING_SHARE * pace))
 
 
 def estimate_vertical(points: FloatArray, fps: float, hint: FloatArray | None = None,
