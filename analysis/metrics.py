@@ -252,19 +252,18 @@ def _turn_metrics(sig: TugSignals, trial: Trial) -> dict[str, object]:
     ang, source = turn_angle_deg(sig, trial)
     idx = np.flatnonzero(mask)
     total = float(ang[idx[-1]] - ang[idx[0]])
-    if source == "walking direction" and abs(total) > MAX_PATH_TURN_DEG:
-        # a pelvis path that loops where the sensor loses the turning body (the Kinect
-        # trials three times as slow: up to 585 deg): no angle, and no side, can be read
-        return dict(zip(keys, (round(len(idx) / sig.fps, 3), None, None, None, source),
-                        strict=True))
+    # a pelvis path that loops where the sensor loses the turning body (the Kinect trials
+    # three times as slow: up to 585 deg): no angle, and no side, can be read
+    looped = source == "walking direction" and abs(total) > MAX_PATH_TURN_DEG
     # the walking direction's rate near the turn point is the pelvis's path bending, not
     # the body turning (170-840 deg/s on the Kinect dev trials): no peak velocity from it
     peak = None
     if source == "body heading":
         peak = round(float(np.max(np.abs(derivative(ang, sig.fps, 0.3)[idx]))), 1)
-    return dict(zip(keys, (
-        round(len(idx) / sig.fps, 3), round(abs(total), 1), "left" if total > 0 else "right",
-        peak, source), strict=True))
+    angle, side = (None, None) if looped else (round(abs(total), 1),
+                                                "left" if total > 0 else "right")
+    return dict(zip(keys, (round(len(idx) / sig.fps, 3), angle, side, peak, source),
+                    strict=True))
 
 
 def _posture_summary(trial: Trial, posture: list[str]) -> dict[str, dict[str, float]]:

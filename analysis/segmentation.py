@@ -176,10 +176,9 @@ def upright_mask(sig: TugSignals, params: Params) -> npt.NDArray[np.bool_]:
     up = h > threshold
     pad = max(1, round(params.bridge_s * sig.fps))
     up = binary_closing(np.pad(up, pad, mode="edge"), np.ones(pad)).astype(bool)[pad:-pad]
-    low = [(a, b) for a, b in runs(~up) if b - a >= 3]
-    first_seat = float(np.median(sig.path_m[low[0][0]:low[0][1]])) if low else float(
-        sig.path_m[0])
-    seated = float(np.median(h[low[0][0]:low[0][1]])) if low else threshold
+    low = [slice(a, b) for a, b in runs(~up) if b - a >= 3]
+    first_seat = float(np.median(sig.path_m[low[0]])) if low else float(sig.path_m[0])
+    seated = float(np.median(h[low[0]])) if low else threshold
     shallow_above = seated + params.far_dip_rel * (threshold - seated)
     for a, b in runs(~up):
         if a == 0 or b == len(up):
