@@ -9,10 +9,10 @@ import numpy as np
 import pytest
 
 from analysis.evaluation import score
-from analysis.events import BOUNDARIES, _rises_through
+from analysis.events import BOUNDARIES, DETECTORS, _rises_through
 from analysis.features import compute_signals
 from analysis.pauses import find_pauses, runs, upright_threshold
-from analysis.segmentation import PHASE_CODE, Params, upright_mask
+from analysis.segmentation import PHASE_CODE, Params, combine, upright_mask
 from analysis.timebase import to_rows
 from analysis.tug import analyse
 from analysis.variations import (
@@ -61,7 +61,10 @@ def test_single_trial_phases_match_known_times(model, side):
     res = _analyse(model, pts)
     _check_boundaries(res, track)
     s = score([res.segmentation.codes], [np.asarray(track.labels)], FPS)
-    assert s.frame_accuracy > 0.94
+    # The figure's own event times are not the Kinect labellers' convention (TOL_S): 0.942
+    # when a boundary was its events' median, 0.937-0.940 with their mean, which is better
+    # held out on the labelled trials (`analysis.segmentation.combine`).
+    assert s.frame_accuracy > 0.935
     (trial,) = res.segmentation.trials
     assert _names(trial) == PHASE_ORDER
     assert set(trial.status.values()) == {"seen"} and trial.notes == []
@@ -227,8 +230,9 @@ def test_any_frame_rate_gives_the_same_boundaries_in_seconds(model, fps):
     # the phases go back to every recorded row
     rows = to_rows(res.segmentation.codes, res.timebase)
     assert len(rows) == len(pts)
-    # one 15 fps frame is 67 ms of the boundaries' errors
-    expected = 0.93 if fps < 30 else 0.94
+    # one 15 fps frame is 67 ms of the boundaries' errors; the figure is not labelled by the
+    # Kinect labellers' convention (see test_single_trial_phases_match_known_times)
+    expected = 0.93 if fps < 30 else 0.935
     assert score([rows], [np.asarray(track.labels)], fps).frame_accuracy > expected
 
 
@@ -407,3 +411,16 @@ def test_a_long_stop_at_the_far_end_with_the_pelvis_reading_low_is_no_sitting():
     # without the depth rule, only the 3 s one: split
     low = replace(sig, height_rel=np.where(far, threshold - 0.3 * (threshold - seated), h))
     assert len(runs(upright_mask(low, Params(far_dip_rel=1.0)))) == 2
+
+
+def test_a_boundary_is_the_mean_of_its_shifted_events_in_trial_order():
+    fps = 30.0
+    events = {d: np.nan for names in DETECTORS.values() for d in names}
+    a, b, c = DETECTORS["start"]
+    events.update({a: 10.0, b: 12.0, c: 20.0})  # mean 14, median 12
+    first, second = DETECTORS["standing"][:2]
+    events.update({first: 13.0, second: 13.0})  # mean 13: one frame after the start
+    bounds = combine(events, {a: 0.1, b: 0.0, c: -0.1}, fps)
+    assert bounds["start"] == 14  # (13 + 12 + 17) / 3
+    assert bounds["standing"] == 15
+    assert bounds["turn_start"] is None
