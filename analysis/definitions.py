@@ -48,7 +48,8 @@ BOUNDARY_DEFINITIONS: dict[str, str] = {
 
 #: How the events become a boundary, and what seen / estimated / missing mean.
 BOUNDARY_RULE = (
-    "Each boundary is the mean of its events, each shifted by the labelling convention "
+    "Each boundary is the mean of its events (the start and seated, which make the total "
+    "time, their median), each shifted by the labelling convention "
     "learnt from labelled trials (the model's offset, in seconds), then moved by at most "
     "0.2 s by the votes of the frames within 0.4 s of it (a linear model of the body "
     "signals around it, also learnt). Where the shoulder and hip lines lie more than 12 "

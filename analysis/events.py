@@ -4,8 +4,9 @@ Each phase boundary has two or three independent *detectors*, each a threshold c
 on one signal. A detector returns the frame (float) of its event, NaN when it does not
 fire. `analysis.segmentation` adds to each a fixed offset (the labelling convention, e.g.
 the labellers of the Kinect trials end "turn to sit" 0.7 s after the pelvis stops on the
-seat, while the trunk settles back) and takes the mean, which the frames' votes then
-move by at most 0.2 s. Pure numpy.
+seat, while the trunk settles back) and takes the mean (for the start and seated, which
+make the total time, the median, so that one detector fooled by a tracking glitch does not
+move the total), which the frames' votes then move by at most 0.2 s. Pure numpy.
 
 ==========  =======================  ================================================
 boundary    detector                 event

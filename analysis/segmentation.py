@@ -11,7 +11,8 @@ levelled, stops set aside, at the reference tempo):
 2. *Events*: in each bout, the detectors of `analysis.events` find where the head starts
    to move, the pelvis leaves the chair, the shoulders start and stop rotating at the turn,
    the person nears the chair again and settles in the seat.
-3. *Boundaries*: per boundary, the mean over its detectors of (event + offset); the
+3. *Boundaries*: per boundary, the mean over its detectors of (event + offset) (the
+   median for the start and seated, which make the total time); the
    offsets are the labelling convention (`analysis.model.TugModel.offsets_s`). Each
    boundary is then the median vote of the frames around it, each predicting by a linear
    model of the body signals how far the boundary is (`analysis.voting`).
@@ -248,14 +249,23 @@ def _turn_frame(sig: TugSignals, rise: int, sit: int, chair: float, params: Para
     return rise + r
 
 
+#: The boundaries of the total time: the median of their events, which one event moved
+#: by a change to the recording does not move.
+ROBUST_BOUNDARIES = ("start", "seated")
+
+
 def combine(events: dict[str, float], offsets_s: dict[str, float], fps: float
             ) -> dict[str, int | None]:
     """Boundary frames: per boundary, the mean of (event + offset) over its detectors
-    that fired; kept in trial order (each at least one frame after the previous). The
-    detectors of a boundary scatter alike about its labelled frame (0.13-0.19 s mean
+    that fired, their median for the start and seated (`ROBUST_BOUNDARIES`); kept in
+    trial order (each at least one frame after the previous).
+
+    The detectors of a boundary scatter alike about its labelled frame (0.13-0.19 s mean
     error each on the dev trials), so their mean scatters less than their median: held
-    out, 94.59 -> 94.72 % of frames on the dev trials unchanged, and as much or more in
-    all but three of the 37 families, which moved by 0.02 points at most."""
+    out, 94.59 -> 94.72 % of frames on the dev trials unchanged. But one event that a
+    change to the recording moves (a left/right swap, dropped frames, a stop) moves the
+    mean with it: with the mean at the start and seated too, the total time moved by up
+    to 0.5 s in such families, against 0.17-0.2 s with their median."""
     out: dict[str, int | None] = {}
     last = -1
     for name in BOUNDARIES:
@@ -264,7 +274,8 @@ def combine(events: dict[str, float], offsets_s: dict[str, float], fps: float
         if not vals:
             out[name] = None
             continue
-        frame = max(round(float(np.mean(vals))), last + 1)
+        mid = np.median(vals) if name in ROBUST_BOUNDARIES else np.mean(vals)
+        frame = max(round(float(mid)), last + 1)
         out[name] = frame
         last = frame
     return out
