@@ -20,10 +20,12 @@ BOUNDARY_DEFINITIONS: dict[str, str] = {
         "sitting down)."),
     "turn_start": (
         "Start of the turn (walk out -> turn): the shoulder line starts to rotate (more "
-        "than 10 deg from facing along the walkway), or the pelvis is 0.3 m from the point "
-        "farthest from the chair. A turn never starts inside a standing stop: a turn found "
-        "starting less than 0.5 s before a stop starts after it, unless the body had "
-        "already turned 10 deg by the stop (then the stop is a freeze within the turn)."),
+        "than 10 deg from facing along the walkway: the last frame seen facing along it, "
+        "back from the turn point, not one filled across a stretch without tracking), or "
+        "the pelvis is 0.3 m from the point farthest from the chair. A turn never starts "
+        "inside a standing stop: a turn found starting less than 0.5 s before a stop "
+        "starts after it, unless the body had already turned 10 deg by the stop (then the "
+        "stop is a freeze within the turn)."),
     "turn_end": (
         "End of the turn (turn -> walk back): the pelvis passes the point farthest from the "
         "chair, the walking direction is within 30 deg of straight back to the chair (above "

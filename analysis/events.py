@@ -19,7 +19,8 @@ standing    path_leaves_chair        pelvis 0.55 leg lengths from the seat
             height_reaches_standing  pelvis within 3 % of its standing height (its
                                      median from rising to sitting down)
 turn_start  shoulders_rotate         shoulder line starts to turn (> 10 deg from the
-                                     walkway normal), back from the turn point
+                                     walkway normal), back from the turn point; only
+                                     frames whose shoulders and hips were tracked
             near_turn_point          pelvis 0.3 m before the farthest point
 turn_end    turn_point               the farthest point from the chair
             heads_back               travel within 30 deg of "back to the chair", faster
@@ -235,7 +236,8 @@ def _turn_events(sig: TugSignals, b: Bout, th: Thresholds) -> dict[str, float]:
     lo = max(b.rise, r - int(sig.fps / 2))
     hip_peak = lo + int(np.argmax(sig.hip_line_dev_deg[lo:min(b.sit, r + int(sig.fps)) + 1]))
     return {
-        "shoulders_rotate": first_true(dev < th.shoulder_turn_deg, r, -1, b.rise),
+        "shoulders_rotate": first_true((dev < th.shoulder_turn_deg) & sig.lines_seen, r, -1,
+                                       b.rise),
         "near_turn_point": first_true(s0 < s0[r] - th.turn_point_before_m, r, -1, b.rise),
         "turn_point": float(r),
         "heads_back": first_true(back, r, 1, b.sit),

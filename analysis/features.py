@@ -89,6 +89,9 @@ class TugSignals:
     feet_seen : ndarray of shape (N,), bool: both feet (heel or ankle, and toe) were
         tracked in the frame, not filled across a gap (`analysis.gait` counts no step
         across a gap).
+    lines_seen : ndarray of shape (N,), bool: both shoulders and both hips were tracked
+        in the frame, not filled across a gap (the line orientations there are the
+        straight lines' across it; `analysis.events` finds no turn onset in them).
     jitter_m : the landmarks' noise (`analysis.signals.jitter_m`).
     rate_window_s : the derivative window of the rates (`rate`, ``head_speed``), longer
         than `analysis.signals.RATE_WINDOW_S` where the jitter asks for it
@@ -119,6 +122,7 @@ class TugSignals:
     feet_xy: FloatArray
     floor_points_m: FloatArray
     feet_seen: npt.NDArray[np.bool_]
+    lines_seen: npt.NDArray[np.bool_]
     jitter_m: float = 0.0
     rate_window_s: float = RATE_WINDOW_S
 
@@ -211,6 +215,7 @@ def compute_signals(points: FloatArray, up: FloatArray, fps: float,
         floor_points_m=np.concatenate([frame.horizontal(pts),
                                        (frame.height(pts) - floor)[..., None]], axis=-1),
         feet_seen=np.isfinite(np.concatenate(feet(points), axis=1)).all(axis=(1, 2)),
+        lines_seen=np.isfinite(points[:, list(SHOULDERS) + list(HIPS)]).all(axis=(1, 2)),
         jitter_m=jitter, rate_window_s=window,
     )
 

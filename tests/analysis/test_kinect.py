@@ -76,11 +76,6 @@ ONE_SLOW_MOVEMENT = ("rise 0.4x as fast", "sitting down 0.4x as fast", "turn 0.4
                      "walks 0.5x as fast")
 
 
-#: A second without tracking in the middle of a turn of 1.2-2.5 s: the straight lines
-#: filled across it turn the shoulder line at once, half way (see the test below).
-TURN_UNSEEN = "1 s untracked mid-turn"
-
-
 #: Landmarks that wander over 0.3 s by 2 cm, as a pose model's do: the rates' window follows
 #: the frame-to-frame jitter, which does not see it, and the hip and shoulder lines (two
 #: landmarks each, 20-35 cm apart) swing by several degrees: seated is found late and the
@@ -89,7 +84,7 @@ DRIFT = "2 cm drift over 0.3 s"
 
 
 @pytest.mark.parametrize("name", [n for n in FAMILIES
-                                  if n not in (*ONE_SLOW_MOVEMENT, TURN_UNSEEN, DRIFT,
+                                  if n not in (*ONE_SLOW_MOVEMENT, DRIFT,
                                                ONE_CAMERA, TWO_CAMERAS, PATIENT,
                                                *SLOW_TO_SCORE)])
 def test_each_family_keeps_the_unchanged_accuracy_on_held_out_trials(families, name):
@@ -211,15 +206,6 @@ def test_two_cameras_with_a_pose_model_s_errors_leave_every_trial_complete(famil
     out. On these five trials 91.0 % against 93.4 %; over all 35, held out, 91.6 % (90.2 %
     with the lines used), against 94.6 % unchanged (scripts/evaluate_tug.py)."""
     fs, base = families[TWO_CAMERAS], families["unchanged"]
-    assert fs.incomplete == 0
-    assert fs.score.frame_accuracy >= base.score.frame_accuracy - 0.03
-
-
-def test_a_second_unseen_mid_turn_leaves_every_trial_complete(families):
-    """Every trial gives its result, with up to 3 points fewer frames right (on these five
-    trials 91.3 % against 93.2 %; the boundaries found in the gap are estimated, see
-    tests/analysis/test_segmentation.py)."""
-    fs, base = families[TURN_UNSEEN], families["unchanged"]
     assert fs.incomplete == 0
     assert fs.score.frame_accuracy >= base.score.frame_accuracy - 0.03
 
