@@ -255,7 +255,7 @@ def test_targets_on_held_out_trials(five_fold):
     assert min(s.phase_accuracy.values()) >= 0.91
 
 
-@pytest.mark.xfail(strict=True, reason="held-out frame accuracy is 94.2 % (5-fold), issue 15 "
+@pytest.mark.xfail(strict=True, reason="held-out frame accuracy is 94.3 % (5-fold), issue 15 "
                    "asks for 95 %")
 def test_frame_accuracy_target_of_95_percent(five_fold):
     assert five_fold.score.frame_accuracy >= 0.95
