@@ -427,6 +427,9 @@ FAMILIES: dict[str, Callable[[Labelled, int], Labelled]] = {
     "1 s untracked mid-walk out": lambda r, s: with_gap(r, _mid(r, "standing", "turn_start"),
                                                         1.0),
     "1 s untracked mid-turn": lambda r, s: with_gap(r, _mid(r, "turn_start", "turn_end"), 1.0),
+    "1 s untracked mid-rise": lambda r, s: with_gap(r, _mid(r, "start", "standing"), 1.0),
+    "1 s untracked mid-turn to sit": lambda r, s: with_gap(r, _mid(r, "approach", "seated"),
+                                                           1.0),
     "starts mid-rise": lambda r, s: cut(r, _mid(r, "start", "standing")),
     # the product's own input: one camera where the sensor was, a pose model's errors of the
     # size measured on the pose2sim demo (`monocular.simulate`), the single-camera path

@@ -15,7 +15,8 @@ a 3 s hold half way down and a 3 s freeze mid-turn, 0.5x, 0.25x (a 28-54 s TUG) 
 speed, the rise, the sitting down or the turn alone 0.4x as fast and the walks 0.5x, 60 and
 15 fps, a person 0.8x and 1.2x the size, 2 cm joint noise, 2 cm of noise that wanders over
 0.3 s (as a pose model's landmarks do), left and right swapped 5 times for 0.3 s, 10 % of
-frames dropped, 1 s untracked mid-walk out and mid-turn, the recording cut mid-rise, and
+frames dropped, 1 s untracked mid-walk out, mid-turn, mid-rise and mid-turn to sit, the
+recording cut mid-rise, and
 three combined: 0.5x speed with a 6 s stop before the turn and 1 cm of
 noise, a 10 s stop in 2 cm of noise, and the issue's Parkinson's patient: 1/3x speed, a
 6.5 s stop before the turn, 0.8 s of sitting before the rise, 1 cm of wandering noise,
