@@ -48,6 +48,21 @@ ANKLE_HEIGHT_M = 0.07
 VELOCITY_WINDOW_S = 0.35
 
 
+#: Shortest stretch without the person (seconds) that the analysis reports
+#: (`analysis.tracking`) and in which no line orientation is read; a frame or two missing
+#: is bridged by the regridding anyway.
+UNTRACKED_MIN_S = 0.2
+
+
+def _long_runs(mask: npt.NDArray[np.bool_], shortest: int) -> npt.NDArray[np.bool_]:
+    """Frames of ``mask`` (N,) in a run of at least ``shortest`` True frames."""
+    k = max(1, shortest)
+    if len(mask) < k:
+        return np.zeros(len(mask), dtype=bool)
+    starts = np.convolve(mask.astype(np.int64), np.ones(k, dtype=np.int64), "valid") == k
+    return np.convolve(starts.astype(np.int64), np.ones(k, dtype=np.int64))[:len(mask)] > 0
+
+
 @dataclass
 class TugSignals:
     """Per-frame signals of one recording; arrays of shape (N,) unless noted.
@@ -89,9 +104,10 @@ class TugSignals:
     feet_seen : ndarray of shape (N,), bool: both feet (heel or ankle, and toe) were
         tracked in the frame, not filled across a gap (`analysis.gait` counts no step
         across a gap).
-    lines_seen : ndarray of shape (N,), bool: both shoulders and both hips were tracked
-        in the frame, not filled across a gap (the line orientations there are the
-        straight lines' across it; `analysis.events` finds no turn onset in them).
+    lines_seen : ndarray of shape (N,), bool: the frame is not in a stretch of at least
+        `UNTRACKED_MIN_S` with a shoulder or a hip missing (filled across it, the line
+        orientations there are the straight lines'; `analysis.events` finds no turn onset
+        in them).
     jitter_m : the landmarks' noise (`analysis.signals.jitter_m`).
     rate_window_s : the derivative window of the rates (`rate`, ``head_speed``), longer
         than `analysis.signals.RATE_WINDOW_S` where the jitter asks for it
@@ -215,7 +231,8 @@ def compute_signals(points: FloatArray, up: FloatArray, fps: float,
         floor_points_m=np.concatenate([frame.horizontal(pts),
                                        (frame.height(pts) - floor)[..., None]], axis=-1),
         feet_seen=np.isfinite(np.concatenate(feet(points), axis=1)).all(axis=(1, 2)),
-        lines_seen=np.isfinite(points[:, list(SHOULDERS) + list(HIPS)]).all(axis=(1, 2)),
+        lines_seen=~_long_runs(~np.isfinite(points[:, list(SHOULDERS) + list(HIPS)])
+                               .all(axis=(1, 2)), round(UNTRACKED_MIN_S * fps)),
         jitter_m=jitter, rate_window_s=window,
     )
 

@@ -17,15 +17,13 @@ from dataclasses import replace
 import numpy as np
 import numpy.typing as npt
 
+from analysis.features import UNTRACKED_MIN_S
 from analysis.pauses import runs
 from analysis.segmentation import ESTIMATED, SEEN, Segmentation
 from analysis.signals import HIPS
 
 FloatArray = npt.NDArray[np.float64]
 
-#: Shortest stretch without the person that is reported (seconds); a frame or two missing
-#: is bridged by the regridding anyway.
-UNTRACKED_MIN_S = 0.2
 
 
 def tracked(points: FloatArray) -> npt.NDArray[np.bool_]:

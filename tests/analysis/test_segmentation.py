@@ -427,3 +427,12 @@ def test_a_boundary_is_the_mean_of_its_shifted_events_and_the_total_s_ends_their
     assert bounds["standing"] == 14
     assert bounds["turn_start"] is None
     assert bounds["turn_end"] == 104  # (100 + 103 + 109) / 3
+
+
+def test_only_stretches_of_0_2_s_without_a_shoulder_or_hip_are_unseen_lines():
+    pts, _ = syn.recording((1,))
+    pts = pts.copy()
+    pts[100, 11] = np.nan  # one frame without the left shoulder: bridged
+    pts[200:206, 24] = np.nan  # 0.2 s without the right hip: a stretch without tracking
+    sig = compute_signals(pts, Z, FPS, "synthetic")
+    assert np.flatnonzero(~sig.lines_seen).tolist() == list(range(200, 206))
