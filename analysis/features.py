@@ -29,6 +29,7 @@ from analysis.signals import (
     is_hip_centred,
     jitter_m,
     leg_length,
+    long_runs,
     midpoint,
     rate_noise,
     rate_window_s,
@@ -54,13 +55,14 @@ VELOCITY_WINDOW_S = 0.35
 UNTRACKED_MIN_S = 0.2
 
 
-def _long_runs(mask: npt.NDArray[np.bool_], shortest: int) -> npt.NDArray[np.bool_]:
-    """Frames of ``mask`` (N,) in a run of at least ``shortest`` True frames."""
-    k = max(1, shortest)
-    if len(mask) < k:
-        return np.zeros(len(mask), dtype=bool)
-    starts = np.convolve(mask.astype(np.int64), np.ones(k, dtype=np.int64), "valid") == k
-    return np.convolve(starts.astype(np.int64), np.ones(k, dtype=np.int64))[:len(mask)] > 0
+def _lines_seen(points: FloatArray, fps: float) -> npt.NDArray[np.bool_]:
+    """Frames (N,) outside every stretch of at least `UNTRACKED_MIN_S` with a shoulder or
+    a hip missing in ``points`` (N, 33, 3), as before a gap is filled."""
+    missing = ~np.isfinite(points[:, list(SHOULDERS) + list(HIPS)]).all(axis=(1, 2))
+    seen = np.ones(len(points), dtype=bool)
+    for a, b in long_runs(missing, max(1, round(UNTRACKED_MIN_S * fps))):
+        seen[a:b] = False
+    return seen
 
 
 @dataclass
@@ -231,8 +233,7 @@ def compute_signals(points: FloatArray, up: FloatArray, fps: float,
         floor_points_m=np.concatenate([frame.horizontal(pts),
                                        (frame.height(pts) - floor)[..., None]], axis=-1),
         feet_seen=np.isfinite(np.concatenate(feet(points), axis=1)).all(axis=(1, 2)),
-        lines_seen=~_long_runs(~np.isfinite(points[:, list(SHOULDERS) + list(HIPS)])
-                               .all(axis=(1, 2)), round(UNTRACKED_MIN_S * fps)),
+        lines_seen=_lines_seen(points, fps),
         jitter_m=jitter, rate_window_s=window,
     )
 

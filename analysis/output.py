@@ -21,8 +21,8 @@ from analysis.definitions import (
 )
 from analysis.model import VERSION as MODEL_VERSION
 from analysis.model import TugModel
-from analysis.pauses import runs
 from analysis.segmentation import PHASES, Trial
+from analysis.signals import runs
 from analysis.timebase import to_rows
 from analysis.tug import TugResult
 from iaso import __version__

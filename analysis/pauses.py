@@ -35,7 +35,7 @@ import numpy as np
 import numpy.typing as npt
 
 from analysis.features import VELOCITY_WINDOW_S, TugSignals
-from analysis.signals import derivative
+from analysis.signals import derivative, runs
 
 BoolArray = npt.NDArray[np.bool_]
 
@@ -81,13 +81,6 @@ def upright_threshold(height_rel: npt.NDArray[np.float64]) -> float:
     sit = float(np.median(h[h < 0.8])) if (h < 0.8).any() else 0.6
     stand = float(np.median(h[h > 0.85])) if (h > 0.85).any() else 1.0
     return float(np.clip((sit + stand) / 2, 0.72, 0.9))
-
-
-def runs(mask: BoolArray) -> list[tuple[int, int]]:
-    """(first, end exclusive) of each run of True."""
-    d = np.diff(np.concatenate([[0], np.asarray(mask, dtype=np.int8), [0]]))
-    return list(zip(np.flatnonzero(d == 1).tolist(), np.flatnonzero(d == -1).tolist(),
-                    strict=True))
 
 
 def find_pauses(sig: TugSignals, rule: PauseRule | None = None) -> BoolArray:

@@ -45,7 +45,8 @@ from analysis.events import (
 )
 from analysis.features import TugSignals
 from analysis.model import TugModel
-from analysis.pauses import runs, upright_threshold
+from analysis.pauses import upright_threshold
+from analysis.signals import runs
 from analysis.voting import vote_all
 
 #: Phase names; codes 0-5 are those of the labelled Kinect trials.

@@ -103,6 +103,18 @@ def jitter_m(points: FloatArray) -> float:
     return float(np.median(mad) / np.sqrt(6.0))
 
 
+def runs(mask: npt.ArrayLike) -> list[tuple[int, int]]:
+    """(first, end exclusive) of each run of True."""
+    d = np.diff(np.concatenate([[0], np.asarray(mask, dtype=np.int8), [0]]))
+    return list(zip(np.flatnonzero(d == 1).tolist(), np.flatnonzero(d == -1).tolist(),
+                    strict=True))
+
+
+def long_runs(mask: npt.ArrayLike, shortest: int) -> list[tuple[int, int]]:
+    """The `runs` of ``mask`` at least ``shortest`` frames long."""
+    return [(a, b) for a, b in runs(mask) if b - a >= shortest]
+
+
 def walking_pace(speed: FloatArray) -> float:
     """A person's own walking pace: the 90th percentile of a speed over its finite frames
     (m/s; NaN without any), against which a slow patient's frames are judged walking."""

@@ -18,12 +18,10 @@ import numpy as np
 import numpy.typing as npt
 
 from analysis.features import UNTRACKED_MIN_S
-from analysis.pauses import runs
 from analysis.segmentation import ESTIMATED, SEEN, Segmentation
-from analysis.signals import HIPS
+from analysis.signals import HIPS, long_runs
 
 FloatArray = npt.NDArray[np.float64]
-
 
 
 def tracked(points: FloatArray) -> npt.NDArray[np.bool_]:
@@ -37,8 +35,7 @@ def untracked_runs(points: FloatArray, fps: float, min_s: float = UNTRACKED_MIN_
     """(first, end exclusive) frames of each stretch of at least ``min_s`` in which the
     hips are missing (not `tracked`); ``points`` (N, 33, 3) on a regular grid at ``fps``,
     NaN where missing (before any gap is filled)."""
-    shortest = max(1, round(min_s * fps))
-    return [(a, b) for a, b in runs(~tracked(points)) if b - a >= shortest]
+    return long_runs(~tracked(points), max(1, round(min_s * fps)))
 
 
 def mark_untracked(seg: Segmentation, untracked: list[tuple[int, int]], fps: float,

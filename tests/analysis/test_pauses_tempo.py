@@ -18,8 +18,9 @@ from analysis.canonical import (
 )
 from analysis.features import compute_signals
 from analysis.model import SHIPPED_MODEL, TugModel
-from analysis.pauses import SLOW_TEMPO, PauseRule, find_pauses, runs
+from analysis.pauses import SLOW_TEMPO, PauseRule, find_pauses
 from analysis.segmentation import Params, find_bouts
+from analysis.signals import runs
 from analysis.tempo import (
     TEMPO_RANGE,
     durations_of,

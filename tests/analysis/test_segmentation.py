@@ -11,8 +11,9 @@ import pytest
 from analysis.evaluation import score
 from analysis.events import BOUNDARIES, DETECTORS, _rises_through
 from analysis.features import compute_signals
-from analysis.pauses import find_pauses, runs, upright_threshold
+from analysis.pauses import find_pauses, upright_threshold
 from analysis.segmentation import PHASE_CODE, Params, combine, upright_mask
+from analysis.signals import runs
 from analysis.timebase import to_rows
 from analysis.tug import analyse
 from analysis.variations import (
