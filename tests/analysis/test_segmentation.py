@@ -63,8 +63,8 @@ def test_single_trial_phases_match_known_times(model, side):
     _check_boundaries(res, track)
     s = score([res.segmentation.codes], [np.asarray(track.labels)], FPS)
     # The figure's own event times are not the Kinect labellers' convention (TOL_S): 0.942
-    # when a boundary was its events' median, 0.937-0.940 with their mean, which is better
-    # held out on the labelled trials (`analysis.segmentation.combine`).
+    # when every boundary was its events' median, 0.9351 with the mean at the four inner
+    # ones, which is better held out on the labelled trials (`analysis.segmentation.combine`).
     assert s.frame_accuracy > 0.935
     (trial,) = res.segmentation.trials
     assert _names(trial) == PHASE_ORDER
