@@ -188,3 +188,59 @@ def tune_offsets(events: Sequence[dict[str, float]], labels: Sequence[npt.ArrayL
                 if d in ev and np.isfinite(ev[d]):
                     diffs[d].append(truth[boundary] - ev[d])
     return {d: round(float(np.median(v)) / fps, 3) if v else 0.0 for d, v in diffs.items()}
+
+
+@dataclass(frozen=True)
+class EventAgreement:
+    """How a boundary's events agree with its labels and with each other, held out.
+
+    Attributes
+    ----------
+    detectors : the detector names, in order.
+    held_out_s : per detector, the mean |error| (seconds) of its event shifted by the
+        median offset of the other trials, over the trials it fired in.
+    fired : per detector, the number of trials it fired in.
+    correlation : ndarray of shape (D, D), the correlation of the detectors' errors over
+        the trials in which all fired (NaN with under three such trials).
+    combined_s : the mean |error| of the shifted events' ``"mean"`` and ``"median"`` per
+        trial (their offsets from the other trials), over the trials with any event.
+    """
+
+    detectors: tuple[str, ...]
+    held_out_s: tuple[float, ...]
+    fired: tuple[int, ...]
+    correlation: npt.NDArray[np.float64]
+    combined_s: dict[str, float]
+
+
+def event_agreement(residuals: dict[str, Sequence[float]]) -> EventAgreement:
+    """`EventAgreement` of one boundary from each detector's per-trial residual (seconds,
+    labelled boundary minus event, NaN where it did not fire; the same trials in the same
+    order for every detector). Each trial's offsets come from the other trials only
+    (leave one trial out), so nothing is scored on what it was fitted on. Two detectors
+    whose errors correlate near 1 are one event found twice: their mean is no better than
+    either."""
+    names = tuple(residuals)
+    r = np.array([np.asarray(residuals[d], dtype=float) for d in names])
+    if r.ndim != 2:
+        raise ValueError("every detector needs one residual per trial")
+    n = r.shape[1]
+    shifted = np.full(r.shape, np.nan)  # each trial's error once shifted by the others' offset
+    for j in range(n):
+        others = np.delete(r, j, axis=1)
+        for k in range(len(names)):
+            if np.isfinite(r[k, j]) and np.isfinite(others[k]).any():
+                shifted[k, j] = r[k, j] - np.nanmedian(others[k])
+    held = tuple(float(np.nanmean(np.abs(s))) if np.isfinite(s).any() else float("nan")
+                 for s in shifted)
+    fired = tuple(int(np.isfinite(x).sum()) for x in r)
+    both = np.isfinite(r).all(axis=0)
+    corr = (np.corrcoef(r[:, both]) if both.sum() >= 3 and len(names) > 1
+            else np.full((len(names), len(names)), np.nan))
+    corr = np.atleast_2d(corr)
+    anyfired = np.isfinite(shifted).any(axis=0)
+    with np.errstate(all="ignore"):
+        combined = {"mean": float(np.mean(np.abs(np.nanmean(shifted[:, anyfired], axis=0)))),
+                    "median": float(np.mean(np.abs(np.nanmedian(shifted[:, anyfired],
+                                                                axis=0))))}
+    return EventAgreement(names, held, fired, corr, combined)

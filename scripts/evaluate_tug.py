@@ -6,6 +6,7 @@ and on the ways real recordings differ from them; fit the shipped model.
     .venv/bin/python scripts/evaluate_tug.py --family unchanged --details
     .venv/bin/python scripts/evaluate_tug.py --in-sample      # the shipped model on all 35
     .venv/bin/python scripts/evaluate_tug.py --fit            # fit on all 35, write the model
+    .venv/bin/python scripts/evaluate_tug.py --events         # how the events agree
 
 Held out: in every fold a model (detector offsets, boundary voters, reference tempo) is
 fitted on the unchanged training trials only (`analysis.training.fit_model`); the fold's
@@ -153,6 +154,37 @@ def total_time_limits(recs: list[Labelled], trials, models, folds: int) -> None:
         print(f"  {a:>16} -> {z:<15} |error| median {med:.3f} s, max {mx:.3f} s")
 
 
+def event_limits(trials, models, folds: int) -> None:
+    """How each boundary's events agree with the labels and with each other, held out
+    (`analysis.evaluation.event_agreement`), on the trials in the terms of their fold's
+    model, before the votes."""
+    from analysis.evaluation import boundary_frames, event_agreement
+    from analysis.events import BOUNDARIES, DETECTORS, detect_events
+    from analysis.segmentation import Params, find_bouts
+    from analysis.training import canonical_signals
+
+    res: dict[str, dict[str, list[float]]] = {b: {d: [] for d in DETECTORS[b]}
+                                              for b in BOUNDARIES}
+    for i, tt in enumerate(trials):
+        _, sig, lab = canonical_signals(tt, models[i % folds])
+        bouts = find_bouts(sig, Params())
+        ev = detect_events(sig, bouts[0]) if bouts else {}
+        truth = boundary_frames(lab)
+        for b in BOUNDARIES:
+            for d in DETECTORS[b]:
+                res[b][d].append((truth.get(b, np.nan) - ev.get(d, np.nan)) / sig.fps)
+    print("events before the votes, each shifted by the median offset of the other trials: "
+          "mean |error| (s), trials fired; their errors' correlation; the mean and median "
+          "of a boundary's shifted events")
+    for b in BOUNDARIES:
+        a = event_agreement(res[b])
+        print(f"{b}: mean of events {a.combined_s['mean']:.3f} s, median "
+              f"{a.combined_s['median']:.3f} s")
+        for k, d in enumerate(a.detectors):
+            corr = " ".join(f"{c:+.2f}" for c in a.correlation[k])
+            print(f"  {d:<24} {a.held_out_s[k]:.3f} s  {a.fired[k]:3d}   {corr}")
+
+
 def data_description(path: Path, n: int) -> dict[str, object]:
     return {"data": path.name, "sha256": hashlib.sha256(path.read_bytes()).hexdigest(),
             "labels": "TST-TUG phases (0 sitting, 1 sit-to-stand, 2 walk out, 3 turn, "
@@ -173,6 +205,9 @@ def main(argv: list[str] | None = None) -> int:
                     help="score the shipped model on every trial (in-sample, for reference)")
     ap.add_argument("--total-time", action="store_true",
                     help="what limits the total time's agreement with the labels (held out)")
+    ap.add_argument("--events", action="store_true",
+                    help="how each boundary's events agree with the labels and with each "
+                         "other (held out, before the votes)")
     ap.add_argument("--fit", nargs="?", const=SHIPPED_MODEL, type=Path, metavar="FILE",
                     help=f"fit on every trial and write the model (default {SHIPPED_MODEL})")
     args = ap.parse_args(argv)
@@ -197,6 +232,9 @@ def main(argv: list[str] | None = None) -> int:
     print(f"{len(recs)} labelled trials; {title}")
     if args.total_time:
         total_time_limits(recs, trials, models, folds)
+        return 0
+    if args.events:
+        event_limits(trials, models, folds)
         return 0
     print(table_header())
     unchanged = None

@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from analysis.evaluation import Score, map_for_scoring, score, tune_offsets
+from analysis.evaluation import Score, event_agreement, map_for_scoring, score, tune_offsets
 from analysis.heldout import FamilyScore, total_change_s
 from analysis.segmentation import PHASE_CODE
 
@@ -91,3 +91,27 @@ def test_the_total_time_moved_by_a_change_leaves_the_labels_scatter_out():
                        labelled_whole=[True, True, True, False])
     np.testing.assert_allclose(total_change_s(slow, base, 0.5), [0.0, 0.15, np.nan, np.nan])
     np.testing.assert_allclose(total_change_s(base, base), [0.0] * 4)
+
+
+def test_event_agreement_scores_each_event_held_out_and_finds_one_event_found_twice():
+    # a: labels 0.1 s after the event, with errors -0.1, 0, +0.1, +0.2 s about it;
+    # b: the same event 0.5 s later (correlation 1); c: fires in three trials only
+    a = [0.0, 0.1, 0.2, 0.3]
+    b = [x + 0.5 for x in a]
+    c = [0.2, float("nan"), 0.2, 0.5]
+    ag = event_agreement({"a": a, "b": b, "c": c})
+    assert ag.detectors == ("a", "b", "c")
+    # trial 0: the others' median 0.2, error -0.2; trial 1: median 0.2, -0.1;
+    # trial 2: median 0.1, +0.1; trial 3: median 0.1, +0.2
+    assert ag.held_out_s[0] == pytest.approx(0.15)
+    assert ag.held_out_s[1] == pytest.approx(0.15)
+    # c: trial 0 median(0.2, 0.5) = 0.35 -> -0.15; trial 2 the same; trial 3 median 0.2 -> +0.3
+    assert ag.held_out_s[2] == pytest.approx(0.2)
+    assert ag.fired == (4, 4, 3)
+    assert ag.correlation[0, 1] == pytest.approx(1.0)
+    assert ag.correlation.shape == (3, 3)
+    # per trial, mean of the shifted events: (-0.2 - 0.2 - 0.15) / 3, (-0.1 - 0.1) / 2,
+    # (0.1 + 0.1 - 0.15) / 3, (0.2 + 0.2 + 0.3) / 3
+    expect = np.mean(np.abs([-0.55 / 3, -0.1, 0.05 / 3, 0.7 / 3]))
+    assert ag.combined_s["mean"] == pytest.approx(expect)
+    assert ag.combined_s["median"] == pytest.approx(np.mean([0.2, 0.1, 0.1, 0.2]))
