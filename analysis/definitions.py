@@ -9,11 +9,14 @@ from __future__ import annotations
 #: Per boundary (in trial order), the physical events it is found from.
 BOUNDARY_DEFINITIONS: dict[str, str] = {
     "start": (
-        "Start of the sit-to-stand (sitting -> sit-to-stand): the onset of the forward lean "
-        "that begins the rise, i.e. the last quiet moment before it: the head leaves its "
-        "resting position by 2 cm; the trunk's forward rotation rate and the head's speed "
-        "are back below 10 deg/s and 0.1 m/s, looking back from their peak before the "
-        "pelvis rises."),
+        "Start of the sit-to-stand (sitting -> sit-to-stand): the first movement of the "
+        "rise, of the head or of the arms: the head leaves its resting position by 2 cm "
+        "(from its last moment slower than 0.1 m/s, looking back from its peak before the "
+        "pelvis rises); the last moment before the rise with both elbows slower than "
+        "0.1 m/s (or than what 90 % of the seated frames read, the landmarks' own noise "
+        "there, up to 0.2 m/s). Where one camera's depth makes the shoulder and hip lines "
+        "noise (and the elbows with them), the head's two moments and the trunk's forward "
+        "rotation rate back below 10 deg/s."),
     "standing": (
         "Standing (sit-to-stand -> walk out): the pelvis is 0.55 leg lengths in front of the "
         "seat, or within 3 % of its standing height (its median height from rising to "
@@ -38,8 +41,10 @@ BOUNDARY_DEFINITIONS: dict[str, str] = {
         "just after it is treated as for the turn's start."),
     "seated": (
         "Seated (turn to sit -> sitting): the pelvis is down and moves vertically slower "
-        "than 0.05 m/s, the head is slower than 0.1 m/s with the pelvis down, or the trunk "
-        "rotates slower than 20 deg/s after leaning back 15 deg (where no frame is that "
+        "than 0.05 m/s, the head is slower than 0.1 m/s with the pelvis down, the trunk "
+        "rotates slower than 20 deg/s after leaning back 15 deg, or both wrists are within "
+        "5 cm of where they rest seated after the trial (not where the lines are noise; "
+        "where no frame is that "
         "quiet, the limit is 3 times the rate's own noise while seated after the trial: a "
         "person sitting still does not move, so that is the landmarks' noise). Down: within "
         "10 % of the "
@@ -50,15 +55,17 @@ BOUNDARY_DEFINITIONS: dict[str, str] = {
 
 #: How the events become a boundary, and what seen / estimated / missing mean.
 BOUNDARY_RULE = (
-    "Each boundary is the mean of its events (the start and seated, which make the total "
-    "time, their median), each shifted by the labelling convention "
-    "learnt from labelled trials (the model's offset, in seconds), then moved by at most "
-    "0.2 s by the votes of the frames within 0.4 s of it (a linear model of the body "
+    "Each boundary is the mean of its events (the start, one end of the total time, their "
+    "median), each shifted by the labelling convention "
+    "learnt from labelled trials (the model's offset, in seconds); the standing, turn and "
+    "approach are then moved by at most "
+    "0.2 s by the votes of the frames within 0.4 s of them (a linear model of the body "
     "signals around it, also learnt). Where the shoulder and hip lines lie more than 12 "
     "deg from across the walkway while the person walks (their orientations are then "
-    "noise, as one camera's depth gives them), the events made of them are not used and "
-    "the votes read every signal but them: the turn and the approach are timed from the "
-    "walking path alone. "
+    "noise, as one camera's depth gives them), the events made of them and of the elbows, "
+    "wrists are not used, the start and seated are the median of their events, "
+    "and the votes, of every boundary, read every signal but the lines: the turn and the "
+    "approach are timed from the walking path alone. "
     "The events are found on a copy of the recording "
     "with the stops taken out and the tempo brought to that of the labelled trials; the "
     "boundaries are then put back on the recording's own time line.")

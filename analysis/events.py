@@ -1,20 +1,52 @@
 """Physical events that bound the TUG phases, found inside one standing bout.
 
-Each phase boundary has two or three independent *detectors*, each a threshold crossing
+Each phase boundary has two to four independent *detectors*, each a threshold crossing
 on one signal. A detector returns the frame (float) of its event, NaN when it does not
 fire. `analysis.segmentation` adds to each a fixed offset (the labelling convention, e.g.
-the labellers of the Kinect trials end "turn to sit" 0.7 s after the pelvis stops on the
-seat, while the trunk settles back) and takes the mean (for the start and seated, which
-make the total time, the median, so that one detector fooled by a tracking glitch does not
-move the total), which the frames' votes then move by at most 0.2 s. Pure numpy.
+the labellers of the Kinect trials end "turn to sit" 0.6 s after the pelvis stops on the
+seat, while the trunk settles back) and takes the mean (for the start, the median, so
+that one detector fooled by a tracking glitch does not move the total time), which the
+frames' votes then move by at most 0.2 s between the standing and the approach. Pure
+numpy.
+
+The start's events are of two parts of the body, whose onsets err apart: the head's and
+the arms' (their errors against the labels correlate 0.35 over the dev trials,
+`scripts/evaluate_tug.py --events`). The head's quiet moment and the trunk's rotation onset
+are the head's onset found again (0.99 and 0.93 with ``head_moves``:
+`HEAD_ONSET_DETECTORS`); beside the arms they would make it the median, so they count only
+where the arms' event is left out. Held out on the dev trials, the start errs 0.105 s
+against 0.112 s for the head's and trunk's events voted. Likewise the seated boundary
+takes the wrists coming to rest besides the pelvis, head and trunk settling: 0.127 s
+against 0.145 s. Neither is voted where the limbs' events count: the votes read no arms,
+and moved them away from the labels (the start from 0.091 to 0.109 s, the seated from
+0.126 to 0.147 s, measured with the knees' onset in the start). The knees leaving their
+seated place made the start better still as recorded (0.098 s) but fired up to 1.2 s
+early where the landmarks wander by 2 cm (a pose model's), and are not used.
+
+Where the shoulder and hip lines are noise (`lines_reliable`: one camera's depth, or a
+0.5 m pair's at 4 m), the elbows and wrists are placed as badly, and a limit on their speed
+or place raised to that noise finds them late (through one camera with a pose model's
+errors the start came 0.21 s late on average): there the limbs' events are left out with
+the lines' (`LIMB_DETECTORS`), the start is the median of the head's and trunk's onsets,
+the seated the median of its three, and both are voted as the rest.
+
+A limit on the elbows' speed or on the wrists' distance from where they rest is at least
+what 90 % of the seated frames read, up to twice the limit (`_at_rest`): a person sitting
+still does not move, so that is the landmarks' noise.
 
 ==========  =======================  ================================================
 boundary    detector                 event
 ==========  =======================  ================================================
 start       head_moves               head 2 cm forward/back of its last quiet position
+                                     (speed < 0.1 m/s, back from its fastest motion
+                                     in the 2 s before the rise)
+            elbows_move              the last frame, back from the rise, with both
+                                     elbows slower than 0.1 m/s
             trunk_speeds_up          last frame with trunk pitch rate < 10 deg/s, back
-                                     from the fastest lean before the rise
-            head_speeds_up           the same for the head speed (< 0.1 m/s)
+                                     from the fastest lean before the rise (without
+                                     the limbs only)
+            head_speeds_up           the same for the head speed (< 0.1 m/s; without
+                                     the limbs only)
 standing    path_leaves_chair        pelvis 0.55 leg lengths from the seat
             height_reaches_standing  pelvis within 3 % of its standing height (its
                                      median from rising to sitting down)
@@ -33,6 +65,8 @@ approach    near_chair               pelvis 1.0 m from the seat
 seated      height_settles           pelvis down and vertical speed < 0.05 m/s
             head_settles             head speed < 0.1 m/s with the pelvis down
             trunk_settles            trunk pitch rate < 20 deg/s after a 15 deg drop
+            wrists_rest              both wrists within 5 cm of where they rest seated
+                                     after the trial
 ==========  =======================  ================================================
 
 The line orientations are axial (0-90 degrees, blind to left/right swaps), so they work
@@ -58,18 +92,27 @@ BOUNDARIES = ("start", "standing", "turn_start", "turn_end", "approach", "seated
 
 #: Detector names per boundary (see `detect_events`).
 DETECTORS: dict[str, tuple[str, ...]] = {
-    "start": ("head_moves", "trunk_speeds_up", "head_speeds_up"),
+    "start": ("head_moves", "elbows_move", "trunk_speeds_up", "head_speeds_up"),
     "standing": ("path_leaves_chair", "height_reaches_standing"),
     "turn_start": ("shoulders_rotate", "near_turn_point"),
     "turn_end": ("turn_point", "heads_back", "hips_square"),
     "approach": ("near_chair", "hips_rotate", "body_rotates"),
-    "seated": ("height_settles", "head_settles", "trunk_settles"),
+    "seated": ("height_settles", "head_settles", "trunk_settles", "wrists_rest"),
 }
 
 
 #: Detectors made of the shoulder and hip lines' orientations, left out where those are
 #: noise (`lines_reliable`).
 LINE_DETECTORS = frozenset({"shoulders_rotate", "hips_square", "hips_rotate", "body_rotates"})
+#: Detectors made of the elbows' and wrists' places, left out with the lines: where a
+#: camera's depth makes the lines noise, it moves these landmarks by as much (through one
+#: camera with a pose model's errors the start was found 0.21 s late on average with them).
+LIMB_DETECTORS = frozenset({"elbows_move", "wrists_rest"})
+#: The start's events that are the head's onset found again (their errors correlate
+#: 0.92-0.99 with ``head_moves``'s over the dev trials: `scripts/evaluate_tug.py --events`),
+#: used only where the limbs' are not: beside the arms' onset they would make the head's
+#: onset the start's median.
+HEAD_ONSET_DETECTORS = frozenset({"trunk_speeds_up", "head_speeds_up"})
 #: While walking straight the shoulder and hip lines lie across the walkway, swinging a few
 #: degrees with the gait: the mean of the two lines' median deviation from the walkway
 #: normal over the walking frames is 2-10 deg on the dev Kinect trials as they are, with
@@ -139,6 +182,7 @@ class Thresholds:
     head_move_m: float = 0.02
     pitch_rate_quiet: float = 10.0
     head_speed_quiet: float = 0.1
+    elbow_speed_quiet: float = 0.1
     leave_chair_legs: float = 0.55
     standing_margin_rel: float = 0.03
     shoulder_turn_deg: float = 10.0
@@ -154,6 +198,7 @@ class Thresholds:
     settle_head_speed: float = 0.1
     settle_pitch_rate: float = 20.0
     settle_pitch_drop_deg: float = 15.0
+    wrist_rest_m: float = 0.05
 
 
 def detect_events(sig: TugSignals, bout: Bout, th: Thresholds | None = None) -> dict[str, float]:
@@ -183,10 +228,31 @@ def detect_events(sig: TugSignals, bout: Bout, th: Thresholds | None = None) -> 
     return ev
 
 
+#: A limit on a magnitude (a speed, a distance from a resting position) is at least what
+#: this share of the seated frames reads (`_at_rest`), and at most this many times itself:
+#: a recording that begins mid-rise has no rest, and its first frames, moving, would
+#: otherwise raise the limit until the rise itself read quiet.
+AT_REST_QUANTILE = 0.9
+AT_REST_MAX = 2.0
+
+
+def _at_rest(x: FloatArray, rest: slice, limit: float) -> float:
+    """``limit``, or what `AT_REST_QUANTILE` of ``x`` reads over the seated ``rest`` if
+    more, up to `AT_REST_MAX` times ``limit``: a person sitting still does not move, so
+    that is the landmarks' noise (2 cm of it, wandering as a pose model's does, moves the
+    elbows by 0.1 m/s)."""
+    r = x[rest]
+    r = r[np.isfinite(r)]
+    if not len(r):
+        return limit
+    return min(max(limit, float(np.quantile(r, AT_REST_QUANTILE))), AT_REST_MAX * limit)
+
+
 def _start_events(sig: TugSignals, b: Bout, th: Thresholds) -> dict[str, float]:
-    """The last quiet frame before the head (or the trunk) starts the sit-to-stand: back
-    from its fastest motion in the 2 s before the rise; and where the head has moved
-    ``head_move_m`` from that quiet position."""
+    """Where the head has moved ``head_move_m`` from its last quiet frame before the
+    sit-to-stand (back from its fastest motion in the 2 s before the rise); the last frame
+    before the rise with both elbows quiet; the last quiet frames of the trunk's rotation
+    and of the head (`HEAD_ONSET_DETECTORS`)."""
     lo = b.rest_before.start
     window = max(lo, b.rise - int(2 * sig.fps))
     pitch_rate = sig.rate(sig.trunk_pitch_deg)
@@ -205,6 +271,9 @@ def _start_events(sig: TugSignals, b: Bout, th: Thresholds) -> dict[str, float]:
         "head_moves": moved,
         "trunk_speeds_up": quiet_before(pitch_rate, th.pitch_rate_quiet),
         "head_speeds_up": head_quiet,
+        "elbows_move": first_true(
+            sig.elbow_speed < _at_rest(sig.elbow_speed, b.rest_before, th.elbow_speed_quiet),
+            b.rise, -1, lo - 1),
     }
 
 
@@ -309,7 +378,11 @@ def _seated_events(sig: TugSignals, b: Bout, th: Thresholds) -> dict[str, float]
     lo = max(b.rise, b.sit - int(sig.fps))
     peak = lo + int(np.argmax(pitch[lo:min(rest.stop, b.sit + int(sig.fps))]))
     stop = rest.stop
+    rest_wrists = np.median(sig.wrists_m[rest], axis=0)
+    wrists_off = np.linalg.norm(sig.wrists_m - rest_wrists, axis=2).max(axis=1)
     return {
+        "wrists_rest": first_true(wrists_off < _at_rest(wrists_off, rest, th.wrist_rest_m),
+                                  b.sit, 1, stop),
         "height_settles": _settles(
             lambda q: first_true(low & (np.abs(dh) < q), b.sit, 1, stop),
             th.settle_height_rate, _noise_level(dh, rest)),

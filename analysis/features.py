@@ -16,9 +16,11 @@ from analysis.errors import HipCentredError
 from analysis.gait import feet
 from analysis.signals import (
     ANKLES,
+    ELBOWS,
     HIPS,
     RATE_WINDOW_S,
     SHOULDERS,
+    WRISTS,
     GaitFrame,
     check_landmarks,
     derivative,
@@ -110,6 +112,11 @@ class TugSignals:
         `UNTRACKED_MIN_S` with a shoulder or a hip missing (filled across it, the line
         orientations there are the straight lines'; `analysis.events` finds no turn onset
         in them).
+    elbow_speed : the faster elbow's 3D speed, m/s, less what the jitter adds to it (the
+        arms start the sit-to-stand, pushing on the armrests or the thighs); NaN without
+        elbows.
+    wrists_m : ndarray of shape (N, 2, 3), the two wrists (smoothed, followed through left
+        and right swaps) in the coordinates of ``points``; NaN without wrists.
     jitter_m : the landmarks' noise (`analysis.signals.jitter_m`).
     rate_window_s : the derivative window of the rates (`rate`, ``head_speed``), longer
         than `analysis.signals.RATE_WINDOW_S` where the jitter asks for it
@@ -141,6 +148,8 @@ class TugSignals:
     floor_points_m: FloatArray
     feet_seen: npt.NDArray[np.bool_]
     lines_seen: npt.NDArray[np.bool_]
+    elbow_speed: FloatArray
+    wrists_m: FloatArray
     jitter_m: float = 0.0
     rate_window_s: float = RATE_WINDOW_S
 
@@ -234,8 +243,43 @@ def compute_signals(points: FloatArray, up: FloatArray, fps: float,
                                        (frame.height(pts) - floor)[..., None]], axis=-1),
         feet_seen=np.isfinite(np.concatenate(feet(points), axis=1)).all(axis=(1, 2)),
         lines_seen=_lines_seen(points, fps),
+        elbow_speed=_pair_speed(pts, ELBOWS, fps, jitter, window),
+        wrists_m=_smooth_tracked(_tracked_pair(pts, WRISTS), fps),
         jitter_m=jitter, rate_window_s=window,
     )
+
+
+def _tracked_pair(pts: FloatArray, pair: tuple[Landmark, Landmark]) -> FloatArray:
+    """A left/right pair of landmarks (N, 2, 3), each followed from frame to frame: where
+    the two are nearer to the previous frame's the other way round (the skeleton's left and
+    right swapped), they are swapped back; NaN where either was never tracked."""
+    x = np.array(pts[:, list(pair)], dtype=float)
+    if not np.isfinite(x).all():
+        return np.full(x.shape, np.nan)
+    for i in range(1, len(x)):
+        kept = np.linalg.norm(x[i] - x[i - 1], axis=1).sum()
+        if np.linalg.norm(x[i, ::-1] - x[i - 1], axis=1).sum() < kept:
+            x[i] = x[i, ::-1].copy()
+    return x
+
+
+def _smooth_tracked(x: FloatArray, fps: float) -> FloatArray:
+    """`smooth` of a landmark track (N, ...), all NaN where it was never tracked."""
+    if not np.isfinite(x).all():
+        return np.full(x.shape, np.nan)
+    return smooth(x, fps)
+
+
+def _pair_speed(pts: FloatArray, pair: tuple[Landmark, Landmark], fps: float, jitter: float,
+                window: float) -> FloatArray:
+    """The faster of a pair's speeds (N,) (`_tracked_pair`), less what the jitter adds
+    (`speed_less_noise`); NaN where either was never tracked."""
+    x = _tracked_pair(pts, pair)
+    if not np.isfinite(x).all():
+        return np.full(len(x), np.nan)
+    v = derivative(x, fps, window)
+    noise = rate_noise(jitter, fps, window)
+    return np.maximum(speed_less_noise(v[:, 0], noise), speed_less_noise(v[:, 1], noise))
 
 
 def _walk_axis(xy: FloatArray, upright: npt.NDArray[np.bool_]) -> FloatArray:

@@ -49,9 +49,10 @@ from iaso.privacy import output_file
 
 #: Format name and version of the file; a file of another version is refused (version 3
 #: added the tempo windows, version 4 the window shifts, version 5 the voters without the
-#: line channels).
+#: line channels, version 6 the arms' and knees' events and no voters for the start and
+#: seated).
 FORMAT = "iaso-tug-model"
-VERSION = 5
+VERSION = 6
 #: The movements with a tempo window (`TugModel.tempo_windows`).
 WINDOWED = ("rise", "turn", "sit")
 #: The model fitted on the 35 labelled Kinect dev trials, shipped with the package.

@@ -8,14 +8,16 @@ levelled, stops set aside, at the reference tempo):
    (away from the seat, and shorter than `Params.far_dip_s` or never down near the seat's
    height, `Params.far_dip_rel`) bridged too. Each bout is
    one trial.
-2. *Events*: in each bout, the detectors of `analysis.events` find where the head starts
-   to move, the pelvis leaves the chair, the shoulders start and stop rotating at the turn,
-   the person nears the chair again and settles in the seat.
+2. *Events*: in each bout, the detectors of `analysis.events` find where the head and the
+   arms start to move, the pelvis leaves the chair, the shoulders start and stop rotating
+   at the turn, the person nears the chair again and settles in the seat.
 3. *Boundaries*: per boundary, the mean over its detectors of (event + offset) (the
-   median for the start and seated, which make the total time); the
-   offsets are the labelling convention (`analysis.model.TugModel.offsets_s`). Each
-   boundary is then the median vote of the frames around it, each predicting by a linear
-   model of the body signals how far the boundary is (`analysis.voting`).
+   median for the start); the offsets are the labelling convention
+   (`analysis.model.TugModel.offsets_s`). The boundaries between the sit-to-stand and the
+   turn to sit are then the median vote of the frames around them, each predicting by a
+   linear model of the body signals how far the boundary is (`analysis.voting`); the start
+   and seated, whose events include the arms', are not voted (where the lines and limbs
+   are noise, all six are, and the start and seated take their events' median).
 4. *Edges*: a trial whose rise began before the recording (less than `Params.min_rest_s`
    of sitting before it and no onset found) starts at the first frame; one still upright
    at the end of the recording is seated at its end. Such boundaries are *estimated*, not
@@ -38,6 +40,8 @@ from analysis.channels import bout_channels, without_lines
 from analysis.events import (
     BOUNDARIES,
     DETECTORS,
+    HEAD_ONSET_DETECTORS,
+    LIMB_DETECTORS,
     LINE_DETECTORS,
     Bout,
     Thresholds,
@@ -250,23 +254,32 @@ def _turn_frame(sig: TugSignals, rise: int, sit: int, chair: float, params: Para
     return rise + r
 
 
-#: The boundaries of the total time: the median of their events, which one event moved
-#: by a change to the recording does not move.
-ROBUST_BOUNDARIES = ("start", "seated")
+#: The boundaries whose events are combined by their median, which one event moved by a
+#: change to the recording does not move: the start, one end of the total time. (Its
+#: events are the head's and the arms' onsets. The seated boundary's
+#: four settle at different moments and their mean, held out, errs 0.126 s on the dev
+#: trials against 0.144 s for their median.)
+ROBUST_BOUNDARIES = ("start",)
+#: The same where the lines and the limbs are noise (`boundaries` without ``lines``): then
+#: the seated's three events are the pelvis, head and trunk settling, and the start's the
+#: head's and trunk's onsets, and both take their median.
+ROBUST_WITHOUT_LINES = ("start", "seated")
 
 
-def combine(events: dict[str, float], offsets_s: dict[str, float], fps: float
-            ) -> dict[str, int | None]:
+def combine(events: dict[str, float], offsets_s: dict[str, float], fps: float,
+            robust: tuple[str, ...] = ROBUST_BOUNDARIES) -> dict[str, int | None]:
     """Boundary frames: per boundary, the mean of (event + offset) over its detectors
-    that fired, their median for the start and seated (`ROBUST_BOUNDARIES`); kept in
-    trial order (each at least one frame after the previous).
+    that fired, their median for the ``robust`` ones (`ROBUST_BOUNDARIES`, or
+    `ROBUST_WITHOUT_LINES`); kept in trial order (each at least one frame after the
+    previous).
 
-    The detectors of a boundary scatter alike about its labelled frame (0.13-0.19 s mean
+    The detectors of a boundary scatter alike about its labelled frame (0.10-0.19 s mean
     error each on the dev trials), so their mean scatters less than their median: held
     out, 94.59 -> 94.72 % of frames on the dev trials unchanged. But one event that a
     change to the recording moves (a left/right swap, dropped frames, a stop) moves the
-    mean with it: with the mean at the start and seated too, the total time moved by up
-    to 0.5 s in such families, against 0.17-0.2 s with their median."""
+    mean with it: with the mean at the start (then of three head and trunk events), the
+    total time moved by up to 0.5 s in such families, against 0.17-0.2 s with their
+    median."""
     out: dict[str, int | None] = {}
     last = -1
     for name in BOUNDARIES:
@@ -275,7 +288,7 @@ def combine(events: dict[str, float], offsets_s: dict[str, float], fps: float
         if not vals:
             out[name] = None
             continue
-        mid = np.median(vals) if name in ROBUST_BOUNDARIES else np.mean(vals)
+        mid = np.median(vals) if name in robust else np.mean(vals)
         frame = max(round(float(mid)), last + 1)
         out[name] = frame
         last = frame
@@ -286,14 +299,18 @@ def boundaries(sig: TugSignals, bout: Bout, model: TugModel, params: Params,
                lines: bool = True) -> dict[str, int | None]:
     """The boundary frames of one bout: rules, offsets and voters (None where not found).
     Each event is first put back where rates over the training trials' window would have
-    found it (`analysis.model.TugModel.window_shift`). Without ``lines`` (the shoulder and
-    hip lines' orientations are noise, `analysis.events.lines_reliable`) the detectors made
-    of them are left out, and the voters fitted without the line channels vote."""
+    found it (`analysis.model.TugModel.window_shift`). With ``lines`` the head's onset found
+    again (`analysis.events.HEAD_ONSET_DETECTORS`) is left out and the start and seated are
+    not voted. Without (the shoulder and hip lines' orientations are noise,
+    `analysis.events.lines_reliable`) the detectors made of them and of the limbs are left
+    out, the start and seated take their median, and the voters fitted without the line
+    channels vote every boundary."""
     found = detect_events(sig, bout, params.thresholds)
-    if not lines:
-        found = {d: f for d, f in found.items() if d not in LINE_DETECTORS}
+    left_out = HEAD_ONSET_DETECTORS if lines else LINE_DETECTORS | LIMB_DETECTORS
+    found = {d: f for d, f in found.items() if d not in left_out}
     events = model.shift_events(found, sig.rate_window_s)
-    bounds = combine(events, model.offsets_s, sig.fps)
+    bounds = combine(events, model.offsets_s, sig.fps,
+                     ROBUST_BOUNDARIES if lines else ROBUST_WITHOUT_LINES)
     if lines and model.voters:
         bounds = vote_all(bounds, bout_channels(sig, bout), model.voters, sig.fps)
     elif not lines and model.voters_without_lines:

@@ -39,7 +39,7 @@ from analysis.signals import MAX_RATE_WINDOW_S
 from analysis.tempo import MOVEMENTS, OWN_ONLY, Span, durations_of
 from analysis.tug import UP, Prepared, prepare
 from analysis.variations import Labelled
-from analysis.voting import Voter, fit_voter
+from analysis.voting import VOTED_BOUNDARIES, Voter, fit_voter
 
 FloatArray = npt.NDArray[np.float64]
 
@@ -148,11 +148,11 @@ def _first_bout_channels(sig: TugSignals, params: Params) -> FloatArray:
     return bout_channels(sig, bouts[0]) if bouts else channels(sig)
 
 
-def fit_voters(chans: Sequence[FloatArray], truths: Sequence[dict[str, int]], fps: float
-               ) -> dict[str, Voter]:
-    """One voter per boundary labelled in at least two trials."""
+def fit_voters(chans: Sequence[FloatArray], truths: Sequence[dict[str, int]], fps: float,
+               names: Sequence[str] = VOTED_BOUNDARIES) -> dict[str, Voter]:
+    """One voter per boundary of ``names`` labelled in at least two trials."""
     out = {}
-    for name in BOUNDARIES:
+    for name in names:
         idx = [i for i, t in enumerate(truths) if name in t]
         if len(idx) >= 2:
             out[name] = fit_voter([chans[i] for i in idx], [truths[i][name] for i in idx], fps)
@@ -196,5 +196,5 @@ def fit_model(trials: Sequence[TrainingTrial], fps: float, params: Params | None
         truths = [boundary_frames(lab) for _, lab in canon]
         model = replace(model, voters=fit_voters(chans, truths, fps),
                         voters_without_lines=fit_voters([without_lines(c) for c in chans],
-                                                        truths, fps))
+                                                        truths, fps, BOUNDARIES))
     return model

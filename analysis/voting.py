@@ -25,6 +25,13 @@ from analysis.errors import ModelFileError
 
 FloatArray = npt.NDArray[np.float64]
 
+#: The boundaries that are voted where the limbs' events count (the model's ``voters``; its
+#: ``voters_without_lines``, used where the lines and limbs are noise, vote all six). The
+#: start and seated are not: their events (the head's and the arms' onsets; the
+#: pelvis, head, trunk and wrists settling) put them nearer the labelled frame than the
+#: votes of signals without the arms do. Held out on the dev trials, the votes moved the
+#: start from 0.091 to 0.109 s mean error and the seated from 0.126 to 0.147 s.
+VOTED_BOUNDARIES = ("standing", "turn_start", "turn_end", "approach")
 #: Lags (seconds) at which each channel is read around the voting frame.
 LAGS_S = (-0.5, -1 / 3, -0.2, -0.1, 0.0, 0.1, 0.2, 1 / 3, 0.5)
 

@@ -279,7 +279,7 @@ def test_a_bad_model_file_is_one_line(tmp_path, capsys):
                      "--out", str(tmp_path / "o"))
     assert code == 2
     assert err == (f"iaso: error: {tmp_path / 'm.json'}: model version 7; this software "
-                   "reads version 5 (fit the model again)\n")
+                   "reads version 6 (fit the model again)\n")
 
 
 def test_a_noisy_recording_reports_its_jitter_and_keeps_its_boundaries(tmp_path, capsys):

@@ -82,6 +82,13 @@ ONE_SLOW_MOVEMENT = ("rise 0.4x as fast", "sitting down 0.4x as fast", "turn 0.4
 #: approach early (see the test below).
 DRIFT = "2 cm drift over 0.3 s"
 
+#: Families with 2 cm of joint noise: it hides the arms' smallest movements, at which the
+#: labellers start some rises (trial 7's elbows move 0.7 s before its head), so there the
+#: start is found nearer the head's onset, as it was unchanged before the arms counted
+#: (0.47 s late in trial 7): on these five trials boundary errors 0.020-0.028 s above the
+#: unchanged trials' and a total time that moves by up to 0.47 s.
+NOISY = ("2 cm noise", "10 s stop, 2 cm noise")
+
 
 @pytest.mark.parametrize("name", [n for n in FAMILIES
                                   if n not in (*ONE_SLOW_MOVEMENT, DRIFT,
@@ -92,13 +99,16 @@ def test_each_family_keeps_the_unchanged_accuracy_on_held_out_trials(families, n
     assert fs.incomplete == 0
     assert fs.score.frame_accuracy >= base.score.frame_accuracy - 0.015
     speed = SPEEDS.get(name, 1.0)
+    noisy = name in NOISY
     # boundary errors in the trial's own time stay those of the unchanged trials
-    assert fs.score.abs_errors().mean() * speed <= base.score.abs_errors().mean() + 0.02
-    # and each trial's total time moves with its labelled total (in its own time; a 3 s hold
-    # half way down moves it the most, by up to 0.43 s over the 35 trials, then 2x speed and
-    # 2 cm of noise, 0.27 s; a recording cut mid-rise has no labelled start to move with)
+    assert (fs.score.abs_errors().mean() * speed
+            <= base.score.abs_errors().mean() + (0.035 if noisy else 0.02))
+    # and each trial's total time moves with its labelled total (in its own time, up to
+    # 0.4 s over the 35 trials: 1 s untracked mid-rise, 0.5x and 0.25x speed; a recording
+    # cut mid-rise has no labelled start to move with)
     moved = total_change_s(fs, base, speed)
-    assert np.all(np.abs(moved[np.isfinite(moved)]) <= 0.4), moved
+    limit = (0.5 if noisy else 0.4) + 0.5 / FPS
+    assert np.all(np.abs(moved[np.isfinite(moved)]) <= limit), moved
     assert np.isfinite(moved).all() == (name != "starts mid-rise")
 
 
@@ -113,8 +123,8 @@ def test_one_slow_movement_leaves_every_trial_complete(families):
 
 
 def test_wandering_landmarks_leave_every_trial_complete(families):
-    """Every trial still gives its result, 1-2 points of frames lower (on these five trials
-    92.4 % against 93.4 %; over all 35, held out, 92.6 % against 94.6 %, seated 0.09 s late
+    """Every trial still gives its result, 2-3 points of frames lower (on these five trials
+    93.2 % against 94.9 %; over all 35, held out, 92.7 % against 94.9 %, seated 0.08 s late
     and the approach 0.08 s early on average: scripts/evaluate_tug.py)."""
     fs, base = families[DRIFT], families["unchanged"]
     assert fs.incomplete == 0
@@ -182,14 +192,15 @@ def test_one_camera_s_noisy_line_orientations_are_not_used(recs, families):
     """Through one camera with a pose model's errors (8 cm of relative depth, 3 px, over
     0.2 s) the shoulder and hip lines lie 14-30 deg from across the walkway while walking,
     against 2-10 deg as recorded: the line detectors are left out, the voters fitted
-    without the line channels vote, and the result says so. Every trial is complete (the
-    seated limits rise to the noise where no frame is quiet at them). On these five trials
-    92.3 % against 93.4 % (90.7 % with no voters there); over all 35, held out: 91.4 % of
-    frames (87.2 % with the lines used, 90.5 % with no voters), against 94.6 % unchanged
-    (scripts/evaluate_tug.py)."""
+    without the line channels vote, and the result says so; so are the elbows' and wrists'
+    events, which that depth places as badly. Every trial is complete (the seated limits
+    rise to the noise where no frame is quiet at them). On these five trials 92.3 % against
+    94.9 %; over all 35, held out: 91.4 % of frames (87.2 % with the lines used, 90.5 %
+    with no voters), against 94.9 % unchanged, which the arms that one camera cannot use
+    raised from 94.7 % (scripts/evaluate_tug.py)."""
     fs, base = families[ONE_CAMERA], families["unchanged"]
     assert fs.incomplete == 0
-    assert fs.score.frame_accuracy >= base.score.frame_accuracy - 0.02
+    assert fs.score.frame_accuracy >= base.score.frame_accuracy - 0.03
     model = fit_model(prepare_trials(recs[1:], FPS, KINECT_UP_AXIS), FPS, voters=False)
     seen = analyse(FAMILIES[ONE_CAMERA](recs[0], 0).points, recs[0].time_s, KINECT_UP_AXIS,
                    model)
@@ -203,11 +214,13 @@ def test_two_cameras_with_a_pose_model_s_errors_leave_every_trial_complete(famil
     """The robot's default, a calibrated pair 0.5 m apart at the sensor's place, each
     camera's landmarks with a pose model's errors: at 3-5 m a 0.5 m baseline measures depth
     to about 10 cm, so the lines are noise in most trials (26 of 35 over 12 deg) and are left
-    out. On these five trials 91.0 % against 93.4 %; over all 35, held out, 91.6 % (90.2 %
-    with the lines used), against 94.6 % unchanged (scripts/evaluate_tug.py)."""
+    out, with the limbs' events. On these five trials 91.7 % against 94.9 %; over all 35,
+    held out, 91.8 % (91.6 % before the arms counted in the trials where the lines are
+    used; 90.2 % with the lines used in all), against 94.9 % unchanged
+    (scripts/evaluate_tug.py)."""
     fs, base = families[TWO_CAMERAS], families["unchanged"]
     assert fs.incomplete == 0
-    assert fs.score.frame_accuracy >= base.score.frame_accuracy - 0.03
+    assert fs.score.frame_accuracy >= base.score.frame_accuracy - 0.035
 
 
 @pytest.mark.parametrize("name", ["rise 0.4x as fast", "turn 0.4x as fast",
@@ -255,8 +268,8 @@ def test_targets_on_held_out_trials(five_fold):
     assert min(s.phase_accuracy.values()) >= 0.91
 
 
-@pytest.mark.xfail(strict=True, reason="held-out frame accuracy is 94.3 % (5-fold), issue 15 "
-                   "asks for 95 %")
+@pytest.mark.xfail(strict=True, reason="held-out frame accuracy is 94.59 % (5-fold; 94.93 % "
+                   "leaving one trial out), issue 15 asks for 95 %")
 def test_frame_accuracy_target_of_95_percent(five_fold):
     assert five_fold.score.frame_accuracy >= 0.95
 

@@ -11,12 +11,15 @@ from analysis.channels import CHANNELS, CHANNELS_WITHOUT_LINES
 from analysis.errors import ModelFileError
 from analysis.events import BOUNDARIES, DETECTORS
 from analysis.model import FORMAT, SHIPPED_MODEL, VERSION, TugModel
-from analysis.voting import LAGS_S
+from analysis.voting import LAGS_S, VOTED_BOUNDARIES
 
 
 def test_the_shipped_model_says_what_it_was_fitted_on(model):
     assert model.fps == 30.0
-    assert set(model.voters) == set(BOUNDARIES)
+    # the start and seated are not voted where the lines are trusted (their events include
+    # the arms'); without the lines, every boundary is
+    assert set(model.voters) == set(VOTED_BOUNDARIES)
+    assert set(model.voters_without_lines) == set(BOUNDARIES)
     assert set(model.offsets_s) == {d for names in DETECTORS.values() for d in names}
     assert set(model.tempo_reference_s) == {"rise", "sit", "bout", "turn"}
     # the labelled start lies some 3 rise durations before the rise (its pelvis from 20 % to
@@ -28,13 +31,14 @@ def test_the_shipped_model_says_what_it_was_fitted_on(model):
     assert all(v < 0.5 for v in model.tempo_windows["turn"])
     assert 2.0 < model.tempo_windows["sit"][0] < 4.0 and 1.0 < model.tempo_windows["sit"][1] < 3.0
     # the trials' rates are over 0.3 s; over a longer window (noisier recordings) the events
-    # made of rates are found earlier on the way up (the start), later on the way down (the
-    # seated), by a sixth of the window's extra length or less; the others do not move
+    # made of rates are found earlier on the way up (the elbows', the trunk's and the head's
+    # onsets), later on the way down (the seated ones but the wrists' rest, a position), by
+    # a sixth of the window's extra length or less; the others do not move
     assert model.rate_window_s == pytest.approx(0.3)
     for d, k in model.window_shift.items():
-        if d in DETECTORS["start"][1:]:
+        if d in ("elbows_move", "trunk_speeds_up", "head_speeds_up"):
             assert -0.25 < k < 0.0, d
-        elif d in DETECTORS["seated"]:
+        elif d in DETECTORS["seated"] and d != "wrists_rest":
             assert 0.0 < k < 0.25, d
         else:
             assert k == 0.0, d
@@ -82,7 +86,7 @@ def _edit(data: dict, path: str, value: object) -> dict:
 
 @pytest.mark.parametrize(("path", "value", "message"), [
     ("format", "x", r"not a TUG model file \(format must be 'iaso-tug-model'\)"),
-    ("version", 4, r"model version 4; this software reads version 5"),
+    ("version", 4, r"model version 4; this software reads version 6"),
     ("fps", -3, r"fps must be positive"),
     ("offsets_s", KeyError, r"missing or malformed field 'offsets_s'"),
     ("offsets_s.head_moves", "soon", r"missing or malformed field"),
@@ -104,10 +108,10 @@ def _edit(data: dict, path: str, value: object) -> dict:
      r"voters_without_lines: channels/lags_s differ"),
     ("voters_without_lines.boundaries.seated.coef", [1.0],
      r"voters_without_lines\.boundaries\.seated: mean, scale and coef must be 117 finite"),
-    ("voters.boundaries.start.coef", [1.0], r"voters\.boundaries\.start: mean, scale and coef "
-                                            r"must be 144 finite numbers"),
-    ("voters.boundaries.start.radius_s", -1,
-     r"voters\.boundaries\.start: intercept_s must be finite and radius_s positive"),
+    ("voters.boundaries.standing.coef", [1.0],
+     r"voters\.boundaries\.standing: mean, scale and coef must be 144 finite numbers"),
+    ("voters.boundaries.standing.radius_s", -1,
+     r"voters\.boundaries\.standing: intercept_s must be finite and radius_s positive"),
 ], ids=lambda x: x if isinstance(x, str) else None)
 def test_malformed_fields_are_named(model, tmp_path, path, value, message):
     bad = tmp_path / "bad.json"

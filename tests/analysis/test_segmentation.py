@@ -12,7 +12,7 @@ from analysis.evaluation import score
 from analysis.events import BOUNDARIES, DETECTORS, _rises_through
 from analysis.features import compute_signals
 from analysis.pauses import find_pauses, upright_threshold
-from analysis.segmentation import PHASE_CODE, Params, combine, upright_mask
+from analysis.segmentation import PHASE_CODE, Params, combine, find_bouts, upright_mask
 from analysis.signals import runs
 from analysis.timebase import to_rows
 from analysis.tug import analyse
@@ -414,10 +414,10 @@ def test_a_long_stop_at_the_far_end_with_the_pelvis_reading_low_is_no_sitting():
     assert len(runs(upright_mask(low, Params(far_dip_rel=1.0)))) == 2
 
 
-def test_a_boundary_is_the_mean_of_its_shifted_events_and_the_total_s_ends_their_median():
+def test_a_boundary_is_the_mean_of_its_shifted_events_and_the_start_their_median():
     fps = 30.0
     events = {d: np.nan for names in DETECTORS.values() for d in names}
-    a, b, c = DETECTORS["start"]
+    a, b, c = DETECTORS["start"][:3]
     events.update({a: 10.0, b: 12.0, c: 20.0})
     first, second = DETECTORS["standing"][:2]
     events.update({first: 13.0, second: 13.0})  # 13: one frame after the start
@@ -428,6 +428,47 @@ def test_a_boundary_is_the_mean_of_its_shifted_events_and_the_total_s_ends_their
     assert bounds["standing"] == 14
     assert bounds["turn_start"] is None
     assert bounds["turn_end"] == 104  # (100 + 103 + 109) / 3
+    # the seated: the mean of its events, their median where the lines and limbs are noise
+    g, h, k = DETECTORS["seated"][:3]
+    events.update({g: 200.0, h: 203.0, k: 212.0})
+    assert combine(events, {}, fps)["seated"] == 205
+    assert combine(events, {}, fps, ("start", "seated"))["seated"] == 203
+
+
+def test_the_arms_events_follow_the_body_through_left_right_swaps():
+    """The synthetic figure's arms hang from its shoulders: the elbows start moving with the
+    forward lean that begins the rise (2.0 s), its wrists come to rest as it sits (12.9 s).
+    Left and right swapped for 0.3 s just before the rise (a tracker confusing the sides)
+    change neither: each pair is followed from frame to frame."""
+    from analysis.events import detect_events
+
+    pts, track = syn.recording((1,))
+    known = track.boundaries[0]
+    sig = compute_signals(pts, Z, FPS)
+    bout = find_bouts(sig, Params())[0]
+    ev = detect_events(sig, bout)
+    assert abs(ev["elbows_move"] / FPS - known["start"]) <= 0.2
+    assert abs(ev["wrists_rest"] / FPS - known["seated"]) <= 0.2
+    swapped = pts.copy()
+    r = bout.rise
+    for left, right in ((13, 14), (15, 16)):  # elbows, wrists
+        swapped[r - 20:r - 11, [left, right]] = swapped[r - 20:r - 11, [right, left]]
+    sig2 = compute_signals(swapped, Z, FPS)
+    ev2 = detect_events(sig2, find_bouts(sig2, Params())[0])
+    for d in ("elbows_move", "wrists_rest"):
+        assert ev2[d] == ev[d], d
+
+
+def test_a_limit_on_a_magnitude_rises_to_what_the_seated_rest_reads():
+    from analysis.events import AT_REST_MAX, AT_REST_QUANTILE, _at_rest
+
+    rest = np.linspace(0.0, 0.2, 101)  # a noisy rest: its 90th percentile reads 0.18
+    x = np.concatenate([rest, np.full(20, 0.5), [np.nan]])
+    assert _at_rest(x, slice(0, 101), 0.1) == pytest.approx(0.2 * AT_REST_QUANTILE)
+    assert _at_rest(x, slice(0, 101), 0.3) == 0.3  # a quiet rest keeps the limit
+    assert _at_rest(x, slice(121, 122), 0.1) == 0.1  # nothing read: the limit
+    # no rest (a recording that begins mid-rise, moving): at most AT_REST_MAX times it
+    assert _at_rest(x, slice(101, 121), 0.1) == pytest.approx(0.1 * AT_REST_MAX)
 
 
 def test_only_stretches_of_0_2_s_without_a_shoulder_or_hip_are_unseen_lines():
