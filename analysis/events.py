@@ -14,7 +14,7 @@ the arms' (their errors against the labels correlate 0.35 over the dev trials,
 `scripts/evaluate_tug.py --events`). The head's quiet moment and the trunk's rotation onset
 are the head's onset found again (0.99 and 0.93 with ``head_moves``:
 `HEAD_ONSET_DETECTORS`); beside the arms they would make it the median, so they count only
-where the arms' event is left out. Held out on the dev trials, the start errs 0.105 s
+where the arms' event is left out. Held out on the dev trials, the start errs 0.106 s
 against 0.112 s for the head's and trunk's events voted. Likewise the seated boundary
 takes the wrists coming to rest besides the pelvis, head and trunk settling: 0.127 s
 against 0.145 s. Neither is voted where the limbs' events count: the votes read no arms,
@@ -239,8 +239,7 @@ AT_REST_MAX = 2.0
 def _at_rest(x: FloatArray, rest: slice, limit: float) -> float:
     """``limit``, or what `AT_REST_QUANTILE` of ``x`` reads over the seated ``rest`` if
     more, up to `AT_REST_MAX` times ``limit``: a person sitting still does not move, so
-    that is the landmarks' noise (2 cm of it, wandering as a pose model's does, moves the
-    elbows by 0.1 m/s)."""
+    that is the landmarks' noise."""
     r = x[rest]
     r = r[np.isfinite(r)]
     if not len(r):
