@@ -223,6 +223,7 @@ def compute_signals(points: FloatArray, up: FloatArray, fps: float,
     axis3 = axis[0] * frame.h1 + axis[1] * frame.h2  # = TugSignals.axis_m
     vel = derivative(frame.horizontal(pelvis), fps, VELOCITY_WINDOW_S)
     trunk = neck - pelvis
+    elbows, wrists = _tracked_pair(pts, ELBOWS), _tracked_pair(pts, WRISTS)
     return TugSignals(
         time_s=np.arange(len(points)) / fps, fps=fps, frame=frame, leg_length_m=legs,
         height_m=height, height_rel=height / stand_h, pelvis_m=smooth(pelvis, fps),
@@ -243,40 +244,32 @@ def compute_signals(points: FloatArray, up: FloatArray, fps: float,
                                        (frame.height(pts) - floor)[..., None]], axis=-1),
         feet_seen=np.isfinite(np.concatenate(feet(points), axis=1)).all(axis=(1, 2)),
         lines_seen=_lines_seen(points, fps),
-        elbow_speed=_pair_speed(pts, ELBOWS, fps, jitter, window),
-        wrists_m=_smooth_tracked(_tracked_pair(pts, WRISTS), fps),
+        elbow_speed=(np.full(len(pts), np.nan) if elbows is None
+                     else _faster_speed(elbows, fps, jitter, window)),
+        wrists_m=np.full((len(pts), 2, 3), np.nan) if wrists is None else smooth(wrists, fps),
         jitter_m=jitter, rate_window_s=window,
     )
 
 
-def _tracked_pair(pts: FloatArray, pair: tuple[Landmark, Landmark]) -> FloatArray:
+def _tracked_pair(pts: FloatArray, pair: tuple[Landmark, Landmark]) -> FloatArray | None:
     """A left/right pair of landmarks (N, 2, 3), each followed from frame to frame: where
     the two are nearer to the previous frame's the other way round (the skeleton's left and
-    right swapped), they are swapped back; NaN where either was never tracked."""
+    right swapped), they are swapped back; None where either was never tracked. A frame is
+    swapped where an odd number of the steps up to it cross over (swapping both frames of
+    a step leaves its distances as they were)."""
     x = np.array(pts[:, list(pair)], dtype=float)
     if not np.isfinite(x).all():
-        return np.full(x.shape, np.nan)
-    for i in range(1, len(x)):
-        kept = np.linalg.norm(x[i] - x[i - 1], axis=1).sum()
-        if np.linalg.norm(x[i, ::-1] - x[i - 1], axis=1).sum() < kept:
-            x[i] = x[i, ::-1].copy()
+        return None
+    kept = np.linalg.norm(x[1:] - x[:-1], axis=2).sum(axis=1)
+    crossed = np.linalg.norm(x[1:, ::-1] - x[:-1], axis=2).sum(axis=1)
+    odd = np.concatenate([[False], np.cumsum(crossed < kept) % 2 == 1])
+    x[odd] = x[odd][:, ::-1]
     return x
 
 
-def _smooth_tracked(x: FloatArray, fps: float) -> FloatArray:
-    """`smooth` of a landmark track (N, ...), all NaN where it was never tracked."""
-    if not np.isfinite(x).all():
-        return np.full(x.shape, np.nan)
-    return smooth(x, fps)
-
-
-def _pair_speed(pts: FloatArray, pair: tuple[Landmark, Landmark], fps: float, jitter: float,
-                window: float) -> FloatArray:
-    """The faster of a pair's speeds (N,) (`_tracked_pair`), less what the jitter adds
-    (`speed_less_noise`); NaN where either was never tracked."""
-    x = _tracked_pair(pts, pair)
-    if not np.isfinite(x).all():
-        return np.full(len(x), np.nan)
+def _faster_speed(x: FloatArray, fps: float, jitter: float, window: float) -> FloatArray:
+    """The faster of a tracked pair's (N, 2, 3) speeds (N,), less what the jitter adds
+    (`speed_less_noise`)."""
     v = derivative(x, fps, window)
     noise = rate_noise(jitter, fps, window)
     return np.maximum(speed_less_noise(v[:, 0], noise), speed_less_noise(v[:, 1], noise))
