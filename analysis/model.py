@@ -49,8 +49,8 @@ from iaso.privacy import output_file
 
 #: Format name and version of the file; a file of another version is refused (version 3
 #: added the tempo windows, version 4 the window shifts, version 5 the voters without the
-#: line channels, version 6 the arms' and knees' events and no voters for the start and
-#: seated).
+#: line channels, version 6 the elbows' and wrists' events and no voters for the start and
+#: seated where the lines are trusted).
 FORMAT = "iaso-tug-model"
 VERSION = 6
 #: The movements with a tempo window (`TugModel.tempo_windows`).

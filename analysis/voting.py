@@ -30,7 +30,8 @@ FloatArray = npt.NDArray[np.float64]
 #: start and seated are not: their events (the head's and the arms' onsets; the
 #: pelvis, head, trunk and wrists settling) put them nearer the labelled frame than the
 #: votes of signals without the arms do. Held out on the dev trials, the votes moved the
-#: start from 0.091 to 0.109 s mean error and the seated from 0.126 to 0.147 s.
+#: start from 0.091 to 0.109 s mean error and the seated from 0.126 to 0.147 s (measured
+#: with the knees' onset, since left out, in the start and the limits fixed).
 VOTED_BOUNDARIES = ("standing", "turn_start", "turn_end", "approach")
 #: Lags (seconds) at which each channel is read around the voting frame.
 LAGS_S = (-0.5, -1 / 3, -0.2, -0.1, 0.0, 0.1, 0.2, 1 / 3, 0.5)
