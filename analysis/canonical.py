@@ -12,7 +12,9 @@ meet recordings like the ones they were fitted on:
    the rule at their tempo, `analysis.pauses.PauseRule.at_tempo`);
 3. *the tempo is normalised*: what is left is played faster or slower by the recording's
    tempo factor (`analysis.tempo`) and resampled at the model's rate, so that a patient
-   twice as slow as the training trials moves like them.
+   twice as slow as the training trials moves like them; a rise, turn or sitting down much
+   slower or faster than the rest is played at its own tempo (`local_rate`), and once the
+   phases are found, again within its phase as found (`phase_windows`, `over_phases`).
 
 `Canonical` maps canonical frames back to grid frames: a boundary goes to the first grid
 frame at or after it, pauses get the ``pause`` phase.
@@ -20,6 +22,7 @@ frame at or after it, pauses get the ``pause`` phase.
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass, field, replace
 
 import numpy as np
@@ -27,7 +30,7 @@ import numpy.typing as npt
 
 from analysis.events import Bout
 from analysis.features import TugSignals, compute_signals
-from analysis.model import TugModel
+from analysis.model import WINDOW_BOUNDARIES, TugModel
 from analysis.pauses import PauseRule, find_pauses
 from analysis.segmentation import (
     PHASE_CODE,
@@ -43,6 +46,8 @@ from analysis.tracking import tracked
 
 FloatArray = npt.NDArray[np.float64]
 IntArray = npt.NDArray[np.int64]
+#: A movement's phase found in the recording: (movement name, first and last kept frame).
+Phase = tuple[str, int, int]
 
 
 @dataclass(frozen=True)
@@ -62,6 +67,8 @@ class Canonical:
     rate : ndarray of shape (K,), the tempo of each kept frame where a movement is played
         at its own (`local_rate`); None: ``tempo`` throughout.
     own_tempo : the movements played at their own tempo, with it.
+    spans : the movements timed in the kept frames (`analysis.tempo.movement_spans`), from
+        which the tempo and the own tempi were found.
     """
 
     points: FloatArray
@@ -72,6 +79,7 @@ class Canonical:
     jitter_m: float = 0.0
     rate: FloatArray | None = None
     own_tempo: dict[str, float] = field(default_factory=dict)
+    spans: list[Span] = field(default_factory=list)
 
     @property
     def grid_frames(self) -> int:
@@ -175,7 +183,8 @@ OWN_TEMPO_RATIO, RAMP_S = 1.5, 0.3
 def local_rate(n: int, fps: float, spans: list[Span],
                reference_s: dict[str, float], tempo: float,
                windows: dict[str, tuple[float, float]],
-               whole: npt.NDArray[np.bool_] | None = None
+               whole: npt.NDArray[np.bool_] | None = None,
+               phases: Sequence[Phase] = ()
                ) -> tuple[FloatArray | None, dict[str, float]]:
     """The tempo of each of ``n`` kept frames (None where it is ``tempo`` throughout), and
     the own tempo of each movement played at it.
@@ -190,7 +199,9 @@ def local_rate(n: int, fps: float, spans: list[Span],
     meets the voters and offsets with a rise of the training trials' tempo, and the walk
     with the walk's. A movement with frames not ``whole`` (N,) keeps the recording's tempo
     (`uninterrupted`: its timing would be that of the straight lines across a gap in
-    tracking, or include slowing into and out of a stop).
+    tracking, or include slowing into and out of a stop). A movement inside one of
+    ``phases`` (its phase found in a first pass, `phase_windows`) is played at its own
+    tempo only where that phase and the learnt window overlap.
     """
     log_rate = np.full(n, np.log(tempo))
     own_tempo: dict[str, float] = {}
@@ -205,7 +216,12 @@ def local_rate(n: int, fps: float, spans: list[Span],
         if whole is not None and not runs_on(span, whole):
             continue
         before, after = windows[name]
-        lo, hi = max(0, int(np.floor(a - before * d))), min(n, int(np.ceil(b + after * d)))
+        first, last = a - before * d, b + after * d
+        for m, p, q in phases:
+            if m == name and p <= b and q >= a:
+                first, last = max(first, p), min(last, q)
+                break
+        lo, hi = max(0, int(np.floor(first))), min(n, int(np.ceil(last)))
         log_rate[lo:hi] = np.log(own)
         own_tempo.setdefault(name, own)
     if not own_tempo:
@@ -273,7 +289,8 @@ def canonicalize(grid_points: FloatArray, up: FloatArray, model: TugModel,
 
 
 def at_model_tempo(grid_points: FloatArray, kept: IntArray, pauses: npt.NDArray[np.bool_],
-                   spans: list[Span], model: TugModel) -> Canonical:
+                   spans: list[Span], model: TugModel, phases: Sequence[Phase] = ()
+                   ) -> Canonical:
     """The kept frames of a recording played at the model's reference tempo: the tempo
     factor of its movements ``spans`` (found with the pauses set aside), and the own tempo
     of a rise, turn or sitting down far from it (`local_rate`); a model without a reference
@@ -283,19 +300,54 @@ def at_model_tempo(grid_points: FloatArray, kept: IntArray, pauses: npt.NDArray[
     upright holds every stop's slowing down and speeding up again; over a trial's 8 s
     that is little.) A turn played at its own tempo, slower than the trial's, is counted
     in the time upright at the trial's tempo (`upright_at_tempo`), and the tempo found
-    again."""
+    again. ``phases``: see `local_rate`."""
     fps = model.fps
     whole = uninterrupted(grid_points, kept)
     timed = [s for s in spans if s[0] == "bout" or runs_on(s, whole)]
     tempo = tempo_factor(durations_of(timed, fps), model.tempo_reference_s)
     rate, own = local_rate(len(kept), fps, spans, model.tempo_reference_s, tempo,
-                           model.tempo_windows, whole)
+                           model.tempo_windows, whole, phases)
     if own.get("turn", 0.0) > tempo:
         timed = upright_at_tempo(timed, spans, "turn", own["turn"], tempo)
         tempo = tempo_factor(durations_of(timed, fps), model.tempo_reference_s)
         rate, own = local_rate(len(kept), fps, spans, model.tempo_reference_s, tempo,
-                               model.tempo_windows, whole)
-    return replace(with_tempo(grid_points, kept, pauses, tempo, fps, rate), own_tempo=own)
+                               model.tempo_windows, whole, phases)
+    return replace(with_tempo(grid_points, kept, pauses, tempo, fps, rate), own_tempo=own,
+                   spans=spans)
+
+
+def phase_windows(canon: Canonical, seg: Segmentation) -> list[Phase]:
+    """Per trial of ``seg`` (found on ``canon``), the phase of each movement played at its
+    own tempo (the rise from the start to standing, the turn, the sitting down from the
+    approach to seated: `analysis.model.WINDOW_BOUNDARIES`) in kept frames; the phases
+    whose two boundaries were found."""
+    if not canon.own_tempo:
+        return []
+    of_kept = canon._kept_canonical()
+    out = []
+    for trial in seg.trials:
+        for name, (first, second) in WINDOW_BOUNDARIES.items():
+            a, b = trial.boundaries.get(first), trial.boundaries.get(second)
+            if name in canon.own_tempo and a is not None and b is not None:
+                out.append((name, int(np.searchsorted(of_kept, a)),
+                            int(np.searchsorted(of_kept, b))))
+    return out
+
+
+def over_phases(grid_points: FloatArray, canon: Canonical, phases: Sequence[Phase],
+                model: TugModel) -> Canonical:
+    """``canon`` played again with each movement of its own tempo at that tempo only within
+    its phase found in a first pass (`phase_windows`) as well as the window learnt.
+
+    The window is where the labelled trials' boundaries lie around the movement, a median:
+    the phase of a patient slow to rise but quick to walk off (or slow to turn and quick to
+    walk back) may end sooner. Played past its end, the first steps of the walk run several
+    times too fast, and the voters (fitted on trials of one tempo) read the walk as begun:
+    with the rise 0.4x as fast, standing came 0.26 s early on average, 0.11 s by its rules
+    alone. The phase found only trims the window, never widens it: where the first pass
+    found the phase wrong (a turn of one camera's noisy shoulder line timed at a quarter of
+    the trial's tempo), playing all of it at that tempo cost more than it gained."""
+    return at_model_tempo(grid_points, canon.kept, canon.pauses, canon.spans, model, phases)
 
 
 def upright_at_tempo(timed: list[Span], spans: list[Span], name: str, own: float,

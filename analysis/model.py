@@ -55,6 +55,9 @@ FORMAT = "iaso-tug-model"
 VERSION = 6
 #: The movements with a tempo window (`TugModel.tempo_windows`).
 WINDOWED = ("rise", "turn", "sit")
+#: The boundaries that bracket each windowed movement: its phase.
+WINDOW_BOUNDARIES = {"rise": ("start", "standing"), "turn": ("turn_start", "turn_end"),
+                     "sit": ("approach", "seated")}
 #: The model fitted on the 35 labelled Kinect dev trials, shipped with the package.
 SHIPPED_MODEL = Path(__file__).with_name("tug_model.json")
 

@@ -33,7 +33,7 @@ from analysis.channels import bout_channels, channels, without_lines
 from analysis.evaluation import boundary_frames, tune_offsets
 from analysis.events import BOUNDARIES, DETECTORS, Bout, detect_events
 from analysis.features import TugSignals, compute_signals
-from analysis.model import TugModel
+from analysis.model import WINDOW_BOUNDARIES, TugModel
 from analysis.segmentation import Params, find_bouts
 from analysis.signals import MAX_RATE_WINDOW_S
 from analysis.tempo import MOVEMENTS, OWN_ONLY, Span, durations_of
@@ -82,11 +82,6 @@ def tempo_reference(trials: Sequence[TrainingTrial]) -> dict[str, float]:
         if d:
             out[m] = float(np.median(d))
     return out
-
-
-#: The boundaries that bracket each windowed movement (`analysis.model.WINDOWED`).
-WINDOW_BOUNDARIES = {"rise": ("start", "standing"), "turn": ("turn_start", "turn_end"),
-                     "sit": ("approach", "seated")}
 
 
 def tempo_windows(trials: Sequence[TrainingTrial]) -> dict[str, tuple[float, float]]:

@@ -3,8 +3,9 @@
 1. `prepare`: the recording on the model's regular time grid (`analysis.timebase`) and its
    vertical found from the body (`analysis.vertical`; the given up axis is a hint).
 2. `analyse`: the canonical copy (`analysis.canonical`: stops set aside, tempo normalised),
-   its phases (`analysis.segmentation`), carried back to the grid; the metrics of each
-   trial on the recording itself (`analysis.metrics`).
+   its phases (`analysis.segmentation`; found twice where a movement is played at its own
+   tempo, the second time within the phase found for it), carried back to the grid; the
+   metrics of each trial on the recording itself (`analysis.metrics`).
 """
 
 from __future__ import annotations
@@ -14,7 +15,7 @@ from dataclasses import dataclass
 import numpy as np
 import numpy.typing as npt
 
-from analysis.canonical import Canonical, canonicalize
+from analysis.canonical import Canonical, canonicalize, over_phases, phase_windows
 from analysis.errors import NoPersonError, NoTrialError, TooShortError
 from analysis.events import MAX_LINE_NOISE_DEG, line_noise_deg, lines_reliable
 from analysis.features import TugSignals, compute_signals
@@ -171,9 +172,11 @@ def analyse(points: npt.ArrayLike, time_s: npt.ArrayLike | None, up_axis: str | 
     prep = prepare(points, time_s, up_axis, model.fps, where, rate)
     params = params or Params()
     canon, sig = canonicalize(prep.points, UP, model, where, params)
-    sig_c = compute_signals(canon.points, UP, model.fps, where, canon.jitter_m)
-    lines = line_noise_deg(sig_c)
-    seg_c = segment(sig_c, model, params, canon.stops, canon.tempo, lines_reliable(lines))
+    lines, seg_c = _segmented(canon, model, params, where)
+    phases = phase_windows(canon, seg_c)
+    if phases:  # a movement of its own tempo: again, over the phase found for it
+        canon = over_phases(prep.points, canon, phases, model)
+        lines, seg_c = _segmented(canon, model, params, where)
     untracked = untracked_runs(prep.points, model.fps)
     seg = mark_untracked(canon.to_grid(seg_c, sig), untracked, model.fps,
                          prep.timebase.time_of(0))
@@ -181,6 +184,15 @@ def analyse(points: npt.ArrayLike, time_s: npt.ArrayLike | None, up_axis: str | 
     grid_posture = None if posture is None else [posture[r] for r in prep.grid_rows]
     metrics = [trial_metrics(sig, t, grid_posture) for t in seg.trials]
     return TugResult(sig, seg, metrics, up_axis, prep, canon, untracked, where, lines)
+
+
+def _segmented(canon: Canonical, model: TugModel, params: Params, where: str
+               ) -> tuple[float, Segmentation]:
+    """The canonical copy's shoulder and hip lines' noise (`line_noise_deg`) and its
+    segmentation."""
+    sig_c = compute_signals(canon.points, UP, model.fps, where, canon.jitter_m)
+    lines = line_noise_deg(sig_c)
+    return lines, segment(sig_c, model, params, canon.stops, canon.tempo, lines_reliable(lines))
 
 
 def _check_trials(sig: TugSignals, seg: Segmentation, where: str) -> None:

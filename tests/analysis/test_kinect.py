@@ -17,6 +17,7 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
+from analysis import tug
 from analysis.heldout import fold_models, prepare_trials, score_family, total_change_s
 from analysis.training import fit_model
 from analysis.tug import analyse
@@ -232,9 +233,23 @@ def test_a_slow_rise_turn_or_sitting_down_is_played_at_its_own_tempo(recs, thirt
     one tempo."""
     one_tempo = score_family(name, FAMILIES[name], recs, [replace(thirty, tempo_windows={})],
                              1, KINECT_UP_AXIS, HELD)
-    # on these five trials: the rise 91.0 % against 89.3 %, the turn 92.0 % against 90.4 %,
-    # the sitting down 92.2 % against 88.1 %
+    # on these five trials: the rise 93.4 % against 88.6 %, the turn 94.7 % against 92.0 %,
+    # the sitting down 93.3 % against 88.9 %
     assert families[name].score.frame_accuracy > one_tempo.score.frame_accuracy + 0.004
+
+
+@pytest.mark.parametrize("name, gain", [("rise 0.4x as fast", 0.004),
+                                        ("turn 0.4x as fast", 0.004),
+                                        ("sitting down 0.4x as fast", -0.002)])
+def test_a_slow_movement_is_played_again_within_its_phase_found(recs, thirty, families,
+                                                                monkeypatch, name, gain):
+    """Played at its own tempo only over the window learnt, and not again within the
+    phase found (`analysis.canonical.over_phases`), a slow rise's walk off runs too fast
+    and standing is found early. On these five trials the rise 93.4 % against 92.6 %, the
+    turn 94.7 % against 93.5 %, the sitting down 93.3 % against 93.4 %."""
+    monkeypatch.setattr(tug, "phase_windows", lambda canon, seg: [])
+    window_only = score_family(name, FAMILIES[name], recs, [thirty], 1, KINECT_UP_AXIS, HELD)
+    assert families[name].score.frame_accuracy > window_only.score.frame_accuracy + gain
 
 
 def test_a_tilted_sensor_changes_nothing(families):
@@ -268,7 +283,7 @@ def test_targets_on_held_out_trials(five_fold):
     assert min(s.phase_accuracy.values()) >= 0.91
 
 
-@pytest.mark.xfail(strict=True, reason="held-out frame accuracy is 94.59 % (5-fold; 94.93 % "
+@pytest.mark.xfail(strict=True, reason="held-out frame accuracy is 94.66 % (5-fold; 94.92 % "
                    "leaving one trial out), issue 15 asks for 95 %")
 def test_frame_accuracy_target_of_95_percent(five_fold):
     assert five_fold.score.frame_accuracy >= 0.95

@@ -9,6 +9,7 @@ import pytest
 
 from analysis.canonical import (
     OWN_TEMPO_RATIO,
+    RAMP_S,
     canonicalize,
     compressed_spans,
     local_rate,
@@ -28,6 +29,7 @@ from analysis.tempo import (
     movement_spans,
     tempo_factor,
 )
+from analysis.tug import analyse
 from analysis.variations import FAMILIES, Labelled, phases_retimed, retimed, with_drift
 from tests.analysis import synthetic as syn
 
@@ -130,6 +132,43 @@ def test_a_movement_slower_than_the_rest_is_played_at_its_own_tempo_over_its_win
     assert local_rate(200, FPS, RISE, REF, 1.0, WINDOWS, seen) == (None, {})
     seen[110], seen[60] = True, False  # outside the rise itself: no matter
     assert local_rate(200, FPS, RISE, REF, 1.0, WINDOWS, seen)[1] == {"rise": pytest.approx(2.5)}
+
+
+def test_a_movement_inside_its_phase_found_is_played_at_its_own_tempo_where_it_overlaps():
+    # the window learnt is frames 52-136, the phase found 70-160: its own tempo over 70-136
+    rate, own = local_rate(200, FPS, RISE, REF, 1.0, WINDOWS, None, [("rise", 70, 160)])
+    assert own == {"rise": pytest.approx(2.5)}
+    np.testing.assert_allclose(rate[75:132], 2.5)  # but for the 9-frame ramps
+    np.testing.assert_allclose(rate[:66], 1.0)
+    np.testing.assert_allclose(rate[141:], 1.0)
+    # a phase of another movement, or one not holding the rise: the window learnt
+    learnt, _ = local_rate(200, FPS, RISE, REF, 1.0, WINDOWS)
+    for other in [("turn", 70, 160)], [("rise", 130, 160)], [("rise", 40, 90)]:
+        np.testing.assert_array_equal(
+            local_rate(200, FPS, RISE, REF, 1.0, WINDOWS, None, other)[0], learnt)
+
+
+def test_a_slow_rise_is_played_at_its_own_tempo_within_the_phase_found():
+    """Found again over its phase (`phase_windows`): the rise's own tempo holds where the
+    window learnt and the phase found (start to standing) overlap. Here the window learnt
+    begins 0.53 s before the start found, and there the trial's tempo holds now."""
+    pts, track = syn.recording((1,))
+    slow = phases_retimed(Labelled.regular(pts, np.asarray(track.labels) % 6, FPS),
+                          {"sit_to_stand": 0.4})
+    res = analyse(slow.points, None, "+z", MODEL, "synthetic", rate=FPS)
+    canon = res.canonical
+    (trial,) = res.segmentation.trials
+    a, b = (int(np.searchsorted(canon.kept, trial.boundaries[n])) for n in ("start", "standing"))
+    ((_, ra, rb, _),) = [s for s in canon.spans if s[0] == "rise"]
+    before, after = MODEL.tempo_windows["rise"]
+    lo, hi = int(np.floor(ra - before * (rb - ra))), int(np.ceil(rb + after * (rb - ra)))
+    assert lo < a < hi < b
+    ramp = round(RAMP_S * FPS) // 2 + 1
+    np.testing.assert_allclose(canon.rate[a + ramp:hi - ramp], canon.own_tempo["rise"])
+    np.testing.assert_allclose(canon.rate[:a - ramp], canon.tempo)
+    walk = int(np.searchsorted(canon.kept, trial.boundaries["turn_start"]))
+    np.testing.assert_allclose(canon.rate[hi + ramp:walk - 3 * ramp], canon.tempo)
+    assert (a - lo) / FPS == pytest.approx(0.53, abs=0.02)
 
 
 def test_a_recording_runs_on_except_across_a_gap_in_tracking_or_a_stop():

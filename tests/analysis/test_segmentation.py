@@ -340,24 +340,29 @@ def test_a_boundary_in_a_second_without_tracking_is_estimated_and_says_so(model)
 
 def test_a_rise_slower_than_the_rest_of_the_trial_is_timed_at_its_own_tempo(model):
     """The synthetic trial with its sit-to-stand 2.5 times as slow (the labels stretch with
-    it): the rise is played at its own tempo, and every boundary but the start is where it
-    is known. The start follows the labelling convention learnt on the Kinect trials, put
-    before the movement's onset, while the synthetic figure's start is its onset: 0.23 s
-    early at the figure's normal pace, and that difference stretches with the rise's own
-    tempo (1.0 s early here; at the trial's one tempo it is 0.07 s, but standing is 0.53 s
-    early). The Kinect trials with a rise 0.4x as fast score 1.4 points higher at the rise's
-    own tempo (scripts/evaluate_tug.py)."""
+    it): the rise is played at its own tempo, and every boundary after standing is where it
+    is known. The start and standing follow the labelling conventions learnt on the Kinect
+    trials, which differ from the synthetic figure's own event times (at its normal pace
+    the start comes 0.13 s early and standing 0.2 s); those differences stretch with the
+    rise (here the start 0.53 s early, standing 0.3 s, within 2.5 times 0.2 s). The
+    Kinect trials with a rise 0.4x
+    as fast score 1.4 points higher at the rise's own tempo (scripts/evaluate_tug.py)."""
     pts, track = syn.recording((1,))
     rec = Labelled.regular(pts, np.asarray(track.labels) % 6, FPS)
+    (base,) = _analyse(model, rec.points).segmentation.trials
+    at_pace = {name: base.boundaries[name] / FPS - rec.boundary_s(name)
+               for name in ("start", "standing")}
     slow = phases_retimed(rec, {"sit_to_stand": 0.4})
     res = _analyse(model, slow.points)
     assert res.canonical.own_tempo["rise"] / res.canonical.tempo > 2.0
     (trial,) = res.segmentation.trials
     assert trial.complete and set(trial.status.values()) == {"seen"}
-    for name in BOUNDARIES[1:]:
+    for name in BOUNDARIES[2:]:
         assert _seconds(res, trial, name) == pytest.approx(slow.boundary_s(name),
                                                            abs=TOL_S), name
-    assert -1.2 < _seconds(res, trial, "start") - slow.boundary_s("start") < 0.0
+    err = {name: _seconds(res, trial, name) - slow.boundary_s(name) for name in at_pace}
+    assert at_pace["standing"] < 0 and 2.5 * at_pace["standing"] - 1 / FPS <= err["standing"] < 0
+    assert -1.2 < err["start"] < 0.0
 
 
 def test_a_rotation_onset_is_where_it_last_rose_through_its_level_before_its_peak():
