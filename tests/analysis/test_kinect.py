@@ -29,6 +29,7 @@ from analysis.variations import (
     SPEEDS,
     TWO_CAMERAS,
     Labelled,
+    rotated,
     seen_by_one_camera,
     seen_by_two_cameras,
     two_camera_rig,
@@ -36,6 +37,7 @@ from analysis.variations import (
 from iaso.cli import main
 from iaso.csvio import Pose3DTable, write_pose3d
 from iaso.kinect import KINECT_UP_AXIS, load_kinect_trials
+from iaso.skeleton import MIRROR_PERMUTATION
 
 FPS = 30.0
 #: Five trials scored by a model fitted on the other thirty.
@@ -259,6 +261,32 @@ def test_a_tilted_sensor_changes_nothing(families):
                                                                     abs=0.003), name
         moved = total_change_s(families[name], families["unchanged"])
         np.testing.assert_allclose(moved, 0.0, atol=1.5 / FPS, err_msg=name)
+
+
+def _mirrored(rec: Labelled) -> Labelled:
+    """The recording of a person walking the mirror image of the trial (turning the other
+    way): the lateral axis reversed and every left landmark swapped with its right twin."""
+    pts = rec.points * np.array([-1.0, 1.0, 1.0])
+    return replace(rec, points=pts[:, list(MIRROR_PERMUTATION)])
+
+
+@pytest.mark.parametrize("change", [
+    lambda r: rotated(r, [0.0, 1.0, 0.0], 90.0),  # the walkway across the sensor's view
+    lambda r: rotated(r, [0.0, 1.0, 0.0], 180.0),  # the walkway the other way round
+    _mirrored,
+    lambda r: replace(r, points=r.points + np.array([1.5, 0.3, 3.0])),  # elsewhere in the room
+], ids=["yawed 90 deg", "yawed 180 deg", "mirrored", "moved 3 m"])
+def test_where_the_walkway_lies_and_which_way_the_person_turns_change_nothing(
+        recs, thirty, change):
+    """Every boundary is made of the body's own frame (its vertical, the walking direction,
+    left and right), so the sensor's heading and position and the side the person turns to
+    leave every boundary where it was (to rounding)."""
+    for i in HELD:
+        base = analyse(recs[i].points, recs[i].time_s, KINECT_UP_AXIS, thirty, "trial")
+        rec = change(recs[i])
+        res = analyse(rec.points, rec.time_s, KINECT_UP_AXIS, thirty, "trial")
+        (a,), (b,) = base.segmentation.trials, res.segmentation.trials
+        assert a.boundaries == b.boundaries, i
 
 
 def test_the_tempo_of_slowed_and_hastened_trials_is_measured(families):
