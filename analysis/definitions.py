@@ -28,7 +28,9 @@ BOUNDARY_DEFINITIONS: dict[str, str] = {
         "the pelvis is 0.3 m from the point farthest from the chair. A turn never starts "
         "inside a standing stop: a turn found starting less than 0.5 s before a stop "
         "starts after it, unless the body had already turned 10 deg by the stop (then the "
-        "stop is a freeze within the turn)."),
+        "stop is a freeze within the turn). Where the shoulder and hip lines are too noisy "
+        "to read (one camera, most pairs), their turning is not checked, and a turn found "
+        "before a stop made within 0.3 m of the farthest point also starts after it."),
     "turn_end": (
         "End of the turn (turn -> walk back): the pelvis passes the point farthest from the "
         "chair, the walking direction is within 30 deg of straight back to the chair (above "

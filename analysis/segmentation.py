@@ -414,12 +414,21 @@ def _problems(bounds: dict[str, int | None], bout: Bout, cut: bool) -> list[str]
 
 
 def after_stops(bounds: dict[str, int | None], stops: Sequence[int], sig: TugSignals,
-                params: Params) -> dict[str, int | None]:
+                params: Params, bout: Bout | None = None, lines: bool = True
+                ) -> dict[str, int | None]:
     """Turn onsets (`TURN_ONSETS`) found less than ``snap_to_stop_s`` before the frame at
     which a stop was set aside moved to that frame: a person who stops at the end of a walk
     and then turns has not started turning before the stop (their small deceleration is
     part of the walk). Not where the body had turned ``snap_max_turn_deg`` from the onset
-    by the stop: then the turn had begun, and the stop is a freeze within it."""
+    by the stop: then the turn had begun, and the stop is a freeze within it.
+
+    Without ``lines`` (the shoulder and hip lines are noise: one camera, most pairs) the
+    body's turning cannot be read, so it is not checked, and the turn is found from the
+    walking path alone: 0.3 m before the farthest point (``turn_point_before_m``). A
+    patient who stops within that much of the farthest point of ``bout`` reaches it
+    before stopping, however long before, so a turn found before such a stop also starts
+    after it. (On the dev trials three times as slow with a 6.5 s stop before the turn,
+    seen by the pair, two turns started 7.4 and 8.4 s early without this.)"""
     out = dict(bounds)
     reach = params.snap_to_stop_s * sig.fps
     for name in TURN_ONSETS:
@@ -427,11 +436,14 @@ def after_stops(bounds: dict[str, int | None], stops: Sequence[int], sig: TugSig
         if f is None:
             continue
         later = [j for j in stops if 0 < j - f <= reach]
+        if not lines and name == "turn_start" and bout is not None and bout.turn > f:
+            near = sig.path_m[bout.turn] - params.thresholds.turn_point_before_m
+            later += [j for j in stops if f < j <= bout.turn and sig.path_m[j - 1] > near]
         if not later:
             continue
         stop = min(later)
         turned = abs(sig.rotation_deg[min(stop, len(sig)) - 1] - sig.rotation_deg[f])
-        if turned < params.snap_max_turn_deg:
+        if turned < params.snap_max_turn_deg or not lines:
             out[name] = stop
     return out
 
@@ -466,7 +478,8 @@ def segment(sig: TugSignals, model: TugModel, params: Params | None = None,
     trials = []
     bouts = find_bouts(sig, params)
     for k, bout in enumerate(bouts):
-        found = after_stops(boundaries(sig, bout, model, params, lines), stops, sig, params)
+        found = after_stops(boundaries(sig, bout, model, params, lines), stops, sig, params,
+                            bout, lines)
         bounds, status, notes, cut_any, cut = _edges(found, bout, k == 0, k == len(bouts) - 1,
                                                      sig, params, tempo)
         phases = _trial_phases(bounds, n)

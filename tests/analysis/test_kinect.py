@@ -18,7 +18,9 @@ import numpy as np
 import pytest
 
 from analysis import tug
+from analysis.events import lines_reliable
 from analysis.heldout import fold_models, prepare_trials, score_family, total_change_s
+from analysis.signals import runs
 from analysis.training import fit_model
 from analysis.tug import analyse
 from analysis.variations import (
@@ -224,6 +226,27 @@ def test_two_cameras_with_a_pose_model_s_errors_leave_every_trial_complete(famil
     fs, base = families[TWO_CAMERAS], families["unchanged"]
     assert fs.incomplete == 0
     assert fs.score.frame_accuracy >= base.score.frame_accuracy - 0.035
+
+
+def test_the_patient_s_stop_at_the_far_end_seen_by_the_pair_is_never_part_of_the_turn(
+        recs, training):
+    """Trial 25 as the issue's patient through the robot's pair (three times as slow, a
+    6.5 s stop before the turn, 60 fps), held out: the lines are noise, the turn is found
+    from the walking path, 0.3 m before its farthest point, which the patient reaches just
+    before stopping. The turn starts after the stop, 0.05 s before the label (8.35 s
+    before it, at the stop's slowing down, when only a stop less than 0.5 s after the
+    onset found counted)."""
+    i = 25
+    model = fit_model([t for k, t in enumerate(training) if k != i], FPS)
+    rec = FAMILIES[PATIENT_TWO_CAMERAS](recs[i], i)
+    res = analyse(rec.points, rec.time_s, KINECT_UP_AXIS, model, rec.name)
+    (trial,) = res.segmentation.trials
+    assert trial.complete and not lines_reliable(res.line_noise_deg)
+    found = res.timebase.time_of(trial.boundaries["turn_start"])
+    ((_, stop_end),) = [(a, b) for a, b in runs(res.canonical.pauses)
+                        if b - a > 5 * res.timebase.fps]
+    assert res.timebase.time_of(stop_end) <= found
+    assert found == pytest.approx(rec.boundary_s("turn_start"), abs=0.3)
 
 
 @pytest.mark.parametrize("name", ["rise 0.4x as fast", "turn 0.4x as fast",

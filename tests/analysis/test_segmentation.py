@@ -9,10 +9,17 @@ import numpy as np
 import pytest
 
 from analysis.evaluation import score
-from analysis.events import BOUNDARIES, DETECTORS, _rises_through
+from analysis.events import BOUNDARIES, DETECTORS, Bout, _rises_through
 from analysis.features import compute_signals
 from analysis.pauses import find_pauses, upright_threshold
-from analysis.segmentation import PHASE_CODE, Params, combine, find_bouts, upright_mask
+from analysis.segmentation import (
+    PHASE_CODE,
+    Params,
+    after_stops,
+    combine,
+    find_bouts,
+    upright_mask,
+)
 from analysis.signals import runs
 from analysis.timebase import to_rows
 from analysis.tug import analyse
@@ -125,6 +132,32 @@ def test_a_slow_patient_s_stop_in_noisy_landmarks_is_never_part_of_the_turn(mode
     codes = res.segmentation.codes[stop]
     assert (codes == PHASE_CODE["turn"]).sum() == 0
     assert (codes == PHASE_CODE["pause"]).mean() > 0.95
+
+
+class _Path:
+    """The signals `after_stops` reads: a walk out to 3 m at frame 100 and back, the
+    shoulder and hip lines turning 20 deg between frames 60 and 70."""
+
+    fps = FPS
+    path_m = np.concatenate([np.linspace(0.0, 3.0, 101), np.linspace(2.97, 0.0, 100)])
+    rotation_deg = np.interp(np.arange(201), [60, 70], [0.0, 20.0])
+
+    def __len__(self) -> int:
+        return 201
+
+
+@pytest.mark.parametrize("lines, stop, snapped", [
+    (True, 92, False),   # 1 s after the onset found, and the lines say the body turned
+    (False, 92, True),   # 0.27 m from the farthest point: the walk out ended there
+    (False, 85, False),  # 0.48 m from it: the person walks on after the stop
+    (False, 74, True),   # less than 0.5 s after the onset; the lines' 20 deg not read
+    (True, 74, False),   # ... where the lines are trusted: a freeze in the turn
+])
+def test_a_turn_found_before_a_stop_at_the_far_end_starts_after_it(lines, stop, snapped):
+    bout = Bout(10, 190, slice(0, 10), slice(190, 201), 100, 0.0)
+    out = after_stops({"turn_start": 60, "approach": None}, [stop], _Path(), Params(), bout,
+                      lines)
+    assert out["turn_start"] == (stop if snapped else 60)
 
 
 @pytest.mark.parametrize("into_s", [0.3, 0.8])
