@@ -345,8 +345,9 @@ def over_phases(grid_points: FloatArray, canon: Canonical, phases: Sequence[Phas
     times too fast, and the voters (fitted on trials of one tempo) read the walk as begun:
     with the rise 0.4x as fast, standing came 0.26 s early on average, 0.11 s by its rules
     alone. The phase found only trims the window, never widens it: where the first pass
-    found the phase wrong (a turn of one camera's noisy shoulder line timed at a quarter of
-    the trial's tempo), playing all of it at that tempo cost more than it gained."""
+    found the phase wrong (one camera's noisy shoulder line timed some turns as lasting a
+    quarter of the labelled trials' turn, the tempo's bound), playing all of it at that
+    tempo cost one camera 0.23 points of frame accuracy."""
     return at_model_tempo(grid_points, canon.kept, canon.pauses, canon.spans, model, phases)
 
 
