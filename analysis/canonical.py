@@ -94,10 +94,15 @@ class Canonical:
         return np.clip(np.floor(self._position() + 0.5).astype(np.int64), 0,
                        len(self.points) - 1)
 
+    def kept_of(self, frame: int) -> int:
+        """The first kept frame (index into ``kept``) whose canonical frame is at or after
+        ``frame``; ``len(kept)`` for a frame past the last."""
+        return int(np.searchsorted(self._kept_canonical(), frame, side="left"))
+
     def grid_of(self, frame: int) -> int:
         """The first grid frame whose canonical frame is at or after ``frame`` (a
         boundary); the grid's length for a boundary at the end."""
-        k = int(np.searchsorted(self._kept_canonical(), frame, side="left"))
+        k = self.kept_of(frame)
         return self.grid_frames if k >= len(self.kept) else int(self.kept[k])
 
     @property
@@ -321,16 +326,12 @@ def phase_windows(canon: Canonical, seg: Segmentation) -> list[Phase]:
     own tempo (the rise from the start to standing, the turn, the sitting down from the
     approach to seated: `analysis.model.WINDOW_BOUNDARIES`) in kept frames; the phases
     whose two boundaries were found."""
-    if not canon.own_tempo:
-        return []
-    of_kept = canon._kept_canonical()
     out = []
     for trial in seg.trials:
         for name, (first, second) in WINDOW_BOUNDARIES.items():
             a, b = trial.boundaries.get(first), trial.boundaries.get(second)
             if name in canon.own_tempo and a is not None and b is not None:
-                out.append((name, int(np.searchsorted(of_kept, a)),
-                            int(np.searchsorted(of_kept, b))))
+                out.append((name, canon.kept_of(a), canon.kept_of(b)))
     return out
 
 

@@ -414,8 +414,7 @@ def _problems(bounds: dict[str, int | None], bout: Bout, cut: bool) -> list[str]
 
 
 def after_stops(bounds: dict[str, int | None], stops: Sequence[int], sig: TugSignals,
-                params: Params, bout: Bout | None = None, lines: bool = True
-                ) -> dict[str, int | None]:
+                params: Params, bout: Bout, lines: bool = True) -> dict[str, int | None]:
     """Turn onsets (`TURN_ONSETS`) found less than ``snap_to_stop_s`` before the frame at
     which a stop was set aside moved to that frame: a person who stops at the end of a walk
     and then turns has not started turning before the stop (their small deceleration is
@@ -436,14 +435,14 @@ def after_stops(bounds: dict[str, int | None], stops: Sequence[int], sig: TugSig
         if f is None:
             continue
         later = [j for j in stops if 0 < j - f <= reach]
-        if not lines and name == "turn_start" and bout is not None and bout.turn > f:
+        if not lines and name == "turn_start" and bout.turn > f:
             near = sig.path_m[bout.turn] - params.thresholds.turn_point_before_m
             later += [j for j in stops if f < j <= bout.turn and sig.path_m[j - 1] > near]
         if not later:
             continue
         stop = min(later)
-        turned = abs(sig.rotation_deg[min(stop, len(sig)) - 1] - sig.rotation_deg[f])
-        if turned < params.snap_max_turn_deg or not lines:
+        if not lines or abs(sig.rotation_deg[min(stop, len(sig)) - 1]
+                            - sig.rotation_deg[f]) < params.snap_max_turn_deg:
             out[name] = stop
     return out
 
